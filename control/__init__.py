@@ -1,0 +1,1 @@
+"""Traveling waypoint, sliding-mode controller and thrust allocation (numpy only)."""

@@ -1,0 +1,1 @@
+"""MuJoCo world, hydrodynamics, actuators, the SITL loop, recording and the CLI."""

@@ -1,0 +1,159 @@
+"""IDVD (Sec. 4) on the paper's offline scenario (Eq. 37) and a second scenario."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from auvdock.guidance.idvd import IDVD, _basis, boundary_matrix
+from auvdock.guidance.problem import Obstacle, wrap_angle
+from auvdock.guidance.propagate import propagate
+from auvdock.sim.scenario import load_scenario
+
+
+def check_bcs(traj, problem):
+    s0, sf = traj.states[0], traj.states[-1]
+    for got, want in ((s0, problem.x0), (sf, problem.xf)):
+        d = np.subtract(got, want)
+        d[3] = wrap_angle(d[3])
+        assert np.max(np.abs(d)) < 1e-6, d  # Eqs. (5)-(6): x, y, z, psi, u, w, r
+    assert np.max(np.abs(traj.controls[0] - problem.controls0)) < 1e-3  # Eq. (11)
+    assert np.max(np.abs(traj.controls[-1] - problem.controlsf)) < 1e-3  # Eq. (12)
+    assert abs(traj.t[-1] - traj.t[0] - problem.T) < 0.1
+
+
+def check_bounds(traj, problem):
+    lim = problem.limits
+    assert np.all(np.abs(traj.controls) <= 1.01 * lim.T_max)  # (14), 1% tolerance
+    assert np.all(np.abs(traj.states[:, 6]) <= 1.01 * lim.r_max)  # (13)
+    assert np.all(traj.states[:, 2] > 0)
+    assert np.all(np.diff(traj.t) > 0)
+
+
+def test_boundary_matrix_matches_finite_differences_of_the_basis():
+    """Eq. (55): the coefficients solved from random BCs reproduce them; derivatives by FD."""
+    A = boundary_matrix()
+    rng = np.random.default_rng(1)
+    rhs = rng.normal(size=8)
+    coef = np.linalg.solve(A, rhs)
+    h = 2e-4
+    for end, rows in ((0.0, (0, 2, 4, 6)), (1.0, (1, 3, 5, 7))):
+        s = end + h * np.arange(-3, 4)
+        y = _basis(s, 0) @ coef
+        d1 = (y[4] - y[2]) / (2 * h)
+        d2 = (y[4] - 2 * y[3] + y[2]) / h**2
+        d3 = (y[5] - 2 * y[4] + 2 * y[2] - y[1]) / (2 * h**3)
+        assert y[3] == pytest.approx(rhs[rows[0]], abs=1e-9)
+        assert d1 == pytest.approx(rhs[rows[1]], rel=1e-5, abs=1e-5)
+        assert d2 == pytest.approx(rhs[rows[2]], rel=1e-4, abs=1e-4)
+        assert d3 == pytest.approx(rhs[rows[3]], rel=1e-3, abs=1e-3)
+    # the erratum of Eq. (55): b2's third-derivative entries are -8 pi^3 (at 0), -8 pi^3 cos(2 pi) (at 1)
+    assert A[6, 7] == pytest.approx(-8 * math.pi**3)
+    assert A[7, 6] == pytest.approx(math.pi**3)
+
+
+@pytest.mark.parametrize("n", [25, 50, 75])
+def test_offline_boundary_conditions_and_bounds(idvd_offline, offline, n):
+    traj = idvd_offline[n]
+    assert traj.success, traj.status
+    check_bcs(traj, offline)
+    check_bounds(traj, offline)
+
+
+def test_offline_cost_near_the_optimum(idvd_offline):
+    """J of Eq. (16) at N = 50: the issue's 0.215 bound (the LGL 7-state optimum is ~0.206)."""
+    assert idvd_offline[50].J <= 0.215
+    assert idvd_offline[50].J > 0.19  # a J below the optimal benchmark would mean a broken J
+
+
+def test_open_loop_propagation_meets_table_2_targets(idvd_offline, offline):
+    for n, drho, dpsi in ((25, 0.6, 9.0), (50, 0.1, 0.5), (75, 0.1, 0.5)):
+        _, err = propagate(idvd_offline[n], offline)
+        assert err.drho_m <= drho and err.dpsi_deg <= dpsi, (n, err)
+
+
+def test_inverse_dynamics_agree_with_forward_integration(idvd_offline, offline):
+    """Integrate Eqs. (1)-(4) in the virtual domain with IDVD's own controls (no interpolation)."""
+    gen = IDVD(50)
+    p = idvd_offline[50].params
+    m = offline.model
+    cx, cy = offline.current
+
+
+    def f(s, x):
+        pts = np.array([s, min(s + 1e-7, 1.0), max(s - 1e-7, 0.0)])
+        ev = gen.evaluate(offline, p, s=pts)
+        t = ev["t"][0]
+        g = (t[1] - t[2]) / (pts[1] - pts[2])
+        Tu, Tw, Tr = ev["controls"][0, 0]
+        _, _, _, psi, u, w, r = x
+        du, dw, dr = m.accelerations(u, w, r, Tu, Tw, Tr)
+        return g * np.array([u * math.cos(psi) + cx, u * math.sin(psi) + cy, w, r, du, dw, dr])
+
+    sol = solve_ivp(f, (0.0, 1.0), np.array(offline.x0), rtol=1e-10, atol=1e-10, dense_output=True)
+    s = np.linspace(0, 1, 11)
+    ev = gen.evaluate(offline, p, s=s)
+    got = sol.sol(s).T
+    want = ev["states"][0]
+    assert np.max(np.linalg.norm(got[:, :3] - want[:, :3], axis=1)) < 1e-4
+    assert np.max(np.abs(got[:, 3:] - want[:, 3:])) < 1e-6
+
+
+def test_second_scenario_other_bcs_and_current():
+    problem = load_scenario("crosscurrent").problem
+    assert problem.current[1] < 0
+    traj = IDVD(50).solve(problem)
+    assert traj.success, traj.status
+    check_bcs(traj, problem)
+    check_bounds(traj, problem)
+    _, err = propagate(traj, problem)
+    assert err.docked
+
+
+def test_warm_start_from_an_earlier_solution(idvd_offline, offline):
+    """A USBL update moves the dock by a metre: the warm start converges faster to as good a J."""
+    from dataclasses import replace
+
+    traj = idvd_offline[50]
+    xf = list(offline.xf)
+    xf[0] += 1.0
+    xf[1] -= 0.5
+    moved = replace(offline, xf=tuple(xf))
+    cold = IDVD(50).solve(moved)
+    warm = IDVD(50).solve(moved, warm=traj)
+    assert warm.success and cold.success
+    check_bcs(warm, moved)
+    assert warm.J <= cold.J * 1.005
+    assert warm.extras["evaluations"] < cold.extras["evaluations"]
+
+
+def test_replanning_from_a_state_along_the_path(idvd_offline, offline):
+    """Eq. (69): the current state and controls become the new initial conditions (11)."""
+    from dataclasses import replace
+
+    traj = idvd_offline[50]
+    k = 10
+    replanned = replace(offline.with_start(traj.states[k], traj.controls[k]), T=offline.T - traj.t[k])
+    new = IDVD(50).solve(replanned, warm=traj)
+    assert new.success, new.status
+    check_bcs(new, replanned)
+    check_bounds(new, replanned)
+    # the rest of the old plan is still a candidate, so the new J stays close to its remainder
+    assert new.J * replanned.T <= 1.05 * traj.J * offline.T
+
+
+def test_no_fly_zone_on_the_straight_line_is_avoided(offline):
+    from dataclasses import replace
+
+    mid = 0.5 * (np.array(offline.x0[:3]) + np.array(offline.xf[:3]))
+    ob = Obstacle(tuple(mid), 6.0)
+    problem = replace(offline, obstacles=(ob,))
+    gen = IDVD(50)
+    traj = gen.solve(problem)
+    assert traj.success, traj.status
+    check_bcs(traj, problem)
+    dense = gen.evaluate(problem, traj.params, s=np.linspace(0, 1, 2001))["states"][0, :, :3]
+    clearance = np.min(np.linalg.norm(dense - mid, axis=1)) - ob.radius - problem.vehicle_radius
+    assert clearance > -0.05  # penalty method: at most a few cm inside the inflated sphere
+    assert traj.J > IDVD(50).solve(offline).J  # the detour costs control effort

@@ -1,0 +1,49 @@
+"""The folders ship as auvdock.guidance/control/sim/models and never shadow other packages."""
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import auvdock.control
+import auvdock.guidance
+import auvdock.sim
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_editable_install_maps_the_top_level_folders():
+    # in a development (editable) install the modules are the repository's own files
+    for mod, folder in ((auvdock.guidance, "guidance"), (auvdock.control, "control"), (auvdock.sim, "sim")):
+        assert Path(mod.__file__).resolve().parent == ROOT / folder or "site-packages" in mod.__file__
+
+
+def test_no_top_level_control_guidance_or_sim_is_ours():
+    code = (
+        "import importlib.util, auvdock.sim.cli\n"
+        "for name in ('control', 'guidance', 'sim', 'models'):\n"
+        "    spec = importlib.util.find_spec(name)\n"
+        f"    assert spec is None or not str(spec.origin or spec.submodule_search_locations).startswith({str(ROOT)!r}), name\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd="/")
+
+
+def test_a_built_wheel_imports_and_carries_the_data(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+        capture_output=True,
+    )
+    wheel = next(tmp_path.glob("auvdock-*.whl"))
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "auvdock/guidance/idvd.py" in names and "auvdock/models/scenarios/offline.toml" in names
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)
+    code = (
+        "import sys; sys.path = [p for p in sys.path if 'auvdock' not in p and '__editable__' not in p]\n"
+        f"sys.path.insert(0, {str(site)!r})\n"
+        "import auvdock.guidance.idvd, auvdock.sim.scenario as s\n"
+        f"assert auvdock.guidance.idvd.__file__.startswith({str(site)!r})\n"
+        "assert s.load_scenario('offline').problem.T == 120.0\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=str(tmp_path))
