@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
+from .dock import Dock
 
 REQUIRED = object()
 
@@ -45,6 +46,7 @@ SCHEMA: dict[str, Any] = {
     },
     "model": {name: getattr(ReducedModel, name) for name in ReducedModel.__dataclass_fields__},
     "vehicle": {"radius": 0.1},
+    "seabed": {"depth": math.inf},
     "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
 }
 
@@ -64,6 +66,8 @@ class Scenario:
     path: Path
     problem: Problem
     data: dict
+    dock: Dock
+    seabed_depth: float
 
 
 def _number(file: str, key: str, value) -> float:
@@ -90,7 +94,7 @@ def _table(file: str, prefix: str, spec: dict, data) -> dict:
             out[key] = default
         else:
             out[key] = _number(file, name, data[key])
-            if not math.isfinite(out[key]) and not (key == "z_max" and out[key] == math.inf):
+            if not math.isfinite(out[key]) and not (key in ("z_max", "depth") and out[key] == math.inf):
                 raise ScenarioError(file, name, f"must be finite, got {out[key]}")
     return out
 
@@ -142,7 +146,7 @@ def _problem(d: dict) -> Problem:
             Tw_max=lim["Tw_max"],
             Tr_max=lim["Tr_max"],
             r_max=rad(lim["r_max_deg"]),
-            z_max=lim["z_max"],
+            z_max=lim["z_max"] if math.isfinite(lim["z_max"]) else d["seabed"]["depth"],
             dT_max=lim["dT_max"],
         ),
         obstacles=tuple(Obstacle((o["x"], o["y"], o["z"]), o["radius"]) for o in d["obstacles"]),
@@ -169,10 +173,20 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(file, "toml", str(err).splitlines()[0]) from None
     data = _validate(file, raw)
+    for end in ("start", "dock"):
+        if not data["seabed"]["depth"] > data[end]["z"]:
+            raise ScenarioError(file, "seabed.depth", f"must lie below the {end} (z = {data[end]['z']} m), got {data['seabed']['depth']}")
     try:
         problem = _problem(data)
     except ProblemError as err:
         head, _, rest = err.key.partition(".")
         key = _KEY_NAMES.get(head, head) + ("." + rest if rest else "")
         raise ScenarioError(file, key, err.why) from None
-    return Scenario(name=path.stem, path=path, problem=problem, data=data)
+    dock = Dock(problem.xf[:3], problem.xf[3])
+    for i, ob in enumerate(problem.obstacles):
+        if dock.distance_to_structure(ob.center) < ob.radius + problem.vehicle_radius:
+            raise ScenarioError(file, f"obstacles[{i}]", "this no-fly zone overlaps the docking station's funnel")
+    seabed = data["seabed"]["depth"]
+    if problem.limits.z_max > seabed:
+        raise ScenarioError(file, "limits.z_max", f"must not exceed seabed.depth = {seabed} m")
+    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed)

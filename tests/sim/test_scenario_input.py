@@ -28,6 +28,9 @@ CASES = {
     "u below current": (edited("u = 0.3", "u = 0.2"), "start.u", "current"),
     "dock depth <= 0": (edited("z = 10.0", "z = -1.0"), "dock.z", "depth"),
     "bad toml": ("T = = 3", "toml", ""),
+    "no-fly zone on the funnel": (OFFLINE + "\n[[obstacles]]\nx = 151.5\ny = 76.5\nz = 10.0\nradius = 0.5\n", "obstacles[0]", "funnel"),
+    "seabed above the dock": (edited("depth = 30.0", "depth = 8.0"), "seabed.depth", "below the dock"),
+    "negative model mass": (OFFLINE + "\n[model]\nm = -30.5\n", "model.m", "> 0"),
     "radius <= 0": (OFFLINE + "\n[[obstacles]]\nx = 100.0\ny = 10.0\nz = 5.0\nradius = 0.0\n", "obstacles[0].radius", "> 0"),
 }
 

@@ -1,0 +1,180 @@
+"""The MuJoCo world: the AUV of models/auv.xml in a docking scene built with MjSpec.
+
+The scene holds the vehicle (mass properties, actuator lags and ranges from
+remus100.toml), the funnel docking station of sim/dock.py as rods (cone and tube, its
+axis along the DS heading), spherical no-fly zones and a seabed plane. World frame NED, gravity +z.
+
+Compile every model before installing the hydrodynamics callback (see
+sim/hydrodynamics.py): `World.physics()` is the context to step in.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import mujoco
+import numpy as np
+
+from .dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH, Dock
+from .hydrodynamics import Hydrodynamics
+from .scenario import models_dir
+from .vehicle import FINS, THRUSTERS, VehicleParams, load_vehicle
+
+DS_RODS = 16
+TIMESTEP = 0.01  # s: physics step used by the SITL and by the reference comparison
+
+
+def euler_to_quat(phi: float, theta: float, psi: float) -> np.ndarray:
+    """ZYX Euler angles (roll, pitch, yaw) to a MuJoCo quaternion (w, x, y, z)."""
+    cr, sr = math.cos(phi / 2), math.sin(phi / 2)
+    cp, sp = math.cos(theta / 2), math.sin(theta / 2)
+    cy, sy = math.cos(psi / 2), math.sin(psi / 2)
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )
+
+
+def quat_to_euler(q) -> tuple[float, float, float]:
+    """MuJoCo quaternion (w, x, y, z) to ZYX Euler angles (roll, pitch, yaw)."""
+    w, x, y, z = q
+    phi = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    theta = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    psi = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return phi, theta, psi
+
+
+def _add_dock(spec, dock: Dock):
+    """Funnel of rods: the cone from the mouth (at the DS position) to the throat, then the tube."""
+    body = spec.worldbody.add_body(name="dock", pos=list(dock.position), quat=list(euler_to_quat(0, 0, dock.heading)))
+    rgba = [0.6, 0.6, 0.65, 1.0]
+    for k in range(DS_RODS):
+        a = 2 * math.pi * k / DS_RODS
+        ca, sa = math.cos(a), math.sin(a)
+        mouth = [0.0, MOUTH_RADIUS * ca, MOUTH_RADIUS * sa]
+        throat = [CONE_LENGTH, THROAT_RADIUS * ca, THROAT_RADIUS * sa]
+        end = [CONE_LENGTH + TUBE_LENGTH, THROAT_RADIUS * ca, THROAT_RADIUS * sa]
+        for name, p0, p1, radius in (("cone", mouth, throat, 0.012), ("tube", throat, end, 0.01)):
+            body.add_geom(
+                name=f"dock_{name}_{k}",
+                type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                fromto=p0 + p1,
+                size=[radius, 0, 0],
+                rgba=rgba,
+                contype=0,
+                conaffinity=1,
+            )
+    body.add_site(name="dock_mouth", pos=[0, 0, 0], size=[0.02, 0, 0])
+    return body
+
+
+class World:
+    """A compiled MuJoCo scene with the vehicle's hydrodynamics ready to install."""
+
+    def __init__(
+        self,
+        dock: Dock | None = None,
+        obstacles=(),
+        seabed_depth: float | None = None,
+        current=(0.0, 0.0),
+        params: VehicleParams | None = None,
+        thrust_mode: str = "force",
+        timestep: float = TIMESTEP,
+        naive_added_mass: bool = False,
+    ):
+        params = params if params is not None else load_vehicle()
+        spec = mujoco.MjSpec.from_file(str(models_dir() / "auv.xml"))
+        spec.option.timestep = timestep
+        auv = spec.body("auv")
+        auv.mass = params.m
+        auv.ipos = list(params.rg)
+        auv.inertia = list(params.I_cg)
+        auv.explicitinertial = True
+        th = params.thrusters
+        tunnel_speed = math.sqrt(th["tunnel_max"] / th["tunnel_kT"])
+        prop_speed = math.sqrt(th["main_max"] / params.propeller["Tnn"])
+        self.command_max = {}  # in command units: N (force mode), rad/s (speed mode), rad (fins)
+        for name in THRUSTERS + FINS:
+            act = spec.actuator(name)
+            if name in FINS:
+                tau, hi = params.fins["tau"], params.fins["max"]
+            elif name == "prop":
+                tau, hi = th["main_tau"], th["main_max"] if thrust_mode == "force" else prop_speed
+            else:
+                tau, hi = th["tunnel_tau"], th["tunnel_max"] if thrust_mode == "force" else tunnel_speed
+            act.dynprm[0] = tau
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.ctrlrange = [-hi, hi]
+            self.command_max[name] = hi
+        if dock is not None:
+            _add_dock(spec, dock)
+        for i, (center, radius) in enumerate(obstacles):
+            spec.worldbody.add_geom(
+                name=f"nfz_{i}",
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                pos=list(center),
+                size=[radius, 0, 0],
+                rgba=[0.9, 0.2, 0.2, 0.35],
+                contype=0,
+                conaffinity=1,
+            )
+        if seabed_depth is not None:
+            # a plane's normal is its local +z: flip it to point up (-z, world NED)
+            spec.worldbody.add_geom(
+                name="seabed",
+                type=mujoco.mjtGeom.mjGEOM_PLANE,
+                pos=[0, 0, seabed_depth],
+                quat=[0, 1, 0, 0],
+                size=[0, 0, 1],
+                rgba=[0.55, 0.5, 0.4, 1],
+                contype=0,
+                conaffinity=1,
+            )
+        self.spec = spec
+        self.model = spec.compile()
+        self.params = params.with_geometry(self.model)
+        self.hydro = Hydrodynamics(self.params, (*current, 0.0), thrust_mode, naive=naive_added_mass)
+        self.model.dof_armature[:6] = self.hydro.armature()
+        self.data = mujoco.MjData(self.model)
+        self.dock = dock
+        self.obstacles = tuple(obstacles)
+        self.thrust_mode = thrust_mode
+        self.current = tuple(current)
+        self.vehicle_geoms = {
+            i for i in range(self.model.ngeom) if self.model.geom_bodyid[i] == self.model.body("auv").id
+        }
+
+    def set_state(self, position, euler=(0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)):
+        """Place the vehicle: world position, ZYX Euler angles, body velocities relative to the water."""
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        q = euler_to_quat(*euler)
+        d.qpos[:3] = position
+        d.qpos[3:7] = q
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, q)
+        R = R.reshape(3, 3)
+        d.qvel[:3] = R @ np.asarray(nu[:3]) + np.array([*self.current, 0.0])
+        d.qvel[3:6] = nu[3:6]
+
+    def body_state(self):
+        """(position (3), euler (3), body velocity (6) relative to the water) of the vehicle."""
+        d = self.data
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, d.qpos[3:7])
+        R = R.reshape(3, 3)
+        vrel = R.T @ (d.qvel[:3] - np.array([*self.current, 0.0]))
+        return d.qpos[:3].copy(), np.array(quat_to_euler(d.qpos[3:7])), np.concatenate([vrel, d.qvel[3:6]])
+
+    @contextlib.contextmanager
+    def physics(self):
+        """The context in which to step: hydrodynamics applied to this world's data."""
+        with self.hydro.installed(self.data):
+            yield self
+
+    def step(self, n: int = 1):
+        mujoco.mj_step(self.model, self.data, nstep=n)

@@ -1,0 +1,162 @@
+"""The MuJoCo vehicle against an independent ODE, its stability, and physics checks."""
+
+import math
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from auvdock.sim.hydrodynamics import HydroModel
+from auvdock.sim.reference import reference_for
+from auvdock.sim.vehicle import load_vehicle
+from auvdock.sim.world import TIMESTEP, World
+
+D5, D8 = math.radians(5), math.radians(8)
+# prop, lateral fore/aft, vertical fore/aft, fins top/bottom/port/starboard
+HISTORIES = {
+    "surge": [5.66, 0, 0, 0, 0, 0, 0, 0, 0],
+    "turn": [5.66, 3, -3, 0, 0, 0, 0, 0, 0],
+    "dive": [5.66, 0, 0, 3, 3, 0, 0, 0, 0],
+    "fin step": [5.66, 0, 0, 0, 0, D5, D5, D8, D8],
+}
+
+
+def run_world(world, ctrl, T, position=(0.0, 0.0, 5.0), euler=(0.0, 0.0, 0.0), nu=(0.4, 0, 0, 0, 0, 0)):
+    world.set_state(position, euler, nu)
+    world.data.ctrl[:] = ctrl
+    with world.physics():
+        world.step(int(round(T / world.model.opt.timestep)))
+    return world.body_state()
+
+
+@pytest.mark.parametrize("current", [(0.0, 0.0), (0.25, 0.25)])
+@pytest.mark.parametrize("name", sorted(HISTORIES))
+def test_agrees_with_the_reference_ode(name, current):
+    """45 s at docking speed: final position within 1% of the distance (or 5 cm), heading 1 deg."""
+    T = 45.0
+    world = World(current=current)
+    assert world.model.opt.timestep == TIMESTEP
+    ctrl = np.array(HISTORIES[name])
+    pos, euler, _ = run_world(world, ctrl, T)
+    sol = reference_for(world).simulate(np.array([0.0, 0.0, 5.0]), (0, 0, 0), (0.4, 0, 0, 0, 0, 0), lambda t: ctrl, T)
+    from auvdock.sim.world import quat_to_euler
+
+    ref_pos, ref_psi = sol.y[:3, -1], quat_to_euler(sol.y[3:7, -1])[2]
+    travelled = np.linalg.norm(ref_pos - [0, 0, 5])
+    assert np.linalg.norm(pos - ref_pos) <= max(0.01 * travelled, 0.05)
+    assert abs(math.degrees(euler[2] - ref_psi)) <= 1.0
+
+
+def test_stable_for_1000_seconds_of_every_input():
+    world = World(current=(0.25, 0.25))
+    for ctrl in HISTORIES.values():
+        pos, euler, nu = run_world(world, ctrl, 1000.0)
+        assert np.all(np.isfinite(pos)) and np.all(np.abs(nu) < 3.0)
+        assert abs(euler[0]) < math.radians(10) and abs(euler[1]) < math.radians(30)
+
+
+def test_naive_explicit_added_mass_diverges_at_the_same_step():
+    """The trap of DESIGN.md: -M_A a_prev with Zwdot > m has loop gain > 1."""
+    world = World(naive_added_mass=True)
+    world.set_state((0, 0, 5), nu=(0.4, 0, 0, 0, 0, 0))
+    world.data.ctrl[:] = HISTORIES["dive"]
+    peak = 0.0
+    with world.physics():
+        for _ in range(int(round(5.0 / TIMESTEP))):
+            world.step()
+            peak = max(peak, float(np.max(np.abs(world.data.qacc))))
+    # MuJoCo flags the blow-up (and resets the state) as a bad-acceleration warning
+    assert world.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or peak > 1e3
+    assert peak > 100.0
+    # the stable scheme, same inputs and step: no warning, accelerations stay small
+    stable = World()
+    run_world(stable, HISTORIES["dive"], 5.0)
+    assert stable.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
+    assert np.max(np.abs(stable.data.qacc)) < 1.0
+
+
+def neutral_params():
+    return replace(load_vehicle(), B_minus_W=0.0)
+
+
+def test_steady_surge_speed_matches_the_drag_balance():
+    P = neutral_params()
+    T = 8.0
+    Xu, Xuu = P.coef["Xu"], P.coef["Xuu"]
+    u_star = brentq(lambda u: T + Xu * u + Xuu * u * abs(u), 0.0, 5.0)
+    _, _, nu = run_world(World(params=P), [T, 0, 0, 0, 0, 0, 0, 0, 0], 60.0, nu=(0.3, 0, 0, 0, 0, 0))
+    assert nu[0] == pytest.approx(u_star, rel=0.01)
+
+
+def test_released_at_rest_it_rises_at_the_rate_the_drag_allows():
+    P = load_vehicle()
+    net = P.B - P.W
+    assert 0 < net < 0.05 * P.W  # slightly positive buoyancy
+    Zw, Zww = P.coef["Zw"], P.coef["Zww"]
+    w_star = brentq(lambda w: -net + Zw * w + Zww * w * abs(w), -2.0, 0.0)  # NED: rising is w < 0
+    pos, _, nu = run_world(World(params=P), [0] * 9, 20.0, position=(0, 0, 20.0), nu=(0, 0, 0, 0, 0, 0))
+    assert nu[2] == pytest.approx(w_star, rel=0.02)
+    assert pos[2] < 20.0
+
+
+def test_roll_and_pitch_disturbances_decay():
+    """Righting moment zg W (CG below CB) and damping return the hull upright."""
+    euler0 = (math.radians(20), math.radians(10), 0.0)
+    _, euler, _ = run_world(World(params=neutral_params()), [0] * 9, 40.0, euler=euler0, nu=(0, 0, 0, 0, 0, 0))
+    assert abs(euler[0]) < math.radians(0.5) and abs(euler[1]) < math.radians(0.5)
+
+
+def test_munk_moment_is_destabilising():
+    """Pure translation with angle of attack: -C_A(nu) nu gives M = (Xudot - Zwdot) u w > 0."""
+    P = load_vehicle().scaled({"linear_damping": 0, "quadratic_damping": 0, "body_lift": 0, "fin_lift": 0})
+    h = HydroModel(World(params=P).params)
+    u, w = 0.5, 0.05
+    X, Y, Z, K, M, N = h.wrench(u, 0, w, 0, 0, 0, [0] * 9)
+    assert M > 0
+    assert M == pytest.approx((P.coef["Xudot"] - P.coef["Zwdot"]) * u * w)
+    # and in yaw: N = (Yvdot - Xudot) u v < 0 turns the nose further into the sideslip
+    _, _, _, _, _, N = h.wrench(u, 0.05, 0, 0, 0, 0, [0] * 9)
+    assert N < 0
+
+
+def test_combined_coefficients_reproduce_prestero():
+    """Munk + body lift + fins give Prestero's combined Zuw, Muw, Zuq, Muq (no double counting)."""
+    h = HydroModel(World().params)
+    u, eps = 1.0, 1e-4
+    base = np.array(h.wrench(u, 0, 0, 0, 0, 0, [0] * 9))
+
+    def d(**kw):
+        args = {"v": 0, "w": 0, "p": 0, "q": 0, "r": 0} | kw
+        return (np.array(h.wrench(u, args["v"], args["w"], args["p"], args["q"], args["r"], [0] * 9)) - base) / eps
+
+    lin = load_vehicle()
+    dw, dq = d(w=eps), d(q=eps)
+    Zw_lin, Mq_lin = lin.coef["Zw"], lin.coef["Mq"]
+    assert dw[2] - Zw_lin == pytest.approx(-28.6, abs=0.1)  # Zuw
+    assert dw[4] == pytest.approx(24.0, abs=0.1)  # Muw
+    assert dq[2] == pytest.approx(-5.22, abs=0.05)  # Zuq
+    assert dq[4] - Mq_lin == pytest.approx(-2.0, abs=0.05)  # Muq
+
+
+def test_two_worlds_in_one_process_stay_independent():
+    """Callbacks dispatch on the MjData in hand: interleaved stepping equals separate runs."""
+    a, b = World(current=(0.25, 0.25)), World(current=(-0.2, 0.1), params=load_vehicle().scaled({"quadratic_damping": 1.1}))
+    solo = [run_world(World(current=(0.25, 0.25)), HISTORIES["turn"], 5.0)[0]]
+    solo.append(run_world(World(current=(-0.2, 0.1), params=load_vehicle().scaled({"quadratic_damping": 1.1})), HISTORIES["dive"], 5.0)[0])
+    for w, name in ((a, "turn"), (b, "dive")):
+        w.set_state((0, 0, 5), nu=(0.4, 0, 0, 0, 0, 0))
+        w.data.ctrl[:] = HISTORIES[name]
+    with a.physics(), b.physics():
+        for _ in range(500):
+            a.step()
+            b.step()
+    assert np.allclose(a.body_state()[0], solo[0]) and np.allclose(b.body_state()[0], solo[1])
+
+
+def test_no_model_compiles_break_after_the_context():
+    world = World()
+    with world.physics():
+        world.step()
+    World()  # compiling again works once the callback is removed
