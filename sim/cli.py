@@ -1,9 +1,12 @@
 """The `auvdock` command line: headless scenario runner.
 
     auvdock plan SCENARIO [--method idvd] [--nodes N] [--out traj.json]
+    auvdock run SCENARIO [--method idvd] [--seed S] [--rrd PATH] [--json PATH] [--no-record]
+    auvdock replay PATH
 
-Exit status: 0 success, 1 the solve did not reach a feasible solution, 2 bad input
-(one line on stderr naming the file, the key and why; nothing written).
+Exit status: 0 success (a feasible plan; docked), 1 not (an infeasible plan; not docked,
+or no plan to fly), 2 bad input (one line on stderr naming the file, the key and why;
+nothing written).
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ import argparse
 import json
 import math
 import os
+import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -19,13 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..guidance.idvd import IDVD
 from ..guidance.propagate import propagate
+from .estimator import EstimatorNoise
+from .planning import PlannerError, make_planner
+from .vehicle import GROUPS
 from .scenario import ScenarioError, load_scenario
-
-
-class UsageError(ValueError):
-    """Bad command-line input: reported on one line, exit status 2."""
 
 
 def write_json_atomic(path: str | Path, obj) -> None:
@@ -40,17 +43,6 @@ def write_json_atomic(path: str | Path, obj) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-
-
-def planner(method: str, nodes: int):
-    """The set-up (one-off) part of a generator; returns (solve(problem, warm=None), setup_s)."""
-    start = time.perf_counter()
-    if method == "idvd":
-        gen = IDVD(nodes)
-        solve = gen.solve
-    else:
-        raise UsageError(f"--method: unknown method {method!r} (have: idvd)")
-    return solve, time.perf_counter() - start
 
 
 def plan_report(name: str, traj, problem, setup_s: float) -> str:
@@ -90,9 +82,7 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
 
 def cmd_plan(args) -> int:
     scenario = load_scenario(args.scenario)
-    if args.nodes < 3:
-        raise UsageError(f"--nodes: must be >= 3, got {args.nodes}")
-    solve, setup_s = planner(args.method, args.nodes)
+    solve, setup_s = make_planner(args.method, args.nodes)
     traj = solve(scenario.problem)
     print(plan_report(scenario.name, traj, scenario.problem, setup_s))
     if args.out:
@@ -101,6 +91,84 @@ def cmd_plan(args) -> int:
         write_json_atomic(args.out, out)
         print(f"{'written':<20}{args.out}")
     return 0 if traj.success else 1
+
+
+def _uncertainty(text: str) -> dict:
+    out = {}
+    for item in filter(None, text.split(",")):
+        group, _, value = item.partition("=")
+        if group not in GROUPS:
+            raise PlannerError(f"--uncertainty: unknown coefficient group {group!r} (have: {', '.join(GROUPS)})")
+        try:
+            out[group] = float(value)
+        except ValueError:
+            raise PlannerError(f"--uncertainty: {group} needs a number, got {value!r}") from None
+        if not out[group] > 0:
+            raise PlannerError(f"--uncertainty: {group} factor must be > 0, got {value}")
+    return out
+
+
+def run_report(result) -> str:
+    rows = [
+        ("scenario", f"{result.scenario}   method {result.method}"),
+        ("docked (Eq. 67)", "yes" if result.docked else "NO"),
+        ("delta rho", f"{result.drho_m:.3f} m   (tolerance 0.6 m)"),
+        ("delta psi", f"{result.dpsi_deg:.2f} deg   (tolerance 9 deg)"),
+        ("ended", f"{result.ended} at t = {result.t_final_s:.2f} s: {result.message}"),
+        ("min clearance", "no no-fly zones" if math.isinf(result.min_clearance_m) else f"{result.min_clearance_m:.2f} m"),
+        ("max |thrust|", f"{result.max_abs_thrust:.2f} N   (saturated {100 * result.saturation_fraction:.2f}% of the run)"),
+        ("max roll, pitch", f"{result.max_roll_deg:.2f} deg, {result.max_pitch_deg:.2f} deg"),
+        ("control energy", f"{result.control_energy:.0f} N^2 s"),
+        ("plans", f"{1 + result.replans}, CPU {', '.join(f'{1e3 * t:.1f} ms' for t in result.plan_cpu_time_s)}"),
+        ("recording", result.rrd or "off"),
+    ]
+    return "\n".join(f"{k:<20}{v}" for k, v in rows)
+
+
+def cmd_run(args) -> int:
+    from .loop import RunConfig, RunError, run
+    from .recording import write_recording
+
+    scenario = load_scenario(args.scenario)
+    make_planner(args.method, args.nodes)  # validates method and nodes before any work
+    cfg = RunConfig(
+        method=args.method,
+        nodes=args.nodes,
+        seed=args.seed,
+        noise=EstimatorNoise.none() if args.noise == "none" else EstimatorNoise(),
+        uncertainty=_uncertainty(args.uncertainty),
+        thrust_mode=args.thrust_mode,
+    )
+    try:
+        result, log = run(scenario, cfg)
+    except RunError as err:
+        print(f"auvdock: {scenario.path}: {err}", file=sys.stderr)
+        return 1
+    if not args.no_record:
+        rrd = args.rrd or Path("runs") / f"{scenario.name}_{time.strftime('%Y%m%d-%H%M%S')}_s{args.seed}.rrd"
+        result.rrd = str(write_recording(rrd, scenario, result, log))
+    print(run_report(result))
+    if args.json:
+        write_json_atomic(args.json, result.to_json())
+    return 0 if result.docked else 1
+
+
+def cmd_replay(args) -> int:
+    path = Path(args.path)
+    if not path.is_file():
+        raise PlannerError(f"{path}: no such recording")
+    viewer = shutil.which("rerun")
+    if viewer is None:
+        print(f"auvdock: the Rerun viewer is not installed; `pip install rerun-sdk`, then `rerun {path}`", file=sys.stderr)
+        return 1
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and sys.platform.startswith("linux"):
+        print(
+            f"auvdock: no display here; copy {path} to a machine with one and run `rerun {path}` "
+            f"(or `rerun --serve-web {path}` here and open the printed address in a browser)",
+            file=sys.stderr,
+        )
+        return 1
+    return subprocess.call([viewer, str(path)])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -112,6 +180,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--nodes", type=int, default=50, help="number of nodes N (default 50)")
     p.add_argument("--out", help="write the trajectory JSON here")
     p.set_defaults(func=cmd_plan)
+    p = sub.add_parser("run", help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun")
+    p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
+    p.add_argument("--method", default="idvd", help="trajectory generator (idvd)")
+    p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N (default 50)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise")
+    p.add_argument("--noise", choices=("default", "none"), default="default", help="estimator noise")
+    p.add_argument("--uncertainty", default="", help="coefficient group scale factors, e.g. quadratic_damping=1.1,added_mass=0.9")
+    p.add_argument("--thrust-mode", choices=("force", "speed"), default="force", help="thrusters commanded by force or propeller speed")
+    p.add_argument("--rrd", help="recording path (default runs/<scenario>_<time>_s<seed>.rrd)")
+    p.add_argument("--no-record", action="store_true", help="no Rerun recording")
+    p.add_argument("--json", help="write the result JSON here")
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("replay", help="open a recording in the Rerun viewer")
+    p.add_argument("path")
+    p.set_defaults(func=cmd_replay)
     return parser
 
 
@@ -119,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ScenarioError, UsageError) as err:
+    except (ScenarioError, PlannerError) as err:
         print(f"auvdock: {err}", file=sys.stderr)
         return 2
 

@@ -160,6 +160,7 @@ class World:
         R = R.reshape(3, 3)
         d.qvel[:3] = R @ np.asarray(nu[:3]) + np.array([*self.current, 0.0])
         d.qvel[3:6] = nu[3:6]
+        mujoco.mj_kinematics(self.model, d)  # poses only: qacc stays zero for the added-mass residual
 
     def body_state(self):
         """(position (3), euler (3), body velocity (6) relative to the water) of the vehicle."""

@@ -1,0 +1,171 @@
+"""Sliding-mode control of surge speed, depth and heading with a boundary layer, pitch and
+roll hold, and thrust allocation to the five thrusters and four fins (paper Sec. 2.1,
+Fig. 3; the SMC details of its ref. [28] are not given, so this is our design).
+
+Per axis, sliding variable sigma and control = model feed-forward - K sat(sigma / phi):
+- surge:  sigma_u = u - u_d, with u_d = u_ref(t) + k_s (s_ref(t) - s): the reference speed
+  plus a correction of the along-track timing error, so the vehicle is where the plan
+  says at each time and arrives at T;
+- heave:  sigma_w = w - w_d, with w_d the vertical line-of-sight rate to the traveling WP
+  (V_h (z_wp - z) / d_h) plus the buoyancy offset in the feed-forward;
+- yaw:    sigma_r = (r - r_d) + lambda e_psi, with psi_d the plan's heading at the
+  vehicle's place along the path (it already holds the crab angle the current needs)
+  plus the line-of-sight correction: the angle between the sight line to the WP and
+  the path's own chord to it (zero on the path, -atan(e_y / R) off it), weighted;
+- sway:   sigma_y = v + lambda_y e_y, e_y the cross-track error along the body's y axis:
+  at docking speed the lateral thruster pair corrects the cross-track error directly,
+  so the heading need not leave the plan's to do it (the heading at T is judged too).
+Pitch is held level by the fore/aft vertical thruster pair (fins give little lift at
+0.3-0.5 m/s; their lift grows with u^2 and helps where speed allows), roll by the
+differential fins (the hull's righting moment does most of it). The lateral pair makes
+the yaw moment with zero net sway force.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def sat(x: float) -> float:
+    return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
+
+
+def wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class ControlModel:
+    """The controller's nominal knowledge of the vehicle (inertias include added mass)."""
+
+    m_u: float
+    m_w: float
+    I_r: float
+    Xu: float
+    Xuu: float
+    Zw: float
+    Zww: float
+    Nr: float
+    Nrr: float
+    B_minus_W: float
+    Muw: float  # pitch moment per u w (Munk, body and fin lift together; destabilising > 0)
+    Muuds: float  # pitch moment per u^2 rad of both stern planes
+    Kfin: float  # roll moment per u^2 rad of differential deflection
+    x_lat: tuple[float, float]  # x of the lateral (fore, aft) thrusters
+    x_vert: tuple[float, float]  # x of the vertical (fore, aft) thrusters
+    main_max: float
+    tunnel_max: float
+    fin_max: float
+
+
+@dataclass(frozen=True)
+class SMCGains:
+    K_u: float = 4.0  # N
+    phi_u: float = 0.05  # m/s
+    k_s: float = 0.25  # 1/s, along-track timing
+    du_max: float = 0.25  # m/s
+    K_w: float = 8.0  # N
+    phi_w: float = 0.04  # m/s
+    w_max: float = 0.4  # m/s
+    lam_psi: float = 3.0  # 1/s
+    K_psi: float = 6.0  # N m
+    phi_psi: float = 0.05  # rad/s
+    k_los: float = 0.25  # weight of the line-of-sight heading correction
+    lam_y: float = 0.5  # 1/s, cross-track
+    K_y: float = 6.0  # N
+    phi_y: float = 0.03  # m/s
+    los_max: float = math.radians(45.0)  # largest line-of-sight heading correction
+    k_theta: float = 40.0  # N m/rad, vertical pair
+    k_q: float = 15.0  # N m s/rad
+    k_phi: float = 2.0  # N m/rad, fins (as a moment)
+    k_p: float = 0.5  # N m s/rad
+    lookahead: float = 1.0  # m, radius of the traveling-WP sphere
+
+
+@dataclass
+class Estimate:
+    """What the controller sees: CG position (3, NED), Euler angles (3), body velocity
+    relative to the water (6: u v w p q r) and ground velocity (3, NED)."""
+
+    position: np.ndarray
+    euler: np.ndarray
+    nu: np.ndarray
+    v_ground: np.ndarray
+
+
+@dataclass
+class Setpoint:
+    """The reference for one control step (from the plan and the traveling WP)."""
+
+    wp: np.ndarray  # traveling WP (3)
+    chord: float  # course of the path from the vehicle's place on it to the WP (rad)
+    u_ref: float  # reference surge speed at time t
+    du_ref: float
+    s_error: float  # s_ref(t) - s_vehicle along the path (m)
+    cross: float  # cross-track error along the body y axis (m)
+    psi_ref: float  # the plan's heading, rate and rate derivative at the vehicle's place
+    r_ref: float
+    dr_ref: float
+
+
+class SlidingModeController:
+    """One call per control step: estimate + setpoint -> thruster forces (5) and fin angles (4)."""
+
+    def __init__(self, model: ControlModel, gains: SMCGains = SMCGains()):
+        self.m = model
+        self.g = gains
+
+    def command(self, est: Estimate, sp: Setpoint) -> tuple[list[float], list[float], dict]:
+        m, g = self.m, self.g
+        x, y, z = est.position
+        phi, theta, psi = est.euler
+        u, v, w, p, q, r = est.nu
+        # surge: reference speed plus along-track timing correction
+        u_d = sp.u_ref + max(-g.du_max, min(g.du_max, g.k_s * sp.s_error))
+        Tu = m.m_u * sp.du_ref - (m.Xu + m.Xuu * abs(u)) * u - g.K_u * sat((u - u_d) / g.phi_u)
+        # heading: the plan's heading plus the line-of-sight correction towards the WP
+        dx, dy = sp.wp[0] - x, sp.wp[1] - y
+        los = wrap(math.atan2(dy, dx) - sp.chord)
+        psi_d = sp.psi_ref + max(-g.los_max, min(g.los_max, g.k_los * los))
+        e_psi = wrap(psi - psi_d)
+        s_r = (r - sp.r_ref) + g.lam_psi * e_psi
+        Tr = m.I_r * (sp.dr_ref - g.lam_psi * (r - sp.r_ref)) - (m.Nr + m.Nrr * abs(r)) * r - g.K_psi * sat(s_r / g.phi_psi)
+        # depth: vertical line of sight to the WP
+        d_h = max(math.hypot(dx, dy), 0.3)
+        V_h = math.hypot(est.v_ground[0], est.v_ground[1])
+        w_d = max(-g.w_max, min(g.w_max, V_h * (sp.wp[2] - z) / d_h))
+        Tw = m.B_minus_W - (m.Zw + m.Zww * abs(w)) * w - g.K_w * sat((w - w_d) / g.phi_w)
+        # sway: cross-track error with the lateral pair's common mode
+        Ty = -g.K_y * sat((v + g.lam_y * sp.cross) / g.phi_y)
+        # pitch and roll hold; the pitch moment of w (Munk and lift) is fed forward
+        M_cmd = -m.Muw * u * w - g.k_theta * theta - g.k_q * q
+        K_cmd = -g.k_phi * phi - g.k_p * p
+        # stern planes take what half their travel gives at this speed, the vertical pair the rest
+        u2 = max(u, 0.1) ** 2
+        half = 0.5 * m.fin_max
+        d_s = max(-half, min(half, M_cmd / (m.Muuds * u2)))
+        thrust = self.allocate(Tu, Ty, Tw, Tr, M_cmd - m.Muuds * u2 * d_s)
+        d_a = max(-half, min(half, K_cmd / (m.Kfin * u2)))
+        fins = [d_a, -d_a, d_s + d_a, d_s - d_a]  # top, bottom, port, starboard
+        info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "tau": (Tu, Tw, Tr, M_cmd)}
+        return thrust, fins, info
+
+    def allocate(self, Tu: float, Ty: float, Tw: float, Tr: float, M: float) -> list[float]:
+        """Surge to the propeller; heave force and pitch moment to the vertical pair (M = -x Fz);
+        sway force and yaw moment to the lateral pair (N = x Fy). Clipped to limits."""
+        m = self.m
+        xf, xa = m.x_vert
+        Ff = (M + xa * Tw) / (xa - xf)
+        vert = (Ff, Tw - Ff)
+        lf, la = m.x_lat
+        Lf = (Tr - la * Ty) / (lf - la)
+        lat = (Lf, Ty - Lf)
+        lim = m.tunnel_max
+
+        def clip(f, hi):
+            return max(-hi, min(hi, f))
+
+        return [clip(Tu, m.main_max), clip(lat[0], lim), clip(lat[1], lim), clip(vert[0], lim), clip(vert[1], lim)]

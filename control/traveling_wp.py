@@ -1,0 +1,112 @@
+"""The traveling waypoint of the paper's Sec. 2.1: the point where a sphere of radius R
+(1 m, about 80% of the hull) around the estimated vehicle position leaves the
+interpolated reference path, searched forward only.
+
+The path is a polyline of the M interpolated nodes, extended past the DS along its
+centreline (Sec. 5.2) so the WP can lead the vehicle into the funnel up to the end.
+Forward only: the search starts at the segment of the previous WP and walks ahead, so
+the WP never moves back along the path and never jumps across a loop. When the vehicle
+is farther than R from the path ahead, the WP is the point R ahead of the nearest
+point within a bounded look-ahead window.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def extend_path(points: np.ndarray, heading: float, length: float, step: float = 0.1) -> np.ndarray:
+    """Append a straight leg of `length` metres along `heading` (horizontal) after the last point."""
+    n = max(1, int(math.ceil(length / step)))
+    axis = np.array([math.cos(heading), math.sin(heading), 0.0])
+    extra = points[-1] + np.outer(np.arange(1, n + 1) * (length / n), axis)
+    return np.vstack([points, extra])
+
+
+class TravelingWaypoint:
+    """Forward-only sphere/path intersection. `points` (K, 3) is the (extended) path."""
+
+    def __init__(self, points: np.ndarray, radius: float = 1.0, window: float = 8.0):
+        self.points = np.asarray(points, dtype=float)
+        self.seg = np.diff(self.points, axis=0)
+        self.seglen = np.maximum(np.linalg.norm(self.seg, axis=1), 1e-12)
+        self.arclength = np.concatenate([[0.0], np.cumsum(self.seglen)])
+        self.radius = radius
+        self.window = window
+        self.index = 0  # segment of the current WP
+        self.frac = 0.0  # position of the WP within it, in [0, 1]
+        self._near = 0  # segment of the vehicle's projection
+
+    @property
+    def s(self) -> float:
+        """Arclength of the current WP along the path."""
+        return float(self.arclength[self.index] + self.frac * self.seglen[self.index])
+
+    def point_at(self, s: float) -> tuple[np.ndarray, int, float]:
+        """The path point at arclength s (clamped), its segment and fraction."""
+        s = min(max(s, 0.0), float(self.arclength[-1]))
+        i = int(min(np.searchsorted(self.arclength, s, side="right") - 1, len(self.seg) - 1))
+        f = (s - self.arclength[i]) / self.seglen[i]
+        return self.points[i] + f * self.seg[i], i, float(f)
+
+    def update(self, position) -> np.ndarray:
+        """Advance the WP for a new vehicle position; returns the WP (3,)."""
+        c = np.asarray(position, dtype=float)
+        R2 = self.radius**2
+        i, f0 = self.index, self.frac
+        while i < len(self.seg):
+            a, d = self.points[i], self.seg[i]
+            ac = a - c
+            A, Bh, C = d @ d, d @ ac, ac @ ac - R2  # |a + t d - c|^2 = R^2
+            disc = Bh * Bh - A * C
+            if disc < 0.0:
+                break  # this segment misses the sphere: never jump ahead across a gap
+            t = (-Bh + math.sqrt(disc)) / A  # the larger root: where the path leaves the sphere
+            if t > 1.0:
+                i, f0 = i + 1, 0.0  # the segment ends inside the sphere: walk on
+                continue
+            if t >= f0:
+                self.index, self.frac = i, float(t)
+                return a + t * d
+            if i == self.index:
+                return self.points[i] + self.frac * d  # the WP is already ahead of the sphere: hold it
+            break
+        # the path ahead misses the sphere: lead R beyond the nearest point ahead, never back
+        p, self.index, self.frac = self.point_at(max(self._nearest_ahead(c) + self.radius, self.s))
+        return p
+
+    def _nearest_ahead(self, c: np.ndarray) -> float:
+        lo = self.index
+        hi = int(np.searchsorted(self.arclength, self.s + self.window, side="right"))
+        hi = min(max(hi, lo + 1), len(self.seg))
+        a, d = self.points[lo:hi], self.seg[lo:hi]
+        t = np.clip(np.einsum("ij,ij->i", c - a, d) / np.maximum(self.seglen[lo:hi] ** 2, 1e-18), 0.0, 1.0)
+        dist = np.linalg.norm(a + t[:, None] * d - c, axis=1)
+        k = int(np.argmin(dist))
+        return float(self.arclength[lo + k] + t[k] * self.seglen[lo + k])
+
+    def nearest_arclength(self, position) -> float:
+        """Arclength of the vehicle's place on the path: its projection, tracked from the last
+        call by walking segment to segment (the vehicle moves a fraction of a segment per step),
+        never past the WP."""
+        c0, c1, c2 = (float(v) for v in position)
+        pts, seg, L = self.points, self.seg, self.seglen
+
+        def proj(j):
+            a, d = pts[j], seg[j]
+            return ((c0 - a[0]) * d[0] + (c1 - a[1]) * d[1] + (c2 - a[2]) * d[2]) / (L[j] * L[j])
+
+        j = self._near
+        t = proj(j)
+        if t > 1.0:
+            while t > 1.0 and j < self.index:  # walk forward ...
+                j += 1
+                t = proj(j)
+        else:
+            while t < 0.0 and j > 0:  # ... or back, never both (a corner's gap would loop)
+                j -= 1
+                t = proj(j)
+        self._near = j
+        return float(self.arclength[j] + min(max(t, 0.0), 1.0) * L[j])

@@ -1,0 +1,80 @@
+"""The state estimate the controller sees: the true state plus configurable white noise
+and a constant bias per channel (a navigation-grade DVL/INS/depth-sensor class by
+default), drawn from a seeded generator. `EstimatorNoise.none()` gives the truth."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.smc import Estimate
+from .hydrodynamics import quat_to_matrix
+from .world import quat_to_euler
+
+
+@dataclass(frozen=True)
+class EstimatorNoise:
+    """One-sigma noise per channel, and a constant bias drawn once per run (same units)."""
+
+    position: float = 0.03  # m, horizontal (INS aided by DVL)
+    depth: float = 0.01  # m (pressure sensor)
+    attitude: float = math.radians(0.1)  # rad, roll/pitch
+    heading: float = math.radians(0.3)  # rad
+    velocity: float = 0.005  # m/s (DVL)
+    rate: float = math.radians(0.05)  # rad/s (gyro)
+    position_bias: float = 0.02  # m
+    heading_bias: float = math.radians(0.2)  # rad
+
+    @staticmethod
+    def none() -> "EstimatorNoise":
+        return EstimatorNoise(0, 0, 0, 0, 0, 0, 0, 0)
+
+
+class Estimator:
+    """Reads the true state from a World and corrupts it."""
+
+    def __init__(self, world, noise: EstimatorNoise = EstimatorNoise(), seed: int = 0):
+        self.world = world
+        self.noise = noise
+        self.rng = np.random.default_rng(seed)
+        n = noise
+        self.bias_p = self.rng.normal(0.0, 1.0, 3) * np.array([n.position_bias, n.position_bias, 0.0])
+        self.bias_psi = float(self.rng.normal(0.0, 1.0)) * n.heading_bias
+        self.current = tuple(world.current)
+        self.rg = tuple(world.params.rg)
+        self.body = world.model.body("auv").id
+        self.exact = noise == EstimatorNoise.none()
+
+    def true_state(self) -> Estimate:
+        d = self.world.data
+        qw, qx, qy, qz = d.qpos[3:7].tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix(qw, qx, qy, qz)
+        vx, vy, vz, p, q, r = d.qvel.tolist()
+        gx, gy, gz = self.rg
+        # ground velocity of the CG: v + R (omega x r_g); body velocity through the water at the CB
+        ox, oy, oz = q * gz - r * gy, r * gx - p * gz, p * gy - q * gx
+        v_ground = np.array([vx + r00 * ox + r01 * oy + r02 * oz, vy + r10 * ox + r11 * oy + r12 * oz, vz + r20 * ox + r21 * oy + r22 * oz])
+        wx, wy, wz = vx - self.current[0], vy - self.current[1], vz
+        nu = np.array([r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz, p, q, r])
+        return Estimate(
+            position=d.xipos[self.body].copy(),
+            euler=np.array(quat_to_euler((qw, qx, qy, qz))),
+            nu=nu,
+            v_ground=v_ground,
+        )
+
+    def estimate(self) -> tuple[Estimate, Estimate]:
+        """(truth, estimate) for this instant."""
+        truth = self.true_state()
+        n, g = self.noise, self.rng
+        if self.exact:
+            return truth, truth
+        s = Estimate(truth.position.copy(), truth.euler.copy(), truth.nu.copy(), truth.v_ground.copy())
+        s.position += self.bias_p + g.normal(0.0, 1.0, 3) * np.array([n.position, n.position, n.depth])
+        s.euler += g.normal(0.0, 1.0, 3) * np.array([n.attitude, n.attitude, n.heading])
+        s.euler[2] += self.bias_psi
+        s.nu += g.normal(0.0, 1.0, 6) * np.array([n.velocity] * 3 + [n.rate] * 3)
+        s.v_ground += g.normal(0.0, 1.0, 3) * n.velocity
+        return truth, s

@@ -1,0 +1,279 @@
+"""The SITL loop of the paper's Fig. 3 (Sec. 2.1, 5.2): plan, interpolate, traveling WP,
+sliding-mode control, actuators, MuJoCo physics with the hydrodynamics callback, estimator.
+
+    plan (IDVD) at t = 0 -> PCHIP to M evenly spaced nodes (one per control step) ->
+    path extended past the DS -> every control step: estimate, WP, SMC, rate limits ->
+    physics steps at the vehicle's timestep -> stop at exactly T (or on a collision with a
+    no-fly zone or the seabed, or a physics divergence).
+
+The result holds Eq. (67)'s errors at T (the CG's distance from the DS position, the
+heading error), docked or not, the smallest no-fly-zone clearance, the largest thrust,
+saturation, control energy and the plan CPU time. The log holds every control step for
+the recording. Contact with the funnel is allowed (it is what guides the vehicle in) and
+counted.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import mujoco
+import numpy as np
+
+from ..control.smc import ControlModel, Estimate, Setpoint, SlidingModeController, SMCGains
+from ..control.traveling_wp import TravelingWaypoint, extend_path
+from ..guidance.interpolate import resample
+from ..guidance.problem import wrap_angle
+from ..guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M
+from .actuators import ActuatorCommander, steady_controls
+from .estimator import Estimator, EstimatorNoise
+from .planning import make_planner
+from .scenario import Scenario
+from .vehicle import FINS, THRUSTERS, load_vehicle
+from .world import World
+
+HULL_RADIUS = 0.095
+
+
+class RunError(RuntimeError):
+    """The run cannot start (no plan at all): one line, exit status 1."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    method: str = "idvd"
+    nodes: int = 50
+    control_rate: float = 50.0  # Hz
+    noise: EstimatorNoise = field(default_factory=EstimatorNoise)
+    seed: int = 0
+    uncertainty: dict = field(default_factory=dict)  # coefficient group -> scale factor
+    thrust_mode: str = "force"
+    extension: float = 6.0  # m of DS centreline appended to the path
+    gains: SMCGains = field(default_factory=SMCGains)
+
+
+@dataclass
+class RunResult:
+    scenario: str
+    method: str
+    docked: bool
+    drho_m: float
+    dpsi_deg: float
+    t_final_s: float
+    ended: str  # "arrival time", "collision", "diverged"
+    message: str
+    min_clearance_m: float
+    max_abs_thrust: float
+    saturation_fraction: float  # largest share of control steps any thruster spent at its limit
+    fin_saturation_fraction: float  # the same for the fins
+    max_roll_deg: float
+    max_pitch_deg: float
+    control_energy: float  # integral of the squared thrusts, N^2 s
+    dock_contacts: int
+    replans: int
+    plan_cpu_time_s: list
+    plan_status: list
+    final_position: list
+    rrd: str | None = None
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class RunLog:
+    """Per control step arrays (K rows) and the plan, for the recording."""
+
+    t: np.ndarray
+    position: np.ndarray  # CG, NED
+    quat: np.ndarray  # body orientation (w, x, y, z)
+    euler: np.ndarray
+    nu: np.ndarray  # relative to the water
+    wp: np.ndarray
+    reference: np.ndarray  # the plan's position at t
+    command: np.ndarray  # (K, 9): thrusts N, fins rad
+    thrust: np.ndarray  # (K, 5) delivered
+    fins: np.ndarray  # (K, 4) delivered
+    path: np.ndarray  # extended reference path (P, 3)
+    plan_times: list
+
+
+def control_model(world) -> ControlModel:
+    """What the controller knows of the vehicle: the nominal (unscaled) 6-DOF table."""
+    P = load_vehicle()
+    c = P.coef
+    g = world.params.geometry
+    x_of = dict(zip(THRUSTERS, (p[0] for p in g.thruster_pos)))
+    k_fin = 0.5 * c["Yuudr"]
+    x_fin = float(np.mean([p[0] for p in g.fin_pos]))
+    r_fin = float(np.mean([math.hypot(p[1], p[2]) for p in g.fin_pos]))
+    return ControlModel(
+        m_u=P.m - c["Xudot"],
+        m_w=P.m - c["Zwdot"],
+        I_r=P.I_cg[2] - c["Nrdot"],
+        Xu=c["Xu"],
+        Xuu=c["Xuu"],
+        Zw=c["Zw"],
+        Zww=c["Zww"],
+        Nr=c["Nr"],
+        Nrr=c["Nrr"],
+        B_minus_W=P.B_minus_W,
+        Muw=(c["Xudot"] - c["Zwdot"]) + c["Muwl"] + 2.0 * k_fin * x_fin,
+        Muuds=-x_fin * (-2.0 * k_fin),
+        Kfin=4.0 * r_fin * k_fin,
+        x_lat=(x_of["lat_fore"], x_of["lat_aft"]),
+        x_vert=(x_of["vert_fore"], x_of["vert_aft"]),
+        main_max=P.thrusters["main_max"],
+        tunnel_max=P.thrusters["tunnel_max"],
+        fin_max=P.fins["max"],
+    )
+
+
+def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, RunLog]:
+    problem = scenario.problem
+    solve, _ = make_planner(cfg.method, cfg.nodes)
+    traj = solve(problem)
+    plan_times, plan_status = [traj.cpu_time_s], [traj.status]
+    if not traj.success:
+        raise RunError(f"plan failed and no earlier plan exists: {traj.status}")
+
+    params = load_vehicle().scaled(cfg.uncertainty) if cfg.uncertainty else None
+    world = World(
+        dock=scenario.dock,
+        obstacles=[(o.center, o.radius) for o in problem.obstacles],
+        seabed_depth=scenario.seabed_depth if math.isfinite(scenario.seabed_depth) else None,
+        current=problem.current,
+        params=params,
+        thrust_mode=cfg.thrust_mode,
+    )
+    dt = world.model.opt.timestep
+    n_sub = max(1, int(round(1.0 / (cfg.control_rate * dt))))
+    dt_c = n_sub * dt
+    n_phys = int(round(problem.T / dt))
+    K = int(math.ceil(n_phys / n_sub))
+
+    # reference: one interpolated node per control step, path extended along the DS axis
+    ref = resample(traj, K + 1)
+    m_red = problem.model
+    du_ref, _, dr_ref = m_red.accelerations(*ref.states[:, 4:7].T, *ref.controls.T)
+    path = extend_path(ref.states[:, :3], problem.xf[3], cfg.extension)
+    twp = TravelingWaypoint(path, cfg.gains.lookahead)
+    s_nodes = twp.arclength[: K + 1]
+    node_index = np.arange(K + 1, dtype=float)
+
+    # start in the plan's steady motion: CG at x0, level, u0 through the water
+    x0 = problem.x0
+    rg = np.asarray(world.params.rg)
+    world.set_state(np.asarray(x0[:3]) - rg, (0.0, 0.0, x0[3]), (x0[4], 0.0, x0[5], 0.0, 0.0, x0[6]))
+    commander = ActuatorCommander(world, dt_c)
+    commander.start_from(steady_controls(world, float(traj.controls[0, 0])))
+    smc = SlidingModeController(control_model(world), cfg.gains)
+    estimator = Estimator(world, cfg.noise, cfg.seed)
+    nfz = [(np.asarray(o.center), o.radius) for o in problem.obstacles]
+    geom_kind = {}
+    for i in range(world.model.ngeom):
+        name = world.model.geom(i).name
+        geom_kind[i] = "nfz" if name.startswith("nfz_") else ("dock" if name.startswith("dock_") else name)
+
+    log = {k: [] for k in ("t", "position", "quat", "euler", "nu", "wp", "reference", "command", "thrust", "fins")}
+    ended, message = "arrival time", "reached the arrival time T"
+    min_clear, energy, dock_contacts = math.inf, 0.0, 0
+    d = world.data
+    body = world.model.body("auv").id
+    steps_done = 0
+    with world.physics():
+        for k in range(K):
+            truth, est = estimator.estimate()
+            wp = twp.update(est.position)
+            s_v = twp.nearest_arclength(est.position)
+            kv = float(np.interp(s_v, s_nodes, node_index))  # plan node at the vehicle's place
+            jv, fv = min(int(kv), K - 1), min(kv - min(int(kv), K - 1), 1.0)
+            here, _, _ = twp.point_at(s_v)
+            psi_v = est.euler[2]
+            sp = Setpoint(
+                wp=wp,
+                chord=math.atan2(wp[1] - here[1], wp[0] - here[0]),
+                u_ref=float(ref.states[k, 4]),
+                du_ref=float(du_ref[k]),
+                s_error=float(s_nodes[k] - s_v),
+                cross=float((est.position[1] - here[1]) * math.cos(psi_v) - (est.position[0] - here[0]) * math.sin(psi_v)),
+                psi_ref=float((1 - fv) * ref.states[jv, 3] + fv * ref.states[jv + 1, 3]),
+                r_ref=float((1 - fv) * ref.states[jv, 6] + fv * ref.states[jv + 1, 6]) if s_v < s_nodes[-1] else 0.0,
+                dr_ref=float((1 - fv) * dr_ref[jv] + fv * dr_ref[jv + 1]) if s_v < s_nodes[-1] else 0.0,
+            )
+            thrust, fins, _ = smc.command(est, sp)
+            cmd = commander.apply(thrust, fins)
+            _log_step(log, k * dt_c, d, truth, wp, ref.states[k, :3], cmd, commander)
+            n = min(n_sub, n_phys - steps_done)
+            world.step(n)
+            steps_done += n
+            energy += float(np.sum(np.square(commander.actual_thrusts()))) * n * dt
+            if not np.all(np.isfinite(d.qpos)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+                ended, message = "diverged", f"physics diverged (non-finite state) at t = {steps_done * dt:.2f} s"
+                break
+            hit = None
+            for c in d.contact[: d.ncon] if d.ncon else ():
+                a, b = geom_kind[c.geom1], geom_kind[c.geom2]
+                other = b if c.geom1 in world.vehicle_geoms else a
+                if other == "dock":
+                    dock_contacts += 1
+                elif other in ("nfz", "seabed"):
+                    hit = other
+            pos = d.xipos[body]
+            for center, radius in nfz:
+                min_clear = min(min_clear, float(np.linalg.norm(pos - center)) - radius - HULL_RADIUS)
+            if hit:
+                ended = "collision"
+                message = f"collision with {'a no-fly zone' if hit == 'nfz' else 'the seabed'} at t = {steps_done * dt:.2f} s"
+                break
+
+    t_final = steps_done * dt
+    truth = Estimate(*(np.zeros(3),) * 4)
+    finite = ended != "diverged"
+    if finite:
+        truth = estimator.true_state()
+        _log_step(log, t_final, d, truth, wp, ref.states[min(K, len(ref.t) - 1), :3], commander.last, commander)
+    pos = truth.position
+    drho = float(np.linalg.norm(pos - np.asarray(problem.xf[:3]))) if finite else math.inf
+    dpsi = math.degrees(abs(float(wrap_angle(truth.euler[2] - problem.xf[3])))) if finite else math.inf
+    arr = {k: np.array(v) for k, v in log.items()}
+    docked = ended == "arrival time" and drho <= DOCK_RADIUS_M and dpsi <= DOCK_HEADING_DEG
+    result = RunResult(
+        scenario=scenario.name,
+        method=cfg.method,
+        docked=bool(docked),
+        drho_m=drho,
+        dpsi_deg=dpsi,
+        t_final_s=t_final,
+        ended=ended,
+        message=message,
+        min_clearance_m=min_clear if nfz else math.inf,
+        max_abs_thrust=float(np.max(np.abs(arr["thrust"]))) if len(arr["thrust"]) else 0.0,
+        saturation_fraction=float(np.max(commander.saturated[:5]) / max(1, len(arr["t"]) - 1)),
+        fin_saturation_fraction=float(np.max(commander.saturated[5:]) / max(1, len(arr["t"]) - 1)),
+        max_roll_deg=float(np.degrees(np.max(np.abs(arr["euler"][:, 0])))),
+        max_pitch_deg=float(np.degrees(np.max(np.abs(arr["euler"][:, 1])))),
+        control_energy=energy,
+        dock_contacts=dock_contacts,
+        replans=0,
+        plan_cpu_time_s=plan_times,
+        plan_status=plan_status,
+        final_position=[float(v) for v in pos],
+    )
+    runlog = RunLog(path=path, plan_times=[0.0], **arr)
+    return result, runlog
+
+
+def _log_step(log, t, d, truth: Estimate, wp, ref_pos, cmd, commander) -> None:
+    log["t"].append(t)
+    log["position"].append(truth.position)
+    log["quat"].append(d.qpos[3:7].copy())
+    log["euler"].append(truth.euler)
+    log["nu"].append(truth.nu)
+    log["wp"].append(np.asarray(wp, dtype=float))
+    log["reference"].append(np.asarray(ref_pos, dtype=float))
+    log["command"].append(np.asarray(cmd, dtype=float).copy())
+    log["thrust"].append(commander.actual_thrusts())
+    log["fins"].append(d.act[5:9].copy())

@@ -1,0 +1,166 @@
+"""One Rerun recording (.rrd) per SITL run, for replay.
+
+Static scene logged once (hull, DS funnel, no-fly zones, seabed, current arrows, the
+reference path); every control step on the `sim_time` timeline, sent in bulk with
+`send_columns`: vehicle pose, traveling WP, plan position, states, commanded and
+delivered thrusts, fin angles, tracking errors; the result as a text document; a
+default blueprint (3D view beside plots). The file is written to a temporary name and
+renamed when complete, so a path either holds a whole recording or nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH
+from .vehicle import FINS, THRUSTERS
+
+HULL_HALF_LENGTH = 0.665
+HULL_RADIUS = 0.095
+
+ENTITIES = (
+    "world/seabed",
+    "world/dock",
+    "world/current",
+    "world/reference_path",
+    "world/vehicle",
+    "world/vehicle/hull",
+    "world/waypoint",
+    "world/plan_position",
+    "world/actual_path",
+    "plots/velocity/u",
+    "plots/velocity/w",
+    "plots/heading/psi_deg",
+    "plots/heading/r_deg_s",
+    "plots/attitude/roll_deg",
+    "plots/attitude/pitch_deg",
+    "plots/error/tracking_m",
+    "result",
+)
+
+
+def blueprint() -> rrb.Blueprint:
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="scene"),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="plots/velocity", name="velocities (m/s)"),
+                rrb.TimeSeriesView(origin="plots/heading", name="heading (deg), yaw rate (deg/s)"),
+                rrb.TimeSeriesView(origin="plots/thrust", name="thrust (N)"),
+                rrb.TimeSeriesView(origin="plots/error", name="tracking error (m)"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def _funnel_strips(dock) -> list[np.ndarray]:
+    c, s = math.cos(dock.heading), math.sin(dock.heading)
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    p0 = np.asarray(dock.position)
+    strips = []
+    for k in range(16):
+        a = 2 * math.pi * k / 16
+        pts = np.array(
+            [
+                [0.0, MOUTH_RADIUS * math.cos(a), MOUTH_RADIUS * math.sin(a)],
+                [CONE_LENGTH, THROAT_RADIUS * math.cos(a), THROAT_RADIUS * math.sin(a)],
+                [CONE_LENGTH + TUBE_LENGTH, THROAT_RADIUS * math.cos(a), THROAT_RADIUS * math.sin(a)],
+            ]
+        )
+        strips.append(pts @ R.T + p0)
+    ring = np.array([[0.0, MOUTH_RADIUS * math.cos(a), MOUTH_RADIUS * math.sin(a)] for a in np.linspace(0, 2 * math.pi, 33)])
+    strips.append(ring @ R.T + p0)
+    return strips
+
+
+def write_recording(path: str | Path, scenario, result, log) -> Path:
+    """Write the run's recording to `path` (atomically); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
+    rec = rr.RecordingStream("auvdock", recording_id=uuid.uuid4())
+    try:
+        rec.save(str(tmp))
+        rec.send_blueprint(blueprint())
+        _static_scene(rec, scenario, log)
+        _time_series(rec, log)
+        rec.log("result", rr.TextDocument(json.dumps(result.to_json(), indent=1), media_type="text/plain"), static=True)
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _static_scene(rec, scenario, log) -> None:
+    problem = scenario.problem
+    rec.log("world", rr.ViewCoordinates.FRD, static=True)  # NED world: x north, y east, z down
+    pts = np.vstack([log.path, np.asarray(problem.x0[:3])[None]])
+    lo, hi = pts.min(axis=0) - 10.0, pts.max(axis=0) + 10.0
+    depth = scenario.seabed_depth if math.isfinite(scenario.seabed_depth) else hi[2] + 5.0
+    rec.log(
+        "world/seabed",
+        rr.Boxes3D(centers=[[(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, depth + 0.05]], half_sizes=[[(hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, 0.05]], colors=[[140, 125, 100]]),
+        static=True,
+    )
+    rec.log("world/dock", rr.LineStrips3D(_funnel_strips(scenario.dock), colors=[[160, 160, 170]], radii=0.01), static=True)
+    if problem.obstacles:
+        rec.log(
+            "world/no_fly_zones",
+            rr.Ellipsoids3D(
+                centers=[o.center for o in problem.obstacles],
+                half_sizes=[[o.radius] * 3 for o in problem.obstacles],
+                colors=[[230, 50, 50]],
+            ),
+            static=True,
+        )
+    cx, cy = problem.current
+    grid = [[x, y, problem.x0[2]] for x in np.linspace(lo[0], hi[0], 5) for y in np.linspace(lo[1], hi[1], 5)]
+    rec.log("world/current", rr.Arrows3D(origins=grid, vectors=[[cx * 8, cy * 8, 0.0]] * len(grid), colors=[[80, 160, 255]]), static=True)
+    rec.log("world/reference_path", rr.LineStrips3D([log.path], colors=[[60, 200, 90]], radii=0.03), static=True)
+    rec.log(
+        "world/vehicle/hull",
+        rr.Ellipsoids3D(half_sizes=[[HULL_HALF_LENGTH, HULL_RADIUS, HULL_RADIUS]], colors=[[245, 190, 25]], fill_mode="solid"),
+        static=True,
+    )
+    if len(log.position):
+        rec.log("world/actual_path", rr.LineStrips3D([log.position], colors=[[250, 140, 20]], radii=0.03), static=True)
+
+
+def _time_series(rec, log) -> None:
+    if not len(log.t):
+        return
+    times = [rr.TimeColumn("sim_time", duration=log.t)]
+    rec.send_columns("world/vehicle", indexes=times, columns=rr.Transform3D.columns(translation=log.position, quaternion=log.quat[:, [1, 2, 3, 0]]))
+    rec.send_columns("world/waypoint", indexes=times, columns=rr.Points3D.columns(positions=log.wp, radii=np.full(len(log.t), 0.08)))
+    rec.send_columns("world/plan_position", indexes=times, columns=rr.Points3D.columns(positions=log.reference, radii=np.full(len(log.t), 0.06)))
+
+    def scalars(name, values):
+        rec.send_columns(name, indexes=times, columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
+
+    scalars("plots/velocity/u", log.nu[:, 0])
+    scalars("plots/velocity/v", log.nu[:, 1])
+    scalars("plots/velocity/w", log.nu[:, 2])
+    scalars("plots/heading/psi_deg", np.degrees(np.unwrap(log.euler[:, 2])))
+    scalars("plots/heading/r_deg_s", np.degrees(log.nu[:, 5]))
+    scalars("plots/attitude/roll_deg", np.degrees(log.euler[:, 0]))
+    scalars("plots/attitude/pitch_deg", np.degrees(log.euler[:, 1]))
+    for i, name in enumerate(THRUSTERS):
+        scalars(f"plots/thrust/{name}_cmd", log.command[:, i])
+        scalars(f"plots/thrust/{name}", log.thrust[:, i])
+    for i, name in enumerate(FINS):
+        scalars(f"plots/fins/{name}_deg", np.degrees(log.fins[:, i]))
+    scalars("plots/error/tracking_m", np.linalg.norm(log.position - log.reference, axis=1))
+    scalars("plots/error/waypoint_m", np.linalg.norm(log.wp - log.position, axis=1))
