@@ -1,0 +1,121 @@
+"""Closed-loop SITL docking on the 6-DOF vehicle (paper Sec. 5.2, Table 3)."""
+
+import math
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun.chunk
+
+from auvdock.sim import loop
+from auvdock.sim.cli import main
+from auvdock.sim.estimator import EstimatorNoise
+from auvdock.sim.recording import ENTITIES, write_recording
+from auvdock.sim.scenario import load_scenario
+from auvdock.sim.vehicle import GROUPS
+
+
+@pytest.fixture(scope="module")
+def offline_scenario():
+    return load_scenario("offline")
+
+
+@pytest.fixture(scope="module")
+def exact_run(offline_scenario):
+    return loop.run(offline_scenario, loop.RunConfig(noise=EstimatorNoise.none()))
+
+
+def test_table_3_accuracy_without_sensor_noise(exact_run):
+    result, log = exact_run
+    assert result.ended == "arrival time" and result.t_final_s == pytest.approx(120.0)
+    assert result.drho_m <= 0.1 and result.dpsi_deg <= 1.1  # the paper's Table 3: 0.1 m, 1.1 deg
+    assert result.docked
+
+
+def test_thrusters_unsaturated_and_hull_level(exact_run):
+    result, log = exact_run
+    assert result.saturation_fraction <= 0.01
+    assert result.max_roll_deg <= 5.0 and result.max_pitch_deg <= 5.0
+    assert np.max(np.abs(log.thrust)) <= 25.0 + 1e-9
+
+
+def test_result_is_the_true_final_state(exact_run, offline_scenario):
+    result, log = exact_run
+    assert np.allclose(result.final_position, log.position[-1])
+    dock = np.array(offline_scenario.problem.xf[:3])
+    assert result.drho_m == pytest.approx(float(np.linalg.norm(log.position[-1] - dock)))
+
+
+@pytest.mark.parametrize("factor", [None, 0.9, 1.1])
+def test_docks_with_estimator_noise_and_10_percent_model_error(offline_scenario, factor):
+    uncertainty = {} if factor is None else {g: factor for g in GROUPS}
+    result, _ = loop.run(offline_scenario, loop.RunConfig(seed=3, uncertainty=uncertainty))
+    assert result.docked, result
+    assert result.saturation_fraction <= 0.01
+
+
+def test_recording_holds_the_run(tmp_path, exact_run, offline_scenario):
+    result, log = exact_run
+    path = write_recording(tmp_path / "run.rrd", offline_scenario, result, log)
+    store = rerun.chunk.RrdReader(path).store()
+    chunks = list(store.stream())
+    entities = {c.entity_path for c in chunks}
+    for name in ENTITIES:
+        assert "/" + name in entities, name
+    pose = [c for c in chunks if c.entity_path == "/world/vehicle" and not c.is_static]
+    translations = np.concatenate([np.array(c.to_record_batch().column("Transform3D:translation").to_pylist()).reshape(-1, 3) for c in pose])
+    assert np.allclose(translations[-1], result.final_position, atol=1e-5)
+    assert len(translations) == len(log.t)
+    env = dict(os.environ, CI="true")
+    rerun_bin = Path(sys.executable).parent / "rerun"
+    proc = subprocess.run([str(rerun_bin), "rrd", "verify", str(path)], capture_output=True, text=True, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_failed_plan_with_no_earlier_plan_stops_with_a_clear_error(offline_scenario, monkeypatch):
+    from auvdock.sim import planning
+
+    real = planning.make_planner
+
+    def failing(method, nodes):
+        solve, setup = real(method, nodes)
+        return (lambda problem, warm=None: replace(solve(problem), success=False, status="constraint violation")), setup
+
+    monkeypatch.setattr(loop, "make_planner", failing)
+    with pytest.raises(loop.RunError, match="plan failed and no earlier plan"):
+        loop.run(offline_scenario, loop.RunConfig())
+
+
+def test_physics_divergence_ends_the_run_and_the_recording_stays_valid(tmp_path, offline_scenario, monkeypatch):
+    """The naive explicit added mass blows up: the run reports it, the .rrd still verifies."""
+    real_world = loop.World
+    monkeypatch.setattr(loop, "World", lambda **kw: real_world(naive_added_mass=True, **kw))
+    result, log = loop.run(offline_scenario, loop.RunConfig(noise=EstimatorNoise.none()))
+    assert result.ended == "diverged" and "diverged" in result.message and not result.docked
+    assert result.t_final_s < 5.0
+    path = write_recording(tmp_path / "div.rrd", offline_scenario, result, log)
+    proc = subprocess.run(
+        [str(Path(sys.executable).parent / "rerun"), "rrd", "verify", str(path)], capture_output=True, text=True, env=dict(os.environ, CI="true")
+    )
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_cli_run_exit_codes_and_json(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "res.json"
+    rrd = tmp_path / "r.rrd"
+    assert main(["run", "offline", "--rrd", str(rrd), "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    for key in ("docked", "drho_m", "dpsi_deg", "t_final_s", "min_clearance_m", "max_abs_thrust", "replans", "plan_cpu_time_s", "rrd"):
+        assert key in data
+    assert data["docked"] is True and data["rrd"] == str(rrd) and rrd.is_file()
+    assert "docked (Eq. 67)" in capsys.readouterr().out
+    assert main(["run", "offline", "--method", "magic", "--no-record"]) == 2
+    assert main(["run", "offline", "--uncertainty", "added_mass=abc", "--no-record"]) == 2
+    assert main(["replay", str(tmp_path / "missing.rrd")]) == 2
