@@ -45,6 +45,9 @@ from .problem import Problem, performance_index, wrap_angle
 from .trajectory import Trajectory
 
 _PENALTY_WEIGHT = 1.0e4
+# With the rate bound the penalty landscape is flat and kinked; a continuation on the
+# penalty weight (each stage warm-starting the next) finds markedly better minima.
+_RATE_SCHEDULE = (1.0e1, 1.0e2, 1.0e3, 1.0e4)
 _SIGMA_MIN = 0.25  # smallest allowed dt/dtau relative to its end value
 _U_MIN = 0.05  # m/s: heading is undefined at zero speed through the water
 _FD_STEP = 1.0e-6
@@ -83,7 +86,8 @@ class IDVD:
     Parameters (scaled, all O(1)): p[0] = log(tau_f / T); p[1:5] = virtual jerks along
     track and vertical at the start and the end, divided by the end-to-end distance;
     p[5:] = speed-factor coefficients c_1..c_{K-1}.
-    `rate_limit=True` adds the 10-state formulation's bound |dT/dt| <= dT_max (Eq. 25) as a penalty.
+    `rate_limit=True` adds the 10-state formulation's bound |dT/dt| <= dT_max (Eq. 25) as a
+    penalty on the node-to-node control rates, solved by continuation on the penalty weight.
     """
 
     def __init__(self, nodes: int = 50, n_speed: int = 3, dense: int = 160, rate_limit: bool = False):
@@ -110,7 +114,7 @@ class IDVD:
         phi = np.array([[p(s), p.deriv(1)(s), p.deriv(2)(s), p.integ()(s)] for p in self._phis])
         return s, B2d, phi
 
-    def evaluate(self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None) -> dict:
+    def evaluate(self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None, weight: float = _PENALTY_WEIGHT) -> dict:
         """States, controls, times, J and penalties for a batch of parameter vectors p (B, P).
 
         By default at the N nodes; `s` gives other points of the arc in [0, 1] (J and the
@@ -212,7 +216,7 @@ class IDVD:
         penalty_res = np.concatenate(pens, axis=1)
         J = np.sum(control_res**2, axis=1)
         pen = np.sum(penalty_res**2, axis=1)
-        residuals = np.concatenate([control_res, math.sqrt(_PENALTY_WEIGHT) * penalty_res], axis=1)
+        residuals = np.concatenate([control_res, math.sqrt(weight) * penalty_res], axis=1)
         states = np.stack([X0[..., 0], X0[..., 1], X0[..., 2], psi, u, w, r], axis=-1)
         controls = np.stack([Tu, Tw, Tr], axis=-1)
         return {
@@ -226,20 +230,35 @@ class IDVD:
             "tau_f": tf,
         }
 
-    def residuals(self, problem: Problem, p: np.ndarray) -> np.ndarray:
+    def residuals(self, problem: Problem, p: np.ndarray, weight: float = _PENALTY_WEIGHT) -> np.ndarray:
         """Residuals whose sum of squares is Eq. (65)'s control term plus Eq. (66)'s penalties.
 
         The time term of Eq. (65) is zero by construction (the arrival time is exactly T).
         """
-        res = self.evaluate(problem, p)["residuals"]
+        res = self.evaluate(problem, p, weight=weight)["residuals"]
         return np.where(np.isfinite(res), res, 1.0e6)
 
-    def _jacobian(self, problem: Problem, p: np.ndarray) -> np.ndarray:
+    def _jacobian(self, problem: Problem, p: np.ndarray, weight: float) -> np.ndarray:
         """Central-difference Jacobian of the residuals, all 2P perturbations in one batch."""
         h = _FD_STEP
         eye = np.eye(p.size) * h
-        res = self.residuals(problem, np.vstack([p + eye, p - eye]))
+        res = self.residuals(problem, np.vstack([p + eye, p - eye]), weight)
         return ((res[: p.size] - res[p.size :]) / (2.0 * h)).T
+
+    def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float):
+        lo, hi = np.array(self.bounds).T
+        return least_squares(
+            lambda p: self.residuals(problem, p, weight)[0],
+            p0,
+            jac=lambda p: self._jacobian(problem, p, weight),
+            bounds=(lo, hi),
+            method="trf",
+            x_scale="jac",
+            max_nfev=maxiter,
+            ftol=tol,
+            xtol=tol,
+            gtol=tol,
+        )
 
     # ------------------------------------------------------------------ solve
     def starts(self, problem: Problem) -> list[np.ndarray]:
@@ -261,21 +280,12 @@ class IDVD:
             starts = [np.clip(warm.params, *np.array(self.bounds).T)] + self.starts(problem)
         else:
             starts = self.starts(problem)
-        lo, hi = np.array(self.bounds).T
-        best = None
+        schedule = _RATE_SCHEDULE if self.rate_limit else (_PENALTY_WEIGHT,)
+        best, nfev = None, 0
         for p0 in starts:
-            res = least_squares(
-                lambda p: self.residuals(problem, p)[0],
-                p0,
-                jac=lambda p: self._jacobian(problem, p),
-                bounds=(lo, hi),
-                method="trf",
-                x_scale="jac",
-                max_nfev=maxiter,
-                ftol=tol,
-                xtol=tol,
-                gtol=tol,
-            )
+            for weight in schedule:
+                res = self._optimise(problem, p0, maxiter, tol, weight)
+                p0, nfev = res.x, nfev + res.nfev
             if best is None or res.cost < best.cost:
                 best = res
             if self.evaluate(problem, best.x)["penalty"][0] < _FEASIBLE:
@@ -296,5 +306,5 @@ class IDVD:
             success=bool(feasible),
             status=f"{status}; optimiser: {best.message}",
             params=best.x.copy(),
-            extras={"tau_f": float(ev["tau_f"][0]), "evaluations": int(best.nfev), "jacobians": int(best.njev)},
+            extras={"tau_f": float(ev["tau_f"][0]), "evaluations": int(nfev)},
         )

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..guidance.propagate import propagate
 from .estimator import EstimatorNoise
-from .planning import PlannerError, make_planner
+from .planning import METHODS, PlannerError, make_planner
 from .vehicle import GROUPS
 from .scenario import ScenarioError, load_scenario
 
@@ -82,7 +82,7 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
 
 def cmd_plan(args) -> int:
     scenario = load_scenario(args.scenario)
-    solve, setup_s = make_planner(args.method, args.nodes)
+    solve, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
     traj = solve(scenario.problem)
     print(plan_report(scenario.name, traj, scenario.problem, setup_s))
     if args.out:
@@ -91,6 +91,91 @@ def cmd_plan(args) -> int:
         write_json_atomic(args.out, out)
         print(f"{'written':<20}{args.out}")
     return 0 if traj.success else 1
+
+
+def _int_list(text: str, name: str) -> list[int]:
+    try:
+        values = [int(v) for v in text.split(",") if v]
+    except ValueError:
+        raise PlannerError(f"--{name}: needs comma-separated integers, got {text!r}") from None
+    if not values or min(values) < 3:
+        raise PlannerError(f"--{name}: node counts must be >= 3, got {text!r}")
+    return values
+
+
+def cmd_compare(args) -> int:
+    from ..guidance.propagate import propagate
+
+    scenario = load_scenario(args.scenario)
+    problem = scenario.problem
+    node_counts = _int_list(args.nodes, "nodes")
+    methods = [m for m in args.methods.split(",") if m]
+    for m in methods:
+        if m not in METHODS:
+            raise PlannerError(f"--methods: unknown method {m!r} (have: {', '.join(METHODS)})")
+    if args.repeat < 1:
+        raise PlannerError(f"--repeat: must be >= 1, got {args.repeat}")
+    rows = []
+    for n in node_counts:
+        idvd_time = None
+        for m in methods:
+            solve, setup_s = make_planner(m, n, problem)
+            guess = None
+            if m.startswith("lglps"):
+                guess = make_planner("idvd", n, problem)[0](problem)
+            times = []
+            for _ in range(args.repeat):
+                traj = solve(problem, guess)
+                times.append(traj.cpu_time_s)
+            _, err = propagate(traj, problem)
+            res = traj.bc_residuals(problem)
+            med = float(np.median(times))
+            if m == "idvd":
+                idvd_time = med
+            rows.append(
+                {
+                    "method": m,
+                    "nodes": n,
+                    "cpu_time_s": med,
+                    "cpu_time_spread_s": float(np.percentile(times, 90) - np.percentile(times, 10)),
+                    "setup_time_s": setup_s,
+                    "J": traj.J,
+                    "ratio_to_idvd": med / idvd_time if idvd_time else None,
+                    "bc_err_max": max(res["state0"], res["statef"]),
+                    "control_bc_err_max": max(res["controls0"], res["controlsf"]),
+                    "arrival_time_s": float(traj.t[-1]),
+                    "drho_m": err.drho_m,
+                    "dpsi_deg": err.dpsi_deg,
+                    "status": traj.status.split(";")[0],
+                }
+            )
+    print(compare_table(rows, node_counts, methods))
+    if args.out:
+        write_json_atomic(args.out, {"scenario": scenario.name, "repeat": args.repeat, "rows": rows})
+        print(f"written {args.out}")
+    return 0 if all(r["status"] in ("feasible", "Solve_Succeeded") for r in rows) else 1
+
+
+def compare_table(rows, node_counts, methods) -> str:
+    """Table 1's layout: CPU time (ms) with the ratio to IDVD, then J and the open-loop errors."""
+    cell = {(r["method"], r["nodes"]): r for r in rows}
+    head = f"{'method':<11}" + "".join(f"{f'{n}-node':>20}" for n in node_counts)
+    lines = ["CPU time, ms (ratio to IDVD)", head]
+    for m in methods:
+        parts = []
+        for n in node_counts:
+            r = cell[(m, n)]
+            ratio = f" ({r['ratio_to_idvd']:.1f})" if r["ratio_to_idvd"] is not None and m != "idvd" else ""
+            parts.append(f"{1e3 * r['cpu_time_s']:.1f}{ratio}".rjust(20))
+        lines.append(f"{m:<11}" + "".join(parts))
+    lines += ["", "J (Eq. 16) / open-loop drho m / dpsi deg / status", head]
+    for m in methods:
+        parts = [f"{cell[(m, n)]['J']:.4f}/{cell[(m, n)]['drho_m']:.2f}/{cell[(m, n)]['dpsi_deg']:.2f}".rjust(20) for n in node_counts]
+        lines.append(f"{m:<11}" + "".join(parts))
+    bad = [f"{r['method']}@{r['nodes']}: {r['status']}" for r in rows if r["status"] not in ("feasible", "Solve_Succeeded")]
+    if bad:
+        lines.append("not converged: " + ", ".join(bad))
+    return "\n".join(lines)
 
 
 def _uncertainty(text: str) -> dict:
@@ -130,7 +215,8 @@ def cmd_run(args) -> int:
     from .recording import write_recording
 
     scenario = load_scenario(args.scenario)
-    make_planner(args.method, args.nodes)  # validates method and nodes before any work
+    if args.method not in METHODS:
+        raise PlannerError(f"--method: unknown method {args.method!r} (have: {', '.join(METHODS)})")
     cfg = RunConfig(
         method=args.method,
         nodes=args.nodes,
@@ -176,13 +262,21 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan a reference trajectory for a scenario")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help="trajectory generator (idvd)")
+    p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(METHODS)})")
     p.add_argument("--nodes", type=int, default=50, help="number of nodes N (default 50)")
+    p.add_argument("--cold", action="store_true", help="LGLPS: straight-line initial guess instead of IDVD's solution")
     p.add_argument("--out", help="write the trajectory JSON here")
     p.set_defaults(func=cmd_plan)
+    p = sub.add_parser("compare", help="every method at every node count: the paper's Table 1")
+    p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
+    p.add_argument("--nodes", default="15,25,50,75", help="comma-separated node counts")
+    p.add_argument("--methods", default=",".join(METHODS), help="comma-separated methods")
+    p.add_argument("--repeat", type=int, default=5, help="solves per cell (median CPU time)")
+    p.add_argument("--out", help="write the comparison JSON here")
+    p.set_defaults(func=cmd_compare)
     p = sub.add_parser("run", help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help="trajectory generator (idvd)")
+    p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(METHODS)})")
     p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N (default 50)")
     p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise")
     p.add_argument("--noise", choices=("default", "none"), default="default", help="estimator noise")

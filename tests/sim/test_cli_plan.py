@@ -24,3 +24,39 @@ def test_plan_writes_the_trajectory_json(tmp_path, capsys):
     J = performance_index(np.array(data["t"]), np.array([data["Tu"], data["Tw"], data["Tr"]]).T, problem)
     assert abs(J - data["J"]) < 1e-12
     assert data["cpu_time_s"] > 0
+
+
+def test_plan_lglps_writes_costates_and_hamiltonian(tmp_path, capsys):
+    out = tmp_path / "l.json"
+    assert main(["plan", "offline", "--method", "lglps10", "--nodes", "20", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["method"] == "lglps10" and data["status"] == "Solve_Succeeded"
+    assert len(data["hamiltonian"]) == 20 and len(data["costates"]["lambda_Tu"]) == 20
+    assert "Solve_Succeeded" in capsys.readouterr().out
+
+
+def test_missing_casadi_is_one_line_exit_2(monkeypatch, capsys):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_casadi(name, *args, **kwargs):
+        if name == "casadi":
+            raise ImportError("No module named 'casadi'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_casadi)
+    assert main(["plan", "offline", "--method", "lglps7"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'auvdock[lglps]'" in err[0]
+
+
+def test_compare_writes_table_1(tmp_path, capsys):
+    out = tmp_path / "c.json"
+    assert main(["compare", "offline", "--nodes", "15,20", "--repeat", "1", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert {(r["method"], r["nodes"]) for r in data["rows"]} == {(m, n) for m in ("idvd", "idvd-rate", "lglps7", "lglps10") for n in (15, 20)}
+    row = next(r for r in data["rows"] if r["method"] == "lglps10" and r["nodes"] == 20)
+    for key in ("cpu_time_s", "cpu_time_spread_s", "J", "ratio_to_idvd", "bc_err_max", "arrival_time_s", "drho_m", "dpsi_deg", "status"):
+        assert key in row
+    assert "CPU time, ms (ratio to IDVD)" in capsys.readouterr().out
