@@ -100,6 +100,7 @@ class IDVD:
         self._lu = lu_factor(boundary_matrix())
         self._Ainv = lu_solve(self._lu, np.eye(8))
         self._phis = phis = _speed_basis(n_speed)
+        self._bc_problem, self._bc = None, None
         self._node_grid = self._grid(np.linspace(0.0, 1.0, nodes))  # Eqs. (60)-(61): even in the virtual arc
         self._Bdense = _basis(np.linspace(0.0, 1.0, dense), 0)  # (Nd, 8)
         self._phi2_ends = np.array([[p.deriv(2)(0.0), p.deriv(2)(1.0)] for p in phis])  # (K, 2)
@@ -107,6 +108,39 @@ class IDVD:
         self.bounds = [(math.log(0.02), math.log(3.0))] + [(-100.0, 100.0)] * 4 + [(-20.0, 20.0)] * (n_speed - 1)
 
     # ------------------------------------------------------------------ evaluation
+    def _boundary(self, problem: Problem) -> dict:
+        """The problem's boundary data in the physical domain, Eqs. (5)-(12), cached per problem."""
+        if self._bc_problem is problem:
+            return self._bc
+        m = problem.model
+        x0, xf = np.asarray(problem.x0, dtype=float), np.asarray(problem.xf, dtype=float)
+        psi0, u0, w0, r0 = x0[3:]
+        psif, uf = xf[3], xf[4]
+        du0, dw0, dr0 = m.accelerations(u0, w0, r0, *problem.controls0)
+        e0, n0 = np.array([math.cos(psi0), math.sin(psi0), 0.0]), np.array([-math.sin(psi0), math.cos(psi0), 0.0])
+        ef = np.array([math.cos(psif), math.sin(psif), 0.0])
+        ez = np.array([0.0, 0.0, 1.0])
+        cur = np.array([*problem.current, 0.0])
+        lim = problem.limits
+        self._bc = {
+            "x0": x0,
+            "xf": xf,
+            "psi0": psi0,
+            "psi_target": psi0 + wrap_angle(psif - psi0),
+            "dist": max(float(np.linalg.norm(xf[:3] - x0[:3])), 1.0),
+            "e0": e0,
+            "n0": n0,
+            "ef": ef,
+            "ez": ez,
+            "v0": u0 * e0 + w0 * ez + cur,
+            "vf": uf * ef + cur,
+            "a0": du0 * e0 + u0 * r0 * n0 + dw0 * ez,
+            "jn0": u0 * dr0 + 2.0 * du0 * r0,  # cross-track jerk fixed by the T_r BC
+            "inv_bounds": 1.0 / np.array([lim.Tu_max, lim.Tw_max, lim.Tr_max, lim.r_max])[None, :, None],
+        }
+        self._bc_problem = problem
+        return self._bc
+
     def _grid(self, s: np.ndarray) -> tuple:
         """Basis values at arc points s: Eq. (51)'s orders 0-3 stacked (4n, 8) and the speed basis (K, 4, n)."""
         s = np.asarray(s, dtype=float)
@@ -114,48 +148,37 @@ class IDVD:
         phi = np.array([[p(s), p.deriv(1)(s), p.deriv(2)(s), p.integ()(s)] for p in self._phis])
         return s, B2d, phi
 
-    def evaluate(self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None, weight: float = _PENALTY_WEIGHT) -> dict:
+    def evaluate(
+        self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None, weight: float = _PENALTY_WEIGHT, full: bool = True
+    ) -> dict:
         """States, controls, times, J and penalties for a batch of parameter vectors p (B, P).
 
         By default at the N nodes; `s` gives other points of the arc in [0, 1] (J and the
-        penalties then use those points).
+        penalties then use those points). `full=False` returns only the residuals and penalty.
         """
         p = np.atleast_2d(p)
         s, B2d, phi = self._node_grid if s is None else self._grid(s)
-        m = problem.model
-        T = problem.T
-        cx, cy = problem.current
-        x0, xf = np.asarray(problem.x0), np.asarray(problem.xf)
-        dist = max(float(np.linalg.norm(xf[:3] - x0[:3])), 1.0)
+        bc = self._boundary(problem)
+        m, T, (cx, cy), dist = problem.model, problem.T, problem.current, bc["dist"]
+        x0, xf, psi0 = bc["x0"], bc["xf"], bc["psi0"]
+        e0, n0, ef, ez, v0, vf, a0, jn0 = (bc[k] for k in ("e0", "n0", "ef", "ez", "v0", "vf", "a0", "jn0"))
 
         tf = T * np.exp(p[:, 0])
         c = np.zeros((p.shape[0], self.n_speed))
         c[:, 1:] = p[:, 5:]
         c[:, 0] = (T / tf - 1.0 - c[:, 1:] @ self._phi_int[1:]) / self._phi_int[0]
-        sig, sig1, sig2, sig_int = (c @ phi[:, k] for k in range(4))
+        sig, sig1, sig2, sig_int = (c @ phi.reshape(self.n_speed, -1)).reshape(-1, 4, s.size).transpose(1, 0, 2)
         sig = sig + 1.0
         t = tf[:, None] * (s + sig_int)
         sig2_0, sig2_f = (c @ self._phi2_ends).T
 
-        # boundary values in the physical domain, Eqs. (5)-(12)
-        psi0, u0, w0, r0 = x0[3:]
-        psif, uf = xf[3], xf[4]
-        du0, dw0, dr0 = m.accelerations(u0, w0, r0, *problem.controls0)
-        e0, n0 = np.array([math.cos(psi0), math.sin(psi0), 0.0]), np.array([-math.sin(psi0), math.cos(psi0), 0.0])
-        ef = np.array([math.cos(psif), math.sin(psif), 0.0])
-        ez = np.array([0.0, 0.0, 1.0])
-        cur = np.array([cx, cy, 0.0])
-        v0 = u0 * e0 + w0 * ez + cur
-        vf = uf * ef + cur
-        a0 = du0 * e0 + u0 * r0 * n0 + dw0 * ez
-        jn0 = u0 * dr0 + 2.0 * du0 * r0  # cross-track jerk fixed by the T_r BC
         tf1, tf2, tf3 = tf[:, None], tf[:, None] ** 2, tf[:, None] ** 3
         j0 = dist * (p[:, 1:2] * e0 + p[:, 2:3] * ez) + tf3 * jn0 * n0 + tf1 * sig2_0[:, None] * v0
         jf = dist * (p[:, 3:4] * ef + p[:, 4:5] * ez) + tf1 * sig2_f[:, None] * vf
-        ones = np.ones_like(tf1)
-        rhs = np.stack(
-            [ones * x0[:3], ones * xf[:3], tf1 * v0, tf1 * vf, tf2 * a0, 0.0 * ones * vf, j0, jf], axis=1
-        )  # (B, 8, 3), rows in Eq. (55)'s order
+        rhs = np.empty((p.shape[0], 8, 3))  # rows in Eq. (55)'s order
+        rhs[:, 0], rhs[:, 1] = x0[:3], xf[:3]
+        rhs[:, 2], rhs[:, 3], rhs[:, 4], rhs[:, 5] = tf1 * v0, tf1 * vf, tf2 * a0, 0.0
+        rhs[:, 6], rhs[:, 7] = j0, jf
         coef = self._Ainv @ rhs
         X0, X1, X2, X3 = np.moveaxis((B2d @ coef).reshape(-1, 4, s.size, 3), 1, 0)
 
@@ -163,9 +186,11 @@ class IDVD:
         g = (tf1 * sig)[..., None]
         g1 = (tf1 * sig1)[..., None]
         g2 = (tf1 * sig2)[..., None]
-        vel = X1 / g
-        acc = X2 / g**2 - X1 * g1 / g**3
-        jerk = X3 / g**3 - 3.0 * X2 * g1 / g**4 - X1 * g2 / g**4 + 3.0 * X1 * g1**2 / g**5
+        ig = 1.0 / g
+        r1 = g1 * ig
+        vel = X1 * ig
+        acc = (X2 - X1 * r1) * ig * ig
+        jerk = (X3 - 3.0 * X2 * r1 - X1 * g2 * ig + 3.0 * X1 * r1 * r1) * ig * ig * ig
 
         # inverse dynamics, Eqs. (38)-(40)
         vx, vy, w = vel[..., 0] - cx, vel[..., 1] - cy, vel[..., 2]
@@ -193,14 +218,12 @@ class IDVD:
         def over(v, bound):
             return np.maximum(0.0, np.abs(v) / bound - 1.0)
 
+        bounded = np.abs(np.stack([Tu, Tw, Tr, r], axis=1)) * bc["inv_bounds"] - 1.0  # (13)-(14)
         pens = [
-            over(Tu, lim.Tu_max),
-            over(Tw, lim.Tw_max),
-            over(Tr, lim.Tr_max),
-            over(r, lim.r_max),
+            np.maximum(0.0, bounded).reshape(p.shape[0], -1),
             np.maximum(0.0, _SIGMA_MIN - sig),
             np.maximum(0.0, 1.0 - u / _U_MIN),
-            (psi[:, -1:] - (psi0 + wrap_angle(psif - psi0))),
+            (psi[:, -1:] - bc["psi_target"]),
             np.maximum(0.0, 1.0 - z / rv),
         ]
         if math.isfinite(lim.z_max):
@@ -217,6 +240,8 @@ class IDVD:
         J = np.sum(control_res**2, axis=1)
         pen = np.sum(penalty_res**2, axis=1)
         residuals = np.concatenate([control_res, math.sqrt(weight) * penalty_res], axis=1)
+        if not full:
+            return {"residuals": residuals, "penalty": pen}
         states = np.stack([X0[..., 0], X0[..., 1], X0[..., 2], psi, u, w, r], axis=-1)
         controls = np.stack([Tu, Tw, Tr], axis=-1)
         return {
@@ -235,7 +260,7 @@ class IDVD:
 
         The time term of Eq. (65) is zero by construction (the arrival time is exactly T).
         """
-        res = self.evaluate(problem, p, weight=weight)["residuals"]
+        res = self.evaluate(problem, p, weight=weight, full=False)["residuals"]
         return np.where(np.isfinite(res), res, 1.0e6)
 
     def _jacobian(self, problem: Problem, p: np.ndarray, weight: float) -> np.ndarray:
@@ -270,7 +295,7 @@ class IDVD:
         p2[0] = min(max(math.log(1.5 * dist / problem.T), lo), hi)
         return [p1, p2]
 
-    def solve(self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 1e-5) -> Trajectory:
+    def solve(self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5) -> Trajectory:
         """Optimise the IDVD parameters; `warm` (an earlier IDVD solution) is tried first.
 
         Starting points are tried in turn until one ends feasible; the best is kept.
@@ -284,7 +309,7 @@ class IDVD:
         best, nfev = None, 0
         for p0 in starts:
             for weight in schedule:
-                res = self._optimise(problem, p0, maxiter, tol, weight)
+                res = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight)
                 p0, nfev = res.x, nfev + res.nfev
             if best is None or res.cost < best.cost:
                 best = res

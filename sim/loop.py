@@ -133,7 +133,7 @@ def control_model(world) -> ControlModel:
 
 def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, RunLog]:
     problem = scenario.problem
-    solve, _ = make_planner(cfg.method, cfg.nodes)
+    solve, _ = make_planner(cfg.method, cfg.nodes, problem)
     traj = solve(problem)
     plan_times, plan_status = [traj.cpu_time_s], [traj.status]
     if not traj.success:
