@@ -82,8 +82,8 @@ def test_a_failed_plan_with_no_earlier_plan_stops_with_a_clear_error(offline_sce
 
     real = planning.make_planner
 
-    def failing(method, nodes):
-        solve, setup = real(method, nodes)
+    def failing(*args, **kwargs):
+        solve, setup = real(*args, **kwargs)
         return (lambda problem, warm=None: replace(solve(problem), success=False, status="constraint violation")), setup
 
     monkeypatch.setattr(loop, "make_planner", failing)
@@ -119,3 +119,27 @@ def test_cli_run_exit_codes_and_json(tmp_path, capsys):
     assert main(["run", "offline", "--method", "magic", "--no-record"]) == 2
     assert main(["run", "offline", "--uncertainty", "added_mass=abc", "--no-record"]) == 2
     assert main(["replay", str(tmp_path / "missing.rrd")]) == 2
+
+
+def test_collision_with_a_no_fly_zone_ends_the_run(offline_scenario, monkeypatch):
+    """A zone the plan does not know of (as if uncharted) sits on the path: the run stops there."""
+    real_world = loop.World
+    mid = tuple(0.5 * (np.array(offline_scenario.problem.x0[:3]) + np.array(offline_scenario.problem.xf[:3])))
+
+    def world_with_rock(**kw):
+        return real_world(**{**kw, "obstacles": [(mid, 2.0)]})
+
+    monkeypatch.setattr(loop, "World", world_with_rock)
+    result, _ = loop.run(offline_scenario, loop.RunConfig(noise=EstimatorNoise.none()))
+    assert result.ended == "collision" and "no-fly zone" in result.message
+    assert 20.0 < result.t_final_s < 100.0 and not result.docked
+
+
+def test_replay_without_a_display_says_how(tmp_path, monkeypatch, capsys, exact_run, offline_scenario):
+    path = write_recording(tmp_path / "r.rrd", offline_scenario, *exact_run)
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("PATH", str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
+    assert main(["replay", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert "no display" in err and f"rerun {path}" in err

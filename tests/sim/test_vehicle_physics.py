@@ -160,3 +160,38 @@ def test_no_model_compiles_break_after_the_context():
     with world.physics():
         world.step()
     World()  # compiling again works once the callback is removed
+
+
+def test_propeller_speed_mode_matches_force_mode():
+    """Thrust as propeller speed with T = k n|n| gives the same motion as commanding the force."""
+    from auvdock.sim.actuators import ActuatorCommander
+
+    out = []
+    for mode in ("force", "speed"):
+        world = World(thrust_mode=mode)
+        world.set_state((0, 0, 5), nu=(0.4, 0, 0, 0, 0, 0))
+        cmd = ActuatorCommander(world, 0.05)
+        for _ in range(10):  # the slew limits reach the command within a few control steps
+            cmd.apply([6.0, 2.0, -2.0, 1.0, 1.0], [0.0] * 4)
+        with world.physics():
+            world.step(3000)
+        assert np.allclose(cmd.actual_thrusts(), [6.0, 2.0, -2.0, 1.0, 1.0], rtol=1e-3)
+        out.append(world.body_state()[0])
+    # the lags act on the speed in one mode and on the force in the other: close, not equal
+    assert np.linalg.norm(out[0] - out[1]) < 0.05
+
+
+def test_bad_vehicle_table_is_one_line(tmp_path):
+    from auvdock.sim.scenario import models_dir
+    from auvdock.sim.vehicle import VehicleError
+
+    text = (models_dir() / "remus100.toml").read_text().replace("m = 30.48", "m = -30.48")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(VehicleError, match=r"bad.toml: mass.m: must be > 0"):
+        load_vehicle(path)
+
+
+def test_linear_damping_switch():
+    assert load_vehicle(linear_damping=False).coef["Xu"] == 0.0
+    assert load_vehicle().coef["Xu"] == -13.5
