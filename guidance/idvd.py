@@ -287,13 +287,17 @@ class IDVD:
 
     # ------------------------------------------------------------------ solve
     def starts(self, problem: Problem) -> list[np.ndarray]:
-        """Cold starting points: tau_f = T with sigma = 1, and Eq. (59)'s tau_f = 1.5 x distance."""
+        """Cold starting points, tried in turn until one ends feasible: tau_f = 0.15 T (near
+        the optima we meet: the virtual arc is short and the speed factor does the rest),
+        0.5 T, and Eq. (59)'s tau_f = 1.5 x distance; jerks and speed coefficients zero."""
         dist = float(np.linalg.norm(np.subtract(problem.xf[:3], problem.x0[:3])))
         lo, hi = self.bounds[0]
-        p1 = np.zeros(self.n_params)
-        p2 = np.zeros(self.n_params)
-        p2[0] = min(max(math.log(1.5 * dist / problem.T), lo), hi)
-        return [p1, p2]
+        out = []
+        for ratio in (0.15, 0.5, 1.5 * dist / problem.T):
+            p = np.zeros(self.n_params)
+            p[0] = min(max(math.log(ratio), lo), hi)
+            out.append(p)
+        return out
 
     def solve(self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5) -> Trajectory:
         """Optimise the IDVD parameters; `warm` (an earlier IDVD solution) is tried first.

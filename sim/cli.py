@@ -205,6 +205,7 @@ def run_report(result) -> str:
         ("max roll, pitch", f"{result.max_roll_deg:.2f} deg, {result.max_pitch_deg:.2f} deg"),
         ("control energy", f"{result.control_energy:.0f} N^2 s"),
         ("plans", f"{1 + result.replans}, CPU {', '.join(f'{1e3 * t:.1f} ms' for t in result.plan_cpu_time_s)}"),
+        *[("plan kept", s) for s in result.plan_status if "previous plan kept" in s],
         ("recording", result.rrd or "off"),
     ]
     return "\n".join(f"{k:<20}{v}" for k, v in rows)

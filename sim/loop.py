@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -25,12 +25,13 @@ import numpy as np
 from ..control.smc import ControlModel, Estimate, Setpoint, SlidingModeController, SMCGains
 from ..control.traveling_wp import TravelingWaypoint, extend_path
 from ..guidance.interpolate import resample
-from ..guidance.problem import wrap_angle
+from ..guidance.problem import ProblemError, wrap_angle
 from ..guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M
 from .actuators import ActuatorCommander, steady_controls
 from .estimator import Estimator, EstimatorNoise
 from .planning import make_planner
 from .scenario import Scenario
+from .usbl import Usbl
 from .vehicle import FINS, THRUSTERS, load_vehicle
 from .world import World
 
@@ -75,6 +76,7 @@ class RunResult:
     replans: int
     plan_cpu_time_s: list
     plan_status: list
+    dock_fixes: list  # [t, x, y, z] of each USBL fix (empty offline)
     final_position: list
     rrd: str | None = None
 
@@ -96,8 +98,9 @@ class RunLog:
     command: np.ndarray  # (K, 9): thrusts N, fins rad
     thrust: np.ndarray  # (K, 5) delivered
     fins: np.ndarray  # (K, 4) delivered
-    path: np.ndarray  # extended reference path (P, 3)
-    plan_times: list
+    path: np.ndarray  # the last plan's extended reference path (P, 3)
+    plans: list  # (t, path) of every plan flown
+    fixes: list  # (t, perceived DS position) of every USBL fix
 
 
 def control_model(world) -> ControlModel:
@@ -131,13 +134,57 @@ def control_model(world) -> ControlModel:
     )
 
 
+class _Plan:
+    """A plan in force from control step k0: its reference at one node per control step,
+    the path extended past the (perceived) DS, and the traveling WP on it."""
+
+    def __init__(self, traj, k0: int, K: int, problem, cfg: RunConfig):
+        n = K - k0 + 1
+        self.traj, self.k0 = traj, k0
+        self.ref = resample(traj, n)
+        self.du, _, self.dr = problem.model.accelerations(*self.ref.states[:, 4:7].T, *self.ref.controls.T)
+        self.path = extend_path(self.ref.states[:, :3], problem.xf[3], cfg.extension)
+        self.twp = TravelingWaypoint(self.path, cfg.gains.lookahead)
+        self.s_nodes = self.twp.arclength[:n]
+        self.nodes = np.arange(n, dtype=float)
+        self.last = n - 1
+
+    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, np.ndarray]:
+        j = min(k - self.k0, self.last)
+        wp = self.twp.update(est.position)
+        s_v = self.twp.nearest_arclength(est.position)
+        kv = float(np.interp(s_v, self.s_nodes, self.nodes))  # plan node at the vehicle's place
+        jv = min(int(kv), self.last - 1)
+        fv = min(kv - jv, 1.0)
+        on_plan = s_v < self.s_nodes[-1]
+        st = self.ref.states
+        here, _, _ = self.twp.point_at(s_v)
+        psi = est.euler[2]
+        sp = Setpoint(
+            wp=wp,
+            chord=math.atan2(wp[1] - here[1], wp[0] - here[0]),
+            u_ref=float(st[j, 4]),
+            du_ref=float(self.du[j]),
+            s_error=float(self.s_nodes[j] - s_v),
+            cross=float((est.position[1] - here[1]) * math.cos(psi) - (est.position[0] - here[0]) * math.sin(psi)),
+            psi_ref=float((1 - fv) * st[jv, 3] + fv * st[jv + 1, 3]),
+            r_ref=float((1 - fv) * st[jv, 6] + fv * st[jv + 1, 6]) if on_plan else 0.0,
+            dr_ref=float((1 - fv) * self.dr[jv] + fv * self.dr[jv + 1]) if on_plan else 0.0,
+        )
+        return sp, st[j, :3]
+
+    def controls_at(self, k: int) -> np.ndarray:
+        return self.ref.controls[min(k - self.k0, self.last)]
+
+
 def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, RunLog]:
+    """One SITL run. With a [usbl] section the DS position is known only through fixes
+    every `period` s, each followed by a re-plan from the current state (Eq. 69); a failed
+    re-plan leaves the previous plan in force, and the result says so."""
     problem = scenario.problem
     solve, _ = make_planner(cfg.method, cfg.nodes, problem)
-    traj = solve(problem)
-    plan_times, plan_status = [traj.cpu_time_s], [traj.status]
-    if not traj.success:
-        raise RunError(f"plan failed and no earlier plan exists: {traj.status}")
+    rng = np.random.default_rng(cfg.seed + 7919)
+    usbl = Usbl(scenario.usbl, problem.xf[:3], rng) if scenario.usbl is not None else None
 
     params = load_vehicle().scaled(cfg.uncertainty) if cfg.uncertainty else None
     world = World(
@@ -154,14 +201,20 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
     n_phys = int(round(problem.T / dt))
     K = int(math.ceil(n_phys / n_sub))
 
-    # reference: one interpolated node per control step, path extended along the DS axis
-    ref = resample(traj, K + 1)
-    m_red = problem.model
-    du_ref, _, dr_ref = m_red.accelerations(*ref.states[:, 4:7].T, *ref.controls.T)
-    path = extend_path(ref.states[:, :3], problem.xf[3], cfg.extension)
-    twp = TravelingWaypoint(path, cfg.gains.lookahead)
-    s_nodes = twp.arclength[: K + 1]
-    node_index = np.arange(K + 1, dtype=float)
+    # the first plan, from the start (and the first USBL fix in the online scenario)
+    fixes = []
+    planned = problem
+    if usbl is not None:
+        fixes.append((0.0, usbl.fix(problem.x0[:3])))
+        planned = replace(problem, xf=(*fixes[0][1], *problem.xf[3:]))
+    traj = solve(planned)
+    plan_times, plan_status = [traj.cpu_time_s], [traj.status]
+    if not traj.success:
+        raise RunError(f"plan failed and no earlier plan exists: {traj.status}")
+    plan = _Plan(traj, 0, K, planned, cfg)
+    plans = [(0.0, plan.path)]
+    every = int(round(scenario.usbl.period / dt_c)) if usbl is not None else 0
+    last_fix = K - int(math.ceil(scenario.usbl.min_remaining / dt_c)) if usbl is not None else 0
 
     # start in the plan's steady motion: CG at x0, level, u0 through the water
     x0 = problem.x0
@@ -179,33 +232,30 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
 
     log = {k: [] for k in ("t", "position", "quat", "euler", "nu", "wp", "reference", "command", "thrust", "fins")}
     ended, message = "arrival time", "reached the arrival time T"
-    min_clear, energy, dock_contacts = math.inf, 0.0, 0
+    min_clear, energy, dock_contacts, replans = math.inf, 0.0, 0, 0
     d = world.data
     body = world.model.body("auv").id
     steps_done = 0
+    wp = np.asarray(x0[:3], dtype=float)
     with world.physics():
         for k in range(K):
             truth, est = estimator.estimate()
-            wp = twp.update(est.position)
-            s_v = twp.nearest_arclength(est.position)
-            kv = float(np.interp(s_v, s_nodes, node_index))  # plan node at the vehicle's place
-            jv, fv = min(int(kv), K - 1), min(kv - min(int(kv), K - 1), 1.0)
-            here, _, _ = twp.point_at(s_v)
-            psi_v = est.euler[2]
-            sp = Setpoint(
-                wp=wp,
-                chord=math.atan2(wp[1] - here[1], wp[0] - here[0]),
-                u_ref=float(ref.states[k, 4]),
-                du_ref=float(du_ref[k]),
-                s_error=float(s_nodes[k] - s_v),
-                cross=float((est.position[1] - here[1]) * math.cos(psi_v) - (est.position[0] - here[0]) * math.sin(psi_v)),
-                psi_ref=float((1 - fv) * ref.states[jv, 3] + fv * ref.states[jv + 1, 3]),
-                r_ref=float((1 - fv) * ref.states[jv, 6] + fv * ref.states[jv + 1, 6]) if s_v < s_nodes[-1] else 0.0,
-                dr_ref=float((1 - fv) * dr_ref[jv] + fv * dr_ref[jv + 1]) if s_v < s_nodes[-1] else 0.0,
-            )
+            if every and k > 0 and k % every == 0 and k <= last_fix:
+                t_fix = k * dt_c
+                fixes.append((t_fix, usbl.fix(truth.position)))
+                new, status = _replan(solve, problem, plan, k, K, dt_c, est, fixes[-1][1])
+                plan_status.append(status)
+                if new is not None:
+                    plan_times.append(new.cpu_time_s)
+                    if new.success:
+                        plan = _Plan(new, k, K, replace(problem, xf=(*fixes[-1][1], *problem.xf[3:])), cfg)
+                        plans.append((t_fix, plan.path))
+                        replans += 1
+            sp, ref_pos = plan.setpoint(k, est)
+            wp = sp.wp
             thrust, fins, _ = smc.command(est, sp)
             cmd = commander.apply(thrust, fins)
-            _log_step(log, k * dt_c, d, truth, wp, ref.states[k, :3], cmd, commander)
+            _log_step(log, k * dt_c, d, truth, wp, ref_pos, cmd, commander)
             n = min(n_sub, n_phys - steps_done)
             world.step(n)
             steps_done += n
@@ -234,7 +284,7 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
     finite = ended != "diverged"
     if finite:
         truth = estimator.true_state()
-        _log_step(log, t_final, d, truth, wp, ref.states[min(K, len(ref.t) - 1), :3], commander.last, commander)
+        _log_step(log, t_final, d, truth, wp, plan.ref.states[-1, :3], commander.last, commander)
     pos = truth.position
     drho = float(np.linalg.norm(pos - np.asarray(problem.xf[:3]))) if finite else math.inf
     dpsi = math.degrees(abs(float(wrap_angle(truth.euler[2] - problem.xf[3])))) if finite else math.inf
@@ -257,13 +307,29 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
         max_pitch_deg=float(np.degrees(np.max(np.abs(arr["euler"][:, 1])))),
         control_energy=energy,
         dock_contacts=dock_contacts,
-        replans=0,
+        replans=replans,
         plan_cpu_time_s=plan_times,
         plan_status=plan_status,
+        dock_fixes=[[t, *(float(v) for v in p)] for t, p in fixes],
         final_position=[float(v) for v in pos],
     )
-    runlog = RunLog(path=path, plan_times=[0.0], **arr)
+    runlog = RunLog(path=plan.path, plans=plans, fixes=fixes, **arr)
     return result, runlog
+
+
+def _replan(solve, problem, plan, k, K, dt_c, est: Estimate, dock_fix):
+    """Eq. (69): re-pose the problem from the estimated state and the plan's controls now,
+    towards the new DS fix, over the remaining time; warm-started from the plan in force.
+    Returns (trajectory or None, status line)."""
+    x0 = (*est.position, est.euler[2], est.nu[0], est.v_ground[2], est.nu[5])
+    try:
+        new_problem = replace(problem, x0=x0, xf=(*dock_fix, *problem.xf[3:]), T=(K - k) * dt_c, T0=tuple(plan.controls_at(k)))
+    except ProblemError as err:
+        return None, f"t = {k * dt_c:.1f} s: re-plan not posed ({err}); previous plan kept"
+    traj = solve(new_problem, plan.traj)
+    if not traj.success:
+        return traj, f"t = {k * dt_c:.1f} s: re-plan failed ({traj.status}); previous plan kept"
+    return traj, f"t = {k * dt_c:.1f} s: {traj.status}"
 
 
 def _log_step(log, t, d, truth: Estimate, wp, ref_pos, cmd, commander) -> None:

@@ -130,6 +130,15 @@ def _static_scene(rec, scenario, log) -> None:
     grid = [[x, y, problem.x0[2]] for x in np.linspace(lo[0], hi[0], 5) for y in np.linspace(lo[1], hi[1], 5)]
     rec.log("world/current", rr.Arrows3D(origins=grid, vectors=[[cx * 8, cy * 8, 0.0]] * len(grid), colors=[[80, 160, 255]]), static=True)
     rec.log("world/reference_path", rr.LineStrips3D([log.path], colors=[[60, 200, 90]], radii=0.03), static=True)
+    if len(log.plans) > 1:  # the online scenario: every plan flown, and the USBL fixes of the DS
+        for i, (t, path) in enumerate(log.plans):
+            rec.log(f"world/plans/{i}_t{t:.0f}s", rr.LineStrips3D([path], colors=[[120, 220, 140]], radii=0.015), static=True)
+    if log.fixes:
+        rec.log(
+            "world/dock_fixes",
+            rr.Points3D([p for _, p in log.fixes], radii=0.25, colors=[[255, 80, 200]], labels=[f"fix t={t:.0f} s" for t, _ in log.fixes]),
+            static=True,
+        )
     rec.log(
         "world/vehicle/hull",
         rr.Ellipsoids3D(half_sizes=[[HULL_HALF_LENGTH, HULL_RADIUS, HULL_RADIUS]], colors=[[245, 190, 25]], fill_mode="solid"),

@@ -17,6 +17,7 @@ from typing import Any
 
 from ..guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
 from .dock import Dock
+from .usbl import UsblModel
 
 REQUIRED = object()
 
@@ -47,6 +48,7 @@ SCHEMA: dict[str, Any] = {
     "model": {name: getattr(ReducedModel, name) for name in ReducedModel.__dataclass_fields__},
     "vehicle": {"radius": 0.1},
     "seabed": {"depth": math.inf},
+    "usbl": {"period_s": 20.0, "sigma_coeff": 4.1e-6, "min_remaining_s": 15.0},
     "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
 }
 
@@ -68,6 +70,7 @@ class Scenario:
     data: dict
     dock: Dock
     seabed_depth: float
+    usbl: UsblModel | None = None  # the online scenario: DS position known through USBL fixes
 
 
 def _number(file: str, key: str, value) -> float:
@@ -189,4 +192,13 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     seabed = data["seabed"]["depth"]
     if problem.limits.z_max > seabed:
         raise ScenarioError(file, "limits.z_max", f"must not exceed seabed.depth = {seabed} m")
-    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed)
+    usbl = None
+    if "usbl" in raw:
+        u = data["usbl"]
+        for key in ("period_s", "sigma_coeff"):
+            if not u[key] > 0:
+                raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
+        if not 0 <= u["min_remaining_s"] < problem.T:
+            raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
+        usbl = UsblModel(u["period_s"], u["sigma_coeff"], u["min_remaining_s"])
+    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl)

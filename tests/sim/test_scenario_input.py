@@ -31,6 +31,7 @@ CASES = {
     "no-fly zone on the funnel": (OFFLINE + "\n[[obstacles]]\nx = 151.5\ny = 76.5\nz = 10.0\nradius = 0.5\n", "obstacles[0]", "funnel"),
     "seabed above the dock": (edited("depth = 30.0", "depth = 8.0"), "seabed.depth", "below the dock"),
     "negative model mass": (OFFLINE + "\n[model]\nm = -30.5\n", "model.m", "> 0"),
+    "usbl period <= 0": (OFFLINE + "\n[usbl]\nperiod_s = 0.0\n", "usbl.period_s", "> 0"),
     "radius <= 0": (OFFLINE + "\n[[obstacles]]\nx = 100.0\ny = 10.0\nz = 5.0\nradius = 0.0\n", "obstacles[0].radius", "> 0"),
 }
 

@@ -143,3 +143,53 @@ def test_replay_without_a_display_says_how(tmp_path, monkeypatch, capsys, exact_
     assert main(["replay", str(path)]) == 1
     err = capsys.readouterr().err
     assert "no display" in err and f"rerun {path}" in err
+
+
+@pytest.fixture(scope="module")
+def online_run():
+    return loop.run(load_scenario("online"), loop.RunConfig(seed=4))
+
+
+def test_online_scenario_replans_around_no_fly_zones_and_docks(online_run):
+    """Sec. 5.3: USBL fixes every 20 s, re-plans from the current state, six no-fly zones."""
+    result, log = online_run
+    assert result.docked, result
+    assert result.replans >= 3 and len(result.dock_fixes) == 1 + 5
+    assert result.min_clearance_m > 0.0
+    # the fixes sharpen as the range closes (Eq. 68): the last is within a few decimetres
+    true = np.array([180.0, 70.0, 11.0])
+    errors = [np.linalg.norm(np.array(f[1:]) - true) for f in result.dock_fixes]
+    assert errors[-1] < 0.5 and errors[-1] < errors[0]
+    assert len(log.plans) == 1 + result.replans
+
+
+def test_online_recording_shows_the_fixes_and_plans(tmp_path, online_run):
+    result, log = online_run
+    path = write_recording(tmp_path / "online.rrd", load_scenario("online"), result, log)
+    entities = {c.entity_path for c in rerun.chunk.RrdReader(path).store().stream()}
+    assert "/world/dock_fixes" in entities and "/world/no_fly_zones" in entities
+    assert sum(e.startswith("/world/plans/") for e in entities) == len(log.plans)
+
+
+def test_a_failed_replan_keeps_the_previous_plan(monkeypatch):
+    """A failed solve never crashes a run: the plan in force stays, and the result says so."""
+    from auvdock.sim import planning
+
+    real = planning.make_planner
+
+    def second_fails(*args, **kwargs):
+        solve, setup = real(*args, **kwargs)
+        calls = []
+
+        def wrapped(problem, warm=None):
+            calls.append(1)
+            traj = solve(problem, warm)
+            return replace(traj, success=False, status="constraint violation (forced)") if len(calls) == 2 else traj
+
+        return wrapped, setup
+
+    monkeypatch.setattr(loop, "make_planner", second_fails)
+    result, log = loop.run(load_scenario("online"), loop.RunConfig(seed=4))
+    assert "previous plan kept" in result.plan_status[1] and "forced" in result.plan_status[1]
+    assert result.replans == len(result.dock_fixes) - 2  # every re-plan but the failed one
+    assert result.ended == "arrival time"
