@@ -19,7 +19,6 @@ psi_f' = psi_0 + wrap(psi_f - psi_0), as for IDVD.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -172,7 +171,7 @@ class LGLPS:
 
     def initial_guess(self, problem: Problem, guess: Trajectory | None) -> np.ndarray:
         """The IDVD solution at the LGL times (PCHIP), or straight-line interpolation of the BCs."""
-        n, t = self.nodes, self.times(problem)
+        t = self.times(problem)
         if guess is not None:
             values = pchip(guess)(np.clip(t, guess.t[0], guess.t[-1]))
             X7, Uc = values[:, :7], values[:, 7:]

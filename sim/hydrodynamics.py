@@ -26,7 +26,6 @@ The force routine is scalar Python: small-array numpy costs more per step than t
 from __future__ import annotations
 
 import contextlib
-import math
 
 import mujoco
 

@@ -16,7 +16,6 @@ counted.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import asdict, dataclass, field, replace
 
 import mujoco
@@ -32,10 +31,8 @@ from .estimator import Estimator, EstimatorNoise
 from .planning import make_planner
 from .scenario import Scenario
 from .usbl import Usbl
-from .vehicle import FINS, THRUSTERS, load_vehicle
+from .vehicle import HULL_RADIUS, THRUSTERS, load_vehicle
 from .world import World
-
-HULL_RADIUS = 0.095
 
 
 class RunError(RuntimeError):

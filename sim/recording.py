@@ -21,10 +21,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from .dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH
-from .vehicle import FINS, THRUSTERS
-
-HULL_HALF_LENGTH = 0.665
-HULL_RADIUS = 0.095
+from .vehicle import FINS, HULL_HALF_LENGTH, HULL_RADIUS, THRUSTERS
 
 ENTITIES = (
     "world/seabed",

@@ -17,6 +17,8 @@ import numpy as np
 from .scenario import models_dir
 
 G = 9.81
+HULL_RADIUS = 0.095  # m, the cylinder of auv.xml (a test checks the two agree)
+HULL_HALF_LENGTH = 0.665  # m, nose tip at +0.67, propeller hub at -0.66
 THRUSTERS = ("prop", "lat_fore", "lat_aft", "vert_fore", "vert_aft")
 FINS = ("fin_top", "fin_bottom", "fin_port", "fin_stbd")
 GROUPS = {

@@ -1,6 +1,5 @@
 """Closed-loop SITL docking on the 6-DOF vehicle (paper Sec. 5.2, Table 3)."""
 
-import math
 import os
 import subprocess
 import sys

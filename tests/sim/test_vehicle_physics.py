@@ -195,3 +195,13 @@ def test_bad_vehicle_table_is_one_line(tmp_path):
 def test_linear_damping_switch():
     assert load_vehicle(linear_damping=False).coef["Xu"] == 0.0
     assert load_vehicle().coef["Xu"] == -13.5
+
+
+def test_hull_constants_match_the_mjcf():
+    from auvdock.sim.vehicle import HULL_HALF_LENGTH, HULL_RADIUS
+
+    m = World().model
+    assert m.geom("body").size[0] == pytest.approx(HULL_RADIUS)
+    nose_tip = m.geom("nose").pos[0] + m.geom("nose").size[0]
+    tail_end = m.geom("hub").pos[0] - m.geom("hub").size[1]
+    assert 0.5 * (nose_tip - tail_end) == pytest.approx(HULL_HALF_LENGTH, abs=0.01)
