@@ -46,6 +46,15 @@ class Estimator:
         self.rg = tuple(world.params.rg)
         self.body = world.model.body("auv").id
         self.exact = noise == EstimatorNoise.none()
+        # one-sigma per channel: position (3), euler (3), nu (6), ground velocity (3)
+        self.sigma = np.array(
+            [n.position, n.position, n.depth, n.attitude, n.attitude, n.heading]
+            + [n.velocity] * 3
+            + [n.rate] * 3
+            + [n.velocity] * 3
+        )
+        self.offset = np.concatenate([self.bias_p, [0.0, 0.0, self.bias_psi], np.zeros(9)])
+        self._block = np.empty((0, 15))  # noise drawn a block of steps at a time
 
     def true_state(self) -> Estimate:
         d = self.world.data
@@ -68,13 +77,10 @@ class Estimator:
     def estimate(self) -> tuple[Estimate, Estimate]:
         """(truth, estimate) for this instant."""
         truth = self.true_state()
-        n, g = self.noise, self.rng
         if self.exact:
             return truth, truth
-        s = Estimate(truth.position.copy(), truth.euler.copy(), truth.nu.copy(), truth.v_ground.copy())
-        s.position += self.bias_p + g.normal(0.0, 1.0, 3) * np.array([n.position, n.position, n.depth])
-        s.euler += g.normal(0.0, 1.0, 3) * np.array([n.attitude, n.attitude, n.heading])
-        s.euler[2] += self.bias_psi
-        s.nu += g.normal(0.0, 1.0, 6) * np.array([n.velocity] * 3 + [n.rate] * 3)
-        s.v_ground += g.normal(0.0, 1.0, 3) * n.velocity
+        if not len(self._block):
+            self._block = self.rng.normal(0.0, 1.0, (1000, 15)) * self.sigma + self.offset
+        e, self._block = self._block[0], self._block[1:]
+        s = Estimate(truth.position + e[:3], truth.euler + e[3:6], truth.nu + e[6:12], truth.v_ground + e[12:])
         return truth, s
