@@ -78,7 +78,8 @@ class RunResult:
     rrd: str | None = None
 
     def to_json(self) -> dict:
-        return asdict(self)
+        """Plain JSON: infinities (no no-fly zones, a diverged run) become null."""
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
 
 
 @dataclass

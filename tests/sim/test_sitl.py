@@ -110,7 +110,8 @@ def test_cli_run_exit_codes_and_json(tmp_path, capsys):
     out = tmp_path / "res.json"
     rrd = tmp_path / "r.rrd"
     assert main(["run", "offline", "--rrd", str(rrd), "--json", str(out)]) == 0
-    data = json.loads(out.read_text())
+    data = json.loads(out.read_text(), parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
+    assert data["min_clearance_m"] is None  # no no-fly zones
     for key in ("docked", "drho_m", "dpsi_deg", "t_final_s", "min_clearance_m", "max_abs_thrust", "replans", "plan_cpu_time_s", "rrd"):
         assert key in data
     assert data["docked"] is True and data["rrd"] == str(rrd) and rrd.is_file()
