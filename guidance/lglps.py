@@ -87,8 +87,15 @@ class LGLPS:
         self.w = lgl_weights(self.tau)
         self.D = lgl_differentiation(self.tau)
         n = nodes
-        X = ca.SX.sym("X", n, states)
-        U = ca.SX.sym("U", n, 3)
+        # variables scaled to O(1) (positions ~100 m, rates ~0.1): IPOPT then converges to its
+        # tolerance where the unscaled 10-state NLP stalls on round-off at 75 nodes
+        self.sx = np.array([100.0, 100.0, 10.0, 1.0, 1.0, 0.1, 0.1, 10.0, 10.0, 10.0][:states])
+        self.su = np.full(3, 0.5 if states == 10 else 10.0)
+        self.scale = np.concatenate([np.repeat(self.sx, n), np.repeat(self.su, n)])  # column-major flat
+        Xs = ca.SX.sym("X", n, states)
+        Us = ca.SX.sym("U", n, 3)
+        X = ca.mtimes(Xs, ca.DM(np.diag(self.sx)))
+        U = ca.mtimes(Us, ca.DM(np.diag(self.su)))
         # parameters: T, cx, cy, model (8), Tu_max, then obstacles (x, y, z, R) each
         P = ca.SX.sym("P", 12 + 4 * n_obstacles)
         T, cx, cy = P[0], P[1], P[2]
@@ -108,7 +115,7 @@ class LGLPS:
         )
         if states == 10:
             f = ca.horzcat(f, U)
-        defect = ca.mtimes(ca.DM(self.D), X) - 0.5 * T * f  # Eq. (33)
+        defect = ca.mtimes(ca.mtimes(ca.DM(self.D), X) - 0.5 * T * f, ca.DM(np.diag(1.0 / self.sx)))  # Eq. (33), scaled
         g = [ca.reshape(defect, -1, 1)]
         for j in range(n_obstacles):
             c = P[12 + 4 * j : 15 + 4 * j]
@@ -117,10 +124,10 @@ class LGLPS:
             g.append(d2 - R**2)  # Eq. (15), >= 0
         sq = Tu**2 + Tw**2 + Tr**2
         J = 0.5 * T * ca.dot(ca.DM(self.w), sq) / (T * Tu_max**2)  # Eqs. (16), (35)
-        x = ca.vertcat(ca.reshape(X, -1, 1), ca.reshape(U, -1, 1))
+        x = ca.vertcat(ca.reshape(Xs, -1, 1), ca.reshape(Us, -1, 1))
         self.n_defect = n * states
         self.nlp = {"x": x, "p": P, "f": J, "g": ca.vertcat(*g)}
-        self._lagrangian = ca.Function("ham", [X, U, P], [sq / (T * Tu_max**2), f])
+        self._lagrangian = ca.Function("ham", [Xs, Us, P], [sq / (T * Tu_max**2), f])
         opts = {
             "ipopt.print_level": 0,
             "print_time": False,
@@ -196,18 +203,20 @@ class LGLPS:
         p = self._params(problem)
         lbg = np.concatenate([np.zeros(self.n_defect), np.zeros(n * self.n_obstacles)])
         ubg = np.concatenate([np.zeros(self.n_defect), np.full(n * self.n_obstacles, np.inf)])
-        x0 = np.clip(self.initial_guess(problem, warm), lbx, ubx)
+        lbx, ubx = lbx / self.scale, ubx / self.scale
+        x0 = np.clip(self.initial_guess(problem, warm) / self.scale, lbx, ubx)
         start = time.perf_counter()
         sol = self.solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
         cpu = time.perf_counter() - start
         status = self.solver.stats()["return_status"]
-        x = np.array(sol["x"]).ravel()
+        xs = np.array(sol["x"]).ravel()
+        x = xs * self.scale
         X = x[: n * ns].reshape((n, ns), order="F")
         U = x[n * ns :].reshape((n, 3), order="F")
         controls = X[:, 7:10] if ns == 10 else U
-        lam = np.array(sol["lam_g"]).ravel()[: self.n_defect].reshape((n, ns), order="F")
+        lam = np.array(sol["lam_g"]).ravel()[: self.n_defect].reshape((n, ns), order="F") / self.sx
         costates = lam / self.w[:, None]  # LGL costate mapping, the paper's sign (H maximised)
-        L, f = self._lagrangian(X, U, p)
+        L, f = self._lagrangian(X / self.sx, U / self.su, p)
         ham = -np.array(L).ravel() + np.sum(costates * np.array(f), axis=1)  # Eq. (17) / (26)
         names = ["x", "y", "z", "psi", "u", "w", "r", "Tu", "Tw", "Tr"][:ns]
         return Trajectory(

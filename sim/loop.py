@@ -6,6 +6,10 @@ sliding-mode control, actuators, MuJoCo physics with the hydrodynamics callback,
     physics steps at the vehicle's timestep -> stop at exactly T (or on a collision with a
     no-fly zone or the seabed, or a physics divergence).
 
+Online (Sec. 5.3, a scenario with [usbl]): every USBL fix of the DS re-plans from the
+estimated state and the plan's controls at that instant over the remaining time
+(Eq. 69), warm-started from the plan in force, which stays when the new solve fails.
+
 The result holds Eq. (67)'s errors at T (the CG's distance from the DS position, the
 heading error), docked or not, the smallest no-fly-zone clearance, the largest thrust,
 saturation, control energy and the plan CPU time. The log holds every control step for
