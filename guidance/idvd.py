@@ -196,7 +196,10 @@ class IDVD:
         vx, vy, w = vel[..., 0] - cx, vel[..., 1] - cy, vel[..., 2]
         u2 = vx**2 + vy**2
         u = np.sqrt(u2)
-        psi = np.unwrap(np.arctan2(vy, vx), axis=1)
+        psi = np.arctan2(vy, vx)  # unwrapped along the nodes, starting at the psi0 branch
+        step = np.diff(psi, axis=1)
+        step -= (2.0 * np.pi) * np.round(step / (2.0 * np.pi))
+        psi[:, 1:] = psi[:, :1] + np.cumsum(step, axis=1)
         psi += 2.0 * np.pi * np.round((psi0 - psi[:, :1]) / (2.0 * np.pi))
         du = (vx * acc[..., 0] + vy * acc[..., 1]) / u
         r = (vx * acc[..., 1] - vy * acc[..., 0]) / u2
