@@ -1,7 +1,8 @@
 """The `auvdock` command line: headless scenario runner.
 
-    auvdock plan SCENARIO [--method idvd] [--nodes N] [--out traj.json]
-    auvdock run SCENARIO [--method idvd] [--seed S] [--rrd PATH] [--json PATH] [--no-record]
+    auvdock plan SCENARIO [--method idvd|idvd-rate|lglps7|lglps10] [--nodes N] [--out traj.json]
+    auvdock compare SCENARIO [--nodes 15,25,50,75] [--repeat K] [--out compare.json]
+    auvdock run SCENARIO [--method ...] [--seed S] [--rrd PATH] [--json PATH] [--no-record]
     auvdock replay PATH
 
 Exit status: 0 success (a feasible plan; docked), 1 not (an infeasible plan; not docked,
@@ -27,8 +28,8 @@ import numpy as np
 from ..guidance.propagate import propagate
 from .estimator import EstimatorNoise
 from .planning import METHODS, PlannerError, make_planner
-from .vehicle import GROUPS
 from .scenario import ScenarioError, load_scenario
+from .vehicle import GROUPS
 
 
 def write_json_atomic(path: str | Path, obj) -> None:
