@@ -46,6 +46,18 @@ def write_json_atomic(path: str | Path, obj) -> None:
         raise
 
 
+def check_writable(option: str, path) -> None:
+    """Refuse an output path that cannot be written, before any work is done."""
+    if path is None:
+        return
+    path = Path(path)
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if path.is_dir() or not os.access(parent, os.W_OK):
+        raise PlannerError(f"{option}: cannot write {path}")
+
+
 def plan_report(name: str, traj, problem, setup_s: float) -> str:
     """The human-readable summary `auvdock plan` prints."""
     res = traj.bc_residuals(problem)
@@ -82,6 +94,7 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
 
 
 def cmd_plan(args) -> int:
+    check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
     solve, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
     traj = solve(scenario.problem)
@@ -107,6 +120,7 @@ def _int_list(text: str, name: str) -> list[int]:
 def cmd_compare(args) -> int:
     from ..guidance.propagate import propagate
 
+    check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
     problem = scenario.problem
     node_counts = _int_list(args.nodes, "nodes")
@@ -216,6 +230,8 @@ def cmd_run(args) -> int:
     from .loop import RunConfig, RunError, run
     from .recording import write_recording
 
+    check_writable("--json", args.json)
+    check_writable("--rrd", args.rrd)
     scenario = load_scenario(args.scenario)
     if args.method not in METHODS:
         raise PlannerError(f"--method: unknown method {args.method!r} (have: {', '.join(METHODS)})")

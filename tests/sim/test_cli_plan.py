@@ -60,3 +60,12 @@ def test_compare_writes_table_1(tmp_path, capsys):
     for key in ("cpu_time_s", "cpu_time_spread_s", "J", "ratio_to_idvd", "bc_err_max", "arrival_time_s", "drho_m", "dpsi_deg", "status"):
         assert key in row
     assert "CPU time, ms (ratio to IDVD)" in capsys.readouterr().out
+
+
+def test_unwritable_output_is_bad_input(tmp_path, capsys):
+    target = tmp_path / "dir"
+    target.mkdir()
+    assert main(["plan", "offline", "--out", str(target)]) == 2  # a directory, not a file
+    assert main(["run", "offline", "--json", str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all("cannot write" in line for line in err)

@@ -60,7 +60,9 @@ def test_docks_with_estimator_noise_and_10_percent_model_error(offline_scenario,
 def test_recording_holds_the_run(tmp_path, exact_run, offline_scenario):
     result, log = exact_run
     path = write_recording(tmp_path / "run.rrd", offline_scenario, result, log)
-    store = rerun.chunk.RrdReader(path).store()
+    reader = rerun.chunk.RrdReader(path)
+    assert len(reader.recordings()) == 1 and reader.blueprints()  # one recording, a default blueprint
+    store = reader.store()
     chunks = list(store.stream())
     entities = {c.entity_path for c in chunks}
     for name in ENTITIES:
