@@ -195,3 +195,12 @@ def test_a_failed_replan_keeps_the_previous_plan(monkeypatch):
     assert "previous plan kept" in result.plan_status[1] and "forced" in result.plan_status[1]
     assert result.replans == len(result.dock_fixes) - 2  # every re-plan but the failed one
     assert result.ended == "arrival time"
+
+
+def test_runs_are_deterministic_per_seed_and_recordings_unique(tmp_path, offline_scenario):
+    a, log_a = loop.run(offline_scenario, loop.RunConfig(seed=5))
+    b, _ = loop.run(offline_scenario, loop.RunConfig(seed=5))
+    c, _ = loop.run(offline_scenario, loop.RunConfig(seed=6))
+    assert a.final_position == b.final_position and a.final_position != c.final_position
+    ids = {rerun.chunk.RrdReader(write_recording(tmp_path / f"{i}.rrd", offline_scenario, a, log_a)).recordings()[0].recording_id for i in range(2)}
+    assert len(ids) == 2

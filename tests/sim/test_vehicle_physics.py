@@ -205,3 +205,17 @@ def test_hull_constants_match_the_mjcf():
     nose_tip = m.geom("nose").pos[0] + m.geom("nose").size[0]
     tail_end = m.geom("hub").pos[0] - m.geom("hub").size[1]
     assert 0.5 * (nose_tip - tail_end) == pytest.approx(HULL_HALF_LENGTH, abs=0.01)
+
+
+def test_unpowered_vehicle_drifts_with_the_current():
+    """nu_r = nu - nu_c: with no thrust and neutral buoyancy the hull ends moving with the water."""
+    current = (0.25, -0.15)
+    world = World(current=current, params=neutral_params())
+    world.set_state((0, 0, 5), nu=(0.0, 0, 0, 0, 0, 0))
+    world.data.qvel[:3] = 0.0  # released at rest over ground, i.e. moving through the water
+    world.data.ctrl[:] = 0.0
+    with world.physics():
+        world.step(int(round(120.0 / TIMESTEP)))
+    assert np.allclose(world.data.qvel[:2], current, atol=0.01)
+    _, _, nu = world.body_state()
+    assert np.max(np.abs(nu[:3])) < 0.01  # at rest relative to the water
