@@ -239,7 +239,7 @@ def cmd_run(args) -> int:
         method=args.method,
         nodes=args.nodes,
         seed=args.seed,
-        noise=EstimatorNoise.none() if args.noise == "none" else EstimatorNoise(),
+        noise=EstimatorNoise.none() if args.noise == "none" else EstimatorNoise.from_table(scenario.data["estimator"]),
         uncertainty=_uncertainty(args.uncertainty),
         thrust_mode=args.thrust_mode,
     )
@@ -297,7 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(METHODS)})")
     p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N (default 50)")
     p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise")
-    p.add_argument("--noise", choices=("default", "none"), default="default", help="estimator noise")
+    p.add_argument("--noise", choices=("default", "none"), default="default", help="estimator noise: the scenario's [estimator] table (or the defaults), or none")
     p.add_argument("--uncertainty", default="", help="coefficient group scale factors, e.g. quadratic_damping=1.1,added_mass=0.9")
     p.add_argument("--thrust-mode", choices=("force", "speed"), default="force", help="thrusters commanded by force or propeller speed")
     p.add_argument("--rrd", help="recording path (default runs/<scenario>_<time>_s<seed>.rrd)")

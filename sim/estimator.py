@@ -31,6 +31,17 @@ class EstimatorNoise:
     def none() -> "EstimatorNoise":
         return EstimatorNoise(0, 0, 0, 0, 0, 0, 0, 0)
 
+    @staticmethod
+    def from_table(table: dict) -> "EstimatorNoise":
+        """From a scenario's [estimator] table (degrees where a key ends in _deg); None keeps a default."""
+        out = {}
+        for key, value in table.items():
+            if value is None:
+                continue
+            name = key.removesuffix("_deg")
+            out[name] = math.radians(value) if key.endswith("_deg") else value
+        return EstimatorNoise(**out)
+
 
 class Estimator:
     """Reads the true state from a World and corrupts it."""

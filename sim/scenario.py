@@ -49,6 +49,11 @@ SCHEMA: dict[str, Any] = {
     "vehicle": {"radius": 0.1},
     "seabed": {"depth": math.inf},
     "usbl": {"period_s": 20.0, "sigma_coeff": 4.1e-6, "min_remaining_s": 15.0},
+    # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
+    "estimator": {
+        k: None
+        for k in ("position", "depth", "attitude_deg", "heading_deg", "velocity", "rate_deg", "position_bias", "heading_bias_deg")
+    },
     "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
 }
 
@@ -192,6 +197,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     seabed = data["seabed"]["depth"]
     if problem.limits.z_max > seabed:
         raise ScenarioError(file, "limits.z_max", f"must not exceed seabed.depth = {seabed} m")
+    for key, value in data["estimator"].items():
+        if value is not None and value < 0:
+            raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
     usbl = None
     if "usbl" in raw:
         u = data["usbl"]

@@ -73,3 +73,17 @@ def test_offline_scenario_is_the_papers_case():
     # steady motion: the initial surge thrust balances the drag at 0.3 m/s (Eq. 3)
     assert p.controls0[0] == pytest.approx(13.5 * 0.3 + 1.62 * 0.09)
     assert p.controlsf[0] == pytest.approx(13.5 * 0.4 + 1.62 * 0.16)
+
+
+def test_estimator_noise_from_the_scenario(tmp_path):
+    import math
+
+    from auvdock.sim.estimator import EstimatorNoise
+
+    path = tmp_path / "noisy.toml"
+    path.write_text(OFFLINE + "\n[estimator]\nposition = 0.5\nheading_deg = 2.0\n")
+    noise = EstimatorNoise.from_table(load_scenario(path).data["estimator"])
+    assert noise.position == 0.5 and noise.heading == pytest.approx(math.radians(2.0))
+    assert noise.depth == EstimatorNoise().depth  # absent keys keep the defaults
+    path.write_text(OFFLINE + "\n[estimator]\nposition = -1.0\n")
+    assert main(["plan", str(path)]) == 2
