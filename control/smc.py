@@ -73,7 +73,7 @@ class SMCGains:
     lam_psi: float = 3.0  # 1/s
     K_psi: float = 6.0  # N m
     phi_psi: float = 0.05  # rad/s
-    k_los: float = 0.25  # weight of the line-of-sight heading correction
+    k_los: float = 0.1  # weight of the line-of-sight heading correction (the sway loop does most)
     lam_y: float = 0.5  # 1/s, cross-track
     K_y: float = 6.0  # N
     phi_y: float = 0.03  # m/s

@@ -1,6 +1,11 @@
-"""The state estimate the controller sees: the true state plus configurable white noise
-and a constant bias per channel (a navigation-grade DVL/INS/depth-sensor class by
-default), drawn from a seeded generator. `EstimatorNoise.none()` gives the truth."""
+"""The state estimate the controller sees: the true state plus configurable noise and a
+constant bias per channel (a navigation-grade DVL/INS/depth-sensor class by default),
+drawn from a seeded generator. `EstimatorNoise.none()` gives the truth.
+
+Decision: the noise is first-order Gauss-Markov (exponentially correlated, correlation
+time 1 s by default, 0 for white) with the stated one-sigma: a navigation filter's output
+errors are correlated, and white noise at the 50 Hz control rate would be an unrealistic
+high-frequency excitation that the sliding-mode gains turn into thruster chatter."""
 
 from __future__ import annotations
 
@@ -8,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import lfilter
 
 from ..control.smc import Estimate
 from .hydrodynamics import quat_to_matrix
@@ -21,15 +27,16 @@ class EstimatorNoise:
     position: float = 0.03  # m, horizontal (INS aided by DVL)
     depth: float = 0.01  # m (pressure sensor)
     attitude: float = math.radians(0.1)  # rad, roll/pitch
-    heading: float = math.radians(0.3)  # rad
+    heading: float = math.radians(0.1)  # rad (fibre-optic-gyro INS class)
     velocity: float = 0.005  # m/s (DVL)
     rate: float = math.radians(0.05)  # rad/s (gyro)
     position_bias: float = 0.02  # m
     heading_bias: float = math.radians(0.2)  # rad
+    correlation_time: float = 1.0  # s, of the Gauss-Markov noise (0: white)
 
     @staticmethod
     def none() -> "EstimatorNoise":
-        return EstimatorNoise(0, 0, 0, 0, 0, 0, 0, 0)
+        return EstimatorNoise(0, 0, 0, 0, 0, 0, 0, 0, 0)
 
     @staticmethod
     def from_table(table: dict) -> "EstimatorNoise":
@@ -38,7 +45,7 @@ class EstimatorNoise:
         for key, value in table.items():
             if value is None:
                 continue
-            name = key.removesuffix("_deg")
+            name = key.removesuffix("_deg").removesuffix("_s")
             out[name] = math.radians(value) if key.endswith("_deg") else value
         return EstimatorNoise(**out)
 
@@ -46,7 +53,7 @@ class EstimatorNoise:
 class Estimator:
     """Reads the true state from a World and corrupts it."""
 
-    def __init__(self, world, noise: EstimatorNoise = EstimatorNoise(), seed: int = 0):
+    def __init__(self, world, noise: EstimatorNoise = EstimatorNoise(), seed: int = 0, dt: float = 0.02):
         self.world = world
         self.noise = noise
         self.rng = np.random.default_rng(seed)
@@ -66,6 +73,8 @@ class Estimator:
         )
         self.offset = np.concatenate([self.bias_p, [0.0, 0.0, self.bias_psi], np.zeros(9)])
         self._block = np.empty((0, 15))  # noise drawn a block of steps at a time
+        self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
+        self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
 
     def true_state(self) -> Estimate:
         d = self.world.data
@@ -91,7 +100,11 @@ class Estimator:
         if self.exact:
             return truth, truth
         if not len(self._block):
-            self._block = self.rng.normal(0.0, 1.0, (1000, 15)) * self.sigma + self.offset
+            w = self.rng.normal(0.0, 1.0, (1000, 15))
+            if self._a:  # e_k = a e_{k-1} + sqrt(1 - a^2) w_k: unit variance, correlated
+                w, zf = lfilter([math.sqrt(1.0 - self._a**2)], [1.0, -self._a], w, axis=0, zi=self._a * self._state[None, :])
+                self._state = w[-1]
+            self._block = w * self.sigma + self.offset
         e, self._block = self._block[0], self._block[1:]
         s = Estimate(truth.position + e[:3], truth.euler + e[3:6], truth.nu + e[6:12], truth.v_ground + e[12:])
         return truth, s

@@ -225,7 +225,7 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
     commander = ActuatorCommander(world, dt_c)
     commander.start_from(steady_controls(world, float(traj.controls[0, 0])))
     smc = SlidingModeController(control_model(world), cfg.gains)
-    estimator = Estimator(world, cfg.noise, cfg.seed)
+    estimator = Estimator(world, cfg.noise, cfg.seed, dt_c)
     nfz = [(np.asarray(o.center), o.radius) for o in problem.obstacles]
     geom_kind = {}
     for i in range(world.model.ngeom):

@@ -52,7 +52,17 @@ SCHEMA: dict[str, Any] = {
     # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
     "estimator": {
         k: None
-        for k in ("position", "depth", "attitude_deg", "heading_deg", "velocity", "rate_deg", "position_bias", "heading_bias_deg")
+        for k in (
+            "position",
+            "depth",
+            "attitude_deg",
+            "heading_deg",
+            "velocity",
+            "rate_deg",
+            "position_bias",
+            "heading_bias_deg",
+            "correlation_time_s",
+        )
     },
     "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
 }

@@ -204,3 +204,21 @@ def test_runs_are_deterministic_per_seed_and_recordings_unique(tmp_path, offline
     assert a.final_position == b.final_position and a.final_position != c.final_position
     ids = {rerun.chunk.RrdReader(write_recording(tmp_path / f"{i}.rrd", offline_scenario, a, log_a)).recordings()[0].recording_id for i in range(2)}
     assert len(ids) == 2
+
+
+def _high_frequency_rms(log):
+    """RMS of each delivered thrust about its 1 s moving average, mid-run (t in 20-100 s)."""
+    m = (log.t > 20) & (log.t < 100)
+    d = log.thrust[m]
+    k = int(round(1.0 / (log.t[1] - log.t[0])))
+    smooth = np.array([np.convolve(d[:, i], np.ones(k) / k, mode="same") for i in range(d.shape[1])]).T
+    return np.sqrt(np.mean((d - smooth)[k:-k] ** 2, axis=0))
+
+
+def test_no_chattering_at_the_thrusters(exact_run, offline_scenario):
+    """The boundary layer keeps the thrusters smooth: no switching without noise, and with the
+    estimator's noise the delivered thrust jitters by well under a tenth of its limit."""
+    _, log = exact_run
+    assert np.all(_high_frequency_rms(log) < 0.05)
+    _, noisy = loop.run(offline_scenario, loop.RunConfig(seed=0))
+    assert np.all(_high_frequency_rms(noisy) < 1.0)  # N, against 15-25 N limits
