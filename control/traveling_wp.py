@@ -12,6 +12,7 @@ point within a bounded look-ahead window.
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -33,6 +34,9 @@ class TravelingWaypoint:
         self.seg = np.diff(self.points, axis=0)
         self.seglen = np.maximum(np.linalg.norm(self.seg, axis=1), 1e-12)
         self.arclength = np.concatenate([[0.0], np.cumsum(self.seglen)])
+        # the same as Python lists: the per-step scalar math below is several times faster on them
+        self._pts, self._seg = self.points.tolist(), self.seg.tolist()
+        self._len, self._arc = self.seglen.tolist(), self.arclength.tolist()
         self.radius = radius
         self.window = window
         self.index = 0  # segment of the current WP
@@ -42,24 +46,27 @@ class TravelingWaypoint:
     @property
     def s(self) -> float:
         """Arclength of the current WP along the path."""
-        return float(self.arclength[self.index] + self.frac * self.seglen[self.index])
+        return self._arc[self.index] + self.frac * self._len[self.index]
 
     def point_at(self, s: float) -> tuple[np.ndarray, int, float]:
         """The path point at arclength s (clamped), its segment and fraction."""
-        s = min(max(s, 0.0), float(self.arclength[-1]))
-        i = int(min(np.searchsorted(self.arclength, s, side="right") - 1, len(self.seg) - 1))
-        f = (s - self.arclength[i]) / self.seglen[i]
-        return self.points[i] + f * self.seg[i], i, float(f)
+        s = min(max(s, 0.0), self._arc[-1])
+        i = min(bisect.bisect_right(self._arc, s) - 1, len(self._seg) - 1)
+        f = (s - self._arc[i]) / self._len[i]
+        (a0, a1, a2), (d0, d1, d2) = self._pts[i], self._seg[i]
+        return np.array([a0 + f * d0, a1 + f * d1, a2 + f * d2]), i, f
 
     def update(self, position) -> np.ndarray:
         """Advance the WP for a new vehicle position; returns the WP (3,)."""
-        c = np.asarray(position, dtype=float)
+        c0, c1, c2 = (float(v) for v in position)
         R2 = self.radius**2
         i, f0 = self.index, self.frac
-        while i < len(self.seg):
-            a, d = self.points[i], self.seg[i]
-            ac = a - c
-            A, Bh, C = d @ d, d @ ac, ac @ ac - R2  # |a + t d - c|^2 = R^2
+        while i < len(self._seg):
+            (a0, a1, a2), (d0, d1, d2) = self._pts[i], self._seg[i]
+            e0, e1, e2 = a0 - c0, a1 - c1, a2 - c2
+            A = d0 * d0 + d1 * d1 + d2 * d2  # |a + t d - c|^2 = R^2
+            Bh = d0 * e0 + d1 * e1 + d2 * e2
+            C = e0 * e0 + e1 * e1 + e2 * e2 - R2
             disc = Bh * Bh - A * C
             if disc < 0.0:
                 break  # this segment misses the sphere: never jump ahead across a gap
@@ -68,12 +75,14 @@ class TravelingWaypoint:
                 i, f0 = i + 1, 0.0  # the segment ends inside the sphere: walk on
                 continue
             if t >= f0:
-                self.index, self.frac = i, float(t)
-                return a + t * d
-            if i == self.index:
-                return self.points[i] + self.frac * d  # the WP is already ahead of the sphere: hold it
+                self.index, self.frac = i, t
+                return np.array([a0 + t * d0, a1 + t * d1, a2 + t * d2])
+            if i == self.index:  # the WP is already ahead of the sphere: hold it
+                f = self.frac
+                return np.array([a0 + f * d0, a1 + f * d1, a2 + f * d2])
             break
         # the path ahead misses the sphere: lead R beyond the nearest point ahead, never back
+        c = np.array([c0, c1, c2])
         p, self.index, self.frac = self.point_at(max(self._nearest_ahead(c) + self.radius, self.s))
         return p
 
@@ -92,7 +101,7 @@ class TravelingWaypoint:
         call by walking segment to segment (the vehicle moves a fraction of a segment per step),
         never past the WP."""
         c0, c1, c2 = (float(v) for v in position)
-        pts, seg, L = self.points, self.seg, self.seglen
+        pts, seg, L = self._pts, self._seg, self._len
 
         def proj(j):
             a, d = pts[j], seg[j]
@@ -109,4 +118,4 @@ class TravelingWaypoint:
                 j -= 1
                 t = proj(j)
         self._near = j
-        return float(self.arclength[j] + min(max(t, 0.0), 1.0) * L[j])
+        return self._arc[j] + min(max(t, 0.0), 1.0) * L[j]

@@ -7,6 +7,8 @@ activation is the lagged command; see models/auv.xml and sim/hydrodynamics.py).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .vehicle import FINS, THRUSTERS
@@ -26,6 +28,9 @@ class ActuatorCommander:
         self.speed_mode = world.thrust_mode == "speed"
         self.last = np.zeros(len(THRUSTERS) + len(FINS))
         self.saturated = np.zeros(len(THRUSTERS) + len(FINS), dtype=int)  # control steps at a limit
+        self._steps = (self.rate * dt).tolist()
+        self._max = self.max.tolist()
+        self._k = self.k.tolist()
 
     def start_from(self, thrust) -> None:
         """Start with these thrusts already delivered (steady motion at t = 0): commands and lags."""
@@ -37,17 +42,22 @@ class ActuatorCommander:
         self.world.data.ctrl[:5] = act
 
     def apply(self, thrust, fins) -> np.ndarray:
-        """Rate-limit and saturate, write data.ctrl; returns the limited command (thrusts N, fins rad)."""
-        want = np.concatenate([thrust, fins])
-        step = self.rate * self.dt
-        cmd = np.clip(np.clip(want, self.last - step, self.last + step), -self.max, self.max)
-        self.saturated += np.abs(cmd) >= self.max * (1.0 - 1e-9)
-        self.last = cmd
-        ctrl = cmd.copy()
+        """Rate-limit and saturate, write data.ctrl; returns the limited command (thrusts N, fins rad).
+
+        Scalar Python on purpose: nine values per control step cost less than numpy's overhead."""
+        cmd = []
+        for i, (w, last, step, hi) in enumerate(zip([*thrust, *fins], self.last.tolist(), self._steps, self._max)):
+            c = min(max(w, last - step), last + step)
+            c = min(max(c, -hi), hi)
+            if abs(c) >= hi * (1.0 - 1e-9):
+                self.saturated[i] += 1
+            cmd.append(c)
+        self.last = np.array(cmd)
+        ctrl = list(cmd)
         if self.speed_mode:
-            ctrl[:5] = np.sign(cmd[:5]) * np.sqrt(np.abs(cmd[:5]) / self.k)
+            ctrl[:5] = [math.copysign(math.sqrt(abs(c) / k), c) for c, k in zip(cmd[:5], self._k)]
         self.world.data.ctrl[:] = ctrl
-        return cmd
+        return self.last
 
     def actual_thrusts(self) -> list[float]:
         """Thrust each thruster delivers now (after its lag)."""
