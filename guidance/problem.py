@@ -10,7 +10,7 @@ J is Eq. (16). SI units and radians throughout.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,7 +29,7 @@ class ProblemError(ValueError):
 
 @dataclass(frozen=True)
 class ReducedModel:
-    """Parameters of the guidance model, Eqs. (3)-(4); defaults are Sec. 3.3's values.
+    """Parameters of the guidance model, Eqs. (3)-(4) (models/reduced_model.toml holds Sec. 3.3's).
 
     | name | unit     | meaning                  |
     |------|----------|--------------------------|
@@ -43,14 +43,14 @@ class ReducedModel:
     | Nrr  | kg m^2   | quadratic yaw drag       |
     """
 
-    m: float = 30.5
-    Iz: float = 3.45
-    Xu: float = -13.5
-    Xuu: float = -1.62
-    Zw: float = -66.6
-    Zww: float = -131.0
-    Nr: float = -6.87
-    Nrr: float = -94.0
+    m: float
+    Iz: float
+    Xu: float
+    Xuu: float
+    Zw: float
+    Zww: float
+    Nr: float
+    Nrr: float
 
     def controls(self, u, w, r, du, dw, dr):
         """Eq. (40): thrusts that produce the accelerations (du, dw, dr)."""
@@ -69,14 +69,15 @@ class ReducedModel:
 
 @dataclass(frozen=True)
 class Limits:
-    """Bounds (13)-(14); `dT_max` is the 10-state formulation's rate bound (25)."""
+    """Bounds (13)-(14); `dT_max` is the 10-state formulation's rate bound (25).
+    Their defaults (Sec. 3.3) are the scenario loader's (sim/scenario.py)."""
 
-    Tu_max: float = 20.0
-    Tw_max: float = 20.0
-    Tr_max: float = 20.0
-    r_max: float = math.radians(15.0)
-    z_max: float = math.inf
-    dT_max: float = 0.5
+    Tu_max: float
+    Tw_max: float
+    Tr_max: float
+    r_max: float
+    z_max: float
+    dT_max: float
 
     @property
     def T_max(self) -> np.ndarray:
@@ -102,9 +103,9 @@ class Problem:
     x0: tuple[float, ...]
     xf: tuple[float, ...]
     T: float
+    model: ReducedModel
+    limits: Limits
     current: tuple[float, float] = (0.0, 0.0)
-    model: ReducedModel = field(default_factory=ReducedModel)
-    limits: Limits = field(default_factory=Limits)
     obstacles: tuple[Obstacle, ...] = ()
     T0: tuple[float, float, float] | None = None
     vehicle_radius: float = 0.1

@@ -1,8 +1,7 @@
-"""The funnel docking station's geometry (paper Fig. 2, Eq. 67).
-
-A cone opens against the approach: its outer end (the mouth) has Eq. 67's 0.6 m radius
-and its centre is the DS position; the cone narrows to the throat along the DS heading,
-and a tube follows. The vehicle enters travelling along the heading.
+"""The funnel docking station's geometry (paper Fig. 2, Eq. 67), from
+models/docking_station.toml: a cone opening against the approach, its outer end (the
+mouth) centred on the DS position, narrowing to the throat along the DS heading, then a
+tube. The vehicle enters travelling along the heading.
 """
 
 from __future__ import annotations
@@ -12,10 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-MOUTH_RADIUS = 0.6  # m, Eq. (67)'s tolerance sphere has this cross-section
-THROAT_RADIUS = 0.16  # m, hull radius 0.095 plus clearance
-CONE_LENGTH = 0.9  # m
-TUBE_LENGTH = 1.4  # m
+from .data import table
+
+_DS = table("docking_station.toml")
+MOUTH_RADIUS = float(_DS["mouth_radius"])  # m, Eq. (67)'s tolerance sphere has this cross-section
+THROAT_RADIUS = float(_DS["throat_radius"])
+CONE_LENGTH = float(_DS["cone_length"])
+TUBE_LENGTH = float(_DS["tube_length"])
 
 
 @dataclass(frozen=True)

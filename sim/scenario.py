@@ -1,4 +1,4 @@
-"""The one loader of `models/`: scenario TOML files into a validated `Scenario`.
+"""Scenario TOML files (models/scenarios/ or a path) into a validated `Scenario`.
 
 A scenario is a built-in name (a file in models/scenarios/) or a path. Every key is
 checked against the schema below: unknown keys, missing fields, wrong types and
@@ -11,11 +11,11 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from ..guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
+from .data import models_dir, table
 from .dock import Dock
 from .usbl import UsblModel
 
@@ -45,7 +45,7 @@ SCHEMA: dict[str, Any] = {
         "z_max": math.inf,
         "dT_max": 0.5,
     },
-    "model": {name: getattr(ReducedModel, name) for name in ReducedModel.__dataclass_fields__},
+    "model": None,  # the defaults are models/reduced_model.toml (see _schema)
     "vehicle": {"radius": 0.1},
     "seabed": {"depth": math.inf},
     "usbl": {"period_s": 20.0, "sigma_coeff": 4.1e-6, "min_remaining_s": 15.0},
@@ -66,11 +66,6 @@ SCHEMA: dict[str, Any] = {
     },
     "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
 }
-
-
-def models_dir() -> Path:
-    """The installed `models/` data folder."""
-    return Path(str(resources.files("auvdock.models")))
 
 
 def builtin_scenarios() -> list[str]:
@@ -117,12 +112,23 @@ def _table(file: str, prefix: str, spec: dict, data) -> dict:
     return out
 
 
+def _schema() -> dict:
+    """SCHEMA with the reduced model's defaults read from models/reduced_model.toml."""
+    file = str(models_dir() / "reduced_model.toml")
+    defaults = table("reduced_model.toml")
+    names = list(ReducedModel.__dataclass_fields__)
+    if sorted(defaults) != sorted(names):
+        raise ScenarioError(file, "model", f"needs exactly the keys {', '.join(names)}")
+    return {**SCHEMA, "model": {name: _number(file, name, defaults[name]) for name in names}}
+
+
 def _validate(file: str, data: dict) -> dict:
+    schema = _schema()
     for key in data:
-        if key not in SCHEMA:
-            raise ScenarioError(file, key, f"unknown key (allowed: {', '.join(SCHEMA)})")
+        if key not in schema:
+            raise ScenarioError(file, key, f"unknown key (allowed: {', '.join(schema)})")
     out: dict[str, Any] = {}
-    for key, spec in SCHEMA.items():
+    for key, spec in schema.items():
         if spec is REQUIRED:
             if key not in data:
                 raise ScenarioError(file, key, "missing")

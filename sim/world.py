@@ -17,7 +17,7 @@ import numpy as np
 
 from .dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH, Dock
 from .hydrodynamics import Hydrodynamics
-from .scenario import models_dir
+from .data import models_dir
 from .vehicle import FINS, THRUSTERS, VehicleParams, load_vehicle
 
 DS_RODS = 16

@@ -6,7 +6,8 @@ import sys
 import pytest
 
 from auvdock.sim.cli import main
-from auvdock.sim.scenario import load_scenario, models_dir
+from auvdock.sim.data import models_dir
+from auvdock.sim.scenario import load_scenario
 
 OFFLINE = (models_dir() / "scenarios" / "offline.toml").read_text()
 
