@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..guidance.propagate import propagate
+from .compare import CONVERGED, compare, compare_table
 from .estimator import EstimatorNoise
 from .planning import METHODS, PlannerError, make_planner
 from .scenario import ScenarioError, load_scenario
@@ -118,8 +119,6 @@ def _int_list(text: str, name: str) -> list[int]:
 
 
 def cmd_compare(args) -> int:
-    from ..guidance.propagate import propagate
-
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
     problem = scenario.problem
@@ -130,67 +129,12 @@ def cmd_compare(args) -> int:
             raise PlannerError(f"--methods: unknown method {m!r} (have: {', '.join(METHODS)})")
     if args.repeat < 1:
         raise PlannerError(f"--repeat: must be >= 1, got {args.repeat}")
-    rows = []
-    for n in node_counts:
-        idvd_time = None
-        for m in methods:
-            solve, setup_s = make_planner(m, n, problem)
-            guess = None
-            if m.startswith("lglps"):
-                guess = make_planner("idvd", n, problem)[0](problem)
-            times = []
-            for _ in range(args.repeat):
-                traj = solve(problem, guess)
-                times.append(traj.cpu_time_s)
-            _, err = propagate(traj, problem)
-            res = traj.bc_residuals(problem)
-            med = float(np.median(times))
-            if m == "idvd":
-                idvd_time = med
-            rows.append(
-                {
-                    "method": m,
-                    "nodes": n,
-                    "cpu_time_s": med,
-                    "cpu_time_spread_s": float(np.percentile(times, 90) - np.percentile(times, 10)),
-                    "setup_time_s": setup_s,
-                    "J": traj.J,
-                    "ratio_to_idvd": med / idvd_time if idvd_time else None,
-                    "bc_err_max": max(res["state0"], res["statef"]),
-                    "control_bc_err_max": max(res["controls0"], res["controlsf"]),
-                    "arrival_time_s": float(traj.t[-1]),
-                    "drho_m": err.drho_m,
-                    "dpsi_deg": err.dpsi_deg,
-                    "status": traj.status.split(";")[0],
-                }
-            )
+    rows = compare(problem, node_counts, methods, args.repeat)
     print(compare_table(rows, node_counts, methods))
     if args.out:
         write_json_atomic(args.out, {"scenario": scenario.name, "repeat": args.repeat, "rows": rows})
         print(f"written {args.out}")
-    return 0 if all(r["status"] in ("feasible", "Solve_Succeeded") for r in rows) else 1
-
-
-def compare_table(rows, node_counts, methods) -> str:
-    """Table 1's layout: CPU time (ms) with the ratio to IDVD, then J and the open-loop errors."""
-    cell = {(r["method"], r["nodes"]): r for r in rows}
-    head = f"{'method':<11}" + "".join(f"{f'{n}-node':>20}" for n in node_counts)
-    lines = ["CPU time, ms (ratio to IDVD)", head]
-    for m in methods:
-        parts = []
-        for n in node_counts:
-            r = cell[(m, n)]
-            ratio = f" ({r['ratio_to_idvd']:.1f})" if r["ratio_to_idvd"] is not None and m != "idvd" else ""
-            parts.append(f"{1e3 * r['cpu_time_s']:.1f}{ratio}".rjust(20))
-        lines.append(f"{m:<11}" + "".join(parts))
-    lines += ["", "J (Eq. 16) / open-loop drho m / dpsi deg / status", head]
-    for m in methods:
-        parts = [f"{cell[(m, n)]['J']:.4f}/{cell[(m, n)]['drho_m']:.2f}/{cell[(m, n)]['dpsi_deg']:.2f}".rjust(20) for n in node_counts]
-        lines.append(f"{m:<11}" + "".join(parts))
-    bad = [f"{r['method']}@{r['nodes']}: {r['status']}" for r in rows if r["status"] not in ("feasible", "Solve_Succeeded")]
-    if bad:
-        lines.append("not converged: " + ", ".join(bad))
-    return "\n".join(lines)
+    return 0 if all(r["status"] in CONVERGED for r in rows) else 1
 
 
 def _uncertainty(text: str) -> dict:

@@ -1,0 +1,71 @@
+"""`auvdock compare`: every trajectory generator at every node count on one problem, the
+paper's Table 1 (CPU time, with the ratio to IDVD) and Fig. 16 (J), plus the BC errors and
+the open-loop propagation errors of Table 2. CPU time is each solve alone (the median of
+`repeat` solves); set-up is recorded apart. LGLPS starts from the IDVD solution."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..guidance.propagate import propagate
+from .planning import make_planner
+
+CONVERGED = ("feasible", "Solve_Succeeded")
+
+
+def compare(problem, node_counts, methods, repeat: int) -> list[dict]:
+    rows = []
+    for n in node_counts:
+        idvd_time = None
+        for m in methods:
+            solve, setup_s = make_planner(m, n, problem)
+            guess = make_planner("idvd", n, problem)[0](problem) if m.startswith("lglps") else None
+            times = []
+            for _ in range(repeat):
+                traj = solve(problem, guess)
+                times.append(traj.cpu_time_s)
+            _, err = propagate(traj, problem)
+            res = traj.bc_residuals(problem)
+            med = float(np.median(times))
+            if m == "idvd":
+                idvd_time = med
+            rows.append(
+                {
+                    "method": m,
+                    "nodes": n,
+                    "cpu_time_s": med,
+                    "cpu_time_spread_s": float(np.percentile(times, 90) - np.percentile(times, 10)),
+                    "setup_time_s": setup_s,
+                    "J": traj.J,
+                    "ratio_to_idvd": med / idvd_time if idvd_time else None,
+                    "bc_err_max": max(res["state0"], res["statef"]),
+                    "control_bc_err_max": max(res["controls0"], res["controlsf"]),
+                    "arrival_time_s": float(traj.t[-1]),
+                    "drho_m": err.drho_m,
+                    "dpsi_deg": err.dpsi_deg,
+                    "status": traj.status.split(";")[0],
+                }
+            )
+    return rows
+
+
+def compare_table(rows, node_counts, methods) -> str:
+    """Table 1's layout: CPU time (ms) with the ratio to IDVD, then J and the open-loop errors."""
+    cell = {(r["method"], r["nodes"]): r for r in rows}
+    head = f"{'method':<11}" + "".join(f"{f'{n}-node':>20}" for n in node_counts)
+    lines = ["CPU time, ms (ratio to IDVD)", head]
+    for m in methods:
+        parts = []
+        for n in node_counts:
+            r = cell[(m, n)]
+            ratio = f" ({r['ratio_to_idvd']:.1f})" if r["ratio_to_idvd"] is not None and m != "idvd" else ""
+            parts.append(f"{1e3 * r['cpu_time_s']:.1f}{ratio}".rjust(20))
+        lines.append(f"{m:<11}" + "".join(parts))
+    lines += ["", "J (Eq. 16) / open-loop drho m / dpsi deg / status", head]
+    for m in methods:
+        parts = [f"{cell[(m, n)]['J']:.4f}/{cell[(m, n)]['drho_m']:.2f}/{cell[(m, n)]['dpsi_deg']:.2f}".rjust(20) for n in node_counts]
+        lines.append(f"{m:<11}" + "".join(parts))
+    bad = [f"{r['method']}@{r['nodes']}: {r['status']}" for r in rows if r["status"] not in CONVERGED]
+    if bad:
+        lines.append("not converged: " + ", ".join(bad))
+    return "\n".join(lines)
