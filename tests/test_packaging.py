@@ -47,3 +47,14 @@ def test_a_built_wheel_imports_and_carries_the_data(tmp_path):
         "assert s.load_scenario('offline').problem.T == 120.0\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=str(tmp_path))
+
+
+def test_dependency_arrows_point_one_way():
+    """guidance imports nothing of ours and never MuJoCo; control imports numpy and guidance's types at most."""
+    checks = (
+        ("auvdock.guidance.idvd, auvdock.guidance.lglps, auvdock.guidance.propagate", ("mujoco", "rerun", "auvdock.sim", "auvdock.control")),
+        ("auvdock.control.smc, auvdock.control.traveling_wp", ("mujoco", "rerun", "scipy", "auvdock.sim", "auvdock.guidance")),
+    )
+    for modules, forbidden in checks:
+        code = f"import sys\nimport {modules}\nbad = [m for m in sys.modules if m.startswith({forbidden!r})]\nassert not bad, bad\n"
+        subprocess.run([sys.executable, "-c", code], check=True, cwd="/")
