@@ -3,10 +3,9 @@
     python benchmarks/bench_compare.py [--repeat 5] [--out compare.json]
 """
 
-import _onecore  # noqa: F401  (must precede numpy)
-
 import sys
 
+import _onecore  # noqa: F401  (must precede numpy)
 from auvdock.sim.cli import main
 
 if __name__ == "__main__":

@@ -6,13 +6,11 @@ Set-up (basis matrices, the factorisation of Eq. 55) is done once per node count
 reported apart; the timed part is `IDVD.solve` alone.
 """
 
-import _onecore  # noqa: F401  (must precede numpy)
-
 import argparse
 import time
 
+import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
-
 from auvdock.guidance.idvd import IDVD
 from auvdock.guidance.propagate import propagate
 from auvdock.sim.scenario import load_scenario

@@ -4,15 +4,13 @@ the Rerun recording, one core.
     python benchmarks/bench_run.py [--repeat 5]
 """
 
-import _onecore  # noqa: F401  (must precede numpy)
-
 import argparse
 import tempfile
 import time
 from pathlib import Path
 
+import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
-
 from auvdock.sim.loop import RunConfig, run
 from auvdock.sim.recording import write_recording
 from auvdock.sim.scenario import load_scenario

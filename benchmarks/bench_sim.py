@@ -4,11 +4,10 @@ actuator lags; no controller), one core.
     python benchmarks/bench_sim.py [--seconds 600]
 """
 
-import _onecore  # noqa: F401  (must precede numpy)
-
 import argparse
 import time
 
+import _onecore  # noqa: F401  (must precede numpy)
 from auvdock.sim.world import World
 
 

@@ -15,10 +15,11 @@ Per axis, sliding variable sigma and control = model feed-forward - K sat(sigma 
 - sway:   sigma_y = v + lambda_y e_y, e_y the cross-track error along the body's y axis:
   at docking speed the lateral thruster pair corrects the cross-track error directly,
   so the heading need not leave the plan's to do it (the heading at T is judged too).
-Pitch is held level by the fore/aft vertical thruster pair (fins give little lift at
-0.3-0.5 m/s; their lift grows with u^2 and helps where speed allows), roll by the
-differential fins (the hull's righting moment does most of it). The lateral pair makes
-the yaw moment with zero net sway force.
+Pitch is held level with the pitch moment of w (Munk moment and lift, M_uw u w) fed
+forward: the stern planes take what half their travel gives at the current speed (their
+lift grows with u^2, little at 0.3-0.5 m/s) and the fore/aft vertical thruster pair the
+rest. Roll is held by the differential fins (the hull's righting moment does most of it).
+The lateral pair makes the yaw moment and the sway force together.
 """
 
 from __future__ import annotations

@@ -25,7 +25,13 @@ from dataclasses import asdict, dataclass, field, replace
 import mujoco
 import numpy as np
 
-from ..control.smc import ControlModel, Estimate, Setpoint, SlidingModeController, SMCGains
+from ..control.smc import (
+    ControlModel,
+    Estimate,
+    Setpoint,
+    SlidingModeController,
+    SMCGains,
+)
 from ..control.traveling_wp import TravelingWaypoint, extend_path
 from ..guidance.interpolate import resample
 from ..guidance.problem import ProblemError, wrap_angle

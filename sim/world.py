@@ -2,7 +2,8 @@
 
 The scene holds the vehicle (mass properties, actuator lags and ranges from
 remus100.toml), the funnel docking station of sim/dock.py as rods (cone and tube, its
-axis along the DS heading), spherical no-fly zones and a seabed plane. World frame NED, gravity +z.
+axis along the DS heading), spherical no-fly zones and a seabed plane. World frame NED,
+gravity +z.
 
 Compile every model before installing the hydrodynamics callback (see
 sim/hydrodynamics.py): `World.physics()` is the context to step in.
@@ -12,12 +13,13 @@ from __future__ import annotations
 
 import contextlib
 import math
+
 import mujoco
 import numpy as np
 
+from .data import models_dir
 from .dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH, Dock
 from .hydrodynamics import Hydrodynamics
-from .data import models_dir
 from .vehicle import FINS, THRUSTERS, VehicleParams, load_vehicle
 
 DS_RODS = 16

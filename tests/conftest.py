@@ -1,7 +1,6 @@
 """Shared fixtures: scenarios and solved IDVD trajectories (solved once per session)."""
 
 import pytest
-
 from auvdock.guidance.idvd import IDVD
 from auvdock.sim.scenario import load_scenario
 

@@ -3,7 +3,6 @@
 import math
 
 import numpy as np
-
 from auvdock.control.traveling_wp import TravelingWaypoint, extend_path
 
 

@@ -4,12 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-
 from auvdock.guidance.idvd import IDVD, _basis, boundary_matrix
 from auvdock.guidance.problem import Obstacle, wrap_angle
 from auvdock.guidance.propagate import propagate
 from auvdock.sim.scenario import load_scenario
+from scipy.integrate import solve_ivp
 
 
 def check_bcs(traj, problem):

@@ -3,7 +3,6 @@
 import json
 
 import numpy as np
-
 from auvdock.guidance.problem import performance_index
 from auvdock.sim.cli import main
 from auvdock.sim.scenario import load_scenario

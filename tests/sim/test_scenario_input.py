@@ -4,7 +4,6 @@ import subprocess
 import sys
 
 import pytest
-
 from auvdock.sim.cli import main
 from auvdock.sim.data import models_dir
 from auvdock.sim.scenario import load_scenario

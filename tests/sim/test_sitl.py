@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun.chunk
-
 from auvdock.sim import loop
 from auvdock.sim.cli import main
 from auvdock.sim.estimator import EstimatorNoise

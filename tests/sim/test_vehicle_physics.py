@@ -6,12 +6,11 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 import pytest
-from scipy.optimize import brentq
-
 from auvdock.sim.hydrodynamics import HydroModel
 from auvdock.sim.reference import reference_for
 from auvdock.sim.vehicle import load_vehicle
 from auvdock.sim.world import TIMESTEP, World
+from scipy.optimize import brentq
 
 D5, D8 = math.radians(5), math.radians(8)
 # prop, lateral fore/aft, vertical fore/aft, fins top/bottom/port/starboard
