@@ -1,6 +1,6 @@
 """The paper's Table 1 on one core: `auvdock compare` for every method at N = 15, 25, 50, 75.
 
-    python benchmarks/bench_compare.py [--repeat 5] [--out compare.json]
+    python benchmarks/bench_compare.py [--repeat 15] [--out compare.json]
 """
 
 import sys
@@ -11,5 +11,5 @@ from auvdock.sim.cli import main
 if __name__ == "__main__":
     args = sys.argv[1:]
     if "--repeat" not in args:
-        args += ["--repeat", "5"]
+        args += ["--repeat", "15"]
     sys.exit(main(["compare", "offline", *args]))
