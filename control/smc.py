@@ -121,14 +121,15 @@ class SlidingModeController:
 
     def command(self, est: Estimate, sp: Setpoint) -> tuple[list[float], list[float], dict]:
         m, g = self.m, self.g
-        x, y, z = est.position
-        phi, theta, psi = est.euler
-        u, v, w, p, q, r = est.nu
+        x, y, z = est.position.tolist()  # Python floats: scalar math on numpy scalars is slow
+        phi, theta, psi = est.euler.tolist()
+        u, v, w, p, q, r = est.nu.tolist()
+        wx, wy, wz = sp.wp.tolist()
         # surge: reference speed plus along-track timing correction
         u_d = sp.u_ref + max(-g.du_max, min(g.du_max, g.k_s * sp.s_error))
         Tu = m.m_u * sp.du_ref - (m.Xu + m.Xuu * abs(u)) * u - g.K_u * sat((u - u_d) / g.phi_u)
         # heading: the plan's heading plus the line-of-sight correction towards the WP
-        dx, dy = sp.wp[0] - x, sp.wp[1] - y
+        dx, dy = wx - x, wy - y
         los = wrap(math.atan2(dy, dx) - sp.chord)
         psi_d = sp.psi_ref + max(-g.los_max, min(g.los_max, g.k_los * los))
         e_psi = wrap(psi - psi_d)
@@ -136,8 +137,9 @@ class SlidingModeController:
         Tr = m.I_r * (sp.dr_ref - g.lam_psi * (r - sp.r_ref)) - (m.Nr + m.Nrr * abs(r)) * r - g.K_psi * sat(s_r / g.phi_psi)
         # depth: vertical line of sight to the WP
         d_h = max(math.hypot(dx, dy), 0.3)
-        V_h = math.hypot(est.v_ground[0], est.v_ground[1])
-        w_d = max(-g.w_max, min(g.w_max, V_h * (sp.wp[2] - z) / d_h))
+        vgx, vgy, _ = est.v_ground.tolist()
+        V_h = math.hypot(vgx, vgy)
+        w_d = max(-g.w_max, min(g.w_max, V_h * (wz - z) / d_h))
         Tw = m.B_minus_W - (m.Zw + m.Zww * abs(w)) * w - g.K_w * sat((w - w_d) / g.phi_w)
         # sway: cross-track error with the lateral pair's common mode
         Ty = -g.K_y * sat((v + g.lam_y * sp.cross) / g.phi_y)

@@ -19,6 +19,7 @@ counted.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import asdict, dataclass, field, replace
 
@@ -153,33 +154,39 @@ class _Plan:
         self.du, _, self.dr = problem.model.accelerations(*self.ref.states[:, 4:7].T, *self.ref.controls.T)
         self.path = extend_path(self.ref.states[:, :3], problem.xf[3], cfg.extension)
         self.twp = TravelingWaypoint(self.path, cfg.gains.lookahead)
-        self.s_nodes = self.twp.arclength[:n]
-        self.nodes = np.arange(n, dtype=float)
         self.last = n - 1
+        # per-node lists for the per-step lookups (Python floats are faster than numpy scalars)
+        st = self.ref.states
+        self._s = self.twp.arclength[:n].tolist()
+        self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
+        self._du, self._dr = self.du.tolist(), self.dr.tolist()
 
     def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, np.ndarray]:
         j = min(k - self.k0, self.last)
-        wp = self.twp.update(est.position)
-        s_v = self.twp.nearest_arclength(est.position)
-        kv = float(np.interp(s_v, self.s_nodes, self.nodes))  # plan node at the vehicle's place
-        jv = min(int(kv), self.last - 1)
-        fv = min(kv - jv, 1.0)
-        on_plan = s_v < self.s_nodes[-1]
-        st = self.ref.states
+        pos = est.position
+        wp = self.twp.update(pos)
+        s_v = self.twp.nearest_arclength(pos)
+        kv = min(max(bisect.bisect_right(self._s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
+        fv = min(max((s_v - self._s[kv]) / max(self._s[kv + 1] - self._s[kv], 1e-12), 0.0), 1.0)
+        on_plan = s_v < self._s[-1]
+        psi_n, r_n, dr_n = self._psi, self._r, self._dr
         here, _, _ = self.twp.point_at(s_v)
-        psi = est.euler[2]
+        hx, hy, _ = here.tolist()
+        x, y, _ = pos.tolist()
+        psi = float(est.euler[2])
+        wx, wy, _ = wp.tolist()
         sp = Setpoint(
             wp=wp,
-            chord=math.atan2(wp[1] - here[1], wp[0] - here[0]),
-            u_ref=float(st[j, 4]),
-            du_ref=float(self.du[j]),
-            s_error=float(self.s_nodes[j] - s_v),
-            cross=float((est.position[1] - here[1]) * math.cos(psi) - (est.position[0] - here[0]) * math.sin(psi)),
-            psi_ref=float((1 - fv) * st[jv, 3] + fv * st[jv + 1, 3]),
-            r_ref=float((1 - fv) * st[jv, 6] + fv * st[jv + 1, 6]) if on_plan else 0.0,
-            dr_ref=float((1 - fv) * self.dr[jv] + fv * self.dr[jv + 1]) if on_plan else 0.0,
+            chord=math.atan2(wy - hy, wx - hx),
+            u_ref=self._u[j],
+            du_ref=self._du[j],
+            s_error=self._s[j] - s_v,
+            cross=(y - hy) * math.cos(psi) - (x - hx) * math.sin(psi),
+            psi_ref=(1 - fv) * psi_n[kv] + fv * psi_n[kv + 1],
+            r_ref=(1 - fv) * r_n[kv] + fv * r_n[kv + 1] if on_plan else 0.0,
+            dr_ref=(1 - fv) * dr_n[kv] + fv * dr_n[kv + 1] if on_plan else 0.0,
         )
-        return sp, st[j, :3]
+        return sp, self.ref.states[j, :3]
 
     def controls_at(self, k: int) -> np.ndarray:
         return self.ref.controls[min(k - self.k0, self.last)]
@@ -267,7 +274,7 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
             n = min(n_sub, n_phys - steps_done)
             world.step(n)
             steps_done += n
-            energy += float(np.sum(np.square(commander.actual_thrusts()))) * n * dt
+            energy += sum(f * f for f in commander.actual_thrusts()) * n * dt
             if not np.all(np.isfinite(d.qpos)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
                 ended, message = "diverged", f"physics diverged (non-finite state) at t = {steps_done * dt:.2f} s"
                 break
@@ -346,8 +353,8 @@ def _log_step(log, t, d, truth: Estimate, wp, ref_pos, cmd, commander) -> None:
     log["quat"].append(d.qpos[3:7].copy())
     log["euler"].append(truth.euler)
     log["nu"].append(truth.nu)
-    log["wp"].append(np.asarray(wp, dtype=float))
-    log["reference"].append(np.asarray(ref_pos, dtype=float))
-    log["command"].append(np.asarray(cmd, dtype=float).copy())
+    log["wp"].append(wp)
+    log["reference"].append(ref_pos)
+    log["command"].append(cmd)
     log["thrust"].append(commander.actual_thrusts())
     log["fins"].append(d.act[5:9].copy())
