@@ -1,12 +1,18 @@
 """`auvdock compare`: every trajectory generator at every node count on one problem, the
 paper's Table 1 (CPU time, with the ratio to IDVD) and Fig. 16 (J), plus the BC errors and
 the open-loop propagation errors of Table 2. CPU time is each solve alone (the median of
-`repeat` solves); set-up is recorded apart. LGLPS starts from the IDVD solution."""
+`repeat` solves); set-up is recorded apart. LGLPS starts from the IDVD solution.
+
+J is each method's own (IDVD: trapezoid over its nodes, Eq. 65; LGLPS: the LGL
+quadrature, Eq. 35); `J_dense` is Eq. (16) for every method alike, on the PCHIP-
+interpolated controls at 2001 even times, so methods and node counts compare fairly."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..guidance.interpolate import resample
+from ..guidance.problem import performance_index
 from ..guidance.propagate import propagate
 from .planning import make_planner
 
@@ -25,6 +31,7 @@ def compare(problem, node_counts, methods, repeat: int) -> list[dict]:
                 traj = solve(problem, guess)
                 times.append(traj.cpu_time_s)
             _, err = propagate(traj, problem)
+            dense = resample(traj, 2001)
             res = traj.bc_residuals(problem)
             med = float(np.median(times))
             if m == "idvd":
@@ -37,6 +44,7 @@ def compare(problem, node_counts, methods, repeat: int) -> list[dict]:
                     "cpu_time_spread_s": float(np.percentile(times, 90) - np.percentile(times, 10)),
                     "setup_time_s": setup_s,
                     "J": traj.J,
+                    "J_dense": performance_index(dense.t, dense.controls, problem),
                     "ratio_to_idvd": med / idvd_time if idvd_time else None,
                     "bc_err_max": max(res["state0"], res["statef"]),
                     "control_bc_err_max": max(res["controls0"], res["controlsf"]),
@@ -61,9 +69,13 @@ def compare_table(rows, node_counts, methods) -> str:
             ratio = f" ({r['ratio_to_idvd']:.1f})" if r["ratio_to_idvd"] is not None and m != "idvd" else ""
             parts.append(f"{1e3 * r['cpu_time_s']:.1f}{ratio}".rjust(20))
         lines.append(f"{m:<11}" + "".join(parts))
-    lines += ["", "J (Eq. 16) / open-loop drho m / dpsi deg / status", head]
+    lines += ["", "J (Eq. 16, own quadrature) / J on a dense PCHIP grid", head]
     for m in methods:
-        parts = [f"{cell[(m, n)]['J']:.4f}/{cell[(m, n)]['drho_m']:.2f}/{cell[(m, n)]['dpsi_deg']:.2f}".rjust(20) for n in node_counts]
+        parts = [f"{cell[(m, n)]['J']:.4f}/{cell[(m, n)]['J_dense']:.4f}".rjust(20) for n in node_counts]
+        lines.append(f"{m:<11}" + "".join(parts))
+    lines += ["", "open-loop drho m / dpsi deg (Table 2)", head]
+    for m in methods:
+        parts = [f"{cell[(m, n)]['drho_m']:.2f}/{cell[(m, n)]['dpsi_deg']:.2f}".rjust(20) for n in node_counts]
         lines.append(f"{m:<11}" + "".join(parts))
     bad = [f"{r['method']}@{r['nodes']}: {r['status']}" for r in rows if r["status"] not in CONVERGED]
     if bad:

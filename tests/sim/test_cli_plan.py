@@ -56,9 +56,11 @@ def test_compare_writes_table_1(tmp_path, capsys):
     data = json.loads(out.read_text())
     assert {(r["method"], r["nodes"]) for r in data["rows"]} == {(m, n) for m in ("idvd", "idvd-rate", "lglps7", "lglps10") for n in (15, 20)}
     row = next(r for r in data["rows"] if r["method"] == "lglps10" and r["nodes"] == 20)
-    for key in ("cpu_time_s", "cpu_time_spread_s", "J", "ratio_to_idvd", "bc_err_max", "arrival_time_s", "drho_m", "dpsi_deg", "status"):
+    for key in ("cpu_time_s", "cpu_time_spread_s", "J", "J_dense", "ratio_to_idvd", "bc_err_max", "arrival_time_s", "drho_m", "dpsi_deg", "status"):
         assert key in row
     assert "CPU time, ms (ratio to IDVD)" in capsys.readouterr().out
+    idvd = next(r for r in data["rows"] if r["method"] == "idvd" and r["nodes"] == 20)
+    assert abs(idvd["J_dense"] - idvd["J"]) < 0.01 * idvd["J"]  # the node trapezoid is close to the dense J
 
 
 def test_unwritable_output_is_bad_input(tmp_path, capsys):
