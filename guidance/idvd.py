@@ -345,5 +345,11 @@ class IDVD:
             success=bool(feasible),
             status=f"{status}; optimiser: {best.message}",
             params=best.x.copy(),
-            extras={"tau_f": float(ev["tau_f"][0]), "evaluations": int(nfev)},
+            extras={
+                "tau_f": float(ev["tau_f"][0]),
+                "evaluations": int(nfev),
+                # the paper's Fig. 15: virtual arc and speed factor lambda = dtau/dt at the nodes
+                "tau": (self._node_grid[0] * float(ev["tau_f"][0])).tolist(),
+                "speed_factor": (1.0 / ev["sigma"][0]).tolist(),
+            },
         )

@@ -156,3 +156,17 @@ def test_no_fly_zone_on_the_straight_line_is_avoided(offline):
     clearance = np.min(np.linalg.norm(dense - mid, axis=1)) - ob.radius - problem.vehicle_radius
     assert clearance > -0.05  # penalty method: at most a few cm inside the inflated sphere
     assert traj.J > IDVD(50).solve(offline).J  # the detour costs control effort
+
+
+def test_speed_factor_meets_eq_57_and_maps_the_arc_to_time(idvd_offline, offline):
+    """Eq. (57): lambda = 1 with zero slope at both ends; t(tau) integrates 1/lambda to T."""
+    traj = idvd_offline[50]
+    tau, lam = np.array(traj.extras["tau"]), np.array(traj.extras["speed_factor"])
+    assert lam[0] == pytest.approx(1.0) and lam[-1] == pytest.approx(1.0)
+    h = 1e-5  # slope at the ends from the generator itself, against the slope mid-arc
+    sig = IDVD(50).evaluate(offline, traj.params, s=np.array([0.0, h, 0.5, 0.5 + h, 1.0 - h, 1.0]))["sigma"][0]
+    ends, middle = max(abs(sig[1] - sig[0]), abs(sig[5] - sig[4])) / h, abs(sig[3] - sig[2]) / h
+    assert ends < 1e-3 * max(middle, 1.0)
+    t = np.concatenate([[0.0], np.cumsum(np.diff(tau) * 0.5 * (1 / lam[1:] + 1 / lam[:-1]))])
+    assert t[-1] == pytest.approx(offline.T, rel=2e-3)
+    assert np.all(lam > 0)
