@@ -54,7 +54,10 @@ class HydroModel:
         self.stall = params.fins["stall"]
         g = params.geometry
         self.fins = [(pos, axis, _cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis)]
-        self.thr = [(axis, _cross(pos, axis)) for pos, axis in zip(g.thruster_pos, g.thruster_axis)]
+        # (axis, moment arm x axis) of every force: the four fins, then the five thrusters
+        self.frames = [(axis, m) for _, axis, m in self.fins] + [
+            (axis, _cross(pos, axis)) for pos, axis in zip(g.thruster_pos, g.thruster_axis)
+        ]
         kt = params.thrusters["tunnel_kT"]
         self.k_thrust = [params.propeller["Tnn"], kt, kt, kt, kt]
         self.q_over_t = params.propeller["Qnn"] / params.propeller["Tnn"]
@@ -89,29 +92,27 @@ class HydroModel:
         N += Nr * r + Nvv * v * abs(v) + Nrr * r * abs(r) + Nuv * u * v
         # fins: lift k (u_f^2 delta - u_f v_n) along each fin's axis, stalled beyond `stall`
         k, stall = self.k_fin, self.stall
-        for ((px, py, pz), (nx, ny, nz), (mx, my, mz)), delta in zip(self.fins, act[5:9]):
+        forces = []
+        for ((px, py, pz), (nx, ny, nz), _), delta in zip(self.fins, act[5:9]):
             uf = u + q * pz - r * py
             if uf <= 1e-6:
+                forces.append(0.0)  # no flow over the fin from ahead: no lift
                 continue
             vn = (v + r * px - p * pz) * ny + (w + p * py - q * px) * nz + uf * nx
             alpha = delta - vn / uf
             alpha = stall if alpha > stall else (-stall if alpha < -stall else alpha)
-            F = k * uf * uf * alpha
+            forces.append(k * uf * uf * alpha)
+        # thrusters along their axes at their sites: fins and thrusters both act as F along an
+        # axis at a point, so one loop applies them
+        T = self.thrusts(act)
+        for ((nx, ny, nz), (mx, my, mz)), F in zip(self.frames, forces + T):
             X += F * nx
             Y += F * ny
             Z += F * nz
             K += F * mx
             M += F * my
             N += F * mz
-        # thrusters along their axes at their sites; the propeller's reaction torque in roll
-        T = self.thrusts(act)
-        for ((nx, ny, nz), (mx, my, mz)), t in zip(self.thr, T):
-            X += t * nx
-            Y += t * ny
-            Z += t * nz
-            K += t * mx
-            M += t * my
-            N += t * mz
+        # the propeller's reaction torque in roll
         K += self.q_over_t * T[0]
         return [X, Y, Z, K, M, N]
 

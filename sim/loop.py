@@ -145,7 +145,8 @@ def control_model(world) -> ControlModel:
 
 class _Plan:
     """A plan in force from control step k0: its reference at one node per control step,
-    the path extended past the (perceived) DS, and the traveling WP on it."""
+    the path extended past the (perceived) DS along the DS heading, and the traveling WP
+    on it. `problem` gives the guidance model and the heading (a USBL fix moves neither)."""
 
     def __init__(self, traj, k0: int, K: int, problem, cfg: RunConfig):
         n = K - k0 + 1
@@ -226,7 +227,7 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
     plan_times, plan_status = [traj.cpu_time_s], [traj.status]
     if not traj.success:
         raise RunError(f"plan failed and no earlier plan exists: {traj.status}")
-    plan = _Plan(traj, 0, K, planned, cfg)
+    plan = _Plan(traj, 0, K, problem, cfg)
     plans = [(0.0, plan.path)]
     every = int(round(scenario.usbl.period / dt_c)) if usbl is not None else 0
     last_fix = K - int(math.ceil(scenario.usbl.min_remaining / dt_c)) if usbl is not None else 0
@@ -263,7 +264,7 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
                 if new is not None:
                     plan_times.append(new.cpu_time_s)
                     if new.success:
-                        plan = _Plan(new, k, K, replace(problem, xf=(*fixes[-1][1], *problem.xf[3:])), cfg)
+                        plan = _Plan(new, k, K, problem, cfg)
                         plans.append((t_fix, plan.path))
                         replans += 1
             sp, ref_pos = plan.setpoint(k, est)

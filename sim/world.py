@@ -99,7 +99,6 @@ class World:
         th = params.thrusters
         tunnel_speed = math.sqrt(th["tunnel_max"] / th["tunnel_kT"])
         prop_speed = math.sqrt(th["main_max"] / params.propeller["Tnn"])
-        self.command_max = {}  # in command units: N (force mode), rad/s (speed mode), rad (fins)
         for name in THRUSTERS + FINS:
             act = spec.actuator(name)
             if name in FINS:
@@ -111,7 +110,6 @@ class World:
             act.dynprm[0] = tau
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
             act.ctrlrange = [-hi, hi]
-            self.command_max[name] = hi
         if dock is not None:
             _add_dock(spec, dock)
         for i, (center, radius) in enumerate(obstacles):
@@ -136,14 +134,11 @@ class World:
                 contype=0,
                 conaffinity=1,
             )
-        self.spec = spec
         self.model = spec.compile()
         self.params = params.with_geometry(self.model)
         self.hydro = Hydrodynamics(self.params, (*current, 0.0), thrust_mode, naive=naive_added_mass)
         self.model.dof_armature[:6] = self.hydro.armature()
         self.data = mujoco.MjData(self.model)
-        self.dock = dock
-        self.obstacles = tuple(obstacles)
         self.thrust_mode = thrust_mode
         self.current = tuple(current)
         self.vehicle_geoms = {
