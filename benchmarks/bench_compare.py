@@ -6,7 +6,7 @@
 import sys
 
 import _onecore  # noqa: F401  (must precede numpy)
-from auvdock.sim.cli import main
+from auvdock.cli import main
 
 if __name__ == "__main__":
     args = sys.argv[1:]

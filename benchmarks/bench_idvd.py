@@ -13,7 +13,7 @@ import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
 from auvdock.guidance.idvd import IDVD
 from auvdock.guidance.propagate import propagate
-from auvdock.sim.scenario import load_scenario
+from auvdock.scenarios import load_scenario
 
 
 def main():

@@ -12,8 +12,8 @@ from pathlib import Path
 import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
 from auvdock.sim.loop import RunConfig, run
-from auvdock.sim.recording import write_recording
-from auvdock.sim.scenario import load_scenario
+from auvdock.recording import write_recording
+from auvdock.scenarios import load_scenario
 
 
 def main():

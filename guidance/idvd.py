@@ -43,6 +43,7 @@ from numpy.polynomial import Legendre, Polynomial
 from scipy.linalg import lu_factor, lu_solve
 from scipy.optimize import least_squares
 
+from .planners import PlannerSpec, register
 from .problem import Problem, performance_index, wrap_angle
 from .trajectory import Trajectory
 
@@ -96,6 +97,7 @@ class IDVD:
         if nodes < 3:
             raise ValueError(f"nodes must be >= 3, got {nodes}")
         self.nodes = nodes
+        self.name = "idvd-rate" if rate_limit else "idvd"
         self.n_speed = n_speed
         self.rate_limit = rate_limit
         self.n_params = 5 + n_speed - 1
@@ -336,7 +338,7 @@ class IDVD:
         feasible = penalty < _FEASIBLE and np.all(np.isfinite(states))
         status = "feasible" if feasible else f"constraint violation (penalty {penalty:.3g})"
         return Trajectory(
-            method="idvd",
+            method=self.name,
             t=t,
             states=states,
             controls=controls,
@@ -353,3 +355,14 @@ class IDVD:
                 "speed_factor": (1.0 / ev["sigma"][0]).tolist(),
             },
         )
+
+
+register(PlannerSpec("idvd", lambda nodes, problem, cold: IDVD(nodes), 5, "IDVD, the paper's real-time generator (Sec. 4)"))
+register(
+    PlannerSpec(
+        "idvd-rate",
+        lambda nodes, problem, cold: IDVD(nodes, rate_limit=True),
+        5,
+        "IDVD with the 10-state formulation's control-rate bound |dT/dt| <= dT_max as a penalty",
+    )
+)

@@ -24,7 +24,11 @@ import time
 import numpy as np
 from numpy.polynomial import legendre
 
+from auvdock.errors import OptionError
+
+from .idvd import IDVD
 from .interpolate import pchip
+from .planners import PlannerSpec, register
 from .problem import Problem, wrap_angle
 from .trajectory import Trajectory
 
@@ -236,3 +240,33 @@ class LGLPS:
                 "iterations": int(self.solver.stats()["iter_count"]),
             },
         )
+
+
+class _Benchmark:
+    """An LGLPS formulation as a registered planner: the initial guess is IDVD's solution
+    (the paper's Fig. 7) unless built cold (a straight line)."""
+
+    def __init__(self, nodes: int, states: int, problem: Problem | None, cold: bool):
+        try:
+            self.gen = LGLPS(nodes, states, n_obstacles=len(problem.obstacles) if problem else 0)
+        except MissingExtra as err:
+            raise OptionError("--method", str(err)) from None
+        self.name, self.nodes = self.gen.method, nodes
+        self.guess = None if cold else IDVD(nodes)
+
+    def solve(self, problem: Problem, warm: Trajectory | None = None) -> Trajectory:
+        if warm is None and self.guess is not None:
+            warm = self.guess.solve(problem)
+        return self.gen.solve(problem, warm)
+
+
+for _states in (7, 10):
+    register(
+        PlannerSpec(
+            f"lglps{_states}",
+            lambda nodes, problem, cold, states=_states: _Benchmark(nodes, states, problem, cold),
+            5,
+            f"the {_states}-state LGL pseudospectral benchmark (Sec. 3; CasADi + IPOPT)",
+            guess="idvd",
+        )
+    )

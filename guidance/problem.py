@@ -14,17 +14,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auvdock.errors import InputError
+
 STATE_NAMES = ("x", "y", "z", "psi", "u", "w", "r")
 CONTROL_NAMES = ("Tu", "Tw", "Tr")
 
 
-class ProblemError(ValueError):
+class ProblemError(InputError):
     """A value that makes the TPBVP ill-posed; `key` names the offending field."""
 
     def __init__(self, key: str, why: str):
-        super().__init__(f"{key}: {why}")
-        self.key = key
-        self.why = why
+        super().__init__("", key, why)
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ class ReducedModel:
 @dataclass(frozen=True)
 class Limits:
     """Bounds (13)-(14); `dT_max` is the 10-state formulation's rate bound (25).
-    Their defaults (Sec. 3.3) are the scenario loader's (sim/scenario.py)."""
+    Their defaults (Sec. 3.3) are the scenario loader's (auvdock/scenarios.py)."""
 
     Tu_max: float
     Tw_max: float

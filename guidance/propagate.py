@@ -9,12 +9,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auvdock.models import table
+
 from .interpolate import pchip
 from .problem import Problem, wrap_angle
 from .trajectory import Trajectory
 
-DOCK_RADIUS_M = 0.6  # Eq. (67): sphere with the DS cone's outer cross-section
-DOCK_HEADING_DEG = 9.0  # Eq. (67): the cone's entrance angle
+_TOL = table("docking_station.toml")["tolerance"]
+DOCK_RADIUS_M = float(_TOL["position_m"])  # Eq. (67): sphere with the DS cone's outer cross-section
+DOCK_HEADING_DEG = float(_TOL["heading_deg"])  # Eq. (67): the cone's entrance angle
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .data import table
+from ..models import table
 
 _DS = table("docking_station.toml")
 MOUTH_RADIUS = float(_DS["mouth_radius"])  # m, Eq. (67)'s tolerance sphere has this cross-section

@@ -26,6 +26,8 @@ from dataclasses import asdict, dataclass, field, replace
 import mujoco
 import numpy as np
 
+from auvdock.errors import RunError
+
 from ..control.smc import (
     ControlModel,
     Estimate,
@@ -39,15 +41,12 @@ from ..guidance.problem import ProblemError, wrap_angle
 from ..guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M
 from .actuators import ActuatorCommander, steady_controls
 from .estimator import Estimator, EstimatorNoise
-from .planning import make_planner
+from ..guidance.planners import make_planner
 from .scenario import Scenario
 from .usbl import Usbl
 from .vehicle import HULL_RADIUS, THRUSTERS, load_vehicle
 from .world import World
 
-
-class RunError(RuntimeError):
-    """The run cannot start (no plan at all): one line, exit status 1."""
 
 
 @dataclass(frozen=True)
@@ -198,7 +197,7 @@ def run(scenario: Scenario, cfg: RunConfig = RunConfig()) -> tuple[RunResult, Ru
     every `period` s, each followed by a re-plan from the current state (Eq. 69); a failed
     re-plan leaves the previous plan in force, and the result says so."""
     problem = scenario.problem
-    solve, _ = make_planner(cfg.method, cfg.nodes, problem)
+    solve = make_planner(cfg.method, cfg.nodes, problem)[0].solve
     rng = np.random.default_rng(cfg.seed + 7919)
     usbl = Usbl(scenario.usbl, problem.xf[:3], rng) if scenario.usbl is not None else None
 

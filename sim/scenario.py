@@ -1,228 +1,23 @@
-"""Scenario TOML files (models/scenarios/ or a path) into a validated `Scenario`.
-
-A scenario is a built-in name (a file in models/scenarios/) or a path. Every key is
-checked against the schema below: unknown keys, missing fields, wrong types and
-non-finite numbers raise `ScenarioError`, whose message is one line naming the file,
-the key and why. Degrees appear only in keys ending in `_deg` (rates in deg/s).
-"""
+"""What one SITL run is asked to do: the problem, the docking station, the seabed and, in
+the online scenario, the USBL model. Built from a scenario file by auvdock/scenarios.py
+(or by hand, through the Python API)."""
 
 from __future__ import annotations
 
-import math
-import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
-from ..guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
-from .data import models_dir, table
+from ..guidance.problem import Problem
 from .dock import Dock
 from .usbl import UsblModel
-
-REQUIRED = object()
-
-
-class ScenarioError(ValueError):
-    """A bad scenario value: `str(err)` is the one-line report `file: key: why`."""
-
-    def __init__(self, file: str, key: str, why: str):
-        super().__init__(f"{file}: {key}: {why}")
-        self.file, self.key, self.why = file, key, why
-
-
-_NUM = float
-_STATE = {"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "psi_deg": REQUIRED, "u": REQUIRED}
-SCHEMA: dict[str, Any] = {
-    "T": REQUIRED,
-    "start": {**_STATE, "w": 0.0, "r_deg": 0.0, "Tu": None, "Tw": None, "Tr": None},
-    "dock": dict(_STATE),
-    "current": {"x": 0.0, "y": 0.0},
-    "limits": {
-        "Tu_max": 20.0,
-        "Tw_max": 20.0,
-        "Tr_max": 20.0,
-        "r_max_deg": 15.0,
-        "z_max": math.inf,
-        "dT_max": 0.5,
-    },
-    "model": None,  # the defaults are models/reduced_model.toml (see _schema)
-    "vehicle": {"radius": 0.1},
-    "seabed": {"depth": math.inf},
-    "usbl": {"period_s": 20.0, "sigma_coeff": 4.1e-6, "min_remaining_s": 15.0},
-    # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
-    "estimator": {
-        k: None
-        for k in (
-            "position",
-            "depth",
-            "attitude_deg",
-            "heading_deg",
-            "velocity",
-            "rate_deg",
-            "position_bias",
-            "heading_bias_deg",
-            "correlation_time_s",
-        )
-    },
-    "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
-}
-
-
-def builtin_scenarios() -> list[str]:
-    return sorted(p.stem for p in (models_dir() / "scenarios").glob("*.toml"))
 
 
 @dataclass(frozen=True)
 class Scenario:
     name: str
-    path: Path
+    path: Path | None
     problem: Problem
-    data: dict
     dock: Dock
     seabed_depth: float
     usbl: UsblModel | None = None  # the online scenario: DS position known through USBL fixes
-
-
-def _number(file: str, key: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(file, key, f"must be a number, got {type(value).__name__} {value!r}")
-    value = float(value)
-    if math.isnan(value):
-        raise ScenarioError(file, key, "is NaN")
-    return value
-
-
-def _table(file: str, prefix: str, spec: dict, data) -> dict:
-    if not isinstance(data, dict):
-        raise ScenarioError(file, prefix, f"must be a table, got {type(data).__name__}")
-    for key in data:
-        if key not in spec:
-            raise ScenarioError(file, f"{prefix}.{key}", f"unknown key (allowed: {', '.join(spec)})")
-    out = {}
-    for key, default in spec.items():
-        name = f"{prefix}.{key}"
-        if key not in data:
-            if default is REQUIRED:
-                raise ScenarioError(file, name, "missing")
-            out[key] = default
-        else:
-            out[key] = _number(file, name, data[key])
-            if not math.isfinite(out[key]) and not (key in ("z_max", "depth") and out[key] == math.inf):
-                raise ScenarioError(file, name, f"must be finite, got {out[key]}")
-    return out
-
-
-def _schema() -> dict:
-    """SCHEMA with the reduced model's defaults read from models/reduced_model.toml."""
-    file = str(models_dir() / "reduced_model.toml")
-    defaults = table("reduced_model.toml")
-    names = list(ReducedModel.__dataclass_fields__)
-    if sorted(defaults) != sorted(names):
-        raise ScenarioError(file, "model", f"needs exactly the keys {', '.join(names)}")
-    return {**SCHEMA, "model": {name: _number(file, name, defaults[name]) for name in names}}
-
-
-def _validate(file: str, data: dict) -> dict:
-    schema = _schema()
-    for key in data:
-        if key not in schema:
-            raise ScenarioError(file, key, f"unknown key (allowed: {', '.join(schema)})")
-    out: dict[str, Any] = {}
-    for key, spec in schema.items():
-        if spec is REQUIRED:
-            if key not in data:
-                raise ScenarioError(file, key, "missing")
-            out[key] = _number(file, key, data[key])
-        elif isinstance(spec, list):
-            items = data.get(key, [])
-            if not isinstance(items, list):
-                raise ScenarioError(file, key, "must be an array of tables ([[obstacles]])")
-            out[key] = [_table(file, f"{key}[{i}]", spec[0], item) for i, item in enumerate(items)]
-        else:
-            out[key] = _table(file, key, spec, data.get(key, {}))
-    return out
-
-
-def _problem(d: dict) -> Problem:
-    s, k = d["start"], d["dock"]
-    rad = math.radians
-    controls = (s["Tu"], s["Tw"], s["Tr"])
-    if any(c is None for c in controls) and any(c is not None for c in controls):
-        raise ProblemError("start.Tu", "give all three initial controls Tu, Tw, Tr or none")
-    lim = d["limits"]
-    for name in ("Tu_max", "Tw_max", "Tr_max", "r_max_deg", "z_max", "dT_max"):
-        if not lim[name] > 0:
-            raise ProblemError(f"limits.{name}", f"must be > 0, got {lim[name]}")
-    model = d["model"]
-    for name in ("m", "Iz"):
-        if not model[name] > 0:
-            raise ProblemError(f"model.{name}", f"must be > 0, got {model[name]}")
-    if not d["vehicle"]["radius"] > 0:
-        raise ProblemError("vehicle.radius", f"must be > 0, got {d['vehicle']['radius']}")
-    return Problem(
-        x0=(s["x"], s["y"], s["z"], rad(s["psi_deg"]), s["u"], s["w"], rad(s["r_deg"])),
-        xf=(k["x"], k["y"], k["z"], rad(k["psi_deg"]), k["u"], 0.0, 0.0),
-        T=d["T"],
-        current=(d["current"]["x"], d["current"]["y"]),
-        model=ReducedModel(**model),
-        limits=Limits(
-            Tu_max=lim["Tu_max"],
-            Tw_max=lim["Tw_max"],
-            Tr_max=lim["Tr_max"],
-            r_max=rad(lim["r_max_deg"]),
-            z_max=lim["z_max"] if math.isfinite(lim["z_max"]) else d["seabed"]["depth"],
-            dT_max=lim["dT_max"],
-        ),
-        obstacles=tuple(Obstacle((o["x"], o["y"], o["z"]), o["radius"]) for o in d["obstacles"]),
-        T0=None if controls[0] is None else controls,
-        vehicle_radius=d["vehicle"]["radius"],
-    )
-
-
-_KEY_NAMES = {"x0": "start", "xf": "dock"}
-
-
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Read and validate a scenario: a built-in name (`offline`) or a path to a TOML file."""
-    path = Path(name_or_path)
-    if not path.suffix and not path.exists():
-        path = models_dir() / "scenarios" / f"{name_or_path}.toml"
-        if not path.exists():
-            raise ScenarioError(str(name_or_path), "scenario", f"no such built-in (have: {', '.join(builtin_scenarios())})")
-    file = str(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(file, "scenario", "file not found") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(file, "toml", str(err).splitlines()[0]) from None
-    data = _validate(file, raw)
-    for end in ("start", "dock"):
-        if not data["seabed"]["depth"] > data[end]["z"]:
-            raise ScenarioError(file, "seabed.depth", f"must lie below the {end} (z = {data[end]['z']} m), got {data['seabed']['depth']}")
-    try:
-        problem = _problem(data)
-    except ProblemError as err:
-        head, _, rest = err.key.partition(".")
-        key = _KEY_NAMES.get(head, head) + ("." + rest if rest else "")
-        raise ScenarioError(file, key, err.why) from None
-    dock = Dock(problem.xf[:3], problem.xf[3])
-    for i, ob in enumerate(problem.obstacles):
-        if dock.distance_to_structure(ob.center) < ob.radius + problem.vehicle_radius:
-            raise ScenarioError(file, f"obstacles[{i}]", "this no-fly zone overlaps the docking station's funnel")
-    seabed = data["seabed"]["depth"]
-    if problem.limits.z_max > seabed:
-        raise ScenarioError(file, "limits.z_max", f"must not exceed seabed.depth = {seabed} m")
-    for key, value in data["estimator"].items():
-        if value is not None and value < 0:
-            raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
-    usbl = None
-    if "usbl" in raw:
-        u = data["usbl"]
-        for key in ("period_s", "sigma_coeff"):
-            if not u[key] > 0:
-                raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
-        if not 0 <= u["min_remaining_s"] < problem.T:
-            raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
-        usbl = UsblModel(u["period_s"], u["sigma_coeff"], u["min_remaining_s"])
-    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl)
+    data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .data import models_dir
+from ..models import models_dir
 
 G = 9.81
 HULL_RADIUS = 0.095  # m, the cylinder of auv.xml (a test checks the two agree)

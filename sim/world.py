@@ -17,7 +17,7 @@ import math
 import mujoco
 import numpy as np
 
-from .data import models_dir
+from ..models import models_dir
 from .dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH, Dock
 from .hydrodynamics import Hydrodynamics
 from .vehicle import FINS, THRUSTERS, VehicleParams, load_vehicle

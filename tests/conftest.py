@@ -2,7 +2,7 @@
 
 import pytest
 from auvdock.guidance.idvd import IDVD
-from auvdock.sim.scenario import load_scenario
+from auvdock.scenarios import load_scenario
 
 
 @pytest.fixture(scope="session")

@@ -20,7 +20,7 @@ def test_editable_install_maps_the_top_level_folders():
 
 def test_no_top_level_control_guidance_or_sim_is_ours():
     code = (
-        "import importlib.util, auvdock.sim.cli\n"
+        "import importlib.util, auvdock.cli\n"
         "for name in ('control', 'guidance', 'sim', 'models'):\n"
         "    spec = importlib.util.find_spec(name)\n"
         f"    assert spec is None or not str(spec.origin or spec.submodule_search_locations).startswith({str(ROOT)!r}), name\n"
@@ -42,7 +42,7 @@ def test_a_built_wheel_imports_and_carries_the_data(tmp_path):
     code = (
         "import sys; sys.path = [p for p in sys.path if 'auvdock' not in p and '__editable__' not in p]\n"
         f"sys.path.insert(0, {str(site)!r})\n"
-        "import auvdock.guidance.idvd, auvdock.sim.scenario as s\n"
+        "import auvdock.guidance.idvd, auvdock.scenarios as s\n"
         f"assert auvdock.guidance.idvd.__file__.startswith({str(site)!r})\n"
         "assert s.load_scenario('offline').problem.T == 120.0\n"
     )

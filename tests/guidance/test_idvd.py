@@ -7,7 +7,7 @@ import pytest
 from auvdock.guidance.idvd import IDVD, _basis, boundary_matrix
 from auvdock.guidance.problem import Obstacle, wrap_angle
 from auvdock.guidance.propagate import propagate
-from auvdock.sim.scenario import load_scenario
+from auvdock.scenarios import load_scenario
 from scipy.integrate import solve_ivp
 
 

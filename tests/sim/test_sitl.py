@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import rerun.chunk
 from auvdock.sim import loop
-from auvdock.sim.cli import main
+from auvdock.cli import main
 from auvdock.sim.estimator import EstimatorNoise
-from auvdock.sim.recording import ENTITIES, write_recording
-from auvdock.sim.scenario import load_scenario
+from auvdock.recording import ENTITIES, write_recording
+from auvdock.scenarios import load_scenario
 from auvdock.sim.vehicle import GROUPS
 
 
@@ -78,13 +78,13 @@ def test_recording_holds_the_run(tmp_path, exact_run, offline_scenario):
 
 
 def test_a_failed_plan_with_no_earlier_plan_stops_with_a_clear_error(offline_scenario, monkeypatch):
-    from auvdock.sim import planning
+    from types import SimpleNamespace
 
-    real = planning.make_planner
+    real = loop.make_planner
 
     def failing(*args, **kwargs):
-        solve, setup = real(*args, **kwargs)
-        return (lambda problem, warm=None: replace(solve(problem), success=False, status="constraint violation")), setup
+        planner, setup = real(*args, **kwargs)
+        return SimpleNamespace(solve=lambda problem, warm=None: replace(planner.solve(problem), success=False, status="constraint violation")), setup
 
     monkeypatch.setattr(loop, "make_planner", failing)
     with pytest.raises(loop.RunError, match="plan failed and no earlier plan"):
@@ -174,20 +174,20 @@ def test_online_recording_shows_the_fixes_and_plans(tmp_path, online_run):
 
 def test_a_failed_replan_keeps_the_previous_plan(monkeypatch):
     """A failed solve never crashes a run: the plan in force stays, and the result says so."""
-    from auvdock.sim import planning
+    from types import SimpleNamespace
 
-    real = planning.make_planner
+    real = loop.make_planner
 
     def second_fails(*args, **kwargs):
-        solve, setup = real(*args, **kwargs)
+        planner, setup = real(*args, **kwargs)
         calls = []
 
         def wrapped(problem, warm=None):
             calls.append(1)
-            traj = solve(problem, warm)
+            traj = planner.solve(problem, warm)
             return replace(traj, success=False, status="constraint violation (forced)") if len(calls) == 2 else traj
 
-        return wrapped, setup
+        return SimpleNamespace(solve=wrapped), setup
 
     monkeypatch.setattr(loop, "make_planner", second_fails)
     result, log = loop.run(load_scenario("online"), loop.RunConfig(seed=4))

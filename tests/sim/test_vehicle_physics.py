@@ -181,7 +181,7 @@ def test_propeller_speed_mode_matches_force_mode():
 
 
 def test_bad_vehicle_table_is_one_line(tmp_path):
-    from auvdock.sim.data import models_dir
+    from auvdock.models import models_dir
     from auvdock.sim.vehicle import VehicleError
 
     text = (models_dir() / "remus100.toml").read_text().replace("m = 30.48", "m = -30.48")

@@ -20,8 +20,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH
-from .vehicle import FINS, HULL_HALF_LENGTH, HULL_RADIUS, THRUSTERS
+from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH
+from .sim.vehicle import FINS, HULL_HALF_LENGTH, HULL_RADIUS, THRUSTERS
 
 ENTITIES = (
     "world/seabed",

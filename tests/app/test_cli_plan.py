@@ -4,8 +4,9 @@ import json
 
 import numpy as np
 from auvdock.guidance.problem import performance_index
-from auvdock.sim.cli import main
-from auvdock.sim.scenario import load_scenario
+from auvdock.cli import main
+from auvdock.guidance import planners
+from auvdock.scenarios import load_scenario
 
 KEYS = ["t", "x", "y", "z", "psi", "u", "w", "r", "Tu", "Tw", "Tr"]
 
@@ -54,7 +55,7 @@ def test_compare_writes_table_1(tmp_path, capsys):
     out = tmp_path / "c.json"
     assert main(["compare", "offline", "--nodes", "15,20", "--repeat", "1", "--out", str(out)]) == 0
     data = json.loads(out.read_text())
-    assert {(r["method"], r["nodes"]) for r in data["rows"]} == {(m, n) for m in ("idvd", "idvd-rate", "lglps7", "lglps10") for n in (15, 20)}
+    assert {(r["method"], r["nodes"]) for r in data["rows"]} == {(m, n) for m in planners.names() for n in (15, 20)}
     row = next(r for r in data["rows"] if r["method"] == "lglps10" and r["nodes"] == 20)
     for key in ("cpu_time_s", "cpu_time_spread_s", "J", "J_dense", "ratio_to_idvd", "bc_err_max", "arrival_time_s", "drho_m", "dpsi_deg", "status"):
         assert key in row

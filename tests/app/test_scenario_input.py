@@ -4,9 +4,9 @@ import subprocess
 import sys
 
 import pytest
-from auvdock.sim.cli import main
-from auvdock.sim.data import models_dir
-from auvdock.sim.scenario import load_scenario
+from auvdock.cli import main
+from auvdock.models import models_dir
+from auvdock.scenarios import load_scenario
 
 OFFLINE = (models_dir() / "scenarios" / "offline.toml").read_text()
 
@@ -61,7 +61,7 @@ def test_unknown_builtin_and_missing_file(tmp_path, capsys):
 def test_cli_has_no_traceback_on_bad_input(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(CASES["NaN"][0])
-    proc = subprocess.run([sys.executable, "-m", "auvdock.sim.cli", "plan", str(path)], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "auvdock.cli", "plan", str(path)], capture_output=True, text=True)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 

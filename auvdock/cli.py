@@ -25,12 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..guidance.propagate import propagate
 from .compare import CONVERGED, compare, compare_table
-from .estimator import EstimatorNoise
-from .planning import METHODS, PlannerError, make_planner
-from .scenario import ScenarioError, load_scenario
-from .vehicle import GROUPS
+from .errors import InputError, OptionError, RunError
+from .guidance import planners
+from .guidance.planners import make_planner
+from .guidance.propagate import propagate
+from .scenarios import load_scenario
+from .sim.vehicle import GROUPS
 
 
 def write_json_atomic(path: str | Path, obj) -> None:
@@ -56,7 +57,7 @@ def check_writable(option: str, path) -> None:
     while not parent.exists() and parent != parent.parent:
         parent = parent.parent
     if path.is_dir() or not os.access(parent, os.W_OK):
-        raise PlannerError(f"{option}: cannot write {path}")
+        raise OptionError(option, f"cannot write {path}")
 
 
 def plan_report(name: str, traj, problem, setup_s: float) -> str:
@@ -97,8 +98,8 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
 def cmd_plan(args) -> int:
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
-    solve, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
-    traj = solve(scenario.problem)
+    planner, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
+    traj = planner.solve(scenario.problem)
     print(plan_report(scenario.name, traj, scenario.problem, setup_s))
     if args.out:
         out = traj.to_json(scenario.name)
@@ -112,9 +113,9 @@ def _int_list(text: str, name: str) -> list[int]:
     try:
         values = [int(v) for v in text.split(",") if v]
     except ValueError:
-        raise PlannerError(f"--{name}: needs comma-separated integers, got {text!r}") from None
+        raise OptionError(f"--{name}", f"needs comma-separated integers, got {text!r}") from None
     if not values or min(values) < 3:
-        raise PlannerError(f"--{name}: node counts must be >= 3, got {text!r}")
+        raise OptionError(f"--{name}", f"node counts must be >= 3, got {text!r}")
     return values
 
 
@@ -125,10 +126,9 @@ def cmd_compare(args) -> int:
     node_counts = _int_list(args.nodes, "nodes")
     methods = [m for m in args.methods.split(",") if m]
     for m in methods:
-        if m not in METHODS:
-            raise PlannerError(f"--methods: unknown method {m!r} (have: {', '.join(METHODS)})")
+        planners.spec(m, "--methods")
     if args.repeat < 1:
-        raise PlannerError(f"--repeat: must be >= 1, got {args.repeat}")
+        raise OptionError("--repeat", f"must be >= 1, got {args.repeat}")
     rows = compare(problem, node_counts, methods, args.repeat)
     print(compare_table(rows, node_counts, methods))
     if args.out:
@@ -142,13 +142,13 @@ def _uncertainty(text: str) -> dict:
     for item in filter(None, text.split(",")):
         group, _, value = item.partition("=")
         if group not in GROUPS:
-            raise PlannerError(f"--uncertainty: unknown coefficient group {group!r} (have: {', '.join(GROUPS)})")
+            raise OptionError("--uncertainty", f"unknown coefficient group {group!r} (have: {', '.join(GROUPS)})")
         try:
             out[group] = float(value)
         except ValueError:
-            raise PlannerError(f"--uncertainty: {group} needs a number, got {value!r}") from None
+            raise OptionError("--uncertainty", f"{group} needs a number, got {value!r}") from None
         if not out[group] > 0:
-            raise PlannerError(f"--uncertainty: {group} factor must be > 0, got {value}")
+            raise OptionError("--uncertainty", f"{group} factor must be > 0, got {value}")
     return out
 
 
@@ -171,14 +171,14 @@ def run_report(result) -> str:
 
 
 def cmd_run(args) -> int:
-    from .loop import RunConfig, RunError, run
     from .recording import write_recording
+    from .sim.estimator import EstimatorNoise
+    from .sim.loop import RunConfig, run
 
     check_writable("--json", args.json)
     check_writable("--rrd", args.rrd)
     scenario = load_scenario(args.scenario)
-    if args.method not in METHODS:
-        raise PlannerError(f"--method: unknown method {args.method!r} (have: {', '.join(METHODS)})")
+    planners.spec(args.method)
     cfg = RunConfig(
         method=args.method,
         nodes=args.nodes,
@@ -204,7 +204,7 @@ def cmd_run(args) -> int:
 def cmd_replay(args) -> int:
     path = Path(args.path)
     if not path.is_file():
-        raise PlannerError(f"{path}: no such recording")
+        raise OptionError(str(path), "no such recording")
     viewer = shutil.which("rerun")
     if viewer is None:
         print(f"auvdock: the Rerun viewer is not installed; `pip install rerun-sdk`, then `rerun {path}`", file=sys.stderr)
@@ -224,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan a reference trajectory for a scenario")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(METHODS)})")
+    p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(planners.names())})")
     p.add_argument("--nodes", type=int, default=50, help="number of nodes N (default 50)")
     p.add_argument("--cold", action="store_true", help="LGLPS: straight-line initial guess instead of IDVD's solution")
     p.add_argument("--out", help="write the trajectory JSON here")
@@ -232,13 +232,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="every method at every node count: the paper's Table 1")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
     p.add_argument("--nodes", default="15,25,50,75", help="comma-separated node counts")
-    p.add_argument("--methods", default=",".join(METHODS), help="comma-separated methods")
+    p.add_argument("--methods", default=",".join(planners.names()), help="comma-separated methods")
     p.add_argument("--repeat", type=int, default=5, help="solves per cell (median CPU time)")
     p.add_argument("--out", help="write the comparison JSON here")
     p.set_defaults(func=cmd_compare)
     p = sub.add_parser("run", help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(METHODS)})")
+    p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(planners.names())})")
     p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N (default 50)")
     p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise")
     p.add_argument("--noise", choices=("default", "none"), default="default", help="estimator noise: the scenario's [estimator] table (or the defaults), or none")
@@ -258,7 +258,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ScenarioError, PlannerError) as err:
+    except InputError as err:
         print(f"auvdock: {err}", file=sys.stderr)
         return 2
 

@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..guidance.interpolate import resample
-from ..guidance.problem import performance_index
-from ..guidance.propagate import propagate
-from .planning import make_planner
+from .guidance.interpolate import resample
+from .guidance import planners
+from .guidance.planners import make_planner
+from .guidance.problem import performance_index
+from .guidance.propagate import propagate
 
 CONVERGED = ("feasible", "Solve_Succeeded")
 
@@ -24,11 +25,12 @@ def compare(problem, node_counts, methods, repeat: int) -> list[dict]:
     for n in node_counts:
         idvd_time = None
         for m in methods:
-            solve, setup_s = make_planner(m, n, problem)
-            guess = make_planner("idvd", n, problem)[0](problem) if m.startswith("lglps") else None
+            planner, setup_s = make_planner(m, n, problem)
+            spec = planners.spec(m)
+            guess = make_planner(spec.guess, n, problem)[0].solve(problem) if spec.guess else None
             times = []
             for _ in range(repeat):
-                traj = solve(problem, guess)
+                traj = planner.solve(problem, guess)
                 times.append(traj.cpu_time_s)
             _, err = propagate(traj, problem)
             dense = resample(traj, 2001)

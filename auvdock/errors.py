@@ -1,0 +1,46 @@
+"""The project's exceptions, in one place (a leaf module: it imports nothing of ours).
+
+- `InputError` and its kinds: bad input. `str(err)` is one line naming the file or the
+  option, the key and why; the command line exits 2 and writes nothing.
+- `PlanError`: a valid problem that no planner solved (exit 1).
+- `RunError`: a run that cannot start or go on (no plan to fly, a state that cannot be
+  posed); exit 1.
+A diverged run is not an exception: it ends with `ended = "diverged"` in its result.
+"""
+
+from __future__ import annotations
+
+
+class AuvdockError(Exception):
+    """Every error the project raises on purpose."""
+
+
+class InputError(AuvdockError, ValueError):
+    """Bad input: the message is `where: key: why` on one line."""
+
+    def __init__(self, where: str, key: str, why: str):
+        super().__init__(": ".join(p for p in (where, key, why) if p))
+        self.where, self.key, self.why = where, key, why
+
+
+class ScenarioError(InputError):
+    """A bad scenario value: `file: key: why`."""
+
+    @property
+    def file(self) -> str:
+        return self.where
+
+
+class OptionError(InputError):
+    """A bad command-line option or API argument: `--option: why` (key may be empty)."""
+
+    def __init__(self, option: str, why: str):
+        super().__init__(option, "", why)
+
+
+class PlanError(AuvdockError):
+    """A plan that could not be made."""
+
+
+class RunError(AuvdockError):
+    """The run cannot start or go on (no plan at all): one line, exit status 1."""
