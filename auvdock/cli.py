@@ -173,7 +173,7 @@ def run_report(result) -> str:
 def cmd_run(args) -> int:
     from .recording import write_recording
     from .sim.estimator import EstimatorNoise
-    from .sim.loop import RunConfig, run
+    from .sim.simulation import RunConfig, run
 
     check_writable("--json", args.json)
     check_writable("--rrd", args.rrd)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
-from auvdock.sim.loop import RunConfig, run
+from auvdock.sim.simulation import RunConfig, run
 from auvdock.recording import write_recording
 from auvdock.scenarios import load_scenario
 

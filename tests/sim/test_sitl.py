@@ -9,9 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun.chunk
-from auvdock.sim import loop
+from auvdock.errors import RunError
+from auvdock.guidance.planners import make_planner
+from auvdock.sim.simulation import RunConfig, Simulation, build_world, run
 from auvdock.cli import main
 from auvdock.sim.estimator import EstimatorNoise
+from auvdock.guidance.problem import Obstacle
 from auvdock.recording import ENTITIES, write_recording
 from auvdock.scenarios import load_scenario
 from auvdock.sim.vehicle import GROUPS
@@ -24,7 +27,7 @@ def offline_scenario():
 
 @pytest.fixture(scope="module")
 def exact_run(offline_scenario):
-    return loop.run(offline_scenario, loop.RunConfig(noise=EstimatorNoise.none()))
+    return run(offline_scenario, RunConfig(noise=EstimatorNoise.none()))
 
 
 def test_table_3_accuracy_without_sensor_noise(exact_run):
@@ -51,7 +54,7 @@ def test_result_is_the_true_final_state(exact_run, offline_scenario):
 @pytest.mark.parametrize("factor", [None, 0.9, 1.1])
 def test_docks_with_estimator_noise_and_10_percent_model_error(offline_scenario, factor):
     uncertainty = {} if factor is None else {g: factor for g in GROUPS}
-    result, _ = loop.run(offline_scenario, loop.RunConfig(seed=3, uncertainty=uncertainty))
+    result, _ = run(offline_scenario, RunConfig(seed=3, uncertainty=uncertainty))
     assert result.docked, result
     assert result.saturation_fraction <= 0.01
 
@@ -77,25 +80,28 @@ def test_recording_holds_the_run(tmp_path, exact_run, offline_scenario):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
-def test_a_failed_plan_with_no_earlier_plan_stops_with_a_clear_error(offline_scenario, monkeypatch):
-    from types import SimpleNamespace
+class FailingPlanner:
+    """IDVD whose solves numbered in `fail` come back failed (as if infeasible)."""
 
-    real = loop.make_planner
+    def __init__(self, fail):
+        self.inner, self.fail, self.calls = make_planner("idvd", 50)[0], set(fail), 0
+        self.name, self.nodes = "idvd", 50
 
-    def failing(*args, **kwargs):
-        planner, setup = real(*args, **kwargs)
-        return SimpleNamespace(solve=lambda problem, warm=None: replace(planner.solve(problem), success=False, status="constraint violation")), setup
-
-    monkeypatch.setattr(loop, "make_planner", failing)
-    with pytest.raises(loop.RunError, match="plan failed and no earlier plan"):
-        loop.run(offline_scenario, loop.RunConfig())
+    def solve(self, problem, warm=None):
+        self.calls += 1
+        traj = self.inner.solve(problem, warm)
+        return replace(traj, success=False, status="constraint violation (forced)") if self.calls in self.fail else traj
 
 
-def test_physics_divergence_ends_the_run_and_the_recording_stays_valid(tmp_path, offline_scenario, monkeypatch):
+def test_a_failed_plan_with_no_earlier_plan_stops_with_a_clear_error(offline_scenario):
+    with pytest.raises(RunError, match="plan failed and no earlier plan"):
+        Simulation(offline_scenario, RunConfig(), planner=FailingPlanner({1}))
+
+
+def test_physics_divergence_ends_the_run_and_the_recording_stays_valid(tmp_path, offline_scenario):
     """The naive explicit added mass blows up: the run reports it, the .rrd still verifies."""
-    real_world = loop.World
-    monkeypatch.setattr(loop, "World", lambda **kw: real_world(naive_added_mass=True, **kw))
-    result, log = loop.run(offline_scenario, loop.RunConfig(noise=EstimatorNoise.none()))
+    cfg = RunConfig(noise=EstimatorNoise.none())
+    result, log = run(offline_scenario, cfg, world=build_world(offline_scenario, cfg, naive_added_mass=True))
     assert result.ended == "diverged" and "diverged" in result.message and not result.docked
     assert result.t_final_s < 5.0
     path = write_recording(tmp_path / "div.rrd", offline_scenario, result, log)
@@ -122,16 +128,12 @@ def test_cli_run_exit_codes_and_json(tmp_path, capsys):
     assert main(["replay", str(tmp_path / "missing.rrd")]) == 2
 
 
-def test_collision_with_a_no_fly_zone_ends_the_run(offline_scenario, monkeypatch):
+def test_collision_with_a_no_fly_zone_ends_the_run(offline_scenario):
     """A zone the plan does not know of (as if uncharted) sits on the path: the run stops there."""
-    real_world = loop.World
     mid = tuple(0.5 * (np.array(offline_scenario.problem.x0[:3]) + np.array(offline_scenario.problem.xf[:3])))
-
-    def world_with_rock(**kw):
-        return real_world(**{**kw, "obstacles": [(mid, 2.0)]})
-
-    monkeypatch.setattr(loop, "World", world_with_rock)
-    result, _ = loop.run(offline_scenario, loop.RunConfig(noise=EstimatorNoise.none()))
+    uncharted = replace(offline_scenario, problem=replace(offline_scenario.problem, obstacles=(Obstacle(mid, 2.0),)))
+    cfg = RunConfig(noise=EstimatorNoise.none())
+    result, _ = run(offline_scenario, cfg, world=build_world(uncharted, cfg))
     assert result.ended == "collision" and "no-fly zone" in result.message
     assert 20.0 < result.t_final_s < 100.0 and not result.docked
 
@@ -148,7 +150,7 @@ def test_replay_without_a_display_says_how(tmp_path, monkeypatch, capsys, exact_
 
 @pytest.fixture(scope="module")
 def online_run():
-    return loop.run(load_scenario("online"), loop.RunConfig(seed=4))
+    return run(load_scenario("online"), RunConfig(seed=4))
 
 
 def test_online_scenario_replans_around_no_fly_zones_and_docks(online_run):
@@ -172,34 +174,19 @@ def test_online_recording_shows_the_fixes_and_plans(tmp_path, online_run):
     assert sum(e.startswith("/world/plans/") for e in entities) == len(log.plans)
 
 
-def test_a_failed_replan_keeps_the_previous_plan(monkeypatch):
+def test_a_failed_replan_keeps_the_previous_plan():
     """A failed solve never crashes a run: the plan in force stays, and the result says so."""
-    from types import SimpleNamespace
-
-    real = loop.make_planner
-
-    def second_fails(*args, **kwargs):
-        planner, setup = real(*args, **kwargs)
-        calls = []
-
-        def wrapped(problem, warm=None):
-            calls.append(1)
-            traj = planner.solve(problem, warm)
-            return replace(traj, success=False, status="constraint violation (forced)") if len(calls) == 2 else traj
-
-        return SimpleNamespace(solve=wrapped), setup
-
-    monkeypatch.setattr(loop, "make_planner", second_fails)
-    result, log = loop.run(load_scenario("online"), loop.RunConfig(seed=4))
+    result, log = run(load_scenario("online"), RunConfig(seed=4), planner=FailingPlanner({2}))
     assert "previous plan kept" in result.plan_status[1] and "forced" in result.plan_status[1]
     assert result.replans == len(result.dock_fixes) - 2  # every re-plan but the failed one
+    assert result.plans[1]["flown"] is False and all(p["flown"] for p in result.plans[2:])
     assert result.ended == "arrival time"
 
 
 def test_runs_are_deterministic_per_seed_and_recordings_unique(tmp_path, offline_scenario):
-    a, log_a = loop.run(offline_scenario, loop.RunConfig(seed=5))
-    b, _ = loop.run(offline_scenario, loop.RunConfig(seed=5))
-    c, _ = loop.run(offline_scenario, loop.RunConfig(seed=6))
+    a, log_a = run(offline_scenario, RunConfig(seed=5))
+    b, _ = run(offline_scenario, RunConfig(seed=5))
+    c, _ = run(offline_scenario, RunConfig(seed=6))
     assert a.final_position == b.final_position and a.final_position != c.final_position
     ids = {rerun.chunk.RrdReader(write_recording(tmp_path / f"{i}.rrd", offline_scenario, a, log_a)).recordings()[0].recording_id for i in range(2)}
     assert len(ids) == 2
@@ -219,5 +206,5 @@ def test_no_chattering_at_the_thrusters(exact_run, offline_scenario):
     estimator's noise the delivered thrust jitters by well under a tenth of its limit."""
     _, log = exact_run
     assert np.all(_high_frequency_rms(log) < 0.05)
-    _, noisy = loop.run(offline_scenario, loop.RunConfig(seed=0))
+    _, noisy = run(offline_scenario, RunConfig(seed=0))
     assert np.all(_high_frequency_rms(noisy) < 1.0)  # N, against 15-25 N limits

@@ -1,0 +1,145 @@
+"""The guidance side of the SITL loop (paper Fig. 3, Sec. 5.3): the plan in force and how
+it changes.
+
+`ActivePlan` is one plan flown from control step k0: its reference at one node per
+control step (PCHIP, Sec. 5.2), the path extended past the (perceived) DS along the DS
+heading, the traveling WP on it, and the setpoint it gives the controller.
+`PlanManager` makes the first plan at t = 0 and, in the online scenario, takes a USBL
+fix of the DS every `period` s and re-plans from the estimated state and the plan's
+controls at that instant over the remaining time (Eq. 69), warm-started from the plan in
+force; a fix that cannot be posed or solved leaves the previous plan in force. Every
+plan asked for leaves a `PlanRecord`.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from auvdock.errors import RunError
+
+from ..control.smc import Estimate, Setpoint
+from ..control.traveling_wp import TravelingWaypoint, extend_path
+from ..guidance.interpolate import resample
+from ..guidance.problem import Problem, ProblemError
+from .results import PlanRecord
+from .usbl import Usbl
+
+
+class ActivePlan:
+    """A plan in force from control step k0. `problem` gives the guidance model and the DS
+    heading (a USBL fix moves neither)."""
+
+    def __init__(self, traj, k0: int, K: int, problem: Problem, extension: float, lookahead: float):
+        n = K - k0 + 1
+        self.traj, self.k0 = traj, k0
+        self.ref = resample(traj, n)
+        self.du, _, self.dr = problem.model.accelerations(*self.ref.states[:, 4:7].T, *self.ref.controls.T)
+        self.path = extend_path(self.ref.states[:, :3], problem.xf[3], extension)
+        self.twp = TravelingWaypoint(self.path, lookahead)
+        self.last = n - 1
+        # per-node lists for the per-step lookups (Python floats are faster than numpy scalars)
+        st = self.ref.states
+        self._s = self.twp.arclength[:n].tolist()
+        self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
+        self._du, self._dr = self.du.tolist(), self.dr.tolist()
+
+    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, np.ndarray]:
+        """The controller's reference at step k, and the plan's own position then."""
+        j = min(k - self.k0, self.last)
+        pos = est.position
+        wp = self.twp.update(pos)
+        s_v = self.twp.nearest_arclength(pos)
+        kv = min(max(bisect.bisect_right(self._s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
+        fv = min(max((s_v - self._s[kv]) / max(self._s[kv + 1] - self._s[kv], 1e-12), 0.0), 1.0)
+        on_plan = s_v < self._s[-1]
+        psi_n, r_n, dr_n = self._psi, self._r, self._dr
+        here, _, _ = self.twp.point_at(s_v)
+        hx, hy, _ = here.tolist()
+        x, y, _ = pos.tolist()
+        psi = float(est.euler[2])
+        wx, wy, _ = wp.tolist()
+        sp = Setpoint(
+            wp=wp,
+            chord=math.atan2(wy - hy, wx - hx),
+            u_ref=self._u[j],
+            du_ref=self._du[j],
+            s_error=self._s[j] - s_v,
+            cross=(y - hy) * math.cos(psi) - (x - hx) * math.sin(psi),
+            psi_ref=(1 - fv) * psi_n[kv] + fv * psi_n[kv + 1],
+            r_ref=(1 - fv) * r_n[kv] + fv * r_n[kv + 1] if on_plan else 0.0,
+            dr_ref=(1 - fv) * dr_n[kv] + fv * dr_n[kv + 1] if on_plan else 0.0,
+        )
+        return sp, self.ref.states[j, :3]
+
+    def controls_at(self, k: int) -> np.ndarray:
+        return self.ref.controls[min(k - self.k0, self.last)]
+
+
+class PlanManager:
+    """The first plan and, with a USBL model, the fixes and re-plans of the online scenario."""
+
+    def __init__(self, scenario, planner, steps: int, dt_c: float, seed: int, extension: float, lookahead: float):
+        self.problem = scenario.problem
+        self.planner = planner
+        self.K, self.dt_c = steps, dt_c
+        self.extension, self.lookahead = extension, lookahead
+        model = scenario.usbl
+        self.usbl = Usbl(model, self.problem.xf[:3], np.random.default_rng(seed + 7919)) if model is not None else None
+        self.every = int(round(model.period / dt_c)) if model is not None else 0
+        self.last_fix = steps - int(math.ceil(model.min_remaining / dt_c)) if model is not None else 0
+        self.records: list[PlanRecord] = []
+        self.fixes: list = []  # (t, perceived DS) of every USBL fix
+        self.flown: list = []  # (t, extended path) of every plan flown
+        self.current = self._first_plan()
+
+    def _first_plan(self) -> ActivePlan:
+        problem = self.problem
+        if self.usbl is not None:
+            self.fixes.append((0.0, self.usbl.fix(problem.x0[:3])))
+            problem = replace(problem, xf=(*self.fixes[0][1], *problem.xf[3:]))
+        traj = self._solve(0.0, problem, None)
+        if not traj.success:
+            raise RunError(f"plan failed and no earlier plan exists: {traj.status}")
+        return self._fly(traj, 0)
+
+    def _solve(self, t: float, problem: Problem, warm):
+        cpu, wall = time.process_time(), time.perf_counter()
+        traj = self.planner.solve(problem, warm)
+        wall = time.perf_counter() - wall
+        self.records.append(PlanRecord(t, traj.cpu_time_s, wall, traj.status, False, [float(v) for v in problem.xf[:3]]))
+        return traj
+
+    def _fly(self, traj, k: int) -> ActivePlan:
+        plan = ActivePlan(traj, k, self.K, self.problem, self.extension, self.lookahead)
+        self.records[-1].flown = True
+        self.flown.append((k * self.dt_c, plan.path))
+        return plan
+
+    def due(self, k: int) -> bool:
+        return bool(self.every) and k > 0 and k % self.every == 0 and k <= self.last_fix
+
+    def on_tick(self, k: int, truth: Estimate, est: Estimate) -> None:
+        """Take a USBL fix and re-plan when one is due at step k."""
+        if not self.due(k):
+            return
+        t = k * self.dt_c
+        fix = self.usbl.fix(truth.position)
+        self.fixes.append((t, fix))
+        x0 = (*est.position, est.euler[2], est.nu[0], est.v_ground[2], est.nu[5])
+        try:
+            problem = replace(self.problem, x0=x0, xf=(*fix, *self.problem.xf[3:]), T=(self.K - k) * self.dt_c, T0=tuple(self.current.controls_at(k)))
+        except ProblemError as err:
+            status = f"t = {t:.1f} s: re-plan not posed ({err}); previous plan kept"
+            self.records.append(PlanRecord(t, 0.0, 0.0, status, False, [float(v) for v in fix], posed=False))
+            return
+        traj = self._solve(t, problem, self.current.traj)
+        if not traj.success:
+            self.records[-1].status = f"t = {t:.1f} s: re-plan failed ({traj.status}); previous plan kept"
+            return
+        self.records[-1].status = f"t = {t:.1f} s: {traj.status}"
+        self.current = self._fly(traj, k)

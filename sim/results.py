@@ -1,0 +1,114 @@
+"""What one SITL run leaves behind: the `RunResult` (Eq. 67's errors and the figures of a
+run), the `PlanRecord` of each plan made, and the `RunLog` of every control step for the
+recording, built by `LogBuilder` into preallocated arrays."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class PlanRecord:
+    """One plan made (the first, or a re-plan on a USBL fix)."""
+
+    t: float  # s, when it was asked for
+    cpu_time_s: float  # the solve alone (process time)
+    wall_s: float
+    status: str  # the planner's status, or why the previous plan was kept
+    flown: bool  # it became the plan in force
+    perceived_ds: list  # [x, y, z] the plan aimed at
+    posed: bool = True  # False: the fix gave a problem that could not be posed (nothing solved)
+
+
+@dataclass
+class RunResult:
+    scenario: str
+    method: str
+    docked: bool
+    drho_m: float
+    dpsi_deg: float
+    t_final_s: float
+    ended: str  # "arrival time", "collision", "diverged"
+    message: str
+    min_clearance_m: float
+    max_abs_thrust: float
+    saturation_fraction: float  # largest share of control steps any thruster spent at its limit
+    fin_saturation_fraction: float  # the same for the fins
+    max_roll_deg: float
+    max_pitch_deg: float
+    control_energy: float  # integral of the squared thrusts, N^2 s
+    dock_contacts: int
+    replans: int
+    plan_cpu_time_s: list
+    plan_status: list
+    dock_fixes: list  # [t, x, y, z] of each USBL fix (empty offline)
+    final_position: list
+    plans: list = field(default_factory=list)  # a PlanRecord (as a dict) per plan made
+    wall_s: float = math.nan  # the run's wall time, set-up included
+    realtime_factor: float = math.nan  # simulated seconds per wall second
+    rrd: str | None = None
+
+    def to_json(self) -> dict:
+        """Plain JSON: infinities (no no-fly zones, a diverged run) become null."""
+        return _finite_or_null(asdict(self))
+
+
+def _finite_or_null(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_or_null(v) for v in value]
+    return value
+
+
+@dataclass
+class RunLog:
+    """Per control step arrays (K rows) and the plans, for the recording."""
+
+    t: np.ndarray
+    position: np.ndarray  # CG, NED
+    quat: np.ndarray  # body orientation (w, x, y, z)
+    euler: np.ndarray
+    nu: np.ndarray  # relative to the water
+    wp: np.ndarray
+    reference: np.ndarray  # the plan's position at t
+    command: np.ndarray  # (K, n_actuators): thrusts N, then fins rad
+    thrust: np.ndarray  # (K, n_thrusters) delivered
+    fins: np.ndarray  # (K, n_fins) delivered
+    path: np.ndarray  # the last plan's extended reference path (P, 3)
+    plans: list  # (t, path) of every plan flown
+    fixes: list  # (t, perceived DS position) of every USBL fix
+
+
+_WIDTHS = {"t": 0, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "reference": 3}
+
+
+class LogBuilder:
+    """Rows appended into arrays sized for the whole run (no per-step list growth)."""
+
+    def __init__(self, rows: int, n_thrusters: int, n_fins: int):
+        widths = {**_WIDTHS, "command": n_thrusters + n_fins, "thrust": n_thrusters, "fins": n_fins}
+        self._arrays = {k: np.zeros((rows, w) if w else rows) for k, w in widths.items()}
+        self.n = 0
+
+    def append(self, t: float, position, quat, euler, nu, wp, reference, command, thrust, fins) -> None:
+        a, i = self._arrays, self.n
+        a["t"][i] = t
+        a["position"][i] = position
+        a["quat"][i] = quat
+        a["euler"][i] = euler
+        a["nu"][i] = nu
+        a["wp"][i] = wp
+        a["reference"][i] = reference
+        a["command"][i] = command
+        a["thrust"][i] = thrust
+        a["fins"][i] = fins
+        self.n = i + 1
+
+    def build(self, path: np.ndarray, plans: list, fixes: list) -> RunLog:
+        return RunLog(path=path, plans=plans, fixes=fixes, **{k: v[: self.n] for k, v in self._arrays.items()})

@@ -1,0 +1,244 @@
+"""One SITL run of the paper's Fig. 3 (Sec. 2.1, 5.2), stepped one control tick at a time.
+
+    plan (IDVD) at t = 0 -> PCHIP to one node per control step -> path extended past the
+    DS -> every control tick: estimate, (USBL fix and re-plan), traveling WP, SMC,
+    actuator rate limits and saturation -> physics steps at the vehicle's timestep ->
+    monitor -> stop at exactly T (or on a collision with a no-fly zone or the seabed, or
+    a physics divergence).
+
+`Simulation(scenario, config)` builds the parts (defaults as below), each of which may
+be handed in instead: the planner (anything with `solve(problem, warm)`), the world (the
+MuJoCo vehicle and scene), the estimator and the controller. `step()` advances one
+control tick, `run()` steps to the end and returns `result()`, and `log()` holds every
+tick for the recording. Observers (`observers=[f]`) are called after every tick with the
+simulation, which is how a live viewer is fed.
+
+The result holds Eq. (67)'s errors at T (`guidance.propagate.arrival_error`: the CG's
+distance from the true DS position and the heading error), docked or not, the smallest
+no-fly-zone clearance, the largest thrust, saturation, control energy and a record of
+every plan. Contact with the funnel is allowed (it is what guides the vehicle in) and
+counted.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control.smc import ControlModel, SlidingModeController, SMCGains
+from ..guidance.planners import make_planner
+from ..guidance.propagate import arrival_error
+from .actuators import ActuatorCommander, steady_controls
+from .estimator import Estimator, EstimatorNoise
+from .monitor import Monitor
+from .plan_manager import PlanManager
+from .results import LogBuilder, RunLog, RunResult
+from .scenario import Scenario
+from .vehicle import HULL_RADIUS, THRUSTERS, load_vehicle
+from .world import World
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    method: str = "idvd"
+    nodes: int = 50
+    control_rate: float = 50.0  # Hz
+    noise: EstimatorNoise = field(default_factory=EstimatorNoise)
+    seed: int = 0
+    uncertainty: dict = field(default_factory=dict)  # coefficient group -> scale factor
+    thrust_mode: str = "force"
+    extension: float = 6.0  # m of DS centreline appended to the path
+    gains: SMCGains = field(default_factory=SMCGains)
+
+
+def build_world(scenario: Scenario, config: RunConfig, **kw) -> World:
+    """The MuJoCo scene of a scenario: the vehicle (its coefficients scaled by the config's
+    uncertainty), the funnel, the no-fly zones, the seabed and the current."""
+    params = load_vehicle().scaled(config.uncertainty) if config.uncertainty else None
+    return World(
+        dock=scenario.dock,
+        obstacles=[(o.center, o.radius) for o in scenario.problem.obstacles],
+        seabed_depth=scenario.seabed_depth if math.isfinite(scenario.seabed_depth) else None,
+        current=scenario.problem.current,
+        params=params,
+        thrust_mode=config.thrust_mode,
+        **kw,
+    )
+
+
+def control_model(world: World) -> ControlModel:
+    """What the controller knows of the vehicle: the nominal (unscaled) 6-DOF table."""
+    P = load_vehicle()
+    c = P.coef
+    g = world.params.geometry
+    x_of = dict(zip(THRUSTERS, (p[0] for p in g.thruster_pos)))
+    k_fin = 0.5 * c["Yuudr"]
+    x_fin = float(np.mean([p[0] for p in g.fin_pos]))
+    r_fin = float(np.mean([math.hypot(p[1], p[2]) for p in g.fin_pos]))
+    return ControlModel(
+        m_u=P.m - c["Xudot"],
+        m_w=P.m - c["Zwdot"],
+        I_r=P.I_cg[2] - c["Nrdot"],
+        Xu=c["Xu"],
+        Xuu=c["Xuu"],
+        Zw=c["Zw"],
+        Zww=c["Zww"],
+        Nr=c["Nr"],
+        Nrr=c["Nrr"],
+        B_minus_W=P.B_minus_W,
+        Muw=(c["Xudot"] - c["Zwdot"]) + c["Muwl"] + 2.0 * k_fin * x_fin,
+        Muuds=-x_fin * (-2.0 * k_fin),
+        Kfin=4.0 * r_fin * k_fin,
+        x_lat=(x_of["lat_fore"], x_of["lat_aft"]),
+        x_vert=(x_of["vert_fore"], x_of["vert_aft"]),
+        main_max=P.thrusters["main_max"],
+        tunnel_max=P.thrusters["tunnel_max"],
+        fin_max=P.fins["max"],
+    )
+
+
+class Simulation:
+    """One SITL run, stepped one control tick at a time."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: RunConfig = RunConfig(),
+        *,
+        planner=None,
+        world: World | None = None,
+        estimator: Estimator | None = None,
+        controller: SlidingModeController | None = None,
+        observers: Sequence[Callable[[Simulation], None]] = (),
+    ):
+        self._wall0 = time.perf_counter()
+        self.scenario, self.config = scenario, config
+        problem = scenario.problem
+        self.world = world if world is not None else build_world(scenario, config)
+        if estimator is not None and estimator.world is not self.world:
+            raise ValueError("the estimator handed in must read the simulation's world")
+        dt = self.world.model.opt.timestep
+        self.n_sub = max(1, int(round(1.0 / (config.control_rate * dt))))
+        self.dt, self.dt_c = dt, self.n_sub * dt
+        self.n_phys = int(round(problem.T / dt))
+        self.K = int(math.ceil(self.n_phys / self.n_sub))
+        planner = planner if planner is not None else make_planner(config.method, config.nodes, problem)[0]
+        self.plans = PlanManager(scenario, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead)
+        self.estimator = estimator if estimator is not None else Estimator(self.world, config.noise, config.seed, self.dt_c)
+        self.controller = controller if controller is not None else SlidingModeController(control_model(self.world), config.gains)
+        self.commander = ActuatorCommander(self.world, self.dt_c)
+        self.monitor = Monitor(self.world, problem.obstacles, HULL_RADIUS)
+        self.observers = list(observers)
+        n_act = self.world.model.nu
+        self._log = LogBuilder(self.K + 1, len(THRUSTERS), n_act - len(THRUSTERS))
+        self.k, self.steps_done = 0, 0
+        self.ended: tuple[str, str] | None = None
+        self._wp = np.asarray(problem.x0[:3], dtype=float)
+        self._start_motion()
+
+    def _start_motion(self) -> None:
+        """The plan's steady motion at t = 0: CG at x0, level, u0 through the water."""
+        x0 = self.scenario.problem.x0
+        rg = np.asarray(self.world.params.rg)
+        self.world.set_state(np.asarray(x0[:3]) - rg, (0.0, 0.0, x0[3]), (x0[4], 0.0, x0[5], 0.0, 0.0, x0[6]))
+        self.commander.start_from(steady_controls(self.world, float(self.plans.current.traj.controls[0, 0])))
+
+    @property
+    def t(self) -> float:
+        return self.steps_done * self.dt
+
+    @property
+    def done(self) -> bool:
+        return self.ended is not None
+
+    def step(self) -> bool:
+        """One control tick; False once the run has ended (then `result()` holds it)."""
+        if self.done:
+            return False
+        k = self.k
+        truth, est = self.estimator.estimate()
+        self.plans.on_tick(k, truth, est)
+        sp, ref_pos = self.plans.current.setpoint(k, est)
+        self._wp = sp.wp
+        thrust, fins, _ = self.controller.command(est, sp)
+        cmd = self.commander.apply(thrust, fins)
+        self._record(k * self.dt_c, truth, ref_pos, cmd)
+        n = min(self.n_sub, self.n_phys - self.steps_done)
+        with self.world.physics():  # the hydrodynamics callback only while stepping this world
+            self.world.step(n)
+        self.steps_done += n
+        self.k += 1
+        self.ended = self.monitor.after_step(self.t, self.commander.actual_thrusts(), n * self.dt)
+        if self.ended is None and self.steps_done >= self.n_phys:
+            self.ended = ("arrival time", "reached the arrival time T")
+        if self.ended is not None:
+            self._finish()
+        for observer in self.observers:
+            observer(self)
+        return not self.done
+
+    def run(self) -> RunResult:
+        """Step to the end; the result."""
+        while self.step():
+            pass
+        return self.result()
+
+    def _record(self, t: float, truth, reference, command) -> None:
+        d = self.world.data
+        self._log.append(t, truth.position, d.qpos[3:7], truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), d.act[len(THRUSTERS) :])
+
+    def _finish(self) -> None:
+        if self.ended[0] != "diverged":
+            self._truth = self.estimator.true_state()
+            self._record(self.t, self._truth, self.plans.current.ref.states[-1, :3], self.commander.last)
+        self._wall = time.perf_counter() - self._wall0
+
+    def log(self) -> RunLog:
+        return self._log.build(self.plans.current.path, self.plans.flown, self.plans.fixes)
+
+    def result(self) -> RunResult:
+        """The run's figures (the run must have ended)."""
+        if not self.done:
+            raise RuntimeError("the run has not ended: step() it to the end first")
+        ended, message = self.ended
+        log, problem, c = self.log(), self.scenario.problem, self.commander
+        finite = ended != "diverged"
+        err = arrival_error(self._truth.position, float(self._truth.euler[2]), problem) if finite else None
+        steps = max(1, len(log.t) - 1)
+        nt = len(THRUSTERS)
+        return RunResult(
+            scenario=self.scenario.name,
+            method=self.config.method,
+            docked=bool(ended == "arrival time" and err.docked),
+            drho_m=err.drho_m if finite else math.inf,
+            dpsi_deg=err.dpsi_deg if finite else math.inf,
+            t_final_s=self.t,
+            ended=ended,
+            message=message,
+            min_clearance_m=self.monitor.min_clearance,
+            max_abs_thrust=float(np.max(np.abs(log.thrust))) if len(log.t) else 0.0,
+            saturation_fraction=float(np.max(c.saturated[:nt]) / steps),
+            fin_saturation_fraction=float(np.max(c.saturated[nt:]) / steps),
+            max_roll_deg=float(np.degrees(np.max(np.abs(log.euler[:, 0])))),
+            max_pitch_deg=float(np.degrees(np.max(np.abs(log.euler[:, 1])))),
+            control_energy=self.monitor.energy,
+            dock_contacts=self.monitor.dock_contacts,
+            replans=len(self.plans.flown) - 1,
+            plan_cpu_time_s=[r.cpu_time_s for r in self.plans.records if r.posed],
+            plan_status=[r.status for r in self.plans.records],
+            dock_fixes=[[t, *(float(v) for v in p)] for t, p in self.plans.fixes],
+            final_position=[float(v) for v in self._truth.position] if finite else [math.nan] * 3,
+            plans=[vars(r).copy() for r in self.plans.records],
+            wall_s=self._wall,
+            realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,
+        )
+
+
+def run(scenario: Scenario, config: RunConfig = RunConfig(), **parts) -> tuple[RunResult, RunLog]:
+    """One SITL run to the end: (result, log). `parts` are handed to `Simulation`."""
+    sim = Simulation(scenario, config, **parts)
+    return sim.run(), sim.log()
