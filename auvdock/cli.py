@@ -187,8 +187,17 @@ def cmd_run(args) -> int:
         uncertainty=_uncertainty(args.uncertainty),
         thrust_mode=args.thrust_mode,
     )
+    observers = []
+    if args.pace is not None and args.connect is None:
+        raise OptionError("--pace", "paces the live stream: give --connect too")
+    if args.pace is not None and not (math.isfinite(args.pace) and args.pace > 0):
+        raise OptionError("--pace", f"must be a finite factor > 0, got {args.pace}")
+    if args.connect is not None:
+        from .live import LiveStream, viewer_url
+
+        observers.append(LiveStream(viewer_url(args.connect), scenario, args.pace))
     try:
-        result, log = run(scenario, cfg)
+        result, log = run(scenario, cfg, observers=observers)
     except RunError as err:
         print(f"auvdock: {scenario.path}: {err}", file=sys.stderr)
         return 1
@@ -247,6 +256,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rrd", help="recording path (default runs/<scenario>_<time>_s<seed>.rrd)")
     p.add_argument("--no-record", action="store_true", help="no Rerun recording")
     p.add_argument("--json", help="write the result JSON here")
+    p.add_argument(
+        "--connect",
+        nargs="?",
+        const="127.0.0.1:9876",
+        metavar="ADDR",
+        help="stream each control tick to a running Rerun viewer at HOST:PORT (default 127.0.0.1:9876) while it flies",
+    )
+    p.add_argument("--pace", type=float, help="with --connect: simulated seconds per wall second (default: as fast as it runs)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("replay", help="open a recording in the Rerun viewer")
     p.add_argument("path")

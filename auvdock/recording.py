@@ -89,9 +89,12 @@ def write_recording(path: str | Path, scenario, result, log) -> Path:
     try:
         rec.save(str(tmp))
         rec.send_blueprint(blueprint())
-        _static_scene(rec, scenario, log)
-        _time_series(rec, log)
-        rec.log("result", rr.TextDocument(json.dumps(result.to_json(), indent=1), media_type="text/plain"), static=True)
+        log_static_scene(rec, scenario, log)
+        if len(log.plans) > 1:  # the online scenario: every plan flown
+            for i, (t, plan_path) in enumerate(log.plans):
+                log_plan(rec, i, t, plan_path)
+        log_time_series(rec, log)
+        log_outcome(rec, result, log)
         rec.flush()
         rec.disconnect()
         os.replace(tmp, path)
@@ -101,7 +104,8 @@ def write_recording(path: str | Path, scenario, result, log) -> Path:
     return path
 
 
-def _static_scene(rec, scenario, log) -> None:
+def log_static_scene(rec, scenario, log) -> None:
+    """The scene that does not change: seabed, funnel, no-fly zones, current, hull, reference path."""
     problem = scenario.problem
     rec.log("world", rr.ViewCoordinates.FRD, static=True)  # NED world: x north, y east, z down
     pts = np.vstack([log.path, np.asarray(problem.x0[:3])[None]])
@@ -127,25 +131,33 @@ def _static_scene(rec, scenario, log) -> None:
     grid = [[x, y, problem.x0[2]] for x in np.linspace(lo[0], hi[0], 5) for y in np.linspace(lo[1], hi[1], 5)]
     rec.log("world/current", rr.Arrows3D(origins=grid, vectors=[[cx * 8, cy * 8, 0.0]] * len(grid), colors=[[80, 160, 255]]), static=True)
     rec.log("world/reference_path", rr.LineStrips3D([log.path], colors=[[60, 200, 90]], radii=0.03), static=True)
-    if len(log.plans) > 1:  # the online scenario: every plan flown, and the USBL fixes of the DS
-        for i, (t, path) in enumerate(log.plans):
-            rec.log(f"world/plans/{i}_t{t:.0f}s", rr.LineStrips3D([path], colors=[[120, 220, 140]], radii=0.015), static=True)
+    rec.log(
+        "world/vehicle/hull",
+        rr.Ellipsoids3D(half_sizes=[[HULL_HALF_LENGTH, HULL_RADIUS, HULL_RADIUS]], colors=[[245, 190, 25]], fill_mode="solid"),
+        static=True,
+    )
+
+
+def log_plan(rec, i: int, t: float, path) -> None:
+    """Plan number i, flown from time t."""
+    rec.log(f"world/plans/{i}_t{t:.0f}s", rr.LineStrips3D([path], colors=[[120, 220, 140]], radii=0.015), static=True)
+
+
+def log_outcome(rec, result, log) -> None:
+    """What the run ended with: the USBL fixes of the DS, the path flown, the result."""
     if log.fixes:
         rec.log(
             "world/dock_fixes",
             rr.Points3D([p for _, p in log.fixes], radii=0.25, colors=[[255, 80, 200]], labels=[f"fix t={t:.0f} s" for t, _ in log.fixes]),
             static=True,
         )
-    rec.log(
-        "world/vehicle/hull",
-        rr.Ellipsoids3D(half_sizes=[[HULL_HALF_LENGTH, HULL_RADIUS, HULL_RADIUS]], colors=[[245, 190, 25]], fill_mode="solid"),
-        static=True,
-    )
     if len(log.position):
         rec.log("world/actual_path", rr.LineStrips3D([log.position], colors=[[250, 140, 20]], radii=0.03), static=True)
+    rec.log("result", rr.TextDocument(json.dumps(result.to_json(), indent=1), media_type="text/plain"), static=True)
 
 
-def _time_series(rec, log) -> None:
+def log_time_series(rec, log) -> None:
+    """Every logged control tick on the sim_time timeline, sent in bulk."""
     if not len(log.t):
         return
     times = [rr.TimeColumn("sim_time", duration=log.t)]

@@ -110,5 +110,6 @@ class LogBuilder:
         a["fins"][i] = fins
         self.n = i + 1
 
-    def build(self, path: np.ndarray, plans: list, fixes: list) -> RunLog:
-        return RunLog(path=path, plans=plans, fixes=fixes, **{k: v[: self.n] for k, v in self._arrays.items()})
+    def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0) -> RunLog:
+        """The rows from `start` to the last appended (views, not copies)."""
+        return RunLog(path=path, plans=plans, fixes=fixes, **{k: v[start : self.n] for k, v in self._arrays.items()})

@@ -197,8 +197,9 @@ class Simulation:
             self._record(self.t, self._truth, self.plans.current.ref.states[-1, :3], self.commander.last)
         self._wall = time.perf_counter() - self._wall0
 
-    def log(self) -> RunLog:
-        return self._log.build(self.plans.current.path, self.plans.flown, self.plans.fixes)
+    def log(self, start: int = 0) -> RunLog:
+        """Every control tick logged so far (from row `start`), the plans flown and the fixes."""
+        return self._log.build(self.plans.current.path, self.plans.flown, self.plans.fixes, start)
 
     def result(self) -> RunResult:
         """The run's figures (the run must have ended)."""
