@@ -58,3 +58,15 @@ def test_dependency_arrows_point_one_way():
     for modules, forbidden in checks:
         code = f"import sys\nimport {modules}\nbad = [m for m in sys.modules if m.startswith({forbidden!r})]\nassert not bad, bad\n"
         subprocess.run([sys.executable, "-c", code], check=True, cwd="/")
+
+
+def test_plan_and_compare_never_import_mujoco_or_rerun(tmp_path):
+    code = (
+        "import sys\n"
+        "from auvdock.cli import main\n"
+        f"assert main(['plan', 'offline', '--nodes', '25', '--out', {str(tmp_path / 'p.json')!r}]) == 0\n"
+        "assert main(['compare', 'offline', '--nodes', '15', '--methods', 'idvd,baseline', '--repeat', '1']) == 0\n"
+        "bad = [m for m in sys.modules if m.startswith(('mujoco', 'rerun'))]\n"
+        "assert not bad, bad\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=str(tmp_path), capture_output=True)
