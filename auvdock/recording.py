@@ -20,7 +20,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH
+from .sim.dock import MOUTH_RADIUS, funnel_rods
 from .sim.vehicle import FINS, HULL_HALF_LENGTH, HULL_RADIUS, THRUSTERS
 
 ENTITIES = (
@@ -61,23 +61,10 @@ def blueprint() -> rrb.Blueprint:
 
 
 def _funnel_strips(dock) -> list[np.ndarray]:
-    c, s = math.cos(dock.heading), math.sin(dock.heading)
-    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-    p0 = np.asarray(dock.position)
-    strips = []
-    for k in range(16):
-        a = 2 * math.pi * k / 16
-        pts = np.array(
-            [
-                [0.0, MOUTH_RADIUS * math.cos(a), MOUTH_RADIUS * math.sin(a)],
-                [CONE_LENGTH, THROAT_RADIUS * math.cos(a), THROAT_RADIUS * math.sin(a)],
-                [CONE_LENGTH + TUBE_LENGTH, THROAT_RADIUS * math.cos(a), THROAT_RADIUS * math.sin(a)],
-            ]
-        )
-        strips.append(pts @ R.T + p0)
-    ring = np.array([[0.0, MOUTH_RADIUS * math.cos(a), MOUTH_RADIUS * math.sin(a)] for a in np.linspace(0, 2 * math.pi, 33)])
-    strips.append(ring @ R.T + p0)
-    return strips
+    """The funnel's rods and its mouth ring, in the world frame."""
+    a = np.linspace(0, 2 * math.pi, 33)
+    ring = np.column_stack([np.zeros_like(a), MOUTH_RADIUS * np.cos(a), MOUTH_RADIUS * np.sin(a)])
+    return [dock.to_world(rod) for rod in funnel_rods()] + [dock.to_world(ring)]
 
 
 def write_recording(path: str | Path, scenario, result, log) -> Path:

@@ -18,12 +18,39 @@ MOUTH_RADIUS = float(_DS["mouth_radius"])  # m, Eq. (67)'s tolerance sphere has 
 THROAT_RADIUS = float(_DS["throat_radius"])
 CONE_LENGTH = float(_DS["cone_length"])
 TUBE_LENGTH = float(_DS["tube_length"])
+RODS = int(_DS["rods"])
+
+
+def funnel_rods() -> list[np.ndarray]:
+    """The funnel as RODS polylines in the DS frame (x along the DS heading, origin at the
+    mouth's centre): each rod runs mouth -> throat (the cone) -> tube end. The MuJoCo scene
+    builds its capsules and the recording draws its lines from these."""
+    rods = []
+    for k in range(RODS):
+        a = 2 * math.pi * k / RODS
+        ca, sa = math.cos(a), math.sin(a)
+        rods.append(
+            np.array(
+                [
+                    [0.0, MOUTH_RADIUS * ca, MOUTH_RADIUS * sa],
+                    [CONE_LENGTH, THROAT_RADIUS * ca, THROAT_RADIUS * sa],
+                    [CONE_LENGTH + TUBE_LENGTH, THROAT_RADIUS * ca, THROAT_RADIUS * sa],
+                ]
+            )
+        )
+    return rods
 
 
 @dataclass(frozen=True)
 class Dock:
     position: tuple[float, float, float]
     heading: float  # rad: the direction the vehicle travels when entering
+
+    def to_world(self, points) -> np.ndarray:
+        """Points (n, 3) in the DS frame to the world frame."""
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return np.asarray(points, dtype=float) @ R.T + np.asarray(self.position, dtype=float)
 
     @property
     def axis(self) -> np.ndarray:

@@ -18,11 +18,10 @@ import mujoco
 import numpy as np
 
 from ..models import models_dir
-from .dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH, Dock
+from .dock import Dock, funnel_rods
 from .hydrodynamics import Hydrodynamics
 from .vehicle import FINS, THRUSTERS, VehicleParams, load_vehicle
 
-DS_RODS = 16
 TIMESTEP = 0.01  # s: physics step used by the SITL and by the reference comparison
 
 
@@ -51,20 +50,16 @@ def quat_to_euler(q) -> tuple[float, float, float]:
 
 
 def _add_dock(spec, dock: Dock):
-    """Funnel of rods: the cone from the mouth (at the DS position) to the throat, then the tube."""
+    """Funnel of rods (sim/dock.py's funnel_rods): the cone from the mouth (at the DS
+    position) to the throat, then the tube."""
     body = spec.worldbody.add_body(name="dock", pos=list(dock.position), quat=list(euler_to_quat(0, 0, dock.heading)))
     rgba = [0.6, 0.6, 0.65, 1.0]
-    for k in range(DS_RODS):
-        a = 2 * math.pi * k / DS_RODS
-        ca, sa = math.cos(a), math.sin(a)
-        mouth = [0.0, MOUTH_RADIUS * ca, MOUTH_RADIUS * sa]
-        throat = [CONE_LENGTH, THROAT_RADIUS * ca, THROAT_RADIUS * sa]
-        end = [CONE_LENGTH + TUBE_LENGTH, THROAT_RADIUS * ca, THROAT_RADIUS * sa]
+    for k, (mouth, throat, end) in enumerate(funnel_rods()):
         for name, p0, p1, radius in (("cone", mouth, throat, 0.012), ("tube", throat, end, 0.01)):
             body.add_geom(
                 name=f"dock_{name}_{k}",
                 type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                fromto=p0 + p1,
+                fromto=[*p0, *p1],
                 size=[radius, 0, 0],
                 rgba=rgba,
                 contype=0,
