@@ -21,7 +21,6 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from .sim.dock import MOUTH_RADIUS, funnel_rods
-from .sim.vehicle import FINS, HULL_HALF_LENGTH, HULL_RADIUS, THRUSTERS
 
 ENTITIES = (
     "world/seabed",
@@ -118,9 +117,10 @@ def log_static_scene(rec, scenario, log) -> None:
     grid = [[x, y, problem.x0[2]] for x in np.linspace(lo[0], hi[0], 5) for y in np.linspace(lo[1], hi[1], 5)]
     rec.log("world/current", rr.Arrows3D(origins=grid, vectors=[[cx * 8, cy * 8, 0.0]] * len(grid), colors=[[80, 160, 255]]), static=True)
     rec.log("world/reference_path", rr.LineStrips3D([log.path], colors=[[60, 200, 90]], radii=0.03), static=True)
+    hull = log.vehicle.geometry
     rec.log(
         "world/vehicle/hull",
-        rr.Ellipsoids3D(half_sizes=[[HULL_HALF_LENGTH, HULL_RADIUS, HULL_RADIUS]], colors=[[245, 190, 25]], fill_mode="solid"),
+        rr.Ellipsoids3D(half_sizes=[[hull.hull_half_length, hull.hull_radius, hull.hull_radius]], colors=[[245, 190, 25]], fill_mode="solid"),
         static=True,
     )
 
@@ -162,10 +162,10 @@ def log_time_series(rec, log) -> None:
     scalars("plots/heading/r_deg_s", np.degrees(log.nu[:, 5]))
     scalars("plots/attitude/roll_deg", np.degrees(log.euler[:, 0]))
     scalars("plots/attitude/pitch_deg", np.degrees(log.euler[:, 1]))
-    for i, name in enumerate(THRUSTERS):
+    for i, name in enumerate(log.vehicle.thruster_names):
         scalars(f"plots/thrust/{name}_cmd", log.command[:, i])
         scalars(f"plots/thrust/{name}", log.thrust[:, i])
-    for i, name in enumerate(FINS):
+    for i, name in enumerate(log.vehicle.fins.names):
         scalars(f"plots/fins/{name}_deg", np.degrees(log.fins[:, i]))
     scalars("plots/error/tracking_m", np.linalg.norm(log.position - log.reference, axis=1))
     scalars("plots/error/waypoint_m", np.linalg.norm(log.wp - log.position, axis=1))

@@ -19,6 +19,7 @@ from .models import models_dir, table
 from .sim.dock import Dock
 from .sim.scenario import Scenario
 from .sim.usbl import UsblModel
+from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
 
 REQUIRED = object()
 
@@ -39,7 +40,7 @@ SCHEMA: dict[str, Any] = {
         "dT_max": 0.5,
     },
     "model": None,  # the defaults are models/reduced_model.toml (see _schema)
-    "vehicle": {"radius": 0.1},
+    "vehicle": {"radius": 0.1, "model": DEFAULT_VEHICLE},
     "seabed": {"depth": math.inf},
     "usbl": {"period_s": 20.0, "sigma_coeff": 4.1e-6, "min_remaining_s": 15.0},
     # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
@@ -87,6 +88,10 @@ def _table(file: str, prefix: str, spec: dict, data) -> dict:
             if default is REQUIRED:
                 raise ScenarioError(file, name, "missing")
             out[key] = default
+        elif isinstance(default, str):
+            if not isinstance(data[key], str):
+                raise ScenarioError(file, name, f"must be a string, got {type(data[key]).__name__} {data[key]!r}")
+            out[key] = data[key]
         else:
             out[key] = _number(file, name, data[key])
             if not math.isfinite(out[key]) and not (key in ("z_max", "depth") and out[key] == math.inf):
@@ -198,6 +203,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     for key, value in data["estimator"].items():
         if value is not None and value < 0:
             raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
+    vehicle = data["vehicle"]["model"]
+    if vehicle not in builtin_vehicles():
+        raise ScenarioError(file, "vehicle.model", f"no such vehicle (have: {', '.join(builtin_vehicles())})")
     usbl = None
     if "usbl" in raw:
         u = data["usbl"]
@@ -207,4 +215,4 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         if not 0 <= u["min_remaining_s"] < problem.T:
             raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
         usbl = UsblModel(u["period_s"], u["sigma_coeff"], u["min_remaining_s"])
-    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl)
+    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl, vehicle=vehicle)

@@ -1,7 +1,13 @@
-"""Wall time of one 120 s offline docking run (plan, SITL loop, result), without and with
-the Rerun recording, one core.
+"""One 120 s offline docking run (plan, SITL loop, result) without and with the Rerun
+recording, beside the bare physics of the same run: the vehicle stepped with the run's
+own commands (MuJoCo and the hydrodynamics callback, no controller, estimator, planner
+or log), so the loop's overhead is a ratio measured in the same process. One core.
 
-    python benchmarks/bench_run.py [--repeat 5]
+    python benchmarks/bench_run.py [--repeat 7]
+
+Wall time is wall time (time.perf_counter); CPU time (time.process_time) is printed
+beside it because the host is shared. The repeats are interleaved (run, recording,
+bare physics) so the three see the same load.
 """
 
 import argparse
@@ -11,32 +17,56 @@ from pathlib import Path
 
 import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
-from auvdock.sim.simulation import RunConfig, run
 from auvdock.recording import write_recording
 from auvdock.scenarios import load_scenario
+from auvdock.sim.simulation import RunConfig, Simulation, run
+
+
+def bare_physics(scenario, config: RunConfig, commands: np.ndarray) -> tuple[float, float, np.ndarray, int]:
+    """(wall s, CPU s, final position, physics steps) of the run's vehicle stepped with
+    `commands`, one row per control tick, from the same start as the run."""
+    sim = Simulation(scenario, config)  # the same world, start state and actuator lags
+    world, ctrl, n_sub, left = sim.world, sim.world.data.ctrl, sim.n_sub, sim.n_phys
+    with world.physics():
+        wall, cpu = time.perf_counter(), time.process_time()
+        for row in commands.tolist():
+            ctrl[:] = row
+            world.step(min(n_sub, left))
+            left -= n_sub
+        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    return wall, cpu, world.data.xipos[world.model.body("auv").id].copy(), sim.n_phys
+
+
+def timed(f, *args):
+    wall, cpu = time.perf_counter(), time.process_time()
+    out = f(*args)
+    return time.perf_counter() - wall, time.process_time() - cpu, out
 
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
     scenario = load_scenario("offline")
-    run(scenario, RunConfig())  # warm caches
-    bare, recorded = [], []
+    config = RunConfig()
+    run(scenario, config)  # warm caches
+    rows = {"run without recording": [], "run with recording": [], "bare physics": []}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
-            t0 = time.perf_counter()
-            result, log = run(scenario, RunConfig(seed=i))
-            t1 = time.perf_counter()
-            write_recording(Path(tmp) / f"r{i}.rrd", scenario, result, log)
-            t2 = time.perf_counter()
-            bare.append(t1 - t0)
-            recorded.append(t2 - t0)
+            wall, cpu, (result, log) = timed(run, scenario, config)
+            rows["run without recording"].append((wall, cpu))
+            w2, c2, _ = timed(write_recording, Path(tmp) / f"r{i}.rrd", scenario, result, log)
+            rows["run with recording"].append((wall + w2, cpu + c2))
+            bw, bc, final, steps = bare_physics(scenario, config, log.command[:-1])
+            rows["bare physics"].append((bw, bc))
     T = scenario.problem.T
-    for name, times in (("without recording", bare), ("with recording", recorded)):
-        med = float(np.median(times))
-        print(f"{name:<18} median {med:.3f} s wall for {T:.0f} s simulated ({T / med:.0f}x real time), min {min(times):.3f} s")
-    print(f"last run: drho {result.drho_m:.3f} m, dpsi {result.dpsi_deg:.2f} deg, docked {result.docked}")
+    med = {name: np.median(np.array(v), axis=0) for name, v in rows.items()}
+    print(f"120 s offline run, median of {args.repeat}, one core (wall s, CPU s, real-time factor by wall, ratio to the bare physics by CPU)")
+    for name, (wall, cpu) in med.items():
+        print(f"  {name:<22} {wall:7.3f} s wall {cpu:7.3f} s CPU {T / wall:6.0f}x real time  {cpu / med['bare physics'][1]:5.2f}x bare")
+    print(f"  bare physics per physics step: {1e6 * med['bare physics'][1] / steps:.1f} us CPU ({steps} steps)")
+    print(f"last run: drho {result.drho_m:.3f} m, dpsi {result.dpsi_deg:.2f} deg, docked {result.docked}; "
+          f"bare replay ends {1e3 * float(np.linalg.norm(final - log.position[-1])):.3f} mm from the run's final position")
 
 
 if __name__ == "__main__":

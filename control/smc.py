@@ -1,6 +1,6 @@
 """Sliding-mode control of surge speed, depth and heading with a boundary layer, pitch and
-roll hold, and thrust allocation to the five thrusters and four fins (paper Sec. 2.1,
-Fig. 3; the SMC details of its ref. [28] are not given, so this is our design).
+roll hold, and the allocation of the wrench to the vehicle's thrusters and fins (paper
+Sec. 2.1, Fig. 3; the SMC details of its ref. [28] are not given, so this is our design).
 
 Per axis, sliding variable sigma and control = model feed-forward - K sat(sigma / phi):
 - surge:  sigma_u = u - u_d, with u_d = u_ref(t) + k_s (s_ref(t) - s): the reference speed
@@ -17,9 +17,11 @@ Per axis, sliding variable sigma and control = model feed-forward - K sat(sigma 
   so the heading need not leave the plan's to do it (the heading at T is judged too).
 Pitch is held level with the pitch moment of w (Munk moment and lift, M_uw u w) fed
 forward: the stern planes take what half their travel gives at the current speed (their
-lift grows with u^2, little at 0.3-0.5 m/s) and the fore/aft vertical thruster pair the
-rest. Roll is held by the differential fins (the hull's righting moment does most of it).
-The lateral pair makes the yaw moment and the sway force together.
+lift grows with u^2, little at 0.3-0.5 m/s) and the thrusters the rest. Roll is held by
+the differential fins (the hull's righting moment does most of it). The thrusters take
+the surge, sway and heave forces and the pitch and yaw moments together, by an
+allocation derived from their positions and axes (control/allocation.py); on REMUS the
+propeller takes surge, the vertical pair heave and pitch, the lateral pair sway and yaw.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from .allocation import FinAllocator, ThrustAllocator
 
 
 def sat(x: float) -> float:
@@ -38,7 +42,7 @@ def wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class ControlModel:
     """The controller's nominal knowledge of the vehicle (inertias include added mass)."""
 
@@ -53,16 +57,11 @@ class ControlModel:
     Nrr: float
     B_minus_W: float
     Muw: float  # pitch moment per u w (Munk, body and fin lift together; destabilising > 0)
-    Muuds: float  # pitch moment per u^2 rad of both stern planes
-    Kfin: float  # roll moment per u^2 rad of differential deflection
-    x_lat: tuple[float, float]  # x of the lateral (fore, aft) thrusters
-    x_vert: tuple[float, float]  # x of the vertical (fore, aft) thrusters
-    main_max: float
-    tunnel_max: float
-    fin_max: float
+    thrusters: ThrustAllocator  # rows X, Y, Z, M, N
+    fins: FinAllocator  # rows K, M, per u^2
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class SMCGains:
     K_u: float = 4.0  # N
     phi_u: float = 0.05  # m/s
@@ -86,7 +85,7 @@ class SMCGains:
     lookahead: float = 1.0  # m, radius of the traveling-WP sphere
 
 
-@dataclass
+@dataclass(slots=True)
 class Estimate:
     """What the controller sees: CG position (3, NED), Euler angles (3), body velocity
     relative to the water (6: u v w p q r) and ground velocity (3, NED)."""
@@ -97,7 +96,7 @@ class Estimate:
     v_ground: np.ndarray
 
 
-@dataclass
+@dataclass(slots=True)
 class Setpoint:
     """The reference for one control step (from the plan and the traveling WP)."""
 
@@ -113,7 +112,7 @@ class Setpoint:
 
 
 class SlidingModeController:
-    """One call per control step: estimate + setpoint -> thruster forces (5) and fin angles (4)."""
+    """One call per control step: estimate + setpoint -> thruster forces (N) and fin angles (rad)."""
 
     def __init__(self, model: ControlModel, gains: SMCGains = SMCGains()):
         self.m = model
@@ -146,29 +145,13 @@ class SlidingModeController:
         # pitch and roll hold; the pitch moment of w (Munk and lift) is fed forward
         M_cmd = -m.Muw * u * w - g.k_theta * theta - g.k_q * q
         K_cmd = -g.k_phi * phi - g.k_p * p
-        # stern planes take what half their travel gives at this speed, the vertical pair the rest
-        u2 = max(u, 0.1) ** 2
-        half = 0.5 * m.fin_max
-        d_s = max(-half, min(half, M_cmd / (m.Muuds * u2)))
-        thrust = self.allocate(Tu, Ty, Tw, Tr, M_cmd - m.Muuds * u2 * d_s)
-        d_a = max(-half, min(half, K_cmd / (m.Kfin * u2)))
-        fins = [d_a, -d_a, d_s + d_a, d_s - d_a]  # top, bottom, port, starboard
+        # the fins take what half their travel gives at this speed, the thrusters the rest
+        fins, (_, M_rest) = m.fins.allocate((K_cmd, M_cmd), max(u, 0.1) ** 2)
+        thrust = m.thrusters.allocate((Tu, Ty, Tw, M_rest, Tr))
         info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "tau": (Tu, Tw, Tr, M_cmd)}
         return thrust, fins, info
 
-    def allocate(self, Tu: float, Ty: float, Tw: float, Tr: float, M: float) -> list[float]:
-        """Surge to the propeller; heave force and pitch moment to the vertical pair (M = -x Fz);
-        sway force and yaw moment to the lateral pair (N = x Fy). Clipped to limits."""
-        m = self.m
-        xf, xa = m.x_vert
-        Ff = (M + xa * Tw) / (xa - xf)
-        vert = (Ff, Tw - Ff)
-        lf, la = m.x_lat
-        Lf = (Tr - la * Ty) / (lf - la)
-        lat = (Lf, Ty - Lf)
-        lim = m.tunnel_max
-
-        def clip(f, hi):
-            return max(-hi, min(hi, f))
-
-        return [clip(Tu, m.main_max), clip(lat[0], lim), clip(lat[1], lim), clip(vert[0], lim), clip(vert[1], lim)]
+    def trim(self, Tu: float) -> list[float]:
+        """Thrusts holding steady level flight: surge thrust Tu, heave against the net
+        buoyancy, no moment."""
+        return self.m.thrusters.allocate((Tu, 0.0, self.m.B_minus_W, 0.0, 0.0))

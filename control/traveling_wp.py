@@ -48,17 +48,17 @@ class TravelingWaypoint:
         """Arclength of the current WP along the path."""
         return self._arc[self.index] + self.frac * self._len[self.index]
 
-    def point_at(self, s: float) -> tuple[np.ndarray, int, float]:
+    def point_at(self, s: float) -> tuple[tuple[float, float, float], int, float]:
         """The path point at arclength s (clamped), its segment and fraction."""
         s = min(max(s, 0.0), self._arc[-1])
         i = min(bisect.bisect_right(self._arc, s) - 1, len(self._seg) - 1)
         f = (s - self._arc[i]) / self._len[i]
         (a0, a1, a2), (d0, d1, d2) = self._pts[i], self._seg[i]
-        return np.array([a0 + f * d0, a1 + f * d1, a2 + f * d2]), i, f
+        return (a0 + f * d0, a1 + f * d1, a2 + f * d2), i, f
 
     def update(self, position) -> np.ndarray:
-        """Advance the WP for a new vehicle position; returns the WP (3,)."""
-        c0, c1, c2 = (float(v) for v in position)
+        """Advance the WP for a new vehicle position (3 floats); returns the WP (3,)."""
+        c0, c1, c2 = position
         R2 = self.radius**2
         i, f0 = self.index, self.frac
         while i < len(self._seg):
@@ -84,7 +84,7 @@ class TravelingWaypoint:
         # the path ahead misses the sphere: lead R beyond the nearest point ahead, never back
         c = np.array([c0, c1, c2])
         p, self.index, self.frac = self.point_at(max(self._nearest_ahead(c) + self.radius, self.s))
-        return p
+        return np.array(p)
 
     def _nearest_ahead(self, c: np.ndarray) -> float:
         lo = self.index
@@ -100,7 +100,7 @@ class TravelingWaypoint:
         """Arclength of the vehicle's place on the path: its projection, tracked from the last
         call by walking segment to segment (the vehicle moves a fraction of a segment per step),
         never past the WP."""
-        c0, c1, c2 = (float(v) for v in position)
+        c0, c1, c2 = position
         pts, seg, L = self._pts, self._seg, self._len
 
         def proj(j):

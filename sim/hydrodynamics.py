@@ -25,15 +25,16 @@ The force routine is scalar Python: small-array numpy costs more per step than t
 
 from __future__ import annotations
 
-import contextlib
-
 import mujoco
 
 from .vehicle import VehicleParams
 
 
 class HydroModel:
-    """The velocity-dependent body wrench at the CB origin, from precomputed scalars."""
+    """The velocity-dependent body wrench at the CB origin, from precomputed scalars.
+
+    The vehicle's actuators are read from `act` in the MJCF's order: the thrusters' lagged
+    commands (force, or shaft speed), then the fins' angles."""
 
     def __init__(self, params: VehicleParams, thrust_mode: str = "force"):
         if params.geometry is None:
@@ -47,74 +48,76 @@ class HydroModel:
         self.a = [A[i, i] for i in range(6)]
         self.a_vr = A[1, 5]
         self.a_wq = A[2, 4]
-        self.lin = [c[k] for k in ("Xu", "Yv", "Zw", "Kp", "Mq", "Nr")]
-        self.quad = [c[k] for k in ("Xuu", "Yvv", "Yrr", "Zww", "Zqq", "Kpp", "Mww", "Mqq", "Nvv", "Nrr")]
-        self.lift = [c[k] for k in ("Yuvl", "Zuwl", "Muwl", "Nuvl")]
+        # every coefficient in one tuple, unpacked once per call (attribute look-ups cost more than the math)
+        self._coef = (
+            *self.a,
+            self.a_vr,
+            self.a_wq,
+            *(c[k] for k in ("Xu", "Yv", "Zw", "Kp", "Mq", "Nr")),
+            *(c[k] for k in ("Xuu", "Yvv", "Yrr", "Zww", "Zqq", "Kpp", "Mww", "Mqq", "Nvv", "Nrr")),
+            *(c[k] for k in ("Yuvl", "Zuwl", "Muwl", "Nuvl")),
+        )
         self.k_fin = 0.5 * c["Yuudr"]  # one fin of a pair
-        self.stall = params.fins["stall"]
+        self.stall = params.fins.stall
         g = params.geometry
-        self.fins = [(pos, axis, _cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis)]
-        # (axis, moment arm x axis) of every force: the four fins, then the five thrusters
-        self.frames = [(axis, m) for _, axis, m in self.fins] + [
-            (axis, _cross(pos, axis)) for pos, axis in zip(g.thruster_pos, g.thruster_axis)
-        ]
-        kt = params.thrusters["tunnel_kT"]
-        self.k_thrust = [params.propeller["Tnn"], kt, kt, kt, kt]
-        self.q_over_t = params.propeller["Qnn"] / params.propeller["Tnn"]
+        # per fin: position, lift axis, moment arm x axis; per thruster: axis and moment per
+        # newton, the reaction torque kQ/kT along the axis included
+        self.fins = tuple((*pos, *axis, *_cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis))
+        self.thrusters = tuple(
+            (*axis, *(m + th.kQ / th.kT * a for m, a in zip(_cross(pos, axis), axis)))
+            for th, pos, axis in zip(params.thrusters, g.thruster_pos, g.thruster_axis)
+        )
+        self.n_thrusters = len(params.thrusters)
+        self.k_thrust = tuple(th.kT for th in params.thrusters)
 
     def thrusts(self, act) -> list[float]:
         """Thrust (N) of each thruster from its lagged command (force, or speed in rad/s)."""
+        n = self.n_thrusters
         if self.thrust_mode == "force":
-            return [float(a) for a in act[:5]]
-        return [k * a * abs(a) for k, a in zip(self.k_thrust, act[:5])]
+            return [float(a) for a in act[:n]]
+        return [k * a * abs(a) for k, a in zip(self.k_thrust, act[:n])]
 
-    def wrench(self, u, v, w, p, q, r, act) -> list[float]:
-        """Body-frame (X, Y, Z, K, M, N) at the CB for relative velocities nu_r and actuator states."""
-        au, av, aw, ap, aq, ar = self.a
+    def wrench(self, u, v, w, p, q, r, act) -> tuple[float, float, float, float, float, float]:
+        """Body-frame (X, Y, Z, K, M, N) at the CB for relative velocities nu_r and actuator
+        states. Scalar Python on purpose: per call it is several times faster than numpy."""
+        (au, av, aw, ap, aq, ar, a_vr, a_wq, Xu, Yv, Zw, Kp, Mq, Nr,
+         Xuu, Yvv, Yrr, Zww, Zqq, Kpp, Mww, Mqq, Nvv, Nrr, Yuv, Zuw, Muw, Nuv) = self._coef  # fmt: skip
         # -C_A(nu_r) nu_r = [a1 x omega ; a1 x v + a2 x omega]  (Munk moment included)
-        a1x, a1y, a1z = au * u, av * v + self.a_vr * r, aw * w + self.a_wq * q
-        a2x, a2y, a2z = ap * p, aq * q + self.a_wq * w, ar * r + self.a_vr * v
-        X = a1y * r - a1z * q
-        Y = a1z * p - a1x * r
-        Z = a1x * q - a1y * p
-        K = a1y * w - a1z * v + a2y * r - a2z * q
-        M = a1z * u - a1x * w + a2z * p - a2x * r
-        N = a1x * v - a1y * u + a2x * q - a2y * p
-        # linear and quadratic damping, cross-flow terms, body lift
-        Xu, Yv, Zw, Kp, Mq, Nr = self.lin
-        Xuu, Yvv, Yrr, Zww, Zqq, Kpp, Mww, Mqq, Nvv, Nrr = self.quad
-        Yuv, Zuw, Muw, Nuv = self.lift
-        X += Xu * u + Xuu * u * abs(u)
-        Y += Yv * v + Yvv * v * abs(v) + Yrr * r * abs(r) + Yuv * u * v
-        Z += Zw * w + Zww * w * abs(w) + Zqq * q * abs(q) + Zuw * u * w
-        K += Kp * p + Kpp * p * abs(p)
-        M += Mq * q + Mww * w * abs(w) + Mqq * q * abs(q) + Muw * u * w
-        N += Nr * r + Nvv * v * abs(v) + Nrr * r * abs(r) + Nuv * u * v
-        # fins: lift k (u_f^2 delta - u_f v_n) along each fin's axis, stalled beyond `stall`
-        k, stall = self.k_fin, self.stall
-        forces = []
-        for ((px, py, pz), (nx, ny, nz), _), delta in zip(self.fins, act[5:9]):
-            uf = u + q * pz - r * py
-            if uf <= 1e-6:
-                forces.append(0.0)  # no flow over the fin from ahead: no lift
-                continue
-            vn = (v + r * px - p * pz) * ny + (w + p * py - q * px) * nz + uf * nx
-            alpha = delta - vn / uf
-            alpha = stall if alpha > stall else (-stall if alpha < -stall else alpha)
-            forces.append(k * uf * uf * alpha)
-        # thrusters along their axes at their sites: fins and thrusters both act as F along an
-        # axis at a point, so one loop applies them
-        T = self.thrusts(act)
-        for ((nx, ny, nz), (mx, my, mz)), F in zip(self.frames, forces + T):
+        a1x, a1y, a1z = au * u, av * v + a_vr * r, aw * w + a_wq * q
+        a2x, a2y, a2z = ap * p, aq * q + a_wq * w, ar * r + a_vr * v
+        # plus linear and quadratic damping, cross-flow terms, body lift
+        uu, vv, ww, pp, qq, rr = u * abs(u), v * abs(v), w * abs(w), p * abs(p), q * abs(q), r * abs(r)
+        X = a1y * r - a1z * q + Xu * u + Xuu * uu
+        Y = a1z * p - a1x * r + Yv * v + Yvv * vv + Yrr * rr + Yuv * u * v
+        Z = a1x * q - a1y * p + Zw * w + Zww * ww + Zqq * qq + Zuw * u * w
+        K = a1y * w - a1z * v + a2y * r - a2z * q + Kp * p + Kpp * pp
+        M = a1z * u - a1x * w + a2z * p - a2x * r + Mq * q + Mww * ww + Mqq * qq + Muw * u * w
+        N = a1x * v - a1y * u + a2x * q - a2y * p + Nr * r + Nvv * vv + Nrr * rr + Nuv * u * v
+        # fins: lift k (u_f^2 delta - u_f v_n) along each fin's axis, stalled beyond `stall`;
+        # no flow over the fin from ahead, no lift
+        k, stall, n = self.k_fin, self.stall, self.n_thrusters
+        for (px, py, pz, nx, ny, nz, mx, my, mz), delta in zip(self.fins, act[n:]):
+            uf = u + q * pz - r * py  # the flow at the fin: v + omega x r_fin, along x and along n
+            if uf > 1e-6:
+                alpha = delta - (nx * u + ny * v + nz * w + mx * p + my * q + mz * r) / uf
+                alpha = stall if alpha > stall else (-stall if alpha < -stall else alpha)
+                F = k * uf * uf * alpha
+                X += F * nx
+                Y += F * ny
+                Z += F * nz
+                K += F * mx
+                M += F * my
+                N += F * mz
+        # thrusters: F along the axis at the site, and the reaction torque about the axis
+        thrust = act[:n] if self.thrust_mode == "force" else self.thrusts(act)
+        for (nx, ny, nz, mx, my, mz), F in zip(self.thrusters, thrust):
             X += F * nx
             Y += F * ny
             Z += F * nz
             K += F * mx
             M += F * my
             N += F * mz
-        # the propeller's reaction torque in roll
-        K += self.q_over_t * T[0]
-        return [X, Y, Z, K, M, N]
+        return X, Y, Z, K, M, N
 
 
 def _cross(a, b):
@@ -155,14 +158,17 @@ class Hydrodynamics:
         a = self.model.a
         self.a_iso = 0.0 if naive else max(a[0], a[1], a[2])
         self.a_rot = (0.0, 0.0, 0.0) if naive else (a[3], a[4], a[5])
-        self.res = [a[0] - self.a_iso, a[1] - self.a_iso, a[2] - self.a_iso, a[3] - self.a_rot[0], a[4] - self.a_rot[1], a[5] - self.a_rot[2]]
+        res = (a[0] - self.a_iso, a[1] - self.a_iso, a[2] - self.a_iso, a[3] - self.a_rot[0], a[4] - self.a_rot[1], a[5] - self.a_rot[2])
         self.B = params.B
+        self._coef = (*res, *a[:3], self.model.a_vr, self.model.a_wq, self.a_iso, *self.current, self.B)
 
     def armature(self) -> list[float]:
         return [self.a_iso] * 3 + list(self.a_rot)
 
     def apply(self, d) -> None:
-        qw, qx, qy, qz = d.qpos[3:7].tolist()
+        """Add the passive force to d.qfrc_passive (the vehicle's free joint is the first)."""
+        r0, r1, r2, r3, r4, r5, a0, a1, a2, a_vr, a_wq, ai, cx, cy, cz, B = self._coef
+        _, _, _, qw, qx, qy, qz = d.qpos.tolist()
         vxw, vyw, vzw, p, q, r = d.qvel.tolist()
         ax_w, ay_w, az_w, dp, dq, dr = d.qacc.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix(qw, qx, qy, qz)
@@ -170,46 +176,55 @@ class Hydrodynamics:
         u = r00 * vxw + r10 * vyw + r20 * vzw
         v = r01 * vxw + r11 * vyw + r21 * vzw
         w = r02 * vxw + r12 * vyw + r22 * vzw
-        cx, cy, cz = self.current
         ucb = r00 * cx + r10 * cy + r20 * cz
         vcb = r01 * cx + r11 * cy + r21 * cz
         wcb = r02 * cx + r12 * cy + r22 * cz
-        du = r00 * ax_w + r10 * ay_w + r20 * az_w - (q * w - r * v)
-        dv = r01 * ax_w + r11 * ay_w + r21 * az_w - (r * u - p * w)
-        dw = r02 * ax_w + r12 * ay_w + r22 * az_w - (p * v - q * u)
+        ovx, ovy, ovz = q * w - r * v, r * u - p * w, p * v - q * u  # omega x v
+        du = r00 * ax_w + r10 * ay_w + r20 * az_w - ovx
+        dv = r01 * ax_w + r11 * ay_w + r21 * az_w - ovy
+        dw = r02 * ax_w + r12 * ay_w + r22 * az_w - ovz
         X, Y, Z, K, M, N = self.model.wrench(u - ucb, v - vcb, w - wcb, p, q, r, d.act.tolist())
         # added-mass inertia not carried by the armature: -M_A nu_r' + armature's share
-        h = self.model
-        res = self.res
         ocx, ocy, ocz = q * wcb - r * vcb, r * ucb - p * wcb, p * vcb - q * ucb  # omega x v_c
-        ovx, ovy, ovz = q * w - r * v, r * u - p * w, p * v - q * u  # omega x v
-        a = h.a
-        ai = self.a_iso
-        X += -res[0] * du - a[0] * ocx + ai * ovx
-        Y += -res[1] * dv - h.a_vr * dr - a[1] * ocy + ai * ovy
-        Z += -res[2] * dw - h.a_wq * dq - a[2] * ocz + ai * ovz
-        K += -res[3] * dp
-        M += -res[4] * dq - h.a_wq * (dw + ocz)
-        N += -res[5] * dr - h.a_vr * (dv + ocy)
+        X += -r0 * du - a0 * ocx + ai * ovx
+        Y += -r1 * dv - a_vr * dr - a1 * ocy + ai * ovy
+        Z += -r2 * dw - a_wq * dq - a2 * ocz + ai * ovz
+        K += -r3 * dp
+        M += -r4 * dq - a_wq * (dw + ocz)
+        N += -r5 * dr - a_vr * (dv + ocy)
         f = d.qfrc_passive
-        f[0] += r00 * X + r01 * Y + r02 * Z
-        f[1] += r10 * X + r11 * Y + r12 * Z
-        f[2] += r20 * X + r21 * Y + r22 * Z - self.B  # buoyancy at the CB, world up
-        f[3] += K
-        f[4] += M
-        f[5] += N
+        f0, f1, f2, f3, f4, f5 = f.tolist()
+        f[:] = (
+            f0 + (r00 * X + r01 * Y + r02 * Z),
+            f1 + (r10 * X + r11 * Y + r12 * Z),
+            f2 + (r20 * X + r21 * Y + r22 * Z - B),  # buoyancy at the CB, world up
+            f3 + K,
+            f4 + M,
+            f5 + N,
+        )
 
-    @contextlib.contextmanager
-    def installed(self, data):
-        """Apply this model's forces to `data` while inside; compile no model meanwhile."""
-        key = data._address
-        if key in _HANDLERS:
+    def installed(self, data) -> "_Installed":
+        """A context in which this model's forces apply to `data`; compile no model meanwhile."""
+        return _Installed(self, data)
+
+
+class _Installed:
+    """The context of `Hydrodynamics.installed`: a plain class, cheap enough to enter every
+    control tick."""
+
+    __slots__ = ("hydro", "key")
+
+    def __init__(self, hydro: Hydrodynamics, data):
+        self.hydro, self.key = hydro, data._address
+
+    def __enter__(self) -> Hydrodynamics:
+        if self.key in _HANDLERS:
             raise RuntimeError("this MjData already has hydrodynamics installed")
-        _HANDLERS[key] = self
+        _HANDLERS[self.key] = self.hydro
         mujoco.set_mjcb_passive(_dispatch)
-        try:
-            yield self
-        finally:
-            del _HANDLERS[key]
-            if not _HANDLERS:
-                mujoco.set_mjcb_passive(None)
+        return self.hydro
+
+    def __exit__(self, *exc) -> None:
+        del _HANDLERS[self.key]
+        if not _HANDLERS:
+            mujoco.set_mjcb_passive(None)

@@ -47,20 +47,20 @@ class ActivePlan:
         self._s = self.twp.arclength[:n].tolist()
         self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
         self._du, self._dr = self.du.tolist(), self.dr.tolist()
+        self._position = st[:, :3]
 
     def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, np.ndarray]:
         """The controller's reference at step k, and the plan's own position then."""
         j = min(k - self.k0, self.last)
-        pos = est.position
+        pos = x, y, _ = est.position.tolist()
         wp = self.twp.update(pos)
         s_v = self.twp.nearest_arclength(pos)
-        kv = min(max(bisect.bisect_right(self._s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
-        fv = min(max((s_v - self._s[kv]) / max(self._s[kv + 1] - self._s[kv], 1e-12), 0.0), 1.0)
-        on_plan = s_v < self._s[-1]
+        s = self._s
+        kv = min(max(bisect.bisect_right(s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
+        fv = min(max((s_v - s[kv]) / max(s[kv + 1] - s[kv], 1e-12), 0.0), 1.0)
+        on_plan = s_v < s[-1]
         psi_n, r_n, dr_n = self._psi, self._r, self._dr
-        here, _, _ = self.twp.point_at(s_v)
-        hx, hy, _ = here.tolist()
-        x, y, _ = pos.tolist()
+        (hx, hy, _), _, _ = self.twp.point_at(s_v)
         psi = float(est.euler[2])
         wx, wy, _ = wp.tolist()
         sp = Setpoint(
@@ -68,13 +68,13 @@ class ActivePlan:
             chord=math.atan2(wy - hy, wx - hx),
             u_ref=self._u[j],
             du_ref=self._du[j],
-            s_error=self._s[j] - s_v,
+            s_error=s[j] - s_v,
             cross=(y - hy) * math.cos(psi) - (x - hx) * math.sin(psi),
             psi_ref=(1 - fv) * psi_n[kv] + fv * psi_n[kv + 1],
             r_ref=(1 - fv) * r_n[kv] + fv * r_n[kv + 1] if on_plan else 0.0,
             dr_ref=(1 - fv) * dr_n[kv] + fv * dr_n[kv + 1] if on_plan else 0.0,
         )
-        return sp, self.ref.states[j, :3]
+        return sp, self._position[j]
 
     def controls_at(self, k: int) -> np.ndarray:
         return self.ref.controls[min(k - self.k0, self.last)]

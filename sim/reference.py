@@ -16,7 +16,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .hydrodynamics import HydroModel
-from .vehicle import FINS, THRUSTERS, VehicleParams
+from .vehicle import VehicleParams
 from .world import euler_to_quat
 
 
@@ -96,7 +96,7 @@ class ReferenceVehicle:
 def reference_for(world) -> ReferenceVehicle:
     """The reference vehicle with the same parameters, current and actuator data as a World."""
     m = world.model
-    names = THRUSTERS + FINS
+    names = world.params.actuator_names
     taus = [m.actuator(n).dynprm[0] for n in names]
     limits = [m.actuator(n).ctrlrange[1] for n in names]
     return ReferenceVehicle(world.params, (*world.current, 0.0), world.thrust_mode, taus, limits)

@@ -9,6 +9,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .vehicle import VehicleParams
+
 
 @dataclass
 class PlanRecord:
@@ -83,6 +85,7 @@ class RunLog:
     path: np.ndarray  # the last plan's extended reference path (P, 3)
     plans: list  # (t, path) of every plan flown
     fixes: list  # (t, perceived DS position) of every USBL fix
+    vehicle: VehicleParams  # what flew: actuator names (the columns above), hull dimensions
 
 
 _WIDTHS = {"t": 0, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "reference": 3}
@@ -91,7 +94,9 @@ _WIDTHS = {"t": 0, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "refe
 class LogBuilder:
     """Rows appended into arrays sized for the whole run (no per-step list growth)."""
 
-    def __init__(self, rows: int, n_thrusters: int, n_fins: int):
+    def __init__(self, rows: int, vehicle: VehicleParams):
+        self.vehicle = vehicle
+        n_thrusters, n_fins = len(vehicle.thrusters), len(vehicle.fins.names)
         widths = {**_WIDTHS, "command": n_thrusters + n_fins, "thrust": n_thrusters, "fins": n_fins}
         self._arrays = {k: np.zeros((rows, w) if w else rows) for k, w in widths.items()}
         self.n = 0
@@ -112,4 +117,4 @@ class LogBuilder:
 
     def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0) -> RunLog:
         """The rows from `start` to the last appended (views, not copies)."""
-        return RunLog(path=path, plans=plans, fixes=fixes, **{k: v[start : self.n] for k, v in self._arrays.items()})
+        return RunLog(path=path, plans=plans, fixes=fixes, vehicle=self.vehicle, **{k: v[start : self.n] for k, v in self._arrays.items()})

@@ -10,6 +10,7 @@ from pathlib import Path
 from ..guidance.problem import Problem
 from .dock import Dock
 from .usbl import UsblModel
+from .vehicle import DEFAULT_VEHICLE
 
 
 @dataclass(frozen=True)
@@ -20,4 +21,5 @@ class Scenario:
     dock: Dock
     seabed_depth: float
     usbl: UsblModel | None = None  # the online scenario: DS position known through USBL fixes
+    vehicle: str = DEFAULT_VEHICLE  # a vehicle in models/vehicles/ (sim/vehicle.py)
     data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)

@@ -29,16 +29,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..control.allocation import FinAllocator, ThrustAllocator
 from ..control.smc import ControlModel, SlidingModeController, SMCGains
 from ..guidance.planners import make_planner
 from ..guidance.propagate import arrival_error
-from .actuators import ActuatorCommander, steady_controls
+from .actuators import ActuatorCommander
 from .estimator import Estimator, EstimatorNoise
 from .monitor import Monitor
 from .plan_manager import PlanManager
 from .results import LogBuilder, RunLog, RunResult
 from .scenario import Scenario
-from .vehicle import HULL_RADIUS, THRUSTERS, load_vehicle
+from .vehicle import load_vehicle
 from .world import World
 
 
@@ -56,29 +57,29 @@ class RunConfig:
 
 
 def build_world(scenario: Scenario, config: RunConfig, **kw) -> World:
-    """The MuJoCo scene of a scenario: the vehicle (its coefficients scaled by the config's
+    """The MuJoCo scene of a scenario: its vehicle (the coefficients scaled by the config's
     uncertainty), the funnel, the no-fly zones, the seabed and the current."""
-    params = load_vehicle().scaled(config.uncertainty) if config.uncertainty else None
+    params = load_vehicle(scenario.vehicle)
     return World(
         dock=scenario.dock,
         obstacles=[(o.center, o.radius) for o in scenario.problem.obstacles],
         seabed_depth=scenario.seabed_depth if math.isfinite(scenario.seabed_depth) else None,
         current=scenario.problem.current,
-        params=params,
+        params=params.scaled(config.uncertainty) if config.uncertainty else params,
         thrust_mode=config.thrust_mode,
         **kw,
     )
 
 
 def control_model(world: World) -> ControlModel:
-    """What the controller knows of the vehicle: the nominal (unscaled) 6-DOF table."""
-    P = load_vehicle()
+    """What the controller knows of the vehicle: its nominal (unscaled) table and its geometry;
+    the allocation derived from the thrusters' and fins' positions and axes."""
+    P = load_vehicle(world.params.source).with_geometry(world.model)
     c = P.coef
-    g = world.params.geometry
-    x_of = dict(zip(THRUSTERS, (p[0] for p in g.thruster_pos)))
+    g = P.geometry
     k_fin = 0.5 * c["Yuudr"]
-    x_fin = float(np.mean([p[0] for p in g.fin_pos]))
-    r_fin = float(np.mean([math.hypot(p[1], p[2]) for p in g.fin_pos]))
+    # the fins' pitch moment per u w: lift -k u w n_z along each fin's axis n at its point
+    fin_Muw = sum(k_fin * n[2] * (r[0] * n[2] - r[2] * n[0]) for r, n in zip(g.fin_pos, g.fin_axis))
     return ControlModel(
         m_u=P.m - c["Xudot"],
         m_w=P.m - c["Zwdot"],
@@ -90,14 +91,9 @@ def control_model(world: World) -> ControlModel:
         Nr=c["Nr"],
         Nrr=c["Nrr"],
         B_minus_W=P.B_minus_W,
-        Muw=(c["Xudot"] - c["Zwdot"]) + c["Muwl"] + 2.0 * k_fin * x_fin,
-        Muuds=-x_fin * (-2.0 * k_fin),
-        Kfin=4.0 * r_fin * k_fin,
-        x_lat=(x_of["lat_fore"], x_of["lat_aft"]),
-        x_vert=(x_of["vert_fore"], x_of["vert_aft"]),
-        main_max=P.thrusters["main_max"],
-        tunnel_max=P.thrusters["tunnel_max"],
-        fin_max=P.fins["max"],
+        Muw=(c["Xudot"] - c["Zwdot"]) + c["Muwl"] + fin_Muw,
+        thrusters=ThrustAllocator(g.thruster_pos, g.thruster_axis, [t.max for t in P.thrusters]),
+        fins=FinAllocator(g.fin_pos, g.fin_axis, k_fin, P.fins.max),
     )
 
 
@@ -131,10 +127,10 @@ class Simulation:
         self.estimator = estimator if estimator is not None else Estimator(self.world, config.noise, config.seed, self.dt_c)
         self.controller = controller if controller is not None else SlidingModeController(control_model(self.world), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
-        self.monitor = Monitor(self.world, problem.obstacles, HULL_RADIUS)
+        self.monitor = Monitor(self.world, problem.obstacles, self.world.params.geometry.hull_radius)
         self.observers = list(observers)
-        n_act = self.world.model.nu
-        self._log = LogBuilder(self.K + 1, len(THRUSTERS), n_act - len(THRUSTERS))
+        self._n_thrusters = len(self.world.params.thrusters)
+        self._log = LogBuilder(self.K + 1, self.world.params)
         self.k, self.steps_done = 0, 0
         self.ended: tuple[str, str] | None = None
         self._wp = np.asarray(problem.x0[:3], dtype=float)
@@ -145,7 +141,7 @@ class Simulation:
         x0 = self.scenario.problem.x0
         rg = np.asarray(self.world.params.rg)
         self.world.set_state(np.asarray(x0[:3]) - rg, (0.0, 0.0, x0[3]), (x0[4], 0.0, x0[5], 0.0, 0.0, x0[6]))
-        self.commander.start_from(steady_controls(self.world, float(self.plans.current.traj.controls[0, 0])))
+        self.commander.start_from(self.controller.trim(float(self.plans.current.traj.controls[0, 0])))
 
     @property
     def t(self) -> float:
@@ -189,7 +185,7 @@ class Simulation:
 
     def _record(self, t: float, truth, reference, command) -> None:
         d = self.world.data
-        self._log.append(t, truth.position, d.qpos[3:7], truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), d.act[len(THRUSTERS) :])
+        self._log.append(t, truth.position, d.qpos[3:7], truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), d.act[self._n_thrusters :])
 
     def _finish(self) -> None:
         if self.ended[0] != "diverged":
@@ -210,7 +206,7 @@ class Simulation:
         finite = ended != "diverged"
         err = arrival_error(self._truth.position, float(self._truth.euler[2]), problem) if finite else None
         steps = max(1, len(log.t) - 1)
-        nt = len(THRUSTERS)
+        nt = self._n_thrusters
         return RunResult(
             scenario=self.scenario.name,
             method=self.config.method,

@@ -1,8 +1,18 @@
-"""The 6-DOF vehicle's parameters: remus100.toml's coefficients plus auv.xml's geometry.
+"""A vehicle as data: its coefficient table (TOML) and its geometry (MJCF), read into
+`VehicleParams` for the hydrodynamics (MuJoCo callback), the reference ODE, the
+actuators and the controller's model.
 
-`VehicleParams` is what the hydrodynamics (MuJoCo callback) and the reference ODE both
-read. Hydrodynamic uncertainty (the Monte Carlo's 10%) is one scale factor per
-coefficient group, `VehicleParams.scaled({"quadratic_damping": 1.1, ...})`.
+A vehicle lives in models/vehicles/<name>/: `<name>.toml`, whose `[vehicle].mjcf` names
+the MJCF beside it. The table names the thrusters (in groups of identical ones) and the
+fins by their MJCF actuators; each acts at its actuator's site along the site's z axis.
+Every value has one source: the table gives the mass properties, the coefficients and
+the actuator data (sim/world.py writes the mass and the actuators' lags and ranges into
+the compiled model), the MJCF gives the geometry (read by `with_geometry`: positions,
+axes, and the hull's length and radius from its group-1 geoms) and the timestep. The
+actuators' order is the MJCF's, thrusters first, then fins.
+
+Hydrodynamic uncertainty (the Monte Carlo's 10%) is one scale factor per coefficient
+group, `VehicleParams.scaled({"quadratic_damping": 1.1, ...})`.
 """
 
 from __future__ import annotations
@@ -17,10 +27,8 @@ import numpy as np
 from ..models import models_dir
 
 G = 9.81
-HULL_RADIUS = 0.095  # m, the cylinder of auv.xml (a test checks the two agree)
-HULL_HALF_LENGTH = 0.665  # m, nose tip at +0.67, propeller hub at -0.66
-THRUSTERS = ("prop", "lat_fore", "lat_aft", "vert_fore", "vert_aft")
-FINS = ("fin_top", "fin_bottom", "fin_port", "fin_stbd")
+DEFAULT_VEHICLE = "remus100"
+HULL_GROUP = 1  # MJCF geom group of the hull (appendages such as fins are in another)
 GROUPS = {
     "added_mass": ("Xudot", "Yvdot", "Yrdot", "Zwdot", "Zqdot", "Kpdot", "Mwdot", "Mqdot", "Nvdot", "Nrdot"),
     "linear_damping": ("Xu", "Yv", "Zw", "Kp", "Mq", "Nr"),
@@ -31,32 +39,61 @@ GROUPS = {
 
 
 class VehicleError(ValueError):
-    """A bad vehicle table value; message `file: key: why`."""
+    """A bad vehicle table or model; message `file: key: why`."""
+
+
+@dataclass(frozen=True)
+class Thruster:
+    """One thruster: force limit, first-order lag, slew limit, thrust and torque coefficients."""
+
+    name: str  # its MJCF actuator (acting at a site)
+    max: float  # N
+    tau: float  # s
+    rate: float  # N/s
+    kT: float  # N s^2: thrust kT n|n|, n the shaft speed (rad/s)
+    kQ: float = 0.0  # N m s^2: reaction torque kQ n|n| about the thruster's axis
+
+
+@dataclass(frozen=True)
+class FinSet:
+    """The fins (their MJCF actuators) and their servo data, radians."""
+
+    names: tuple[str, ...]
+    stall: float  # effective angle of attack where lift stops growing
+    max: float  # servo travel
+    tau: float  # s, servo time constant
+    rate: float  # rad/s, servo slew limit
 
 
 @dataclass(frozen=True)
 class Geometry:
-    """Positions (n, 3) and unit axes (n, 3) of the thrusters and fins in the body frame."""
+    """From the MJCF: positions (n, 3) and unit axes (n, 3) of the thrusters and fins in
+    the body frame (in the order of `VehicleParams.thrusters` and `fins.names`), and the
+    hull's radius and half length."""
 
     thruster_pos: tuple
     thruster_axis: tuple
     fin_pos: tuple
     fin_axis: tuple
+    hull_radius: float
+    hull_half_length: float
 
 
 @dataclass(frozen=True)
 class VehicleParams:
     """Mass properties, hydrodynamic coefficients (literature names) and actuator data."""
 
+    name: str
+    mjcf: Path
     rho: float
     m: float
     rg: tuple[float, float, float]
     I_cg: tuple[float, float, float]
     B_minus_W: float
     coef: dict = field(repr=False)  # every [added_mass] ... [fin_lift] coefficient by name
-    fins: dict = field(repr=False)  # stall, max, tau, rate (radians)
-    propeller: dict = field(repr=False)
-    thrusters: dict = field(repr=False)
+    fins: FinSet = field(repr=False)
+    thrusters: tuple[Thruster, ...] = field(repr=False)
+    source: Path | None = field(default=None, repr=False)  # the table read (its nominal values)
     geometry: Geometry | None = field(default=None, repr=False)
 
     @property
@@ -66,6 +103,15 @@ class VehicleParams:
     @property
     def B(self) -> float:
         return self.W + self.B_minus_W
+
+    @property
+    def thruster_names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self.thrusters)
+
+    @property
+    def actuator_names(self) -> tuple[str, ...]:
+        """Every actuator in the MJCF's order: the thrusters, then the fins."""
+        return self.thruster_names + self.fins.names
 
     def added_mass_matrix(self) -> np.ndarray:
         """A = -[M_A derivatives] (6x6, positive definite), Fossen's M_A."""
@@ -96,80 +142,187 @@ class VehicleParams:
         return replace(self, coef=coef)
 
     def with_geometry(self, model) -> "VehicleParams":
-        """Read the thruster and fin sites (position, z axis) from a compiled MjModel."""
-        import mujoco
+        """The thrusters and fins in the compiled MjModel's actuator order, with their sites'
+        positions and z axes, and the hull's dimensions from its geoms."""
+        names = [model.actuator(i).name for i in range(model.nu)]
+        ours = {t.name: t for t in self.thrusters}
+        expected = set(ours) | set(self.fins.names)
+        if set(names) != expected or len(names) != len(expected):
+            raise VehicleError(f"{self.mjcf}: actuators: {', '.join(names)} do not match the table's thrusters and fins ({', '.join(sorted(expected))})")
+        n = len(ours)
+        if set(names[:n]) != set(ours):
+            raise VehicleError(f"{self.mjcf}: actuators: the thrusters ({', '.join(ours)}) must precede the fins")
+        pos, axis = _actuator_frames(model, self.mjcf)
+        geometry = Geometry(
+            thruster_pos=tuple(pos[:n]),
+            thruster_axis=tuple(axis[:n]),
+            fin_pos=tuple(pos[n:]),
+            fin_axis=tuple(axis[n:]),
+            **_hull_dimensions(model, self.mjcf),
+        )
+        return replace(
+            self,
+            thrusters=tuple(ours[name] for name in names[:n]),
+            fins=replace(self.fins, names=tuple(names[n:])),
+            geometry=geometry,
+        )
 
-        def sites(names):
-            pos, axis = [], []
-            for name in names:
-                i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
-                if i < 0:
-                    raise VehicleError(f"auv.xml: site {name}: missing")
-                R = np.zeros(9)
-                mujoco.mju_quat2Mat(R, model.site_quat[i])
-                pos.append(tuple(float(v) for v in model.site_pos[i]))
-                axis.append(tuple(float(v) for v in R.reshape(3, 3)[:, 2]))
-            return tuple(pos), tuple(axis)
 
-        tp, ta = sites(THRUSTERS)
-        fp, fa = sites(FINS)
-        return replace(self, geometry=Geometry(tp, ta, fp, fa))
+def _actuator_frames(model, file) -> tuple[list, list]:
+    """Position and z axis (body frame) of each actuator's site."""
+    import mujoco
 
-
-_SECTIONS = ("mass", "added_mass", "linear_damping", "quadratic_damping", "body_lift", "fins", "propeller", "thrusters")
+    pos, axis = [], []
+    R = np.zeros(9)
+    for i in range(model.nu):
+        if model.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_SITE:
+            raise VehicleError(f"{file}: actuator {model.actuator(i).name}: must act at a site")
+        s = model.actuator_trnid[i, 0]
+        mujoco.mju_quat2Mat(R, model.site_quat[s])
+        pos.append(tuple(float(v) for v in model.site_pos[s]))
+        axis.append(tuple(float(v) for v in R.reshape(3, 3)[:, 2]))
+    return pos, axis
 
 
-def load_vehicle(path: str | Path | None = None, linear_damping: bool | None = None) -> VehicleParams:
-    """Read remus100.toml (or another table of the same keys) into VehicleParams.
+def _hull_dimensions(model, file) -> dict:
+    """Radius (largest |y| or |z|) and half length (half the x extent) of the body "auv"'s
+    group-1 geoms: mesh vertices, or the corners of a primitive's bounding box."""
+    import mujoco
+
+    body = model.body("auv").id
+    points = []
+    R = np.zeros(9)
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] != body or model.geom_group[g] != HULL_GROUP:
+            continue
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            m = model.geom_dataid[g]
+            local = model.mesh_vert[model.mesh_vertadr[m] : model.mesh_vertadr[m] + model.mesh_vertnum[m]]
+        else:
+            c, h = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+            local = c + h * np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+        mujoco.mju_quat2Mat(R, model.geom_quat[g])
+        points.append(local @ R.reshape(3, 3).T + model.geom_pos[g])
+    if not points:
+        raise VehicleError(f"{file}: body auv: no hull geoms (group {HULL_GROUP})")
+    p = np.vstack(points)
+    return {
+        "hull_radius": float(np.max(np.abs(p[:, 1:]))),
+        "hull_half_length": float(0.5 * (p[:, 0].max() - p[:, 0].min())),
+    }
+
+
+def vehicle_table(vehicle: str | Path) -> Path:
+    """The coefficient table of a built-in vehicle (a name in models/vehicles/) or a path."""
+    path = Path(vehicle)
+    if path.suffix == ".toml":
+        return path
+    path = models_dir() / "vehicles" / str(vehicle) / f"{vehicle}.toml"
+    if not path.is_file():
+        raise VehicleError(f"{vehicle}: vehicle: no such built-in (have: {', '.join(builtin_vehicles())})")
+    return path
+
+
+def builtin_vehicles() -> list[str]:
+    return sorted(p.parent.name for p in (models_dir() / "vehicles").glob("*/*.toml") if p.stem == p.parent.name)
+
+
+_SECTIONS = ("vehicle", "mass", "added_mass", "linear_damping", "quadratic_damping", "body_lift", "fins", "thrusters")
+
+
+class _Table:
+    """Typed look-ups into one TOML table, errors as `file: key: why`."""
+
+    def __init__(self, path: Path):
+        self.file = str(path)
+        try:
+            self.data = tomllib.loads(path.read_text())
+        except FileNotFoundError:
+            raise VehicleError(f"{self.file}: vehicle: file not found") from None
+        except tomllib.TOMLDecodeError as err:
+            raise VehicleError(f"{self.file}: toml: {str(err).splitlines()[0]}") from None
+        for sec in _SECTIONS:
+            if not isinstance(self.data.get(sec), dict):
+                raise VehicleError(f"{self.file}: {sec}: missing section")
+
+    def num(self, sec: dict, key: str, where: str, default: float | None = None) -> float:
+        if key not in sec:
+            if default is not None:
+                return default
+            raise VehicleError(f"{self.file}: {where}.{key}: missing")
+        v = sec[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise VehicleError(f"{self.file}: {where}.{key}: must be a finite number, got {v!r}")
+        return float(v)
+
+    def positive(self, sec: dict, key: str, where: str) -> float:
+        v = self.num(sec, key, where)
+        if not v > 0:
+            raise VehicleError(f"{self.file}: {where}.{key}: must be > 0, got {v}")
+        return v
+
+    def names(self, sec: dict, where: str) -> tuple[str, ...]:
+        v = sec.get("actuators")
+        if not isinstance(v, list) or not v or not all(isinstance(s, str) for s in v):
+            raise VehicleError(f"{self.file}: {where}.actuators: must be a non-empty list of MJCF actuator names")
+        return tuple(v)
+
+
+def _thrusters(tab: _Table) -> tuple[Thruster, ...]:
+    out = []
+    for group, sec in tab.data["thrusters"].items():
+        where = f"thrusters.{group}"
+        if not isinstance(sec, dict):
+            raise VehicleError(f"{tab.file}: {where}: must be a table of identical thrusters")
+        data = {k: tab.positive(sec, k, where) for k in ("max", "tau", "rate", "kT")}
+        kQ = tab.num(sec, "kQ", where, default=0.0)
+        out += [Thruster(name, kQ=kQ, **data) for name in tab.names(sec, where)]
+    if not out:
+        raise VehicleError(f"{tab.file}: thrusters: no thruster groups")
+    return tuple(out)
+
+
+def load_vehicle(vehicle: str | Path = DEFAULT_VEHICLE, linear_damping: bool | None = None) -> VehicleParams:
+    """Read a vehicle's table (a built-in name, or a path to its TOML) into VehicleParams.
 
     `linear_damping` overrides the table's [linear_damping].enabled switch.
     """
-    path = Path(path) if path is not None else models_dir() / "remus100.toml"
-    file = str(path)
-    data = tomllib.loads(path.read_text())
-    for sec in _SECTIONS:
-        if sec not in data:
-            raise VehicleError(f"{file}: {sec}: missing section")
-
-    def num(sec, key):
-        if key not in data[sec]:
-            raise VehicleError(f"{file}: {sec}.{key}: missing")
-        v = data[sec][key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise VehicleError(f"{file}: {sec}.{key}: must be a finite number, got {v!r}")
-        return float(v)
-
+    path = vehicle_table(vehicle)
+    tab = _Table(path)
+    data = tab.data
+    mjcf = data["vehicle"].get("mjcf")
+    if not isinstance(mjcf, str) or not (path.parent / mjcf).is_file():
+        raise VehicleError(f"{tab.file}: vehicle.mjcf: must name an MJCF file beside the table, got {mjcf!r}")
     mass = data["mass"]
     for key in ("m", "Ixx", "Iyy", "Izz", "rho"):
-        if not num("mass", key) > 0:
-            raise VehicleError(f"{file}: mass.{key}: must be > 0, got {mass[key]}")
+        tab.positive(mass, key, "mass")
     coef = {}
     for group, names in GROUPS.items():
         sec = "fins" if group == "fin_lift" else group
         for name in names:
-            coef[name] = num(sec, name)
+            coef[name] = tab.num(data[sec], name, sec)
     enabled = data["linear_damping"].get("enabled", True) if linear_damping is None else linear_damping
     if not enabled:
         for name in GROUPS["linear_damping"]:
             coef[name] = 0.0
-    fins = {
-        "stall": math.radians(num("fins", "stall_deg")),
-        "max": math.radians(num("fins", "max_deg")),
-        "tau": num("fins", "tau"),
-        "rate": math.radians(num("fins", "rate_deg")),
-    }
-    thr = {k: num("thrusters", k) for k in data["thrusters"]}
-    for k, v in thr.items():
-        if not v > 0:
-            raise VehicleError(f"{file}: thrusters.{k}: must be > 0, got {v}")
+    f = data["fins"]
+    fins = FinSet(
+        names=tab.names(f, "fins"),
+        stall=math.radians(tab.positive(f, "stall_deg", "fins")),
+        max=math.radians(tab.positive(f, "max_deg", "fins")),
+        tau=tab.positive(f, "tau", "fins"),
+        rate=math.radians(tab.positive(f, "rate_deg", "fins")),
+    )
     return VehicleParams(
-        rho=num("mass", "rho"),
-        m=num("mass", "m"),
-        rg=(num("mass", "xg"), num("mass", "yg"), num("mass", "zg")),
-        I_cg=(num("mass", "Ixx"), num("mass", "Iyy"), num("mass", "Izz")),
-        B_minus_W=num("mass", "B_minus_W"),
+        name=path.stem,
+        mjcf=path.parent / mjcf,
+        rho=tab.num(mass, "rho", "mass"),
+        m=tab.num(mass, "m", "mass"),
+        rg=(tab.num(mass, "xg", "mass"), tab.num(mass, "yg", "mass"), tab.num(mass, "zg", "mass")),
+        I_cg=(tab.num(mass, "Ixx", "mass"), tab.num(mass, "Iyy", "mass"), tab.num(mass, "Izz", "mass")),
+        B_minus_W=tab.num(mass, "B_minus_W", "mass"),
         coef=coef,
         fins=fins,
-        propeller={"Tnn": num("propeller", "Tnn"), "Qnn": num("propeller", "Qnn")},
-        thrusters=thr,
+        thrusters=_thrusters(tab),
+        source=path,
     )

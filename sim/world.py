@@ -1,9 +1,9 @@
-"""The MuJoCo world: the AUV of models/auv.xml in a docking scene built with MjSpec.
+"""The MuJoCo world: a vehicle's MJCF (sim/vehicle.py) in a docking scene built with MjSpec.
 
-The scene holds the vehicle (mass properties, actuator lags and ranges from
-remus100.toml), the funnel docking station of sim/dock.py as rods (cone and tube, its
-axis along the DS heading), spherical no-fly zones and a seabed plane. World frame NED,
-gravity +z.
+The scene holds the vehicle (mass properties, actuator lags and ranges from its
+coefficient table; its geometry and timestep from its MJCF), the funnel docking station
+of sim/dock.py as rods (cone and tube, its axis along the DS heading), spherical no-fly
+zones and a seabed plane. World frame NED, gravity +z.
 
 Compile every model before installing the hydrodynamics callback (see
 sim/hydrodynamics.py): `World.physics()` is the context to step in.
@@ -11,18 +11,15 @@ sim/hydrodynamics.py): `World.physics()` is the context to step in.
 
 from __future__ import annotations
 
-import contextlib
 import math
 
 import mujoco
 import numpy as np
 
-from ..models import models_dir
 from .dock import Dock, funnel_rods
 from .hydrodynamics import Hydrodynamics
-from .vehicle import FINS, THRUSTERS, VehicleParams, load_vehicle
+from .vehicle import VehicleError, VehicleParams, load_vehicle
 
-TIMESTEP = 0.01  # s: physics step used by the SITL and by the reference comparison
 
 
 def euler_to_quat(phi: float, theta: float, psi: float) -> np.ndarray:
@@ -69,6 +66,31 @@ def _add_dock(spec, dock: Dock):
     return body
 
 
+def _vehicle_spec(params: VehicleParams, thrust_mode: str, timestep: float | None):
+    """The vehicle's MJCF with the table's mass properties and actuator lags and ranges
+    (commanded force, or shaft speed with thrust kT n|n|)."""
+    spec = mujoco.MjSpec.from_file(str(params.mjcf))
+    if timestep is not None:
+        spec.option.timestep = timestep
+    auv = spec.body("auv")
+    if auv is None:
+        raise VehicleError(f"{params.mjcf}: body auv: missing")
+    auv.mass = params.m
+    auv.ipos = list(params.rg)
+    auv.inertia = list(params.I_cg)
+    auv.explicitinertial = True
+    limits = [(t.name, t.tau, math.sqrt(t.max / t.kT) if thrust_mode == "speed" else t.max) for t in params.thrusters]
+    limits += [(name, params.fins.tau, params.fins.max) for name in params.fins.names]
+    for name, tau, limit in limits:
+        act = spec.actuator(name)
+        if act is None:
+            raise VehicleError(f"{params.mjcf}: actuator {name}: missing")
+        act.dynprm[0] = tau
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.ctrlrange = [-limit, limit]
+    return spec
+
+
 class World:
     """A compiled MuJoCo scene with the vehicle's hydrodynamics ready to install."""
 
@@ -80,31 +102,12 @@ class World:
         current=(0.0, 0.0),
         params: VehicleParams | None = None,
         thrust_mode: str = "force",
-        timestep: float = TIMESTEP,
+        timestep: float | None = None,
         naive_added_mass: bool = False,
     ):
+        """`timestep` None keeps the vehicle MJCF's."""
         params = params if params is not None else load_vehicle()
-        spec = mujoco.MjSpec.from_file(str(models_dir() / "auv.xml"))
-        spec.option.timestep = timestep
-        auv = spec.body("auv")
-        auv.mass = params.m
-        auv.ipos = list(params.rg)
-        auv.inertia = list(params.I_cg)
-        auv.explicitinertial = True
-        th = params.thrusters
-        tunnel_speed = math.sqrt(th["tunnel_max"] / th["tunnel_kT"])
-        prop_speed = math.sqrt(th["main_max"] / params.propeller["Tnn"])
-        for name in THRUSTERS + FINS:
-            act = spec.actuator(name)
-            if name in FINS:
-                tau, hi = params.fins["tau"], params.fins["max"]
-            elif name == "prop":
-                tau, hi = th["main_tau"], th["main_max"] if thrust_mode == "force" else prop_speed
-            else:
-                tau, hi = th["tunnel_tau"], th["tunnel_max"] if thrust_mode == "force" else tunnel_speed
-            act.dynprm[0] = tau
-            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            act.ctrlrange = [-hi, hi]
+        spec = _vehicle_spec(params, thrust_mode, timestep)
         if dock is not None:
             _add_dock(spec, dock)
         for i, (center, radius) in enumerate(obstacles):
@@ -163,11 +166,9 @@ class World:
         vrel = R.T @ (d.qvel[:3] - np.array([*self.current, 0.0]))
         return d.qpos[:3].copy(), np.array(quat_to_euler(d.qpos[3:7])), np.concatenate([vrel, d.qvel[3:6]])
 
-    @contextlib.contextmanager
     def physics(self):
         """The context in which to step: hydrodynamics applied to this world's data."""
-        with self.hydro.installed(self.data):
-            yield self
+        return self.hydro.installed(self.data)
 
     def step(self, n: int = 1):
         mujoco.mj_step(self.model, self.data, nstep=n)

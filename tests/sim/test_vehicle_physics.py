@@ -9,7 +9,7 @@ import pytest
 from auvdock.sim.hydrodynamics import HydroModel
 from auvdock.sim.reference import reference_for
 from auvdock.sim.vehicle import load_vehicle
-from auvdock.sim.world import TIMESTEP, World
+from auvdock.sim.world import World
 from scipy.optimize import brentq
 
 D5, D8 = math.radians(5), math.radians(8)
@@ -36,7 +36,7 @@ def test_agrees_with_the_reference_ode(name, current):
     """45 s at docking speed: final position within 1% of the distance (or 5 cm), heading 1 deg."""
     T = 45.0
     world = World(current=current)
-    assert world.model.opt.timestep == TIMESTEP
+    assert world.model.opt.timestep == mujoco.MjModel.from_xml_path(str(world.params.mjcf)).opt.timestep  # the MJCF's
     ctrl = np.array(HISTORIES[name])
     pos, euler, _ = run_world(world, ctrl, T)
     sol = reference_for(world).simulate(np.array([0.0, 0.0, 5.0]), (0, 0, 0), (0.4, 0, 0, 0, 0, 0), lambda t: ctrl, T)
@@ -63,7 +63,7 @@ def test_naive_explicit_added_mass_diverges_at_the_same_step():
     world.data.ctrl[:] = HISTORIES["dive"]
     peak = 0.0
     with world.physics():
-        for _ in range(int(round(5.0 / TIMESTEP))):
+        for _ in range(int(round(5.0 / world.model.opt.timestep))):
             world.step()
             peak = max(peak, float(np.max(np.abs(world.data.qacc))))
     # MuJoCo flags the blow-up (and resets the state) as a bad-acceleration warning
@@ -181,14 +181,17 @@ def test_propeller_speed_mode_matches_force_mode():
 
 
 def test_bad_vehicle_table_is_one_line(tmp_path):
-    from auvdock.models import models_dir
-    from auvdock.sim.vehicle import VehicleError
+    from auvdock.sim.vehicle import VehicleError, vehicle_table
 
-    text = (models_dir() / "remus100.toml").read_text().replace("m = 30.48", "m = -30.48")
+    table = vehicle_table("remus100")
+    text = table.read_text().replace('mjcf = "auv.xml"', f'mjcf = "{table.parent / "auv.xml"}"')
     path = tmp_path / "bad.toml"
-    path.write_text(text)
+    path.write_text(text.replace("m = 30.48", "m = -30.48"))
     with pytest.raises(VehicleError, match=r"bad.toml: mass.m: must be > 0"):
         load_vehicle(path)
+    path.write_text(text.replace('actuators = ["prop"]', 'actuators = ["prop", "bow"]'))
+    with pytest.raises(VehicleError, match=r"auv.xml: actuator bow: missing"):
+        World(params=load_vehicle(path))
 
 
 def test_linear_damping_switch():
@@ -196,14 +199,16 @@ def test_linear_damping_switch():
     assert load_vehicle().coef["Xu"] == -13.5
 
 
-def test_hull_constants_match_the_mjcf():
-    from auvdock.sim.vehicle import HULL_HALF_LENGTH, HULL_RADIUS
-
+def test_hull_dimensions_come_from_the_geoms():
+    """The hull is the group-1 geoms: the cylinder's radius, nose tip to propeller hub; the fins are appendages."""
     m = World().model
-    assert m.geom("body").size[0] == pytest.approx(HULL_RADIUS)
+    g = World().params.geometry
+    assert g.hull_radius == pytest.approx(m.geom("body").size[0])
     nose_tip = m.geom("nose").pos[0] + m.geom("nose").size[0]
     tail_end = m.geom("hub").pos[0] - m.geom("hub").size[1]
-    assert 0.5 * (nose_tip - tail_end) == pytest.approx(HULL_HALF_LENGTH, abs=0.01)
+    assert g.hull_half_length == pytest.approx(0.5 * (nose_tip - tail_end))
+    fin = m.geom("fin_top_geom")
+    assert abs(fin.pos[2]) + fin.size[2] > g.hull_radius  # the fins reach past the hull's radius
 
 
 def test_unpowered_vehicle_drifts_with_the_current():
@@ -214,7 +219,7 @@ def test_unpowered_vehicle_drifts_with_the_current():
     world.data.qvel[:3] = 0.0  # released at rest over ground, i.e. moving through the water
     world.data.ctrl[:] = 0.0
     with world.physics():
-        world.step(int(round(120.0 / TIMESTEP)))
+        world.step(int(round(120.0 / world.model.opt.timestep)))
     assert np.allclose(world.data.qvel[:2], current, atol=0.01)
     _, _, nu = world.body_state()
     assert np.max(np.abs(nu[:3])) < 0.01  # at rest relative to the water

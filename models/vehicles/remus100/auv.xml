@@ -1,9 +1,12 @@
 <!-- Torpedo AUV close to the Flinders / REMUS-100 vehicle (paper Sec. 2.1, Fig. 1):
      1.33 m long, 0.19 m diameter: ellipsoidal nose, cylinder, conical tail, four fins.
      Body frame FRD with its origin at the centre of buoyancy; world NED (gravity +z).
-     Mass, inertia, added-mass armature and the actuators' time constants and ranges
-     are set by the scene builder from remus100.toml (sim/world.py). Thruster and fin
-     sites: the site's z axis is the direction of positive thrust or of positive lift.
+     This file is the vehicle's geometry and nothing else (sim/vehicle.py): the body
+     "auv" with its hull geoms (group 1: their extent is the hull's length and radius)
+     and appendages (group 2), and one actuator per thruster and fin acting at a site,
+     whose z axis is the direction of positive thrust or of positive lift. The mass,
+     inertia and CG, the added-mass armature and the actuators' time constants and
+     ranges come from remus100.toml (set by sim/world.py); the timestep is this file's.
      Actuators are first-order filters with zero gain: their activation is the lagged
      command (force, propeller speed or fin angle), turned into forces by
      sim/hydrodynamics.py. -->
@@ -27,15 +30,14 @@
   <worldbody>
     <body name="auv" pos="0 0 5">
       <freejoint name="root"/>
-      <inertial pos="0 0 0.0196" mass="30.48" diaginertia="0.177 3.45 3.45"/>
       <geom name="nose" type="ellipsoid" size="0.17 0.095 0.095" pos="0.50 0 0" material="hull"/>
       <geom name="body" type="cylinder" size="0.095 0.375" pos="0.125 0 0" euler="0 90 0" material="hull"/>
       <geom name="tail" type="mesh" mesh="tailcone" material="hull"/>
       <geom name="hub" type="cylinder" size="0.012 0.02" pos="-0.64 0 0" euler="0 90 0" material="dark"/>
-      <geom name="fin_top_geom" type="box" size="0.04 0.003 0.05" pos="-0.60 0 -0.08" material="dark"/>
-      <geom name="fin_bottom_geom" type="box" size="0.04 0.003 0.05" pos="-0.60 0 0.08" material="dark"/>
-      <geom name="fin_port_geom" type="box" size="0.04 0.05 0.003" pos="-0.60 -0.08 0" material="dark"/>
-      <geom name="fin_stbd_geom" type="box" size="0.04 0.05 0.003" pos="-0.60 0.08 0" material="dark"/>
+      <geom name="fin_top_geom" group="2" type="box" size="0.04 0.003 0.05" pos="-0.60 0 -0.08" material="dark"/>
+      <geom name="fin_bottom_geom" group="2" type="box" size="0.04 0.003 0.05" pos="-0.60 0 0.08" material="dark"/>
+      <geom name="fin_port_geom" group="2" type="box" size="0.04 0.05 0.003" pos="-0.60 -0.08 0" material="dark"/>
+      <geom name="fin_stbd_geom" group="2" type="box" size="0.04 0.05 0.003" pos="-0.60 0.08 0" material="dark"/>
       <site name="cb" pos="0 0 0"/>
       <site name="prop" pos="-0.66 0 0" euler="0 90 0"/>
       <site name="lat_fore" pos="0.35 0 0" euler="-90 0 0"/>
