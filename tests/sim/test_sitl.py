@@ -37,6 +37,28 @@ def test_table_3_accuracy_without_sensor_noise(exact_run):
     assert result.docked
 
 
+def test_the_vehicle_is_data_a_permuted_layout_flies_the_same_run(tmp_path, exact_run, offline_scenario):
+    """The scenario's vehicle is a table and an MJCF: the same REMUS with its actuators listed
+    in another order flies the same run (allocation, physics and log follow the MJCF's order)."""
+    import re
+
+    from auvdock.sim.vehicle import vehicle_table
+
+    table = vehicle_table("remus100")
+    order = ["vert_aft", "lat_fore", "prop", "vert_fore", "lat_aft", "fin_stbd", "fin_top", "fin_port", "fin_bottom"]
+    block = "\n".join(f'    <general name="{a}" site="{a}"/>' for a in order)
+    xml = re.sub(r"<actuator>.*</actuator>", f"<actuator>\n{block}\n  </actuator>", (table.parent / "auv.xml").read_text(), flags=re.S)
+    (tmp_path / "auv.xml").write_text(xml)
+    (tmp_path / "permuted.toml").write_text(table.read_text())
+    result, log = run(replace(offline_scenario, vehicle=str(tmp_path / "permuted.toml")), RunConfig(noise=EstimatorNoise.none()))
+    reference, ref_log = exact_run
+    assert result.drho_m == pytest.approx(reference.drho_m, abs=1e-6) and result.dpsi_deg == pytest.approx(reference.dpsi_deg, abs=1e-4)
+    assert log.vehicle.thruster_names == tuple(order[:5])
+    by_name = dict(zip(log.vehicle.thruster_names, log.thrust.T))
+    for i, name in enumerate(ref_log.vehicle.thruster_names):
+        assert np.allclose(by_name[name], ref_log.thrust[:, i], atol=1e-6)
+
+
 def test_thrusters_unsaturated_and_hull_level(exact_run):
     result, log = exact_run
     assert result.saturation_fraction <= 0.01
