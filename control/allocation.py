@@ -67,15 +67,19 @@ class ThrustAllocator:
 
     def allocate(self, tau: Sequence[float]) -> list[float]:
         """Thrusts for the wrench `tau` (one value per row), each within its limit."""
-        f = [sum(c * tau[j] for j, c in row) for row in self._P]
-        for fi, hi in zip(f, self._lim):
-            if fi > hi or fi < -hi:
-                return self._redistribute(np.asarray(tau, dtype=float), f)
+        f = []
+        for row, hi in zip(self._P, self._lim):
+            s = 0.0
+            for j, c in row:
+                s += c * tau[j]
+            f.append(s)
+            if s > hi or s < -hi:
+                return self._redistribute(np.asarray(tau, dtype=float))
         return f
 
-    def _redistribute(self, tau: np.ndarray, f: list[float]) -> list[float]:
+    def _redistribute(self, tau: np.ndarray) -> list[float]:
         """Hold every thruster past its limit at the limit, solve the rest again; repeat."""
-        out = np.asarray(f, dtype=float)
+        out = self._pinv(np.arange(len(self.limits))) @ tau
         free = np.ones(len(out), dtype=bool)
         while True:
             over = free & (np.abs(out) > self.limits)

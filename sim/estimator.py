@@ -63,6 +63,8 @@ class Estimator:
         self.current = tuple(world.current)[:2]
         self.rg = tuple(world.params.rg)
         self.body = world.model.body("auv").id
+        d = world.data  # views into the MjData, read every tick
+        self._qpos, self._qvel, self._xipos = d.qpos, d.qvel, d.xipos[self.body]
         self.exact = noise == EstimatorNoise.none()
         # one-sigma per channel: position (3), euler (3), nu (6), ground velocity (3)
         self.sigma = np.array(
@@ -79,10 +81,9 @@ class Estimator:
 
     def _truth(self) -> np.ndarray:
         """The true state as one row: CG position (3), euler (3), nu (6), ground velocity (3)."""
-        d = self.world.data
-        _, _, _, qw, qx, qy, qz = d.qpos.tolist()
+        _, _, _, qw, qx, qy, qz = self._qpos.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix(qw, qx, qy, qz)
-        vx, vy, vz, p, q, r = d.qvel.tolist()
+        vx, vy, vz, p, q, r = self._qvel.tolist()
         gx, gy, gz = self.rg
         cx, cy = self.current
         # ground velocity of the CG: v + R (omega x r_g); body velocity through the water at the CB
@@ -90,7 +91,7 @@ class Estimator:
         wx, wy, wz = vx - cx, vy - cy, vz
         return np.array(
             [
-                *d.xipos[self.body].tolist(),
+                *self._xipos.tolist(),
                 *quat_to_euler((qw, qx, qy, qz)),
                 r00 * wx + r10 * wy + r20 * wz,
                 r01 * wx + r11 * wy + r21 * wz,

@@ -15,8 +15,9 @@ largest translational added mass into its three (world-frame) translational arma
 entries (isotropic, hence frame-invariant), and apply only the residual M_A - armature
 explicitly with the previous step's acceleration (surge: -34.6 kg against 66 kg, loop
 gain 0.52), together with the terms the armature gets wrong: the armature acts on the
-world-frame acceleration, i.e. on nu' + omega x v in the body frame, where M_A needs
-nu_r' = nu' + omega x v_c.
+world-frame acceleration, i.e. on a = nu' + omega x v in the body frame, where M_A needs
+nu_r' = nu' + omega x v_c = a - omega x v_r. So the explicit force is
+-(M_A - armature) a + M_A (omega x v_r, 0), a the previous step's acceleration.
 
 Callbacks are process-wide and break later model compiles: install them only inside
 `Hydrodynamics.installed()` (after compiling), which dispatches on the MjData in hand.
@@ -60,13 +61,17 @@ class HydroModel:
         self.k_fin = 0.5 * c["Yuudr"]  # one fin of a pair
         self.stall = params.fins.stall
         g = params.geometry
-        # per fin: position, lift axis, moment arm x axis; per thruster: axis and moment per
-        # newton, the reaction torque kQ/kT along the axis included
-        self.fins = tuple((*pos, *axis, *_cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis))
-        self.thrusters = tuple(
+        # per fin: the lever (y, z) for the flow along x at the fin, the lift axis n and the
+        # moment arm r x n (the normal flow is n . (v + omega x r) = n . v + (r x n) . omega)
+        self.fins = tuple((pos[1], pos[2], *axis, *_cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis))
+        # the wrench per newton of every force (the fins', then the thrusters', each along its
+        # axis at its point; a thruster's reaction torque kQ/kT along its axis included), row
+        # by row with its structural zeros dropped
+        columns = [(*axis, *_cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis)] + [
             (*axis, *(m + th.kQ / th.kT * a for m, a in zip(_cross(pos, axis), axis)))
             for th, pos, axis in zip(params.thrusters, g.thruster_pos, g.thruster_axis)
-        )
+        ]
+        self.rows = tuple(tuple((j, col[i]) for j, col in enumerate(columns) if col[i] != 0.0) for i in range(6))
         self.n_thrusters = len(params.thrusters)
         self.k_thrust = tuple(th.kT for th in params.thrusters)
 
@@ -77,7 +82,7 @@ class HydroModel:
             return [float(a) for a in act[:n]]
         return [k * a * abs(a) for k, a in zip(self.k_thrust, act[:n])]
 
-    def wrench(self, u, v, w, p, q, r, act) -> tuple[float, float, float, float, float, float]:
+    def wrench(self, u, v, w, p, q, r, act) -> list[float]:
         """Body-frame (X, Y, Z, K, M, N) at the CB for relative velocities nu_r and actuator
         states. Scalar Python on purpose: per call it is several times faster than numpy."""
         (au, av, aw, ap, aq, ar, a_vr, a_wq, Xu, Yv, Zw, Kp, Mq, Nr,
@@ -96,28 +101,24 @@ class HydroModel:
         # fins: lift k (u_f^2 delta - u_f v_n) along each fin's axis, stalled beyond `stall`;
         # no flow over the fin from ahead, no lift
         k, stall, n = self.k_fin, self.stall, self.n_thrusters
-        for (px, py, pz, nx, ny, nz, mx, my, mz), delta in zip(self.fins, act[n:]):
-            uf = u + q * pz - r * py  # the flow at the fin: v + omega x r_fin, along x and along n
+        forces = []
+        for (py, pz, nx, ny, nz, mx, my, mz), delta in zip(self.fins, act[n:]):
+            uf = u + q * pz - r * py
             if uf > 1e-6:
                 alpha = delta - (nx * u + ny * v + nz * w + mx * p + my * q + mz * r) / uf
                 alpha = stall if alpha > stall else (-stall if alpha < -stall else alpha)
-                F = k * uf * uf * alpha
-                X += F * nx
-                Y += F * ny
-                Z += F * nz
-                K += F * mx
-                M += F * my
-                N += F * mz
-        # thrusters: F along the axis at the site, and the reaction torque about the axis
-        thrust = act[:n] if self.thrust_mode == "force" else self.thrusts(act)
-        for (nx, ny, nz, mx, my, mz), F in zip(self.thrusters, thrust):
-            X += F * nx
-            Y += F * ny
-            Z += F * nz
-            K += F * mx
-            M += F * my
-            N += F * mz
-        return X, Y, Z, K, M, N
+                forces.append(k * uf * uf * alpha)
+            else:
+                forces.append(0.0)
+        # thrusters: F along the axis at the site, with the reaction torque about the axis
+        forces += act[:n] if self.thrust_mode == "force" else self.thrusts(act)
+        out = [X, Y, Z, K, M, N]
+        for i, row in enumerate(self.rows):
+            s = out[i]
+            for j, c in row:
+                s += c * forces[j]
+            out[i] = s
+        return out
 
 
 def _cross(a, b):
@@ -160,38 +161,33 @@ class Hydrodynamics:
         self.a_rot = (0.0, 0.0, 0.0) if naive else (a[3], a[4], a[5])
         res = (a[0] - self.a_iso, a[1] - self.a_iso, a[2] - self.a_iso, a[3] - self.a_rot[0], a[4] - self.a_rot[1], a[5] - self.a_rot[2])
         self.B = params.B
-        self._coef = (*res, *a[:3], self.model.a_vr, self.model.a_wq, self.a_iso, *self.current, self.B)
+        self._coef = (*res, *a[:3], self.model.a_vr, self.model.a_wq, *self.current, self.B)
 
     def armature(self) -> list[float]:
         return [self.a_iso] * 3 + list(self.a_rot)
 
     def apply(self, d) -> None:
         """Add the passive force to d.qfrc_passive (the vehicle's free joint is the first)."""
-        r0, r1, r2, r3, r4, r5, a0, a1, a2, a_vr, a_wq, ai, cx, cy, cz, B = self._coef
+        r0, r1, r2, r3, r4, r5, a0, a1, a2, a_vr, a_wq, cx, cy, cz, B = self._coef
         _, _, _, qw, qx, qy, qz = d.qpos.tolist()
-        vxw, vyw, vzw, p, q, r = d.qvel.tolist()
-        ax_w, ay_w, az_w, dp, dq, dr = d.qacc.tolist()
+        vx, vy, vz, p, q, r = d.qvel.tolist()
+        ax, ay, az, dp, dq, dr = d.qacc.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix(qw, qx, qy, qz)
-        # body-frame velocity, current and (previous step's) acceleration: x_b = R^T x_w
-        u = r00 * vxw + r10 * vyw + r20 * vzw
-        v = r01 * vxw + r11 * vyw + r21 * vzw
-        w = r02 * vxw + r12 * vyw + r22 * vzw
-        ucb = r00 * cx + r10 * cy + r20 * cz
-        vcb = r01 * cx + r11 * cy + r21 * cz
-        wcb = r02 * cx + r12 * cy + r22 * cz
-        ovx, ovy, ovz = q * w - r * v, r * u - p * w, p * v - q * u  # omega x v
-        du = r00 * ax_w + r10 * ay_w + r20 * az_w - ovx
-        dv = r01 * ax_w + r11 * ay_w + r21 * az_w - ovy
-        dw = r02 * ax_w + r12 * ay_w + r22 * az_w - ovz
-        X, Y, Z, K, M, N = self.model.wrench(u - ucb, v - vcb, w - wcb, p, q, r, d.act.tolist())
-        # added-mass inertia not carried by the armature: -M_A nu_r' + armature's share
-        ocx, ocy, ocz = q * wcb - r * vcb, r * ucb - p * wcb, p * vcb - q * ucb  # omega x v_c
-        X += -r0 * du - a0 * ocx + ai * ovx
-        Y += -r1 * dv - a_vr * dr - a1 * ocy + ai * ovy
-        Z += -r2 * dw - a_wq * dq - a2 * ocz + ai * ovz
-        K += -r3 * dp
-        M += -r4 * dq - a_wq * (dw + ocz)
-        N += -r5 * dr - a_vr * (dv + ocy)
+        # body frame (x_b = R^T x_w): velocity through the water, previous step's acceleration
+        vx, vy, vz = vx - cx, vy - cy, vz - cz
+        u = r00 * vx + r10 * vy + r20 * vz
+        v = r01 * vx + r11 * vy + r21 * vz
+        w = r02 * vx + r12 * vy + r22 * vz
+        ax, ay, az = r00 * ax + r10 * ay + r20 * az, r01 * ax + r11 * ay + r21 * az, r02 * ax + r12 * ay + r22 * az
+        X, Y, Z, K, M, N = self.model.wrench(u, v, w, p, q, r, d.act.tolist())
+        # added-mass inertia the armature does not carry: -(M_A - armature) a + M_A (omega x v_r, 0)
+        ox, oy, oz = q * w - r * v, r * u - p * w, p * v - q * u
+        X += a0 * ox - r0 * ax
+        Y += a1 * oy - r1 * ay - a_vr * dr
+        Z += a2 * oz - r2 * az - a_wq * dq
+        K -= r3 * dp
+        M -= r4 * dq + a_wq * (az - oz)
+        N -= r5 * dr + a_vr * (ay - oy)
         f = d.qfrc_passive
         f0, f1, f2, f3, f4, f5 = f.tolist()
         f[:] = (

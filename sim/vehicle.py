@@ -180,8 +180,16 @@ def _actuator_frames(model, file) -> tuple[list, list]:
         s = model.actuator_trnid[i, 0]
         mujoco.mju_quat2Mat(R, model.site_quat[s])
         pos.append(tuple(float(v) for v in model.site_pos[s]))
-        axis.append(tuple(float(v) for v in R.reshape(3, 3)[:, 2]))
+        axis.append(tuple(_snap(float(v)) for v in R.reshape(3, 3)[:, 2]))
     return pos, axis
+
+
+def _snap(c: float) -> float:
+    """An axis component within 1e-12 of 0 or +-1 is that (the rounding of a site's Euler angles)."""
+    for exact in (0.0, 1.0, -1.0):
+        if abs(c - exact) < 1e-12:
+            return exact
+    return c
 
 
 def _hull_dimensions(model, file) -> dict:
