@@ -17,6 +17,7 @@ from pathlib import Path
 
 import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
+
 from auvdock.recording import write_recording
 from auvdock.scenarios import load_scenario
 from auvdock.sim.simulation import RunConfig, Simulation, run
@@ -65,8 +66,10 @@ def main():
     for name, (wall, cpu) in med.items():
         print(f"  {name:<22} {wall:7.3f} s wall {cpu:7.3f} s CPU {T / wall:6.0f}x real time  {cpu / med['bare physics'][1]:5.2f}x bare")
     print(f"  bare physics per physics step: {1e6 * med['bare physics'][1] / steps:.1f} us CPU ({steps} steps)")
-    print(f"last run: drho {result.drho_m:.3f} m, dpsi {result.dpsi_deg:.2f} deg, docked {result.docked}; "
-          f"bare replay ends {1e3 * float(np.linalg.norm(final - log.position[-1])):.3f} mm from the run's final position")
+    print(
+        f"last run: drho {result.drho_m:.3f} m, dpsi {result.dpsi_deg:.2f} deg, docked {result.docked}; "
+        f"bare replay ends {1e3 * float(np.linalg.norm(final - log.position[-1])):.3f} mm from the run's final position"
+    )
 
 
 if __name__ == "__main__":

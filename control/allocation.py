@@ -68,7 +68,7 @@ class ThrustAllocator:
     def allocate(self, tau: Sequence[float]) -> list[float]:
         """Thrusts for the wrench `tau` (one value per row), each within its limit."""
         f = []
-        for row, hi in zip(self._P, self._lim):
+        for row, hi in zip(self._P, self._lim, strict=True):
             s = 0.0
             for j, c in row:
                 s += c * tau[j]
@@ -118,7 +118,7 @@ class FinAllocator:
         delta = [0.0] * self.n
         rest = []
         half = self.half
-        for pattern, gain, m in zip(self.patterns, self.gains, moments):
+        for pattern, gain, m in zip(self.patterns, self.gains, moments, strict=True):
             d = m / (gain * u2)
             d = half if d > half else (-half if d < -half else d)
             for i, c in pattern:

@@ -51,7 +51,7 @@ class ActuatorCommander:
         Scalar Python on purpose: a few values per control step cost less than numpy's overhead."""
         cmd = []
         saturated = self.saturated
-        for i, (w, last, step, hi, edge) in enumerate(zip((*thrust, *fins), self.last, self._steps, self._max, self._at_limit)):
+        for i, (w, last, step, hi, edge) in enumerate(zip((*thrust, *fins), self.last, self._steps, self._max, self._at_limit, strict=True)):
             c = last + step if w > last + step else (last - step if w < last - step else w)
             c = hi if c > hi else (-hi if c < -hi else c)
             if c >= edge or c <= -edge:
@@ -60,7 +60,7 @@ class ActuatorCommander:
         self.last = cmd
         if self.speed_mode:
             n = self.n_thrusters
-            self._ctrl[:] = [math.copysign(math.sqrt(abs(c) / k), c) for c, k in zip(cmd[:n], self._k)] + cmd[n:]
+            self._ctrl[:] = [math.copysign(math.sqrt(abs(c) / k), c) for c, k in zip(cmd[:n], self._k, strict=True)] + cmd[n:]
         else:
             self._ctrl[:] = cmd
         return cmd

@@ -63,13 +63,13 @@ class HydroModel:
         g = params.geometry
         # per fin: the lever (y, z) for the flow along x at the fin, the lift axis n and the
         # moment arm r x n (the normal flow is n . (v + omega x r) = n . v + (r x n) . omega)
-        self.fins = tuple((pos[1], pos[2], *axis, *_cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis))
+        self.fins = tuple((pos[1], pos[2], *axis, *_cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis, strict=True))
         # the wrench per newton of every force (the fins', then the thrusters', each along its
         # axis at its point; a thruster's reaction torque kQ/kT along its axis included), row
         # by row with its structural zeros dropped
-        columns = [(*axis, *_cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis)] + [
-            (*axis, *(m + th.kQ / th.kT * a for m, a in zip(_cross(pos, axis), axis)))
-            for th, pos, axis in zip(params.thrusters, g.thruster_pos, g.thruster_axis)
+        columns = [(*axis, *_cross(pos, axis)) for pos, axis in zip(g.fin_pos, g.fin_axis, strict=True)] + [
+            (*axis, *(m + th.kQ / th.kT * a for m, a in zip(_cross(pos, axis), axis, strict=True)))
+            for th, pos, axis in zip(params.thrusters, g.thruster_pos, g.thruster_axis, strict=True)
         ]
         self.rows = tuple(tuple((j, col[i]) for j, col in enumerate(columns) if col[i] != 0.0) for i in range(6))
         self.n_thrusters = len(params.thrusters)
@@ -80,7 +80,7 @@ class HydroModel:
         n = self.n_thrusters
         if self.thrust_mode == "force":
             return [float(a) for a in act[:n]]
-        return [k * a * abs(a) for k, a in zip(self.k_thrust, act[:n])]
+        return [k * a * abs(a) for k, a in zip(self.k_thrust, act[:n], strict=True)]
 
     def wrench(self, u, v, w, p, q, r, act) -> list[float]:
         """Body-frame (X, Y, Z, K, M, N) at the CB for relative velocities nu_r and actuator
@@ -102,7 +102,7 @@ class HydroModel:
         # no flow over the fin from ahead, no lift
         k, stall, n = self.k_fin, self.stall, self.n_thrusters
         forces = []
-        for (py, pz, nx, ny, nz, mx, my, mz), delta in zip(self.fins, act[n:]):
+        for (py, pz, nx, ny, nz, mx, my, mz), delta in zip(self.fins, act[n:], strict=True):
             uf = u + q * pz - r * py
             if uf > 1e-6:
                 alpha = delta - (nx * u + ny * v + nz * w + mx * p + my * q + mz * r) / uf
@@ -134,7 +134,7 @@ def quat_to_matrix(qw, qx, qy, qz):
     )
 
 
-_HANDLERS: dict[int, "Hydrodynamics"] = {}
+_HANDLERS: dict[int, Hydrodynamics] = {}
 
 
 def _dispatch(m, d):
@@ -199,7 +199,7 @@ class Hydrodynamics:
             f5 + N,
         )
 
-    def installed(self, data) -> "_Installed":
+    def installed(self, data) -> _Installed:
         """A context in which this model's forces apply to `data`; compile no model meanwhile."""
         return _Installed(self, data)
 

@@ -79,7 +79,7 @@ def control_model(world: World) -> ControlModel:
     g = P.geometry
     k_fin = 0.5 * c["Yuudr"]
     # the fins' pitch moment per u w: lift -k u w n_z along each fin's axis n at its point
-    fin_Muw = sum(k_fin * n[2] * (r[0] * n[2] - r[2] * n[0]) for r, n in zip(g.fin_pos, g.fin_axis))
+    fin_Muw = sum(k_fin * n[2] * (r[0] * n[2] - r[2] * n[0]) for r, n in zip(g.fin_pos, g.fin_axis, strict=True))
     return ControlModel(
         m_u=P.m - c["Xudot"],
         m_w=P.m - c["Zwdot"],

@@ -131,7 +131,7 @@ class VehicleParams:
         I_o = np.diag(self.I_cg) - m * S @ S
         return np.block([[m * np.eye(3), -m * S], [m * S, I_o]])
 
-    def scaled(self, factors: dict[str, float]) -> "VehicleParams":
+    def scaled(self, factors: dict[str, float]) -> VehicleParams:
         """A copy with each named coefficient group multiplied by its factor."""
         coef = dict(self.coef)
         for group, k in factors.items():
@@ -141,7 +141,7 @@ class VehicleParams:
                 coef[name] *= k
         return replace(self, coef=coef)
 
-    def with_geometry(self, model) -> "VehicleParams":
+    def with_geometry(self, model) -> VehicleParams:
         """The thrusters and fins in the compiled MjModel's actuator order, with their sites'
         positions and z axes, and the hull's dimensions from its geoms."""
         names = [model.actuator(i).name for i in range(model.nu)]

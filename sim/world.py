@@ -21,7 +21,6 @@ from .hydrodynamics import Hydrodynamics
 from .vehicle import VehicleError, VehicleParams, load_vehicle
 
 
-
 def euler_to_quat(phi: float, theta: float, psi: float) -> np.ndarray:
     """ZYX Euler angles (roll, pitch, yaw) to a MuJoCo quaternion (w, x, y, z)."""
     cr, sr = math.cos(phi / 2), math.sin(phi / 2)

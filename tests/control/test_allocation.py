@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 import pytest
+
 from auvdock.control.allocation import FinAllocator, ThrustAllocator, wrench_columns
 from auvdock.sim.vehicle import load_vehicle, vehicle_table
 from auvdock.sim.world import World
@@ -22,7 +23,7 @@ def remus():
 def by_hand(params, Tu, Ty, Tw, M, N):
     """The design before the vehicle was data: surge to the propeller; heave and pitch
     (M = -x Fz) to the vertical pair; sway and yaw (N = x Fy) to the lateral pair."""
-    x = dict(zip(params.thruster_names, (p[0] for p in params.geometry.thruster_pos)))
+    x = dict(zip(params.thruster_names, (p[0] for p in params.geometry.thruster_pos), strict=True))
     xf, xa = x["vert_fore"], x["vert_aft"]
     Ff = (M + xa * Tw) / (xa - xf)
     lf, la = x["lat_fore"], x["lat_aft"]
@@ -83,7 +84,7 @@ def test_hydrodynamics_applies_the_allocated_wrench(remus):
     X, Y, Z, K, M, N = h.wrench(0, 0, 0, 0, 0, 0, [*f, 0.0, 0.0, 0.0, 0.0])
     assert np.allclose([X, Y, Z, M, N], tau, atol=1e-9)
     prop = remus.thrusters[0]
-    assert K == pytest.approx(prop.kQ / prop.kT * f[0])
+    assert pytest.approx(prop.kQ / prop.kT * f[0]) == K
 
 
 def vehicle_variant(tmp_path, actuators: list[str], extra_sites: str = "", groups: str | None = None):
@@ -107,9 +108,9 @@ def test_a_permuted_layout_allocates_the_same_thrusts(tmp_path, remus):
     assert world.params.actuator_names == tuple(order)
     alloc, ref = thrust_allocator(world.params), thrust_allocator(remus)
     tau = [4.0, 1.5, -2.0, 0.7, -1.1]
-    by_name = dict(zip(world.params.thruster_names, alloc.allocate(tau)))
+    by_name = dict(zip(world.params.thruster_names, alloc.allocate(tau), strict=True))
     assert np.allclose([by_name[n] for n in remus.thruster_names], ref.allocate(tau), atol=1e-9)
-    fins = dict(zip(world.params.fins.names, world.params.geometry.fin_pos))
+    fins = dict(zip(world.params.fins.names, world.params.geometry.fin_pos, strict=True))
     assert fins["fin_top"][2] < 0 < fins["fin_bottom"][2]  # each fin keeps its own site
 
 
@@ -117,8 +118,7 @@ def test_an_over_actuated_layout_reproduces_the_wrench_at_least_effort(tmp_path)
     """Six tunnel thrusters (three lateral, three vertical, one pair off the centreline) and the
     propeller: the wrench is met exactly, with the smallest sum of (f / f_max)^2."""
     sites = "".join(
-        f'      <site name="{n}" pos="{p}" euler="{e}"/>\n'
-        for n, p, e in (("lat_mid", "0.0 0.03 0", "-90 0 0"), ("vert_mid", "0.0 -0.03 0", "0 0 0"))
+        f'      <site name="{n}" pos="{p}" euler="{e}"/>\n' for n, p, e in (("lat_mid", "0.0 0.03 0", "-90 0 0"), ("vert_mid", "0.0 -0.03 0", "0 0 0"))
     )
     names = ["prop", "lat_fore", "lat_mid", "lat_aft", "vert_fore", "vert_mid", "vert_aft", "fin_top", "fin_bottom", "fin_port", "fin_stbd"]
     groups = (

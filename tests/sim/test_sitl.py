@@ -54,7 +54,7 @@ def test_the_vehicle_is_data_a_permuted_layout_flies_the_same_run(tmp_path, exac
     reference, ref_log = exact_run
     assert result.drho_m == pytest.approx(reference.drho_m, abs=1e-6) and result.dpsi_deg == pytest.approx(reference.dpsi_deg, abs=1e-4)
     assert log.vehicle.thruster_names == tuple(order[:5])
-    by_name = dict(zip(log.vehicle.thruster_names, log.thrust.T))
+    by_name = dict(zip(log.vehicle.thruster_names, log.thrust.T, strict=True))
     for i, name in enumerate(ref_log.vehicle.thruster_names):
         assert np.allclose(by_name[name], ref_log.thrust[:, i], atol=1e-6)
 
