@@ -88,12 +88,13 @@ class SMCGains:
 @dataclass(slots=True)
 class Estimate:
     """What the controller sees: CG position (3, NED), Euler angles (3), body velocity
-    relative to the water (6: u v w p q r) and ground velocity (3, NED)."""
+    relative to the water (6: u v w p q r) and ground velocity (3, NED), as Python floats
+    (scalar math on them is several times faster than on numpy's)."""
 
-    position: np.ndarray
-    euler: np.ndarray
-    nu: np.ndarray
-    v_ground: np.ndarray
+    position: tuple[float, ...]
+    euler: tuple[float, ...]
+    nu: tuple[float, ...]
+    v_ground: tuple[float, ...]
 
 
 @dataclass(slots=True)
@@ -120,9 +121,9 @@ class SlidingModeController:
 
     def command(self, est: Estimate, sp: Setpoint) -> tuple[list[float], list[float], dict]:
         m, g = self.m, self.g
-        x, y, z = est.position.tolist()  # Python floats: scalar math on numpy scalars is slow
-        phi, theta, psi = est.euler.tolist()
-        u, v, w, p, q, r = est.nu.tolist()
+        x, y, z = est.position
+        phi, theta, psi = est.euler
+        u, v, w, p, q, r = est.nu
         wx, wy, wz = sp.wp.tolist()
         # surge: reference speed plus along-track timing correction
         u_d = sp.u_ref + max(-g.du_max, min(g.du_max, g.k_s * sp.s_error))
@@ -136,7 +137,7 @@ class SlidingModeController:
         Tr = m.I_r * (sp.dr_ref - g.lam_psi * (r - sp.r_ref)) - (m.Nr + m.Nrr * abs(r)) * r - g.K_psi * sat(s_r / g.phi_psi)
         # depth: vertical line of sight to the WP
         d_h = max(math.hypot(dx, dy), 0.3)
-        vgx, vgy, _ = est.v_ground.tolist()
+        vgx, vgy, _ = est.v_ground
         V_h = math.hypot(vgx, vgy)
         w_d = max(-g.w_max, min(g.w_max, V_h * (wz - z) / d_h))
         Tw = m.B_minus_W - (m.Zw + m.Zww * abs(w)) * w - g.K_w * sat((w - w_d) / g.phi_w)

@@ -74,13 +74,12 @@ class Estimator:
             + [n.velocity] * 3
         )
         self.offset = np.concatenate([self.bias_p, [0.0, 0.0, self.bias_psi], np.zeros(9)])
-        self._block = np.empty((0, 15))  # noise drawn a block of steps at a time
+        self._block: list[list[float]] = []  # noise drawn a block of steps at a time
         self._next = 0  # the block's next row
         self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
 
-    def _truth(self) -> np.ndarray:
-        """The true state as one row: CG position (3), euler (3), nu (6), ground velocity (3)."""
+    def true_state(self) -> Estimate:
         _, _, _, qw, qx, qy, qz = self._qpos.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix(qw, qx, qy, qz)
         vx, vy, vz, p, q, r = self._qvel.tolist()
@@ -89,43 +88,26 @@ class Estimator:
         # ground velocity of the CG: v + R (omega x r_g); body velocity through the water at the CB
         ox, oy, oz = q * gz - r * gy, r * gx - p * gz, p * gy - q * gx
         wx, wy, wz = vx - cx, vy - cy, vz
-        return np.array(
-            [
-                *self._xipos.tolist(),
-                *quat_to_euler((qw, qx, qy, qz)),
-                r00 * wx + r10 * wy + r20 * wz,
-                r01 * wx + r11 * wy + r21 * wz,
-                r02 * wx + r12 * wy + r22 * wz,
-                p,
-                q,
-                r,
-                vx + r00 * ox + r01 * oy + r02 * oz,
-                vy + r10 * ox + r11 * oy + r12 * oz,
-                vz + r20 * ox + r21 * oy + r22 * oz,
-            ]
+        return Estimate(
+            position=tuple(self._xipos.tolist()),
+            euler=quat_to_euler((qw, qx, qy, qz)),
+            nu=(r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz, p, q, r),
+            v_ground=(vx + r00 * ox + r01 * oy + r02 * oz, vy + r10 * ox + r11 * oy + r12 * oz, vz + r20 * ox + r21 * oy + r22 * oz),
         )
-
-    def true_state(self) -> Estimate:
-        return _split(self._truth())
 
     def estimate(self) -> tuple[Estimate, Estimate]:
         """(truth, estimate) for this instant."""
-        row = self._truth()
-        truth = _split(row)
+        truth = self.true_state()
         if self.exact:
             return truth, truth
         if self._next == len(self._block):
             w = self.rng.normal(0.0, 1.0, (1000, 15))
             if self._a:  # e_k = a e_{k-1} + sqrt(1 - a^2) w_k: unit variance, correlated
-                w, zf = lfilter([math.sqrt(1.0 - self._a**2)], [1.0, -self._a], w, axis=0, zi=self._a * self._state[None, :])
+                w, _ = lfilter([math.sqrt(1.0 - self._a**2)], [1.0, -self._a], w, axis=0, zi=self._a * self._state[None, :])
                 self._state = w[-1]
-            self._block = w * self.sigma + self.offset
+            self._block = (w * self.sigma + self.offset).tolist()
             self._next = 0
         e = self._block[self._next]
         self._next += 1
-        return truth, _split(row + e)
-
-
-def _split(row: np.ndarray) -> Estimate:
-    """An Estimate whose fields are views of one row (position, euler, nu, ground velocity)."""
-    return Estimate(row[:3], row[3:6], row[6:12], row[12:])
+        row = [a + b for a, b in zip((*truth.position, *truth.euler, *truth.nu, *truth.v_ground), e, strict=True)]
+        return truth, Estimate(tuple(row[:3]), tuple(row[3:6]), tuple(row[6:12]), tuple(row[12:]))

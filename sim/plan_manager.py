@@ -52,7 +52,7 @@ class ActivePlan:
     def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, np.ndarray]:
         """The controller's reference at step k, and the plan's own position then."""
         j = min(k - self.k0, self.last)
-        pos = x, y, _ = est.position.tolist()
+        pos = x, y, _ = est.position
         wp = self.twp.update(pos)
         s_v = self.twp.nearest_arclength(pos)
         s = self._s
@@ -61,7 +61,7 @@ class ActivePlan:
         on_plan = s_v < s[-1]
         psi_n, r_n, dr_n = self._psi, self._r, self._dr
         (hx, hy, _), _, _ = self.twp.point_at(s_v)
-        psi = float(est.euler[2])
+        psi = est.euler[2]
         wx, wy, _ = wp.tolist()
         sp = Setpoint(
             wp=wp,
