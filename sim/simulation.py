@@ -74,7 +74,7 @@ def build_world(scenario: Scenario, config: RunConfig, **kw) -> World:
 def control_model(world: World) -> ControlModel:
     """What the controller knows of the vehicle: its nominal (unscaled) table and its geometry;
     the allocation derived from the thrusters' and fins' positions and axes."""
-    P = load_vehicle(world.params.source).with_geometry(world.model)
+    P = world.params if world.params.source is None else load_vehicle(world.params.source).with_geometry(world.model)
     c = P.coef
     g = P.geometry
     k_fin = 0.5 * c["Yuudr"]

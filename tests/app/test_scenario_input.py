@@ -32,6 +32,8 @@ CASES = {
     "negative model mass": (OFFLINE + "\n[model]\nm = -30.5\n", "model.m", "> 0"),
     "usbl period <= 0": (OFFLINE + "\n[usbl]\nperiod_s = 0.0\n", "usbl.period_s", "> 0"),
     "radius <= 0": (OFFLINE + "\n[[obstacles]]\nx = 100.0\ny = 10.0\nz = 5.0\nradius = 0.0\n", "obstacles[0].radius", "> 0"),
+    "unknown vehicle": (OFFLINE + '\n[vehicle]\nmodel = "nautilus"\n', "vehicle.model", "no such vehicle (have: remus100)"),
+    "vehicle not a name": (OFFLINE + "\n[vehicle]\nmodel = 100\n", "vehicle.model", "must be a string"),
 }
 
 
@@ -87,3 +89,7 @@ def test_estimator_noise_from_the_scenario(tmp_path):
     assert noise.depth == EstimatorNoise().depth  # absent keys keep the defaults
     path.write_text(OFFLINE + "\n[estimator]\nposition = -1.0\n")
     assert main(["plan", str(path)]) == 2
+
+
+def test_the_scenario_names_its_vehicle():
+    assert load_scenario("offline").vehicle == "remus100"  # the default
