@@ -107,9 +107,10 @@ class FinAllocator:
         self.B = lift * wrench_columns(positions, axes)[list(self.rows)]  # per u^2 rad
         P = np.linalg.pinv(self.B)  # n_fins x rows
         peak = np.max(np.abs(P), axis=0)
-        # pattern j: unit largest deflection; gain: moment per u^2 of one unit of it
-        self.patterns = _sparse_rows((P / peak).T)
-        self.gains = (1.0 / peak).tolist()
+        able = peak > 1e-12 * max(float(np.max(peak)), 1e-300)  # rows the fins cannot move get no pattern
+        # pattern j: unit largest deflection; gain: moment per u^2 of one unit of it (0: none)
+        self.patterns = _sparse_rows((P / np.where(able, peak, 1.0)).T * able[:, None])
+        self.gains = np.where(able, 1.0 / np.where(able, peak, 1.0), 0.0).tolist()
         self.half = 0.5 * travel
         self.n = self.B.shape[1]
 
@@ -119,6 +120,9 @@ class FinAllocator:
         rest = []
         half = self.half
         for pattern, gain, m in zip(self.patterns, self.gains, moments, strict=True):
+            if not gain:
+                rest.append(m)
+                continue
             d = m / (gain * u2)
             d = half if d > half else (-half if d < -half else d)
             for i, c in pattern:

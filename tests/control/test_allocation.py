@@ -142,3 +142,12 @@ def test_an_over_actuated_layout_reproduces_the_wrench_at_least_effort(tmp_path)
 def test_wrench_columns_are_force_and_moment_arm():
     B = wrench_columns([(1.0, 0.0, 0.0)], [(0.0, 1.0, 0.0)])
     assert np.allclose(B[:, 0], [0, 1, 0, 0, 0, 1])  # a sideways push ahead of the origin yaws to starboard
+
+
+def test_fins_without_roll_authority_leave_the_roll_moment_to_the_rest():
+    """Two stern planes on the centreline: pitch, but no roll; the roll moment is handed on whole."""
+    fins = FinAllocator([(-0.6, 0.0, 0.0), (-0.6, 0.0, 0.0)], [(0.0, 0.0, -1.0)] * 2, 4.8, 0.35)
+    delta, (K_rest, M_rest) = fins.allocate((0.01, -0.002), 0.16)
+    assert K_rest == 0.01
+    assert delta[0] == pytest.approx(delta[1])
+    assert M_rest == pytest.approx(-0.002 + 4.8 * 0.6 * 0.16 * (delta[0] + delta[1]))  # the planes' moment: -0.6 m k u^2 delta each
