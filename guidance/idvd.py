@@ -43,6 +43,7 @@ from numpy.polynomial import Legendre, Polynomial
 from scipy.linalg import lu_factor, lu_solve
 from scipy.optimize import least_squares
 
+from . import jet
 from .planners import PlannerSpec, register
 from .problem import Problem, performance_index, wrap_angle
 from .trajectory import Trajectory
@@ -83,6 +84,24 @@ def _speed_basis(n_speed: int):
     return phis
 
 
+def _times_tf(a: np.ndarray, tf: float, power: int = 1) -> np.ndarray:
+    """tf^power * a for a jet a, with tf = T exp(p[0]): d(tf^k a)/dp0 = k tf^k a + tf^k da/dp0."""
+    out = a * tf**power
+    if out.shape[0] > 1:
+        out[1] += power * out[0]
+    return out
+
+
+def _unwrapped_heading(V: np.ndarray, psi0: float) -> np.ndarray:
+    """Eq. (38)'s heading atan2(v_y, v_x) of the water-relative velocities V (n, 2), unwrapped
+    along the nodes, on the branch of psi0 at the start."""
+    psi = np.arctan2(V[:, 1], V[:, 0])
+    step = np.diff(psi)
+    step -= (2.0 * np.pi) * np.round(step / (2.0 * np.pi))
+    psi[1:] = psi[0] + np.cumsum(step)
+    return psi + 2.0 * np.pi * np.round((psi0 - psi[0]) / (2.0 * np.pi))
+
+
 class IDVD:
     """The IDVD generator at a fixed node count. Set-up is done once; `solve` is the timed part.
 
@@ -106,9 +125,12 @@ class IDVD:
         self._phis = phis = _speed_basis(n_speed)
         self._bc_problem, self._bc = None, None
         self._node_grid = self._grid(np.linspace(0.0, 1.0, nodes))  # Eqs. (60)-(61): even in the virtual arc
-        self._Bdense = _basis(np.linspace(0.0, 1.0, dense), 0)  # (Nd, 8)
+        self._Mdense = _basis(np.linspace(0.0, 1.0, dense), 0) @ self._Ainv  # (Nd, 8): BCs -> path
         self._phi2_ends = np.array([[p.deriv(2)(0.0), p.deriv(2)(1.0)] for p in phis])  # (K, 2)
         self._phi_int = np.array([p.integ()(1.0) for p in phis])  # (K,)
+        self._dc = np.zeros((self.n_params, n_speed))  # dc/dp but for dc_0/dp_0 (it depends on tau_f)
+        for k in range(1, n_speed):
+            self._dc[4 + k, k], self._dc[4 + k, 0] = 1.0, -self._phi_int[k] / self._phi_int[0]
         self.bounds = [(math.log(0.02), math.log(3.0))] + [(-100.0, 100.0)] * 4 + [(-20.0, 20.0)] * (n_speed - 1)
 
     # ------------------------------------------------------------------ evaluation
@@ -126,163 +148,182 @@ class IDVD:
         ez = np.array([0.0, 0.0, 1.0])
         cur = np.array([*problem.current, 0.0])
         lim = problem.limits
+        dist = max(float(np.linalg.norm(xf[:3] - x0[:3])), 1.0)
+        drhs = np.zeros((self.n_params, 8, 3))  # Eq. (55)'s right-hand side: d/dp of the jerk rows
+        drhs[1, 6], drhs[2, 6], drhs[3, 7], drhs[4, 7] = dist * e0, dist * ez, dist * ef, dist * ez
         self._bc = {
             "x0": x0,
             "xf": xf,
             "psi0": psi0,
             "psi_target": psi0 + wrap_angle(psif - psi0),
-            "dist": max(float(np.linalg.norm(xf[:3] - x0[:3])), 1.0),
-            "e0": e0,
-            "n0": n0,
-            "ef": ef,
-            "ez": ez,
             "v0": u0 * e0 + w0 * ez + cur,
             "vf": uf * ef + cur,
             "a0": du0 * e0 + u0 * r0 * n0 + dw0 * ez,
-            "jn0": u0 * dr0 + 2.0 * du0 * r0,  # cross-track jerk fixed by the T_r BC
-            "inv_bounds": 1.0 / np.array([lim.Tu_max, lim.Tw_max, lim.Tr_max, lim.r_max])[None, :, None],
+            "j_n0": (u0 * dr0 + 2.0 * du0 * r0) * n0,  # cross-track jerk fixed by the T_r BC
+            "drhs": drhs,
+            "inv_bounds": 1.0 / np.array([lim.Tu_max, lim.Tw_max, lim.Tr_max, lim.r_max])[:, None],
         }
         self._bc_problem = problem
         return self._bc
 
     def _grid(self, s: np.ndarray) -> tuple:
-        """Basis values at arc points s: Eq. (51)'s orders 0-3 stacked (4n, 8) and the speed basis (K, 4, n)."""
+        """At arc points s: Eq. (51)'s orders 0-3 mapped from the BCs, (4n, 8) = basis @ A^-1 of
+        Eq. (55), and the speed basis with its two derivatives and its integral, (K, 4n)."""
         s = np.asarray(s, dtype=float)
-        B2d = np.vstack([_basis(s, k) for k in range(4)])
-        phi = np.array([[p(s), p.deriv(1)(s), p.deriv(2)(s), p.integ()(s)] for p in self._phis])
-        return s, B2d, phi
+        M = np.vstack([_basis(s, k) for k in range(4)]) @ self._Ainv
+        phi = np.array([np.concatenate([p(s), p.deriv(1)(s), p.deriv(2)(s), p.integ()(s)]) for p in self._phis])
+        return s, M, phi
+
+    def _speed(self, problem: Problem, p: np.ndarray, rows: int, phi: np.ndarray, s: np.ndarray):
+        """tau_f, the speed-basis coefficients c (jet, (R, K)) with c_0 solved so that the
+        arrival time is T, and g = dt/ds = tau_f sigma with its first two derivatives and
+        t = tau_f (s + integral of sigma - 1): a jet (R, 4, n) of [g, g', g'', t]; and sigma."""
+        T = problem.T
+        tf = T * math.exp(p[0])
+        c = np.zeros((rows, self.n_speed))
+        c[0, 1:] = p[5:]
+        c[0, 0] = (T / tf - 1.0 - c[0, 1:] @ self._phi_int[1:]) / self._phi_int[0]
+        if rows > 1:
+            c[1:] = self._dc
+            c[1, 0] = -T / tf / self._phi_int[0]
+        S = (c @ phi).reshape(rows, 4, s.size)
+        S[0, 0] += 1.0
+        sigma = S[:, 0].copy()
+        S[0, 3] += s
+        return tf, c, _times_tf(S, tf), sigma
+
+    def _path(self, bc: dict, p: np.ndarray, tf: float, c: np.ndarray, M: np.ndarray) -> np.ndarray:
+        """Eq. (55)'s right-hand side (jet (R, 8, 3)) from the BCs, the end jerks and tau_f, and
+        the output vector with its first three derivatives in s at the grid, (R, 4, n, 3)."""
+        rows = c.shape[0]
+        rhs = np.zeros((rows, 8, 3))
+        if rows > 1:
+            rhs[1:] = bc["drhs"]
+            rhs[1, 2], rhs[1, 3], rhs[1, 4], rhs[1, 6] = tf * bc["v0"], tf * bc["vf"], 2.0 * tf**2 * bc["a0"], 3.0 * tf**3 * bc["j_n0"]
+        rhs[0, 0], rhs[0, 1] = bc["x0"][:3], bc["xf"][:3]
+        rhs[0, 2], rhs[0, 3], rhs[0, 4] = tf * bc["v0"], tf * bc["vf"], tf**2 * bc["a0"]
+        rhs[0, 6] = p[1] * bc["drhs"][1, 6] + p[2] * bc["drhs"][2, 6] + tf**3 * bc["j_n0"]
+        rhs[0, 7] = p[3] * bc["drhs"][3, 7] + p[4] * bc["drhs"][4, 7]
+        # the virtual jerks carry tau_f sigma'' times the end velocity (chain rule of Eq. 44)
+        ends = _times_tf(c @ self._phi2_ends, tf)
+        rhs[:, 6] += ends[:, :1] * bc["v0"]
+        rhs[:, 7] += ends[:, 1:] * bc["vf"]
+        return rhs
 
     def evaluate(
-        self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None, weight: float = _PENALTY_WEIGHT, full: bool = True
+        self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None, weight: float = _PENALTY_WEIGHT,
+        full: bool = True, jac: bool = False,
     ) -> dict:
-        """States, controls, times, J and penalties for a batch of parameter vectors p (B, P).
+        """States, controls, times, J and penalties for the parameter vector p.
 
         By default at the N nodes; `s` gives other points of the arc in [0, 1] (J and the
-        penalties then use those points). `full=False` returns only the residuals and penalty.
+        penalties then use those points). Every array is a jet (guidance/jet.py): row 0 is
+        the value and, with `jac=True`, row 1 + j its derivative with respect to p[j];
+        "jacobian" is then the residuals' (m, P). `full=False` returns only the residuals
+        and the penalty (and the Jacobian).
         """
-        p = np.atleast_2d(p)
-        s, B2d, phi = self._node_grid if s is None else self._grid(s)
+        p = np.asarray(p, dtype=float).ravel()
+        rows = 1 + p.size if jac else 1
+        s, M, phi = self._node_grid if s is None else self._grid(s)
         bc = self._boundary(problem)
-        m, T, (cx, cy), dist = problem.model, problem.T, problem.current, bc["dist"]
-        x0, xf, psi0 = bc["x0"], bc["xf"], bc["psi0"]
-        e0, n0, ef, ez, v0, vf, a0, jn0 = (bc[k] for k in ("e0", "n0", "ef", "ez", "v0", "vf", "a0", "jn0"))
+        tf, c, G, sigma = self._speed(problem, p, rows, phi, s)
+        rhs = self._path(bc, p, tf, c, M)
+        X = (M @ rhs).reshape(rows, 4, s.size, 3)
+        t = G[:, 3]
+        states, controls = self._inverse_dynamics(problem, bc, X, G)
+        residuals, J, pen = self._residuals(problem, bc, t, sigma, states, controls, rhs, weight)
+        out = {"residuals": residuals, "penalty": pen}
+        if jac:
+            out["jacobian"] = residuals[1:].T
+        if full:
+            out.update(t=t, states=states, controls=controls, J=J, sigma=sigma, tau_f=tf)
+        return out
 
-        tf = T * np.exp(p[:, 0])
-        c = np.zeros((p.shape[0], self.n_speed))
-        c[:, 1:] = p[:, 5:]
-        c[:, 0] = (T / tf - 1.0 - c[:, 1:] @ self._phi_int[1:]) / self._phi_int[0]
-        sig, sig1, sig2, sig_int = (c @ phi.reshape(self.n_speed, -1)).reshape(-1, 4, s.size).transpose(1, 0, 2)
-        sig = sig + 1.0
-        t = tf[:, None] * (s + sig_int)
-        sig2_0, sig2_f = (c @ self._phi2_ends).T
+    def _inverse_dynamics(self, problem: Problem, bc: dict, X: np.ndarray, G: np.ndarray):
+        """Virtual -> physical derivatives (Eq. 44 to third order, g = dt/ds), then Eqs. (38)-(40).
 
-        tf1, tf2, tf3 = tf[:, None], tf[:, None] ** 2, tf[:, None] ** 3
-        j0 = dist * (p[:, 1:2] * e0 + p[:, 2:3] * ez) + tf3 * jn0 * n0 + tf1 * sig2_0[:, None] * v0
-        jf = dist * (p[:, 3:4] * ef + p[:, 4:5] * ez) + tf1 * sig2_f[:, None] * vf
-        rhs = np.empty((p.shape[0], 8, 3))  # rows in Eq. (55)'s order
-        rhs[:, 0], rhs[:, 1] = x0[:3], xf[:3]
-        rhs[:, 2], rhs[:, 3], rhs[:, 4], rhs[:, 5] = tf1 * v0, tf1 * vf, tf2 * a0, 0.0
-        rhs[:, 6], rhs[:, 7] = j0, jf
-        coef = self._Ainv @ rhs
-        X0, X1, X2, X3 = np.moveaxis((B2d @ coef).reshape(-1, 4, s.size, 3), 1, 0)
+        Returns jets of the states (R, n, 7) and the controls (R, n, 3)."""
+        ig = jet.inv(G[:, 0])[..., None]
+        r1 = jet.mul(G[:, 1, :, None], ig)
+        X1, X2, X3 = X[:, 1], X[:, 2], X[:, 3]
+        vel = jet.mul(X1, ig)
+        ig2 = jet.mul(ig, ig)
+        W = X2 - jet.mul(X1, r1)
+        acc = jet.mul(W, ig2)
+        h = slice(0, 2)
+        jerk = jet.mul(X3[..., h] - 3.0 * jet.mul(W[..., h], r1) - jet.mul(X1[..., h], jet.mul(G[:, 2, :, None], ig)), jet.mul(ig2, ig))
+        V = vel[..., h].copy()  # the water-relative horizontal velocity
+        V[0] -= problem.current
+        w, dw = vel[..., 2], acc[..., 2]
+        u2 = jet.dot(V, V)
+        iu2 = jet.inv(u2)
+        u = jet.sqrt(u2)
+        iu = jet.mul(u, iu2)
+        du = jet.mul(jet.dot(V, acc[..., h]), iu)
+        r = jet.mul(jet.cross2(V, acc[..., h]), iu2)
+        dr = jet.mul(jet.cross2(V, jerk), iu2) - 2.0 * jet.mul(jet.mul(r, du), iu)
+        psi = np.empty_like(u)
+        psi[0] = _unwrapped_heading(V[0], bc["psi0"])
+        psi[1:] = (V[:1, :, 0] * V[1:, :, 1] - V[:1, :, 1] * V[1:, :, 0]) * iu2[:1]
+        m = problem.model
+        drag = [jet.chain(v, d, k) for v, d, k in zip((u, w, r), m.drag(u[:1], w[:1], r[:1]), m.drag_slopes(u[:1], w[:1], r[:1]))]
+        controls = np.stack([m.m * du - drag[0], m.m * dw - drag[1], m.Iz * dr - drag[2]], axis=-1)
+        states = np.stack([X[:, 0, :, 0], X[:, 0, :, 1], X[:, 0, :, 2], psi, u, w, r], axis=-1)
+        return states, controls
 
-        # virtual -> physical derivatives (Eq. 44 to third order), g = dt/ds
-        g = (tf1 * sig)[..., None]
-        g1 = (tf1 * sig1)[..., None]
-        g2 = (tf1 * sig2)[..., None]
-        ig = 1.0 / g
-        r1 = g1 * ig
-        vel = X1 * ig
-        acc = (X2 - X1 * r1) * ig * ig
-        jerk = (X3 - 3.0 * X2 * r1 - X1 * g2 * ig + 3.0 * X1 * r1 * r1) * ig * ig * ig
-
-        # inverse dynamics, Eqs. (38)-(40)
-        vx, vy, w = vel[..., 0] - cx, vel[..., 1] - cy, vel[..., 2]
-        u2 = vx**2 + vy**2
-        u = np.sqrt(u2)
-        psi = np.arctan2(vy, vx)  # unwrapped along the nodes, starting at the psi0 branch
-        step = np.diff(psi, axis=1)
-        step -= (2.0 * np.pi) * np.round(step / (2.0 * np.pi))
-        psi[:, 1:] = psi[:, :1] + np.cumsum(step, axis=1)
-        psi += 2.0 * np.pi * np.round((psi0 - psi[:, :1]) / (2.0 * np.pi))
-        du = (vx * acc[..., 0] + vy * acc[..., 1]) / u
-        r = (vx * acc[..., 1] - vy * acc[..., 0]) / u2
-        dr = (vx * jerk[..., 1] - vy * jerk[..., 0]) / u2 - 2.0 * r * du / u
-        dw = acc[..., 2]
-        Tu, Tw, Tr = m.controls(u, w, r, du, dw, dr)
-
-        # Eq. (65)-(66) as residuals: J = sum of squares of the control residuals
-        # (trapezoid weights), and each penalty term is a squared residual.
-        lim = problem.limits
+    def _residuals(self, problem, bc, t, sigma, states, controls, rhs, weight):
+        """Eq. (65)-(66) as residuals: J = the sum of squares of the control residuals
+        (trapezoid weights), and each penalty term is a squared residual. Jets (R, m)."""
+        lim, rv = problem.limits, problem.vehicle_radius
         dt = np.diff(t, axis=1)
         wts = np.zeros_like(t)
         wts[:, :-1] += 0.5 * dt
         wts[:, 1:] += 0.5 * dt
-        scale = np.sqrt(np.maximum(wts, 0.0) / (T * lim.Tu_max**2))
-        rv = problem.vehicle_radius
-        z = X0[..., 2]
-
-        def over(v, bound):
-            return np.maximum(0.0, np.abs(v) / bound - 1.0)
-
-        bounded = np.abs(np.stack([Tu, Tw, Tr, r], axis=1)) * bc["inv_bounds"] - 1.0  # (13)-(14)
+        scale = jet.sqrt(jet.relu(wts) / (problem.T * lim.Tu_max**2))
+        Tk = np.moveaxis(controls, -1, 1)  # (R, 3, n)
+        z, u, r = states[..., 2], states[..., 4], states[..., 6]
+        bounded = np.concatenate([Tk, r[:, None]], axis=1)  # (13)-(14)
         pens = [
-            np.maximum(0.0, bounded).reshape(p.shape[0], -1),
-            np.maximum(0.0, _SIGMA_MIN - sig),
-            np.maximum(0.0, 1.0 - u / _U_MIN),
-            (psi[:, -1:] - bc["psi_target"]),
-            np.maximum(0.0, 1.0 - z / rv),
+            jet.relu(jet.affine(jet.absolute(bounded), bc["inv_bounds"], -1.0)).reshape(t.shape[0], -1),
+            jet.relu(jet.affine(sigma, -1.0, _SIGMA_MIN)),
+            jet.relu(jet.affine(u, -1.0 / _U_MIN, 1.0)),
+            jet.affine(states[:, -1:, 3], 1.0, -bc["psi_target"]),
+            jet.relu(jet.affine(z, -1.0 / rv, 1.0)),
         ]
         if math.isfinite(lim.z_max):
-            pens.append(np.maximum(0.0, (z - (lim.z_max - rv)) / rv))
+            pens.append(jet.relu(jet.affine(z, 1.0 / rv, 1.0 - lim.z_max / rv)))
         if problem.obstacles:
-            Xd = self._Bdense @ coef
+            Xd = self._Mdense @ rhs
             for ob in problem.obstacles:
-                d = np.linalg.norm(Xd - np.asarray(ob.center), axis=-1)
-                pens.append(np.maximum(0.0, 1.0 - d / (ob.radius + rv)))
+                d = jet.sqrt(jet.dot(*(2 * [jet.affine(Xd, 1.0, -np.asarray(ob.center))])))
+                pens.append(jet.relu(jet.affine(d, -1.0 / (ob.radius + rv), 1.0)))
         if self.rate_limit:
-            pens += [over(np.diff(Tk, axis=1) / dt, lim.dT_max) for Tk in (Tu, Tw, Tr)]
-        control_res = np.concatenate([scale * Tu, scale * Tw, scale * Tr], axis=1)
+            rate = jet.mul(np.diff(Tk, axis=-1), jet.inv(dt)[:, None])
+            pens.append(jet.relu(jet.affine(jet.absolute(rate), 1.0 / lim.dT_max, -1.0)).reshape(t.shape[0], -1))
+        control_res = jet.mul(Tk, scale[:, None]).reshape(t.shape[0], -1)
         penalty_res = np.concatenate(pens, axis=1)
-        J = np.sum(control_res**2, axis=1)
-        pen = np.sum(penalty_res**2, axis=1)
-        residuals = np.concatenate([control_res, math.sqrt(weight) * penalty_res], axis=1)
-        if not full:
-            return {"residuals": residuals, "penalty": pen}
-        states = np.stack([X0[..., 0], X0[..., 1], X0[..., 2], psi, u, w, r], axis=-1)
-        controls = np.stack([Tu, Tw, Tr], axis=-1)
-        return {
-            "t": t,
-            "states": states,
-            "controls": controls,
-            "J": J,
-            "penalty": pen,
-            "residuals": residuals,
-            "sigma": sig,
-            "tau_f": tf,
-        }
-
-    def residuals(self, problem: Problem, p: np.ndarray, weight: float = _PENALTY_WEIGHT) -> np.ndarray:
-        """Residuals whose sum of squares is Eq. (65)'s control term plus Eq. (66)'s penalties.
-
-        The time term of Eq. (65) is zero by construction (the arrival time is exactly T).
-        """
-        res = self.evaluate(problem, p, weight=weight, full=False)["residuals"]
-        return np.where(np.isfinite(res), res, 1.0e6)
+        J, pen = float(control_res[0] @ control_res[0]), float(penalty_res[0] @ penalty_res[0])
+        return np.concatenate([control_res, math.sqrt(weight) * penalty_res], axis=1), J, pen
 
     def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float):
-        """scipy's trust-region least squares; the Jacobian is a forward difference, all P
-        perturbations in one batch, about the residual the optimiser has just evaluated."""
+        """scipy's trust-region least squares with the exact Jacobian, computed with the
+        residuals in one pass (jets) and handed on when the optimiser asks for it."""
         lo, hi = np.array(self.bounds).T
         last = {}
 
         def fun(p):
-            last["p"], last["f"] = p.copy(), self.residuals(problem, p, weight)[0]
-            return last["f"]
+            ev = self.evaluate(problem, p, weight=weight, full=False, jac=True)
+            f, J = ev["residuals"][0], ev["jacobian"]
+            bad = ~np.isfinite(f)
+            if bad.any():
+                f, J = np.where(bad, 1.0e6, f), np.where(bad[:, None] | ~np.isfinite(J), 0.0, J)
+            last["p"], last["J"] = p.copy(), J
+            return f
 
         def jac(p):
-            f0 = last["f"] if "p" in last and np.array_equal(last["p"], p) else self.residuals(problem, p, weight)[0]
-            return ((self.residuals(problem, p + np.eye(p.size) * _FD_STEP, weight) - f0) / _FD_STEP).T
+            if not np.array_equal(last.get("p"), p):
+                fun(p)
+            return last["J"]
 
         return least_squares(
             fun,
@@ -316,7 +357,7 @@ class IDVD:
 
         Starting points are tried in turn until one ends feasible; the best is kept.
         """
-        start = time.perf_counter()
+        start = time.process_time()
         if warm is not None and warm.params is not None and warm.params.size == self.n_params:
             starts = [np.clip(warm.params, *np.array(self.bounds).T)] + self.starts(problem)
         else:
@@ -329,11 +370,11 @@ class IDVD:
                 p0, nfev = res.x, nfev + res.nfev
             if best is None or res.cost < best.cost:
                 best = res
-            if self.evaluate(problem, best.x)["penalty"][0] < _FEASIBLE:
+            if self.evaluate(problem, best.x)["penalty"] < _FEASIBLE:
                 break  # the next start is only a fallback for an infeasible first one
         ev = self.evaluate(problem, best.x)
-        cpu = time.perf_counter() - start
-        penalty = float(ev["penalty"][0])
+        cpu = time.process_time() - start
+        penalty = float(ev["penalty"])
         t, states, controls = ev["t"][0], ev["states"][0], ev["controls"][0]
         feasible = penalty < _FEASIBLE and np.all(np.isfinite(states))
         status = "feasible" if feasible else f"constraint violation (penalty {penalty:.3g})"
@@ -348,10 +389,10 @@ class IDVD:
             status=f"{status}; optimiser: {best.message}",
             params=best.x.copy(),
             extras={
-                "tau_f": float(ev["tau_f"][0]),
+                "tau_f": float(ev["tau_f"]),
                 "evaluations": int(nfev),
                 # the paper's Fig. 15: virtual arc and speed factor lambda = dtau/dt at the nodes
-                "tau": (self._node_grid[0] * float(ev["tau_f"][0])).tolist(),
+                "tau": (self._node_grid[0] * float(ev["tau_f"])).tolist(),
                 "speed_factor": (1.0 / ev["sigma"][0]).tolist(),
             },
         )

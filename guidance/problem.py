@@ -52,19 +52,27 @@ class ReducedModel:
     Nr: float
     Nrr: float
 
+    def drag(self, u, w, r):
+        """The damping terms of Eqs. (3)-(4): (X_u + X_uu |u|) u, (Z_w + Z_ww |w|) w, (N_r + N_rr |r|) r."""
+        return (
+            (self.Xu + self.Xuu * np.abs(u)) * u,
+            (self.Zw + self.Zww * np.abs(w)) * w,
+            (self.Nr + self.Nrr * np.abs(r)) * r,
+        )
+
+    def drag_slopes(self, u, w, r):
+        """Derivatives of `drag` with respect to u, w and r: X_u + 2 X_uu |u| and so on."""
+        return self.Xu + 2.0 * self.Xuu * np.abs(u), self.Zw + 2.0 * self.Zww * np.abs(w), self.Nr + 2.0 * self.Nrr * np.abs(r)
+
     def controls(self, u, w, r, du, dw, dr):
         """Eq. (40): thrusts that produce the accelerations (du, dw, dr)."""
-        Tu = self.m * du - (self.Xu + self.Xuu * np.abs(u)) * u
-        Tw = self.m * dw - (self.Zw + self.Zww * np.abs(w)) * w
-        Tr = self.Iz * dr - (self.Nr + self.Nrr * np.abs(r)) * r
-        return Tu, Tw, Tr
+        Du, Dw, Dr = self.drag(u, w, r)
+        return self.m * du - Du, self.m * dw - Dw, self.Iz * dr - Dr
 
     def accelerations(self, u, w, r, Tu, Tw, Tr):
         """Eqs. (3)-(4) solved for (du, dw, dr)."""
-        du = ((self.Xu + self.Xuu * np.abs(u)) * u + Tu) / self.m
-        dw = ((self.Zw + self.Zww * np.abs(w)) * w + Tw) / self.m
-        dr = ((self.Nr + self.Nrr * np.abs(r)) * r + Tr) / self.Iz
-        return du, dw, dr
+        Du, Dw, Dr = self.drag(u, w, r)
+        return (Du + Tu) / self.m, (Dw + Tw) / self.m, (Dr + Tr) / self.Iz
 
 
 @dataclass(frozen=True)
