@@ -41,20 +41,19 @@ import time
 import numpy as np
 from numpy.polynomial import Legendre, Polynomial
 from scipy.linalg import lu_factor, lu_solve
-from scipy.optimize import least_squares
 
-from . import jet
+from . import jet, levmar
 from .planners import PlannerSpec, register
-from .problem import Problem, performance_index, wrap_angle
+from .problem import CONTROL_NAMES, STATE_NAMES, Problem, performance_index, wrap_angle
 from .trajectory import Trajectory
 
 _PENALTY_WEIGHT = 1.0e4
+PLAIN = (0.1, _PENALTY_WEIGHT)
 # With the rate bound the penalty landscape is flat and kinked; a continuation on the
 # penalty weight (each stage warm-starting the next) finds markedly better minima.
-_RATE_SCHEDULE = (1.0e1, 1.0e2, 1.0e3, 1.0e4)
+_RATE_SCHEDULE = (1.0e-1, 1.0e0, 1.0e1, 1.0e2, 1.0e3, 1.0e4)
 _SIGMA_MIN = 0.25  # smallest allowed dt/dtau relative to its end value
 _U_MIN = 0.05  # m/s: heading is undefined at zero speed through the water
-_FD_STEP = 1.0e-7  # forward-difference step on the O(1) scaled parameters
 _FEASIBLE = 1.0e-4  # sum of squared relative violations that counts as feasible
 
 
@@ -84,22 +83,22 @@ def _speed_basis(n_speed: int):
     return phis
 
 
-def _times_tf(a: np.ndarray, tf: float, power: int = 1) -> np.ndarray:
-    """tf^power * a for a jet a, with tf = T exp(p[0]): d(tf^k a)/dp0 = k tf^k a + tf^k da/dp0."""
-    out = a * tf**power
-    if out.shape[0] > 1:
-        out[1] += power * out[0]
-    return out
+def _heading(V: np.ndarray, psi0: float) -> np.ndarray:
+    """Eq. (38)'s heading atan2(v_y, v_x), a jet, from the jet of the water-relative velocities
+    V = v_x + i v_y: unwrapped along the nodes (each step the turn from one node to the next,
+    in (-pi, pi]) on the branch of psi0 at the start; its tangents are Im(dV / V)."""
+    psi = np.empty(V.shape)
+    psi[1:] = (V[1:] / V[:1]).imag
+    psi[0, 0] = np.angle(V[0, 0])
+    psi[0, 0] += 2.0 * np.pi * round((psi0 - psi[0, 0]) / (2.0 * np.pi))
+    np.cumsum(_turns(V[0]), out=psi[0, 1:])
+    psi[0, 1:] += psi[0, 0]
+    return psi
 
 
-def _unwrapped_heading(V: np.ndarray, psi0: float) -> np.ndarray:
-    """Eq. (38)'s heading atan2(v_y, v_x) of the water-relative velocities V (n, 2), unwrapped
-    along the nodes, on the branch of psi0 at the start."""
-    psi = np.arctan2(V[:, 1], V[:, 0])
-    step = np.diff(psi)
-    step -= (2.0 * np.pi) * np.round(step / (2.0 * np.pi))
-    psi[1:] = psi[0] + np.cumsum(step)
-    return psi + 2.0 * np.pi * np.round((psi0 - psi[0]) / (2.0 * np.pi))
+def _turns(V: np.ndarray) -> np.ndarray:
+    """The heading change from each node to the next, in (-pi, pi], of velocities V = v_x + i v_y."""
+    return np.angle(V[1:] * V[:-1].conj())
 
 
 class IDVD:
@@ -120,95 +119,109 @@ class IDVD:
         self.n_speed = n_speed
         self.rate_limit = rate_limit
         self.n_params = 5 + n_speed - 1
-        self._lu = lu_factor(boundary_matrix())
-        self._Ainv = lu_solve(self._lu, np.eye(8))
-        self._phis = phis = _speed_basis(n_speed)
-        self._bc_problem, self._bc = None, None
-        self._node_grid = self._grid(np.linspace(0.0, 1.0, nodes))  # Eqs. (60)-(61): even in the virtual arc
-        self._Mdense = _basis(np.linspace(0.0, 1.0, dense), 0) @ self._Ainv  # (Nd, 8): BCs -> path
-        self._phi2_ends = np.array([[p.deriv(2)(0.0), p.deriv(2)(1.0)] for p in phis])  # (K, 2)
-        self._phi_int = np.array([p.integ()(1.0) for p in phis])  # (K,)
+        self._Ainv = lu_solve(lu_factor(boundary_matrix()), np.eye(8))
+        self._phis = _speed_basis(n_speed)
+        self._phi_int = np.array([p.integ()(1.0) for p in self._phis])  # (K,)
         self._dc = np.zeros((self.n_params, n_speed))  # dc/dp but for dc_0/dp_0 (it depends on tau_f)
         for k in range(1, n_speed):
             self._dc[4 + k, k], self._dc[4 + k, 0] = 1.0, -self._phi_int[k] / self._phi_int[0]
+        self._phi2_ends = np.array([[p.deriv(2)(0.0), p.deriv(2)(1.0)] for p in self._phis])  # (K, 2)
+        self._s = np.linspace(0.0, 1.0, nodes)  # Eqs. (60)-(61): even in the virtual arc
+        self._grid_nodes = self._grid(self._s)
+        self._path_dense = _basis(np.linspace(0.0, 1.0, dense), 0) @ self._Ainv  # where the no-fly zones are checked
+        self._cache: tuple = (None, None, None)  # (problem, boundary data, node map)
         self.bounds = [(math.log(0.02), math.log(3.0))] + [(-100.0, 100.0)] * 4 + [(-20.0, 20.0)] * (n_speed - 1)
 
     # ------------------------------------------------------------------ evaluation
+    # Everything up to the inverse dynamics is linear in the features
+    #   F = [1, tau_f, tau_f^2, tau_f^3, p_1..p_4, tau_f c_0..tau_f c_{K-1}, c_0..c_{K-1}],
+    # so the path, its s-derivatives, dt/ds and t at the nodes are one matrix product F @ W.
+    def _features(self, problem: Problem, p: np.ndarray, rows: int) -> tuple[float, np.ndarray]:
+        """tau_f and the feature jet F (R, 8 + 2K); c_0 is solved so that the arrival time is T."""
+        K, T = self.n_speed, problem.T
+        tf = T * math.exp(p[0])
+        c = np.empty((rows, K))
+        c[0, 1:] = p[5:]
+        c[0, 0] = (T / tf - 1.0 - c[0, 1:] @ self._phi_int[1:]) / self._phi_int[0]
+        F = np.zeros((rows, 8 + 2 * K))
+        F[0, :8] = 1.0, tf, tf * tf, tf**3, p[1], p[2], p[3], p[4]
+        if rows > 1:
+            c[1:] = self._dc
+            c[1, 0] = -T / tf / self._phi_int[0]
+            F[1, 1:4] = tf, 2.0 * tf * tf, 3.0 * tf**3
+            F[2:6, 4:8] = np.eye(4)
+        F[:, 8 : 8 + K] = tf * c
+        if rows > 1:
+            F[1, 8 : 8 + K] += tf * c[0]
+        F[:, 8 + K :] = c
+        return tf, F
+
     def _boundary(self, problem: Problem) -> dict:
-        """The problem's boundary data in the physical domain, Eqs. (5)-(12), cached per problem."""
-        if self._bc_problem is problem:
-            return self._bc
-        m = problem.model
+        """The problem's boundary data, Eqs. (5)-(12), and Eq. (55)'s right-hand side as a linear
+        map of the features, B (8 + 2K, 8, 3) (rows in Eq. 55's order)."""
+        m, K = problem.model, self.n_speed
         x0, xf = np.asarray(problem.x0, dtype=float), np.asarray(problem.xf, dtype=float)
         psi0, u0, w0, r0 = x0[3:]
         psif, uf = xf[3], xf[4]
         du0, dw0, dr0 = m.accelerations(u0, w0, r0, *problem.controls0)
         e0, n0 = np.array([math.cos(psi0), math.sin(psi0), 0.0]), np.array([-math.sin(psi0), math.cos(psi0), 0.0])
-        ef = np.array([math.cos(psif), math.sin(psif), 0.0])
-        ez = np.array([0.0, 0.0, 1.0])
+        ef, ez = np.array([math.cos(psif), math.sin(psif), 0.0]), np.array([0.0, 0.0, 1.0])
         cur = np.array([*problem.current, 0.0])
-        lim = problem.limits
         dist = max(float(np.linalg.norm(xf[:3] - x0[:3])), 1.0)
-        drhs = np.zeros((self.n_params, 8, 3))  # Eq. (55)'s right-hand side: d/dp of the jerk rows
-        drhs[1, 6], drhs[2, 6], drhs[3, 7], drhs[4, 7] = dist * e0, dist * ez, dist * ef, dist * ez
-        self._bc = {
-            "x0": x0,
-            "xf": xf,
+        v0, vf = u0 * e0 + w0 * ez + cur, uf * ef + cur
+        B = np.zeros((8 + 2 * K, 8, 3))
+        B[0, 0], B[0, 1] = x0[:3], xf[:3]  # positions
+        B[1, 2], B[1, 3] = v0, vf  # velocities in s: tau_f v (sigma = 1 at the ends, Eq. 57)
+        B[2, 4] = du0 * e0 + u0 * r0 * n0 + dw0 * ez  # tau_f^2 a0; a_f = 0 (Eq. 12)
+        B[3, 6] = (u0 * dr0 + 2.0 * du0 * r0) * n0  # tau_f^3 times the cross-track jerk fixed by T_r
+        B[4, 6], B[5, 6], B[6, 7], B[7, 7] = dist * e0, dist * ez, dist * ef, dist * ez  # free jerks
+        for k, (start, end) in enumerate(self._phi2_ends):  # the virtual jerks carry tau_f sigma'' v (Eq. 44)
+            B[8 + k, 6], B[8 + k, 7] = start * v0, end * vf
+        lim, rv = problem.limits, problem.vehicle_radius
+        scale = [1 / lim.Tu_max, 1 / lim.Tw_max, 1 / lim.Tr_max, 1 / lim.r_max, -1.0, -1.0 / _U_MIN, -1.0 / rv, 1.0 / rv]
+        offset = [-1.0, -1.0, -1.0, -1.0, _SIGMA_MIN, 1.0, 1.0, 1.0 - lim.z_max / rv]
+        keep = 8 if math.isfinite(lim.z_max) else 7
+        return {
+            "B": B,
+            "drag": (*(c[:, None] for c in m.drag_coefficients()), np.array([m.m, m.m, m.Iz])[:, None]),
             "psi0": psi0,
             "psi_target": psi0 + wrap_angle(psif - psi0),
-            "v0": u0 * e0 + w0 * ez + cur,
-            "vf": uf * ef + cur,
-            "a0": du0 * e0 + u0 * r0 * n0 + dw0 * ez,
-            "j_n0": (u0 * dr0 + 2.0 * du0 * r0) * n0,  # cross-track jerk fixed by the T_r BC
-            "drhs": drhs,
-            "inv_bounds": 1.0 / np.array([lim.Tu_max, lim.Tw_max, lim.Tr_max, lim.r_max])[:, None],
+            "scale": np.array(scale[:keep])[:, None],  # (13)-(14), sigma >= SIGMA_MIN, u >= U_MIN, z in (0, z_max)
+            "offset": np.array(offset[:keep])[:, None],
         }
-        self._bc_problem = problem
-        return self._bc
 
     def _grid(self, s: np.ndarray) -> tuple:
-        """At arc points s: Eq. (51)'s orders 0-3 mapped from the BCs, (4n, 8) = basis @ A^-1 of
-        Eq. (55), and the speed basis with its two derivatives and its integral, (K, 4n)."""
-        s = np.asarray(s, dtype=float)
-        M = np.vstack([_basis(s, k) for k in range(4)]) @ self._Ainv
-        phi = np.array([np.concatenate([p(s), p.deriv(1)(s), p.deriv(2)(s), p.integ()(s)]) for p in self._phis])
-        return s, M, phi
+        """What the map F -> W needs of the arc points s and no problem: Eq. (51)'s orders 0-3
+        from the BCs (basis @ A^-1 of Eq. 55), (4 n, 8), and the columns of g, g', g'', t,
+        sigma and the trapezoid weights of t, (8 + 2K, 6 n)."""
+        n, nf, K = s.size, 8 + 2 * self.n_speed, self.n_speed
+        path = np.vstack([_basis(s, k) for k in range(4)]) @ self._Ainv
+        phi = np.array([[p(s), p.deriv(1)(s), p.deriv(2)(s), p.integ()(s)] for p in self._phis])  # (K, 4, n)
+        speed = np.zeros((nf, 6, n))  # g = tau_f sigma, g', g'', t, sigma, weights
+        speed[1, 0], speed[1, 3], speed[8 : 8 + K, :4] = 1.0, s, phi
+        speed[0, 4], speed[8 + K :, 4] = 1.0, phi[:, 0]
+        dt = np.diff(speed[:, 3], axis=-1)
+        speed[:, 5, :-1] += 0.5 * dt
+        speed[:, 5, 1:] += 0.5 * dt
+        return path, speed
 
-    def _speed(self, problem: Problem, p: np.ndarray, rows: int, phi: np.ndarray, s: np.ndarray):
-        """tau_f, the speed-basis coefficients c (jet, (R, K)) with c_0 solved so that the
-        arrival time is T, and g = dt/ds = tau_f sigma with its first two derivatives and
-        t = tau_f (s + integral of sigma - 1): a jet (R, 4, n) of [g, g', g'', t]; and sigma."""
-        T = problem.T
-        tf = T * math.exp(p[0])
-        c = np.zeros((rows, self.n_speed))
-        c[0, 1:] = p[5:]
-        c[0, 0] = (T / tf - 1.0 - c[0, 1:] @ self._phi_int[1:]) / self._phi_int[0]
-        if rows > 1:
-            c[1:] = self._dc
-            c[1, 0] = -T / tf / self._phi_int[0]
-        S = (c @ phi).reshape(rows, 4, s.size)
-        S[0, 0] += 1.0
-        sigma = S[:, 0].copy()
-        S[0, 3] += s
-        return tf, c, _times_tf(S, tf), sigma
+    def _map(self, problem: Problem, bc: dict, grid: tuple) -> np.ndarray:
+        """W (8 + 2K, 17 n): F @ W holds, at the grid's arc points, x + iy, V, V', V'' (complex,
+        real and imaginary parts interleaved), z, z', z'', g, g', g'', t, sigma and the
+        trapezoid weights of t; V = (x' - c_x g) + i (y' - c_y g) and g = dt/ds = tau_f sigma."""
+        path, speed = grid
+        nf, n = speed.shape[0], speed.shape[2]
+        X = (path @ bc["B"]).reshape(nf, 4, n, 3)
+        H = X[..., 0] + 1j * X[..., 1]
+        H[:, 1:] -= complex(*problem.current) * speed[:, :3]
+        return np.concatenate([H.reshape(nf, -1).view(float), X[:, :3, :, 2].reshape(nf, -1), speed.reshape(nf, -1)], axis=1)
 
-    def _path(self, bc: dict, p: np.ndarray, tf: float, c: np.ndarray, M: np.ndarray) -> np.ndarray:
-        """Eq. (55)'s right-hand side (jet (R, 8, 3)) from the BCs, the end jerks and tau_f, and
-        the output vector with its first three derivatives in s at the grid, (R, 4, n, 3)."""
-        rows = c.shape[0]
-        rhs = np.zeros((rows, 8, 3))
-        if rows > 1:
-            rhs[1:] = bc["drhs"]
-            rhs[1, 2], rhs[1, 3], rhs[1, 4], rhs[1, 6] = tf * bc["v0"], tf * bc["vf"], 2.0 * tf**2 * bc["a0"], 3.0 * tf**3 * bc["j_n0"]
-        rhs[0, 0], rhs[0, 1] = bc["x0"][:3], bc["xf"][:3]
-        rhs[0, 2], rhs[0, 3], rhs[0, 4] = tf * bc["v0"], tf * bc["vf"], tf**2 * bc["a0"]
-        rhs[0, 6] = p[1] * bc["drhs"][1, 6] + p[2] * bc["drhs"][2, 6] + tf**3 * bc["j_n0"]
-        rhs[0, 7] = p[3] * bc["drhs"][3, 7] + p[4] * bc["drhs"][4, 7]
-        # the virtual jerks carry tau_f sigma'' times the end velocity (chain rule of Eq. 44)
-        ends = _times_tf(c @ self._phi2_ends, tf)
-        rhs[:, 6] += ends[:, :1] * bc["v0"]
-        rhs[:, 7] += ends[:, 1:] * bc["vf"]
-        return rhs
+    def _prepared(self, problem: Problem) -> tuple[dict, np.ndarray]:
+        """The boundary data and the node map of `problem`, built once per problem."""
+        if self._cache[0] is not problem:
+            bc = self._boundary(problem)
+            self._cache = (problem, bc, self._map(problem, bc, self._grid_nodes))
+        return self._cache[1], self._cache[2]
 
     def evaluate(
         self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None, weight: float = _PENALTY_WEIGHT,
@@ -223,120 +236,113 @@ class IDVD:
         and the penalty (and the Jacobian).
         """
         p = np.asarray(p, dtype=float).ravel()
-        rows = 1 + p.size if jac else 1
-        s, M, phi = self._node_grid if s is None else self._grid(s)
-        bc = self._boundary(problem)
-        tf, c, G, sigma = self._speed(problem, p, rows, phi, s)
-        rhs = self._path(bc, p, tf, c, M)
-        X = (M @ rhs).reshape(rows, 4, s.size, 3)
-        t = G[:, 3]
-        states, controls = self._inverse_dynamics(problem, bc, X, G)
-        residuals, J, pen = self._residuals(problem, bc, t, sigma, states, controls, rhs, weight)
+        bc, W = self._prepared(problem)
+        if s is not None:
+            s = np.asarray(s, dtype=float)
+            W = self._map(problem, bc, self._grid(s))
+        n = self.nodes if s is None else s.size
+        tf, F = self._features(problem, p, 1 + p.size if jac else 1)
+        rows = F.shape[0]
+        Y = F @ W
+        H = Y[:, : 8 * n].view(complex).reshape(rows, 4, n)  # x + iy, V, V', V''
+        Y = Y[:, 8 * n :].reshape(rows, 9, n)  # z, z', z'', g, g', g'', t, sigma, weights
+        q = self._inverse_dynamics(bc, H, Y[:, 0:3], Y[:, 3:6])
+        q["x"], q["y"], q["sigma"] = H[:, 0].real, H[:, 0].imag, Y[:, 7]
+        residuals, J, pen = self._residuals(problem, bc, Y[:, 6], Y[:, 8], q, F, weight)
         out = {"residuals": residuals, "penalty": pen}
         if jac:
             out["jacobian"] = residuals[1:].T
         if full:
-            out.update(t=t, states=states, controls=controls, J=J, sigma=sigma, tau_f=tf)
+            q["psi"] = _heading(q["V"], bc["psi0"])
+            states = np.stack([q[k] for k in STATE_NAMES], axis=-1)
+            out.update(t=Y[:, 6], states=states, controls=q["T"].transpose(0, 2, 1), J=J, sigma=q["sigma"], tau_f=tf)
         return out
 
-    def _inverse_dynamics(self, problem: Problem, bc: dict, X: np.ndarray, G: np.ndarray):
-        """Virtual -> physical derivatives (Eq. 44 to third order, g = dt/ds), then Eqs. (38)-(40).
+    def _inverse_dynamics(self, bc: dict, H: np.ndarray, Z: np.ndarray, G: np.ndarray) -> dict:
+        """Eqs. (38)-(48): states and controls (jets) from the path's s-derivatives and g = dt/ds.
 
-        Returns jets of the states (R, n, 7) and the controls (R, n, 3)."""
-        ig = jet.inv(G[:, 0])[..., None]
-        r1 = jet.mul(G[:, 1, :, None], ig)
-        X1, X2, X3 = X[:, 1], X[:, 2], X[:, 3]
-        vel = jet.mul(X1, ig)
-        ig2 = jet.mul(ig, ig)
-        W = X2 - jet.mul(X1, r1)
-        acc = jet.mul(W, ig2)
-        h = slice(0, 2)
-        jerk = jet.mul(X3[..., h] - 3.0 * jet.mul(W[..., h], r1) - jet.mul(X1[..., h], jet.mul(G[:, 2, :, None], ig)), jet.mul(ig2, ig))
-        V = vel[..., h].copy()  # the water-relative horizontal velocity
-        V[0] -= problem.current
-        w, dw = vel[..., 2], acc[..., 2]
-        u2 = jet.dot(V, V)
-        iu2 = jet.inv(u2)
-        u = jet.sqrt(u2)
-        iu = jet.mul(u, iu2)
-        du = jet.mul(jet.dot(V, acc[..., h]), iu)
-        r = jet.mul(jet.cross2(V, acc[..., h]), iu2)
-        dr = jet.mul(jet.cross2(V, jerk), iu2) - 2.0 * jet.mul(jet.mul(r, du), iu)
-        psi = np.empty_like(u)
-        psi[0] = _unwrapped_heading(V[0], bc["psi0"])
-        psi[1:] = (V[:1, :, 0] * V[1:, :, 1] - V[:1, :, 1] * V[1:, :, 0]) * iu2[:1]
-        m = problem.model
-        drag = [jet.chain(v, d, k) for v, d, k in zip((u, w, r), m.drag(u[:1], w[:1], r[:1]), m.drag_slopes(u[:1], w[:1], r[:1]))]
-        controls = np.stack([m.m * du - drag[0], m.m * dw - drag[1], m.Iz * dr - drag[2]], axis=-1)
-        states = np.stack([X[:, 0, :, 0], X[:, 0, :, 1], X[:, 0, :, 2], psi, u, w, r], axis=-1)
-        return states, controls
+        The horizontal water-relative velocity in s-units is the complex number
+        V = (x' - c_x g) + i (y' - c_y g) = g u exp(i psi) (H[:, 1]); its logarithmic derivatives
+        give the speed and turn rates in s: V'/V = (g u)'/(g u) + i psi' and
+        Im(V''/V) = psi'' + 2 Re(V'/V) psi'. With the chain rule of Eq. (44) (d/dt = d/ds / g):
+        (u, w, r) = (|V|, z', psi') / g and (du, dw, dr)/dt = ((|V| Re(V'/V), z'', psi'') - g' (u, w, r)) / g^2,
+        Eqs. (38)-(40) without forming the Cartesian accelerations and jerks.
+        """
+        g, g1 = G[:, 0:1], G[:, 1:2]
+        ig = jet.inv(g)
+        V = H[:, 1]
+        iV = jet.inv(V)
+        q = jet.mul(H[:, 2:4], iV[:, None])  # V'/V, V''/V
+        gu = jet.chain((V * iV[:1]).real, np.abs(V[0]), np.abs(V[0]))  # |V|: d|V| = |V| Re(dV / V)
+        first, second = np.empty((2, *V.shape[:1], 3, V.shape[1]))  # (g u, z', psi') and their s-derivatives
+        first[:, 0], first[:, 1], first[:, 2] = gu, Z[:, 1], q[:, 0].imag
+        second[:, 0], second[:, 1] = jet.mul(gu, q[:, 0].real), Z[:, 2]
+        second[:, 2] = q[:, 1].imag - 2.0 * jet.mul(q[:, 0].real, q[:, 0].imag)
+        uwr = jet.mul(first, ig)
+        acc = jet.mul(second - jet.mul(uwr, g1), jet.mul(ig, ig))
+        lin, quad, inertia = bc["drag"]
+        speed = np.abs(uwr[:1])
+        drag = jet.chain(uwr, (lin + quad * speed) * uwr[:1], lin + 2.0 * quad * speed)  # Eqs. (3)-(4)
+        T = inertia * acc - drag  # Eq. (40)
+        return {"V": V, "z": Z[:, 0], "u": uwr[:, 0], "w": uwr[:, 1], "r": uwr[:, 2], "T": T,
+                "Tu": T[:, 0], "Tw": T[:, 1], "Tr": T[:, 2]}
 
-    def _residuals(self, problem, bc, t, sigma, states, controls, rhs, weight):
-        """Eq. (65)-(66) as residuals: J = the sum of squares of the control residuals
-        (trapezoid weights), and each penalty term is a squared residual. Jets (R, m)."""
-        lim, rv = problem.limits, problem.vehicle_radius
-        dt = np.diff(t, axis=1)
-        wts = np.zeros_like(t)
-        wts[:, :-1] += 0.5 * dt
-        wts[:, 1:] += 0.5 * dt
-        scale = jet.sqrt(jet.relu(wts) / (problem.T * lim.Tu_max**2))
-        Tk = np.moveaxis(controls, -1, 1)  # (R, 3, n)
-        z, u, r = states[..., 2], states[..., 4], states[..., 6]
-        bounded = np.concatenate([Tk, r[:, None]], axis=1)  # (13)-(14)
+    def _residuals(self, problem: Problem, bc: dict, t: np.ndarray, wts: np.ndarray, q: dict, F: np.ndarray, weight: float):
+        """Eqs. (65)-(66) as residuals (jets (R, m)): J = the sum of squares of the control
+        residuals (trapezoid weights `wts` of the times t), each penalty term a squared residual."""
+        lim, rows, T = problem.limits, t.shape[0], q["T"]
+        scale = jet.sqrt(jet.relu(wts) * (1.0 / (problem.T * lim.Tu_max**2)))
+        control_res = jet.mul(T, scale[:, None]).reshape(rows, -1)
+        bounded = np.empty((rows, bc["scale"].shape[0], t.shape[1]))
+        bounded[:, :3], bounded[:, 3] = jet.absolute(T), jet.absolute(q["r"])
+        bounded[:, 4], bounded[:, 5], bounded[:, 6:] = q["sigma"], q["u"], q["z"][:, None]
         pens = [
-            jet.relu(jet.affine(jet.absolute(bounded), bc["inv_bounds"], -1.0)).reshape(t.shape[0], -1),
-            jet.relu(jet.affine(sigma, -1.0, _SIGMA_MIN)),
-            jet.relu(jet.affine(u, -1.0 / _U_MIN, 1.0)),
-            jet.affine(states[:, -1:, 3], 1.0, -bc["psi_target"]),
-            jet.relu(jet.affine(z, -1.0 / rv, 1.0)),
+            jet.relu(jet.affine(bounded, bc["scale"], bc["offset"])).reshape(rows, -1),
+            self._heading_miss(bc, q["V"]),
         ]
-        if math.isfinite(lim.z_max):
-            pens.append(jet.relu(jet.affine(z, 1.0 / rv, 1.0 - lim.z_max / rv)))
         if problem.obstacles:
-            Xd = self._Mdense @ rhs
-            for ob in problem.obstacles:
-                d = jet.sqrt(jet.dot(*(2 * [jet.affine(Xd, 1.0, -np.asarray(ob.center))])))
-                pens.append(jet.relu(jet.affine(d, -1.0 / (ob.radius + rv), 1.0)))
+            pens += self._clearances(problem, bc, F)
         if self.rate_limit:
-            rate = jet.mul(np.diff(Tk, axis=-1), jet.inv(dt)[:, None])
-            pens.append(jet.relu(jet.affine(jet.absolute(rate), 1.0 / lim.dT_max, -1.0)).reshape(t.shape[0], -1))
-        control_res = jet.mul(Tk, scale[:, None]).reshape(t.shape[0], -1)
+            rate = jet.mul(T[..., 1:] - T[..., :-1], jet.inv(t[:, 1:] - t[:, :-1])[:, None])
+            pens.append(jet.relu(jet.affine(jet.absolute(rate), 1.0 / lim.dT_max, -1.0)).reshape(rows, -1))
         penalty_res = np.concatenate(pens, axis=1)
         J, pen = float(control_res[0] @ control_res[0]), float(penalty_res[0] @ penalty_res[0])
         return np.concatenate([control_res, math.sqrt(weight) * penalty_res], axis=1), J, pen
 
-    def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float):
-        """scipy's trust-region least squares with the exact Jacobian, computed with the
-        residuals in one pass (jets) and handed on when the optimiser asks for it."""
-        lo, hi = np.array(self.bounds).T
-        last = {}
+    @staticmethod
+    def _heading_miss(bc: dict, V: np.ndarray) -> np.ndarray:
+        """The heading BC the short way round, psi_N - (psi_0 + wrap(psi_f - psi_0)), a jet (R, 1).
+
+        The path leaves along psi_0 and arrives along psi_f by construction (the end velocities
+        of Eq. 55), so the miss is a whole number of turns (rounded to it) and its derivatives
+        are zero; the total turn is the sum of the node-to-node turns."""
+        out = np.zeros((V.shape[0], 1))
+        miss = bc["psi0"] + float(_turns(V[0]).sum()) - bc["psi_target"]
+        out[0] = 2.0 * math.pi * round(miss / (2.0 * math.pi))
+        return out
+
+    def _clearances(self, problem: Problem, bc: dict, F: np.ndarray) -> list[np.ndarray]:
+        """Eq. (15) on a dense grid along the path: the relative intrusion into each no-fly
+        zone inflated by the vehicle radius."""
+        if "dense" not in bc:
+            bc["dense"] = (self._path_dense @ bc["B"]).reshape(F.shape[1], -1)  # (8 + 2K, 3 Nd)
+        X = (F @ bc["dense"]).reshape(F.shape[0], -1, 3)
+        out = []
+        for ob in problem.obstacles:
+            d = jet.affine(X, 1.0, -np.asarray(ob.center))
+            dist = jet.sqrt(jet.mul(d[..., 0], d[..., 0]) + jet.mul(d[..., 1], d[..., 1]) + jet.mul(d[..., 2], d[..., 2]))
+            out.append(jet.relu(jet.affine(dist, -1.0 / (ob.radius + problem.vehicle_radius), 1.0)))
+        return out
+
+    def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float, deadline: float | None = None):
+        """Least squares on the residuals with their exact Jacobian (guidance/levmar.py)."""
 
         def fun(p):
-            ev = self.evaluate(problem, p, weight=weight, full=False, jac=True)
-            f, J = ev["residuals"][0], ev["jacobian"]
-            bad = ~np.isfinite(f)
-            if bad.any():
-                f, J = np.where(bad, 1.0e6, f), np.where(bad[:, None] | ~np.isfinite(J), 0.0, J)
-            last["p"], last["J"] = p.copy(), J
-            return f
+            res = self.evaluate(problem, p, weight=weight, full=False, jac=True)["residuals"]
+            return res[0], res[1:]
 
-        def jac(p):
-            if not np.array_equal(last.get("p"), p):
-                fun(p)
-            return last["J"]
-
-        return least_squares(
-            fun,
-            p0,
-            jac=jac,
-            bounds=(lo, hi),
-            method="trf",
-            x_scale="jac",
-            max_nfev=maxiter,
-            ftol=tol,
-            xtol=tol,
-            gtol=tol,
-        )
+        lo, hi = np.array(self.bounds).T
+        return levmar.solve(fun, p0, lo, hi, max_nfev=maxiter, ftol=tol, xtol=tol, gtol=tol, deadline=deadline)
 
     # ------------------------------------------------------------------ solve
     def starts(self, problem: Problem) -> list[np.ndarray]:
@@ -352,31 +358,41 @@ class IDVD:
             out.append(p)
         return out
 
-    def solve(self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5) -> Trajectory:
+    def solve(
+        self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5, deadline_s: float | None = None
+    ) -> Trajectory:
         """Optimise the IDVD parameters; `warm` (an earlier IDVD solution) is tried first.
 
-        Starting points are tried in turn until one ends feasible; the best is kept.
+        Starting points are tried in turn until one ends feasible; the best is kept (feasible
+        first, then the lowest cost). `deadline_s` bounds the solve's CPU time
+        (time.process_time): past it the best iterate so far is returned, its status says
+        "deadline" and extras["deadline_hit"] is True (it can still be feasible).
         """
         start = time.process_time()
+        deadline = None if deadline_s is None else start + deadline_s
+        starts = self.starts(problem)
         if warm is not None and warm.params is not None and warm.params.size == self.n_params:
-            starts = [np.clip(warm.params, *np.array(self.bounds).T)] + self.starts(problem)
-        else:
-            starts = self.starts(problem)
-        schedule = _RATE_SCHEDULE if self.rate_limit else (_PENALTY_WEIGHT,)
+            starts.insert(0, np.clip(warm.params, *np.array(self.bounds).T))
+        schedule = _RATE_SCHEDULE if self.rate_limit else PLAIN
         best, nfev = None, 0
         for p0 in starts:
             for weight in schedule:
-                res = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight)
+                res = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight, deadline)
                 p0, nfev = res.x, nfev + res.nfev
-            if best is None or res.cost < best.cost:
-                best = res
-            if self.evaluate(problem, best.x)["penalty"] < _FEASIBLE:
+                if res.deadline_hit or not np.any(res.f[3 * self.nodes :]):
+                    break  # no penalty term is active: a stiffer weight has the same minimum here
+            ev = self.evaluate(problem, res.x)
+            rank = (not ev["penalty"] < _FEASIBLE, res.cost)
+            if best is None or rank < best[0]:
+                best = (rank, res, ev)
+            if not rank[0] or res.deadline_hit:
                 break  # the next start is only a fallback for an infeasible first one
-        ev = self.evaluate(problem, best.x)
-        cpu = time.process_time() - start
-        penalty = float(ev["penalty"])
+        return self._trajectory(problem, best[1], best[2], nfev, time.process_time() - start)
+
+    def _trajectory(self, problem: Problem, res: levmar.Result, ev: dict, nfev: int, cpu: float) -> Trajectory:
+        penalty = ev["penalty"]
         t, states, controls = ev["t"][0], ev["states"][0], ev["controls"][0]
-        feasible = penalty < _FEASIBLE and np.all(np.isfinite(states))
+        feasible = penalty < _FEASIBLE and bool(np.all(np.isfinite(states)))
         status = "feasible" if feasible else f"constraint violation (penalty {penalty:.3g})"
         return Trajectory(
             method=self.name,
@@ -385,14 +401,15 @@ class IDVD:
             controls=controls,
             J=performance_index(t, controls, problem),
             cpu_time_s=cpu,
-            success=bool(feasible),
-            status=f"{status}; optimiser: {best.message}",
-            params=best.x.copy(),
+            success=feasible,
+            status=f"{status}; optimiser: {res.message}",
+            params=res.x.copy(),
             extras={
                 "tau_f": float(ev["tau_f"]),
                 "evaluations": int(nfev),
+                "deadline_hit": res.deadline_hit,
                 # the paper's Fig. 15: virtual arc and speed factor lambda = dtau/dt at the nodes
-                "tau": (self._node_grid[0] * float(ev["tau_f"])).tolist(),
+                "tau": (self._s * float(ev["tau_f"])).tolist(),
                 "speed_factor": (1.0 / ev["sigma"][0]).tolist(),
             },
         )

@@ -60,9 +60,9 @@ class ReducedModel:
             (self.Nr + self.Nrr * np.abs(r)) * r,
         )
 
-    def drag_slopes(self, u, w, r):
-        """Derivatives of `drag` with respect to u, w and r: X_u + 2 X_uu |u| and so on."""
-        return self.Xu + 2.0 * self.Xuu * np.abs(u), self.Zw + 2.0 * self.Zww * np.abs(w), self.Nr + 2.0 * self.Nrr * np.abs(r)
+    def drag_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
+        """`drag` as (l + q |nu|) nu for nu = (u, w, r): the linear and quadratic coefficients l, q."""
+        return np.array([self.Xu, self.Zw, self.Nr]), np.array([self.Xuu, self.Zww, self.Nrr])
 
     def controls(self, u, w, r, du, dw, dr):
         """Eq. (40): thrusts that produce the accelerations (du, dw, dr)."""

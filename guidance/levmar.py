@@ -1,0 +1,113 @@
+"""A small bounded Levenberg-Marquardt solver for problems of a few parameters.
+
+IDVD's optimisation (Sec. 4.3) has seven or so parameters and a few hundred residuals whose
+Jacobian comes with them in one pass; at that size scipy's `least_squares` spends more time
+in its own bookkeeping (SVDs, active-set tests) than in the model. This is the classic
+method on the normal equations: the step solves (J^T J + mu D) h = -J^T f with D the
+largest diagonal of J^T J met so far (Moré's scaling, scipy's x_scale="jac"), the damping
+mu follows the gain ratio (Nielsen's rule), and a step leaving the box is cut back onto it.
+It stops on a relative decrease of the cost below `ftol` (as scipy's ftol), a step below
+`xtol` relative to the parameters, a vanishing gradient, the evaluation budget, or a CPU
+time deadline (time.process_time).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg.lapack import dposv as _posv
+
+_MU0 = 10.0  # the first damping, relative to the scaling D: a short first step
+
+
+@dataclass
+class Result:
+    x: np.ndarray
+    f: np.ndarray  # the residuals at x
+    cost: float  # 0.5 * f @ f
+    nfev: int
+    message: str
+    deadline_hit: bool = False
+
+
+def solve(
+    fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    x0: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    max_nfev: int = 200,
+    ftol: float = 1e-8,
+    xtol: float = 1e-8,
+    gtol: float = 1e-10,
+    deadline: float | None = None,
+) -> Result:
+    """Minimise 0.5 |f(x)|^2 over lower <= x <= upper; `fun(x)` returns (f, J^T), the
+    residuals (m,) and the transposed Jacobian (n, m).
+
+    `deadline` is a time.process_time() value: past it the solver returns the best point so
+    far (the last accepted one) with `deadline_hit` set. Residuals that are not finite count
+    as a rejected step."""
+    x = np.minimum(np.maximum(np.asarray(x0, dtype=float), lower), upper)
+    f, Jt = fun(x)
+    nfev, cost = 1, 0.5 * float(f @ f)
+    if not math.isfinite(cost):
+        return Result(x, f, cost, nfev, "residuals not finite at the starting point")
+    A, g = Jt @ Jt.T, Jt @ f
+    S = np.zeros_like(A)  # the secant estimate of sum_i f_i Hess(f_i) (the Gauss-Newton gap)
+    D = np.maximum(np.diag(A), 1e-12)
+    diag = np.diag_indices_from(A)
+    mu, nu = _MU0, 2.0
+    while True:
+        if np.max(np.abs(g)) <= gtol * math.sqrt(cost):
+            return Result(x, f, cost, nfev, "gradient below gtol")
+        if nfev >= max_nfev:
+            return Result(x, f, cost, nfev, "evaluation budget used up")
+        if deadline is not None and time.process_time() > deadline:
+            return Result(x, f, cost, nfev, "CPU time deadline reached", deadline_hit=True)
+        B = A + S
+        K = B.copy()
+        K[diag] += mu * D
+        _, step, info = _posv(K, -g)
+        if info != 0:  # the model is not convex at this damping
+            mu, nu = mu * nu, 2.0 * nu
+            continue
+        h = np.minimum(np.maximum(x + step, lower), upper) - x
+        if math.sqrt(h @ h) <= xtol * (math.sqrt(x @ x) + xtol):
+            return Result(x, f, cost, nfev, "step below xtol")
+        f_new, Jt_new = fun(x + h)
+        nfev += 1
+        new_cost = 0.5 * float(f_new @ f_new)
+        predicted = -(g @ h + 0.5 * h @ B @ h)
+        rho = (cost - new_cost) / predicted if predicted > 0 else -1.0
+        if not (math.isfinite(new_cost) and rho > 0):
+            mu, nu = mu * nu, 2.0 * nu
+            continue
+        small = cost - new_cost <= ftol * cost
+        g_new = Jt_new @ f_new
+        S = _secant(S, h, g_new - g, g_new - Jt @ f_new)
+        x, f, Jt, cost = x + h, f_new, Jt_new, new_cost
+        A, g = Jt @ Jt.T, g_new
+        D = np.maximum(D, np.diag(A))
+        mu, nu = mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), 2.0
+        if small:
+            return Result(x, f, cost, nfev, "relative cost decrease below ftol")
+
+
+def _secant(S: np.ndarray, s: np.ndarray, y: np.ndarray, y_sharp: np.ndarray) -> np.ndarray:
+    """Dennis, Gay and Welsch's update of the second-order term (NL2SOL), sized first: s the
+    step, y the change of the gradient, y_sharp = (J_new - J)^T f_new."""
+    ys = y @ s
+    if ys <= 0.0:
+        return S
+    Ss = S @ s
+    sSs = s @ Ss
+    if sSs != 0.0:
+        size = min(1.0, abs(s @ y_sharp) / abs(sSs))
+        S, Ss = S * size, Ss * size
+    v = y_sharp - Ss
+    vy = np.outer(v, y)
+    return S + (vy + vy.T) / ys - ((v @ s) / ys**2) * np.outer(y, y)
