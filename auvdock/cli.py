@@ -103,7 +103,7 @@ def cmd_plan(args) -> int:
     print(plan_report(scenario.name, traj, scenario.problem, setup_s))
     if args.out:
         out = traj.to_json(scenario.name)
-        out["setup_time_s"] = setup_s
+        out["setup_cpu_time_s"] = setup_s
         write_json_atomic(args.out, out)
         print(f"{'written':<20}{args.out}")
     return 0 if traj.success else 1

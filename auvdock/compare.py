@@ -1,7 +1,8 @@
 """`auvdock compare`: every trajectory generator at every node count on one problem, the
 paper's Table 1 (CPU time, with the ratio to IDVD) and Fig. 16 (J), plus the BC errors and
-the open-loop propagation errors of Table 2. CPU time is each solve alone (the median of
-`repeat` solves); set-up is recorded apart. LGLPS starts from the IDVD solution.
+the open-loop propagation errors of Table 2. CPU time (time.process_time) is each solve
+alone, the median of `repeat` solves interleaved across the methods; set-up CPU time is
+recorded apart. LGLPS starts from the IDVD solution.
 
 J is each method's own (IDVD: trapezoid over its nodes, Eq. 65; LGLPS: the LGL
 quadrature, Eq. 35); `J_dense` is Eq. (16) for every method alike, on the PCHIP-
@@ -21,42 +22,48 @@ CONVERGED = ("feasible", "Solve_Succeeded")
 
 
 def compare(problem, node_counts, methods, repeat: int) -> list[dict]:
+    """Every method at every node count. At each node count the methods' solves are
+    interleaved (one solve of each method per round, `repeat` rounds), so that a drift of the
+    host's speed meets every method alike and the ratios to IDVD hold."""
     rows = []
     for n in node_counts:
-        idvd_time = None
+        built = {m: make_planner(m, n, problem) for m in methods}
+        guesses = {}
         for m in methods:
-            planner, setup_s = make_planner(m, n, problem)
             spec = planners.spec(m)
-            guess = make_planner(spec.guess, n, problem)[0].solve(problem) if spec.guess else None
-            times = []
-            for _ in range(repeat):
-                traj = planner.solve(problem, guess)
-                times.append(traj.cpu_time_s)
-            _, err = propagate(traj, problem)
-            dense = resample(traj, 2001)
-            res = traj.bc_residuals(problem)
-            med = float(np.median(times))
-            if m == "idvd":
-                idvd_time = med
-            rows.append(
-                {
-                    "method": m,
-                    "nodes": n,
-                    "cpu_time_s": med,
-                    "cpu_time_spread_s": float(np.percentile(times, 90) - np.percentile(times, 10)),
-                    "setup_time_s": setup_s,
-                    "J": traj.J,
-                    "J_dense": performance_index(dense.t, dense.controls, problem),
-                    "ratio_to_idvd": med / idvd_time if idvd_time else None,
-                    "bc_err_max": max(res["state0"], res["statef"]),
-                    "control_bc_err_max": max(res["controls0"], res["controlsf"]),
-                    "arrival_time_s": float(traj.t[-1]),
-                    "drho_m": err.drho_m,
-                    "dpsi_deg": err.dpsi_deg,
-                    "status": traj.status.split(";")[0],
-                }
-            )
+            guesses[m] = make_planner(spec.guess, n, problem)[0].solve(problem) if spec.guess else None
+        times: dict[str, list[float]] = {m: [] for m in methods}
+        last = {}
+        for _ in range(repeat):
+            for m in methods:
+                last[m] = built[m][0].solve(problem, guesses[m])
+                times[m].append(last[m].cpu_time_s)
+        idvd_time = float(np.median(times["idvd"])) if "idvd" in times else None
+        rows += [_row(m, n, last[m], times[m], built[m][1], idvd_time, problem) for m in methods]
     return rows
+
+
+def _row(method: str, n: int, traj, times: list[float], setup_s: float, idvd_time: float | None, problem) -> dict:
+    _, err = propagate(traj, problem)
+    dense = resample(traj, 2001)
+    res = traj.bc_residuals(problem)
+    med = float(np.median(times))
+    return {
+        "method": method,
+        "nodes": n,
+        "cpu_time_s": med,
+        "cpu_time_spread_s": float(np.percentile(times, 90) - np.percentile(times, 10)),
+        "setup_cpu_time_s": setup_s,
+        "J": traj.J,
+        "J_dense": performance_index(dense.t, dense.controls, problem),
+        "ratio_to_idvd": med / idvd_time if idvd_time else None,
+        "bc_err_max": max(res["state0"], res["statef"]),
+        "control_bc_err_max": max(res["controls0"], res["controlsf"]),
+        "arrival_time_s": float(traj.t[-1]),
+        "drho_m": err.drho_m,
+        "dpsi_deg": err.dpsi_deg,
+        "status": traj.status.split(";")[0],
+    }
 
 
 def compare_table(rows, node_counts, methods) -> str:

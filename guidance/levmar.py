@@ -2,13 +2,17 @@
 
 IDVD's optimisation (Sec. 4.3) has seven or so parameters and a few hundred residuals whose
 Jacobian comes with them in one pass; at that size scipy's `least_squares` spends more time
-in its own bookkeeping (SVDs, active-set tests) than in the model. This is the classic
-method on the normal equations: the step solves (J^T J + mu D) h = -J^T f with D the
-largest diagonal of J^T J met so far (Moré's scaling, scipy's x_scale="jac"), the damping
-mu follows the gain ratio (Nielsen's rule), and a step leaving the box is cut back onto it.
-It stops on a relative decrease of the cost below `ftol` (as scipy's ftol), a step below
-`xtol` relative to the parameters, a vanishing gradient, the evaluation budget, or a CPU
-time deadline (time.process_time).
+in its own bookkeeping (SVDs, active-set tests, about 0.2 ms an iteration) than IDVD spends
+in its model. The method: each step solves (J^T J + S + mu D) h = -J^T f, with D the largest
+diagonal of J^T J met so far (Moré's scaling, scipy's x_scale="jac"), mu the damping set by
+the gain ratio (Nielsen's rule), and S a secant estimate of the second-order term
+sum_i f_i Hess(f_i) (Dennis, Gay and Welsch's update, as in NL2SOL). IDVD's residuals are
+not small at the optimum (J ~ 0.2), so Gauss-Newton alone (S = 0) crawls along its flat
+valleys: S cuts the evaluations on the offline case from ~160 to ~13 for the same J. A
+step leaving the box is cut back onto it; a step that does not descend on the model is
+damped further without an evaluation. The solver stops on a relative decrease of the cost
+below `ftol` (as scipy's ftol), a step below `xtol` relative to the parameters, a
+vanishing gradient, the evaluation budget, or a CPU time deadline (time.process_time).
 """
 
 from __future__ import annotations
@@ -19,9 +23,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dposv as _posv
+from scipy.linalg.lapack import dposv
 
 _MU0 = 10.0  # the first damping, relative to the scaling D: a short first step
+DEADLINE = "CPU time deadline reached"
 
 
 @dataclass
@@ -45,7 +50,7 @@ def solve(
     gtol: float = 1e-10,
     deadline: float | None = None,
 ) -> Result:
-    """Minimise 0.5 |f(x)|^2 over lower <= x <= upper; `fun(x)` returns (f, J^T), the
+    """Minimise 0.5 |f(x)|^2 over lower <= x <= upper; `fun(x)` returns (f, J^T): the
     residuals (m,) and the transposed Jacobian (n, m).
 
     `deadline` is a time.process_time() value: past it the solver returns the best point so
@@ -57,32 +62,23 @@ def solve(
     if not math.isfinite(cost):
         return Result(x, f, cost, nfev, "residuals not finite at the starting point")
     A, g = Jt @ Jt.T, Jt @ f
-    S = np.zeros_like(A)  # the secant estimate of sum_i f_i Hess(f_i) (the Gauss-Newton gap)
+    S = np.zeros_like(A)
     D = np.maximum(np.diag(A), 1e-12)
-    diag = np.diag_indices_from(A)
     mu, nu = _MU0, 2.0
     while True:
-        if np.max(np.abs(g)) <= gtol * math.sqrt(cost):
-            return Result(x, f, cost, nfev, "gradient below gtol")
-        if nfev >= max_nfev:
-            return Result(x, f, cost, nfev, "evaluation budget used up")
-        if deadline is not None and time.process_time() > deadline:
-            return Result(x, f, cost, nfev, "CPU time deadline reached", deadline_hit=True)
-        B = A + S
-        K = B.copy()
-        K[diag] += mu * D
-        _, step, info = _posv(K, -g)
-        if info != 0:  # the model is not convex at this damping
+        stop = _stop(g, cost, nfev, max_nfev, gtol, deadline)
+        if stop:
+            return Result(x, f, cost, nfev, stop, deadline_hit=stop == DEADLINE)
+        h, predicted = _step(A + S, g, mu * D, x, lower, upper)
+        if predicted <= 0.0:  # no descent on the model at this damping: damp more, no evaluation
             mu, nu = mu * nu, 2.0 * nu
             continue
-        h = np.minimum(np.maximum(x + step, lower), upper) - x
         if math.sqrt(h @ h) <= xtol * (math.sqrt(x @ x) + xtol):
             return Result(x, f, cost, nfev, "step below xtol")
         f_new, Jt_new = fun(x + h)
         nfev += 1
         new_cost = 0.5 * float(f_new @ f_new)
-        predicted = -(g @ h + 0.5 * h @ B @ h)
-        rho = (cost - new_cost) / predicted if predicted > 0 else -1.0
+        rho = (cost - new_cost) / predicted
         if not (math.isfinite(new_cost) and rho > 0):
             mu, nu = mu * nu, 2.0 * nu
             continue
@@ -97,9 +93,29 @@ def solve(
             return Result(x, f, cost, nfev, "relative cost decrease below ftol")
 
 
+def _stop(g: np.ndarray, cost: float, nfev: int, max_nfev: int, gtol: float, deadline: float | None) -> str:
+    if np.max(np.abs(g)) <= gtol * math.sqrt(cost):
+        return "gradient below gtol"
+    if nfev >= max_nfev:
+        return "evaluation budget used up"
+    if deadline is not None and time.process_time() > deadline:
+        return DEADLINE
+    return ""
+
+
+def _step(B: np.ndarray, g: np.ndarray, damping: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray):
+    """The damped step cut back onto the box, and the reduction the model B predicts for it
+    (0 when the damped matrix is not positive definite)."""
+    _, step, info = dposv(B + np.diag(damping), -g, overwrite_a=1, overwrite_b=1)
+    if info != 0:
+        return None, 0.0
+    h = np.minimum(np.maximum(x + step, lower), upper) - x
+    return h, -(g @ h + 0.5 * h @ B @ h)
+
+
 def _secant(S: np.ndarray, s: np.ndarray, y: np.ndarray, y_sharp: np.ndarray) -> np.ndarray:
-    """Dennis, Gay and Welsch's update of the second-order term (NL2SOL), sized first: s the
-    step, y the change of the gradient, y_sharp = (J_new - J)^T f_new."""
+    """Dennis, Gay and Welsch's update of the second-order term, sized first: s the step,
+    y the change of the gradient, y_sharp = (J_new - J)^T f_new."""
     ys = y @ s
     if ys <= 0.0:
         return S
@@ -108,6 +124,6 @@ def _secant(S: np.ndarray, s: np.ndarray, y: np.ndarray, y_sharp: np.ndarray) ->
     if sSs != 0.0:
         size = min(1.0, abs(s @ y_sharp) / abs(sSs))
         S, Ss = S * size, Ss * size
-    v = y_sharp - Ss
-    vy = np.outer(v, y)
-    return S + (vy + vy.T) / ys - ((v @ s) / ys**2) * np.outer(y, y)
+    v = (y_sharp - Ss) / ys
+    vy = v[:, None] * y
+    return S + vy + vy.T - (v @ s / ys) * (y[:, None] * y)

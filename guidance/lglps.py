@@ -209,9 +209,9 @@ class LGLPS:
         ubg = np.concatenate([np.zeros(self.n_defect), np.full(n * self.n_obstacles, np.inf)])
         lbx, ubx = lbx / self.scale, ubx / self.scale
         x0 = np.clip(self.initial_guess(problem, warm) / self.scale, lbx, ubx)
-        start = time.perf_counter()
+        start = time.process_time()  # CPU time of every thread of the process (IPOPT may use several)
         sol = self.solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
-        cpu = time.perf_counter() - start
+        cpu = time.process_time() - start
         status = self.solver.stats()["return_status"]
         xs = np.array(sol["x"]).ravel()
         x = xs * self.scale

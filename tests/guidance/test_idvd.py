@@ -170,3 +170,51 @@ def test_speed_factor_meets_eq_57_and_maps_the_arc_to_time(idvd_offline, offline
     t = np.concatenate([[0.0], np.cumsum(np.diff(tau) * 0.5 * (1 / lam[1:] + 1 / lam[:-1]))])
     assert t[-1] == pytest.approx(offline.T, rel=2e-3)
     assert np.all(lam > 0)
+
+
+def _no_fly_zone_on_the_line(problem, radius=6.0):
+    from dataclasses import replace
+
+    mid = 0.5 * (np.array(problem.x0[:3]) + np.array(problem.xf[:3]))
+    return replace(problem, obstacles=(Obstacle(tuple(mid), radius),))
+
+
+@pytest.mark.parametrize("case", ["plain", "no-fly zone", "rate bound"])
+def test_jacobian_matches_central_differences(offline, case):
+    """The residuals' exact Jacobian (forward-mode jets) against central differences at
+    random parameter vectors; with the no-fly zone and the rate bound penalties active."""
+    gen = IDVD(30, rate_limit=case == "rate bound")
+    problem = _no_fly_zone_on_the_line(offline) if case == "no-fly zone" else offline
+    rng = np.random.default_rng(7)
+    h = 1e-6
+    for _ in range(3):
+        p = 0.3 * rng.normal(size=gen.n_params)
+        p[0] += math.log(0.15)
+        ev = gen.evaluate(problem, p, full=False, jac=True)
+        if case != "plain":
+            assert ev["penalty"] > 1e-3  # the penalty terms whose derivatives are checked are active
+        J = ev["jacobian"]
+        fd = np.stack(
+            [(gen.evaluate(problem, p + h * e, full=False)["residuals"][0] - gen.evaluate(problem, p - h * e, full=False)["residuals"][0]) / (2 * h) for e in np.eye(p.size)],
+            axis=1,
+        )
+        assert J.shape == fd.shape == (ev["residuals"].shape[1], gen.n_params)
+        scale = np.max(np.abs(fd), axis=0)  # each parameter's column on its own scale
+        assert np.all(np.max(np.abs(J - fd), axis=0) <= 1e-5 * scale), np.max(np.abs(J - fd), axis=0) / scale
+
+
+def test_cpu_deadline_returns_the_best_iterate_so_far(offline):
+    """A re-plan bounded in CPU time: past the deadline the solve stops, says so, and its
+    trajectory still meets every BC (they hold by construction for any parameters)."""
+    problem = _no_fly_zone_on_the_line(offline)
+    gen = IDVD(50)
+    cold = gen.solve(problem)
+    assert cold.success and not cold.extras["deadline_hit"]
+    now = gen.solve(problem, deadline_s=0.0)
+    assert now.extras["deadline_hit"] and "deadline" in now.status
+    assert now.extras["evaluations"] == 1  # the starting point only
+    check_bcs(now, problem)
+    soon = gen.solve(problem, deadline_s=2e-3)
+    assert soon.extras["deadline_hit"] and "deadline" in soon.status
+    assert soon.extras["evaluations"] < cold.extras["evaluations"]
+    assert soon.cpu_time_s < 5 * 2e-3  # the deadline plus at most about one evaluation
