@@ -7,6 +7,14 @@ coefficients per axis come from the boundary conditions up to the third derivati
 the end jerks and the speed-factor coefficients; everything else follows by inverse
 dynamics, Eqs. (38)-(48), with analytic chain-rule derivatives.
 
+Evaluation: Eq. (55)'s right-hand side is linear in a handful of features of the
+parameters (1, tau_f^k, the jerks, tau_f c_k, c_k), and the basis is fixed, so the path,
+its s-derivatives, dt/ds and t at the nodes are one matrix product with a matrix built
+once per problem. The inverse dynamics work on the horizontal velocity as a complex number
+(see `_inverse_dynamics`). Every quantity carries its derivatives with respect to the
+parameters (forward mode, guidance/jet.py), so the residuals come with their exact
+Jacobian in one pass, at about 1.5 times the cost of the residuals alone.
+
 Decisions (DESIGN.md, IDVD, and the errata there):
 - Eq. (43) defines lambda = dt/dtau but Eqs. (44) and (63) use lambda = dtau/dt; we use
   the latter. We parameterise its inverse, sigma(s) = dt/dtau = 1 + sum_k c_k phi_k(s)
@@ -26,11 +34,17 @@ Decisions (DESIGN.md, IDVD, and the errata there):
   (smooth for the gradient-based optimiser) instead of max over the nodes; no-fly zones
   (15), inflated by the vehicle radius, are checked on a dense grid along the path.
   The heading penalty keeps the turn the short way round (psi_N = psi_0 + wrap(psi_f - psi_0)).
-- J and the penalties are a sum of squares, so the optimiser is scipy's trust-region
-  least-squares (Gauss-Newton type, bounded), with a batched (vectorised) forward-
-  difference Jacobian about the residual just evaluated: an order of magnitude fewer
-  evaluations than L-BFGS-B with a gradient, and the same J as central differences
-  (0.20724 offline) in 16% less time.
+- J and the penalties are a sum of squares, so the optimiser is a bounded Levenberg-
+  Marquardt with a secant estimate of the second-order term (guidance/levmar.py) on the
+  exact Jacobian: 10 evaluations offline at N = 50 to J = 0.20723 (scipy's trust-region
+  least squares with a batched forward-difference Jacobian, used before: 13 iterations,
+  each a batch of 8 residual evaluations, to J = 0.20724).
+- The penalty weight is continued: first 0.1 (the bounds soft), then 1e4 unless no
+  penalty term is active (then the stiff weight has the same minimum there). With the
+  stiff weight from the start, the iterates meet the yaw-rate bound on their way along
+  the flat valley of J, creep along it and stop early: on 200 boundary conditions of the
+  paper's Monte Carlo ranges, 41 ended more than 0.5% (up to 4%) above the J of the
+  scipy solver; with the soft start none did and 11 ended more than 0.5% below it.
 """
 
 from __future__ import annotations
@@ -44,13 +58,13 @@ from scipy.linalg import lu_factor, lu_solve
 
 from . import jet, levmar
 from .planners import PlannerSpec, register
-from .problem import CONTROL_NAMES, STATE_NAMES, Problem, performance_index, wrap_angle
+from .problem import STATE_NAMES, Problem, performance_index, wrap_angle
 from .trajectory import Trajectory
 
 _PENALTY_WEIGHT = 1.0e4
-PLAIN = (0.1, _PENALTY_WEIGHT)
-# With the rate bound the penalty landscape is flat and kinked; a continuation on the
-# penalty weight (each stage warm-starting the next) finds markedly better minima.
+_SCHEDULE = (0.1, _PENALTY_WEIGHT)  # the penalty weight's continuation (module docstring)
+# With the rate bound the penalty landscape is flat and kinked; a finer continuation
+# (each stage warm-starting the next) finds markedly better minima.
 _RATE_SCHEDULE = (1.0e-1, 1.0e0, 1.0e1, 1.0e2, 1.0e3, 1.0e4)
 _SIGMA_MIN = 0.25  # smallest allowed dt/dtau relative to its end value
 _U_MIN = 0.05  # m/s: heading is undefined at zero speed through the water
@@ -122,9 +136,11 @@ class IDVD:
         self._Ainv = lu_solve(lu_factor(boundary_matrix()), np.eye(8))
         self._phis = _speed_basis(n_speed)
         self._phi_int = np.array([p.integ()(1.0) for p in self._phis])  # (K,)
-        self._dc = np.zeros((self.n_params, n_speed))  # dc/dp but for dc_0/dp_0 (it depends on tau_f)
-        for k in range(1, n_speed):
-            self._dc[4 + k, k], self._dc[4 + k, 0] = 1.0, -self._phi_int[k] / self._phi_int[0]
+        self._features_constant = np.zeros((1 + self.n_params, 8 + 2 * n_speed))
+        self._features_constant[2:6, 4:8] = np.eye(4)  # d(jerk parameters)/dp
+        for k in range(1, n_speed):  # dc/dp_{4+k}: c_k itself and c_0 through the arrival time
+            self._features_constant[5 + k, 8 + n_speed + k] = 1.0
+            self._features_constant[5 + k, 8 + n_speed] = -self._phi_int[k] / self._phi_int[0]
         self._phi2_ends = np.array([[p.deriv(2)(0.0), p.deriv(2)(1.0)] for p in self._phis])  # (K, 2)
         self._s = np.linspace(0.0, 1.0, nodes)  # Eqs. (60)-(61): even in the virtual arc
         self._grid_nodes = self._grid(self._s)
@@ -138,22 +154,19 @@ class IDVD:
     # so the path, its s-derivatives, dt/ds and t at the nodes are one matrix product F @ W.
     def _features(self, problem: Problem, p: np.ndarray, rows: int) -> tuple[float, np.ndarray]:
         """tau_f and the feature jet F (R, 8 + 2K); c_0 is solved so that the arrival time is T."""
-        K, T = self.n_speed, problem.T
+        K, T, integral = self.n_speed, problem.T, self._phi_int
         tf = T * math.exp(p[0])
-        c = np.empty((rows, K))
+        F = self._features_constant[:rows].copy()  # the derivatives that do not depend on p
+        c = F[:, 8 + K :]
         c[0, 1:] = p[5:]
-        c[0, 0] = (T / tf - 1.0 - c[0, 1:] @ self._phi_int[1:]) / self._phi_int[0]
-        F = np.zeros((rows, 8 + 2 * K))
+        c[0, 0] = (T / tf - 1.0 - p[5:] @ integral[1:]) / integral[0]
         F[0, :8] = 1.0, tf, tf * tf, tf**3, p[1], p[2], p[3], p[4]
         if rows > 1:
-            c[1:] = self._dc
-            c[1, 0] = -T / tf / self._phi_int[0]
+            c[1, 0] = -T / tf / integral[0]
             F[1, 1:4] = tf, 2.0 * tf * tf, 3.0 * tf**3
-            F[2:6, 4:8] = np.eye(4)
         F[:, 8 : 8 + K] = tf * c
         if rows > 1:
             F[1, 8 : 8 + K] += tf * c[0]
-        F[:, 8 + K :] = c
         return tf, F
 
     def _boundary(self, problem: Problem) -> dict:
@@ -373,8 +386,9 @@ class IDVD:
         starts = self.starts(problem)
         if warm is not None and warm.params is not None and warm.params.size == self.n_params:
             starts.insert(0, np.clip(warm.params, *np.array(self.bounds).T))
-        schedule = _RATE_SCHEDULE if self.rate_limit else PLAIN
-        best, nfev = None, 0
+        schedule = _RATE_SCHEDULE if self.rate_limit else _SCHEDULE
+        best: tuple | None = None
+        nfev = 0
         for p0 in starts:
             for weight in schedule:
                 res = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight, deadline)
@@ -382,11 +396,12 @@ class IDVD:
                 if res.deadline_hit or not np.any(res.f[3 * self.nodes :]):
                     break  # no penalty term is active: a stiffer weight has the same minimum here
             ev = self.evaluate(problem, res.x)
-            rank = (not ev["penalty"] < _FEASIBLE, res.cost)
+            rank = (not ev["penalty"] < _FEASIBLE, ev["J"] + _PENALTY_WEIGHT * ev["penalty"])
             if best is None or rank < best[0]:
                 best = (rank, res, ev)
             if not rank[0] or res.deadline_hit:
                 break  # the next start is only a fallback for an infeasible first one
+        assert best is not None
         return self._trajectory(problem, best[1], best[2], nfev, time.process_time() - start)
 
     def _trajectory(self, problem: Problem, res: levmar.Result, ev: dict, nfev: int, cpu: float) -> Trajectory:
