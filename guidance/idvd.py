@@ -245,8 +245,8 @@ class IDVD:
         By default at the N nodes; `s` gives other points of the arc in [0, 1] (J and the
         penalties then use those points). Every array is a jet (guidance/jet.py): row 0 is
         the value and, with `jac=True`, row 1 + j its derivative with respect to p[j];
-        "jacobian" is then the residuals' (m, P). `full=False` returns only the residuals
-        and the penalty (and the Jacobian).
+        "jacobian" is then the residuals' (m, P). `full=False` leaves out the states and
+        controls (the heading is formed for them alone).
         """
         p = np.asarray(p, dtype=float).ravel()
         bc, W = self._prepared(problem)
@@ -262,14 +262,18 @@ class IDVD:
         q = self._inverse_dynamics(bc, H, Y[:, 0:3], Y[:, 3:6])
         q["x"], q["y"], q["sigma"] = H[:, 0].real, H[:, 0].imag, Y[:, 7]
         residuals, J, pen = self._residuals(problem, bc, Y[:, 6], Y[:, 8], q, F, weight)
-        out = {"residuals": residuals, "penalty": pen}
+        out = {"residuals": residuals, "penalty": pen, "J": J, "t": Y[:, 6], "sigma": q["sigma"], "tau_f": tf, "_q": q}
         if jac:
             out["jacobian"] = residuals[1:].T
         if full:
-            q["psi"] = _heading(q["V"], bc["psi0"])
-            states = np.stack([q[k] for k in STATE_NAMES], axis=-1)
-            out.update(t=Y[:, 6], states=states, controls=q["T"].transpose(0, 2, 1), J=J, sigma=q["sigma"], tau_f=tf)
+            out.update(self._states_and_controls(bc, q))
         return out
+
+    @staticmethod
+    def _states_and_controls(bc: dict, q: dict) -> dict:
+        """The state jets (R, n, 7) and the control jets (R, n, 3) of an evaluation."""
+        q = dict(q, psi=_heading(q["V"], bc["psi0"]))
+        return {"states": np.stack([q[k] for k in STATE_NAMES], axis=-1), "controls": q["T"].transpose(0, 2, 1)}
 
     def _inverse_dynamics(self, bc: dict, H: np.ndarray, Z: np.ndarray, G: np.ndarray) -> dict:
         """Eqs. (38)-(48): states and controls (jets) from the path's s-derivatives and g = dt/ds.
@@ -348,14 +352,17 @@ class IDVD:
         return out
 
     def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float, deadline: float | None = None):
-        """Least squares on the residuals with their exact Jacobian (guidance/levmar.py)."""
+        """Least squares on the residuals with their exact Jacobian (guidance/levmar.py); returns
+        the solver's result and the evaluation at its point (kept from the solve, not redone)."""
+        seen = {}
 
         def fun(p):
-            res = self.evaluate(problem, p, weight=weight, full=False, jac=True)["residuals"]
-            return res[0], res[1:]
+            ev = seen[p.tobytes()] = self.evaluate(problem, p, weight=weight, full=False, jac=True)
+            return ev["residuals"][0], ev["residuals"][1:]
 
         lo, hi = np.array(self.bounds).T
-        return levmar.solve(fun, p0, lo, hi, max_nfev=maxiter, ftol=tol, xtol=tol, gtol=tol, deadline=deadline)
+        res = levmar.solve(fun, p0, lo, hi, max_nfev=maxiter, ftol=tol, xtol=tol, gtol=tol, deadline=deadline)
+        return res, seen[res.x.tobytes()]
 
     # ------------------------------------------------------------------ solve
     def starts(self, problem: Problem) -> list[np.ndarray]:
@@ -391,11 +398,10 @@ class IDVD:
         nfev = 0
         for p0 in starts:
             for weight in schedule:
-                res = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight, deadline)
+                res, ev = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight, deadline)
                 p0, nfev = res.x, nfev + res.nfev
                 if res.deadline_hit or not np.any(res.f[3 * self.nodes :]):
                     break  # no penalty term is active: a stiffer weight has the same minimum here
-            ev = self.evaluate(problem, res.x)
             rank = (not ev["penalty"] < _FEASIBLE, ev["J"] + _PENALTY_WEIGHT * ev["penalty"])
             if best is None or rank < best[0]:
                 best = (rank, res, ev)
@@ -406,7 +412,8 @@ class IDVD:
 
     def _trajectory(self, problem: Problem, res: levmar.Result, ev: dict, nfev: int, cpu: float) -> Trajectory:
         penalty = ev["penalty"]
-        t, states, controls = ev["t"][0], ev["states"][0], ev["controls"][0]
+        values = self._states_and_controls(self._prepared(problem)[0], {k: v[:1] for k, v in ev["_q"].items()})
+        t, states, controls = ev["t"][0], values["states"][0], values["controls"][0]
         feasible = penalty < _FEASIBLE and bool(np.all(np.isfinite(states)))
         status = "feasible" if feasible else f"constraint violation (penalty {penalty:.3g})"
         return Trajectory(

@@ -11,8 +11,10 @@ not small at the optimum (J ~ 0.2), so Gauss-Newton alone (S = 0) crawls along i
 valleys: S cuts the evaluations on the offline case from ~160 to ~13 for the same J. A
 step leaving the box is cut back onto it; a step that does not descend on the model is
 damped further without an evaluation. The solver stops on a relative decrease of the cost
-below `ftol` (as scipy's ftol), a step below `xtol` relative to the parameters, a
-vanishing gradient, the evaluation budget, or a CPU time deadline (time.process_time).
+below `ftol` (as scipy's ftol), or such a decrease predicted by the model just rebuilt at
+an accepted point (saving the evaluation that would confirm it), a step below `xtol`
+relative to the parameters, a vanishing gradient, the evaluation budget, or a CPU time
+deadline (time.process_time).
 """
 
 from __future__ import annotations
@@ -65,22 +67,25 @@ def solve(
     S = np.zeros_like(A)
     D = np.maximum(np.diag(A), 1e-12)
     mu, nu = _MU0, 2.0
+    fresh = False  # the model has just been rebuilt at an accepted point
     while True:
         stop = _stop(g, cost, nfev, max_nfev, gtol, deadline)
         if stop:
             return Result(x, f, cost, nfev, stop, deadline_hit=stop == DEADLINE)
         h, predicted = _step(A + S, g, mu * D, x, lower, upper)
         if predicted <= 0.0:  # no descent on the model at this damping: damp more, no evaluation
-            mu, nu = mu * nu, 2.0 * nu
+            mu, nu, fresh = mu * nu, 2.0 * nu, False
             continue
         if math.sqrt(h @ h) <= xtol * (math.sqrt(x @ x) + xtol):
             return Result(x, f, cost, nfev, "step below xtol")
+        if fresh and predicted <= ftol * cost:
+            return Result(x, f, cost, nfev, "predicted relative decrease below ftol")
         f_new, Jt_new = fun(x + h)
         nfev += 1
         new_cost = 0.5 * float(f_new @ f_new)
         rho = (cost - new_cost) / predicted
         if not (math.isfinite(new_cost) and rho > 0):
-            mu, nu = mu * nu, 2.0 * nu
+            mu, nu, fresh = mu * nu, 2.0 * nu, False
             continue
         small = cost - new_cost <= ftol * cost
         g_new = Jt_new @ f_new
@@ -88,7 +93,7 @@ def solve(
         x, f, Jt, cost = x + h, f_new, Jt_new, new_cost
         A, g = Jt @ Jt.T, g_new
         D = np.maximum(D, np.diag(A))
-        mu, nu = mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), 2.0
+        mu, nu, fresh = mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), 2.0, True
         if small:
             return Result(x, f, cost, nfev, "relative cost decrease below ftol")
 
