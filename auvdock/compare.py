@@ -1,8 +1,8 @@
 """`auvdock compare`: every trajectory generator at every node count on one problem, the
 paper's Table 1 (CPU time, with the ratio to IDVD) and Fig. 16 (J), plus the BC errors and
 the open-loop propagation errors of Table 2. CPU time (time.process_time) is each solve
-alone, the median of `repeat` solves interleaved across the methods; set-up CPU time is
-recorded apart. LGLPS starts from the IDVD solution.
+alone, the median of `repeat` solves, the methods taking turns in blocks; set-up CPU time
+is recorded apart. LGLPS starts from the IDVD solution.
 
 J is each method's own (IDVD: trapezoid over its nodes, Eq. 65; LGLPS: the LGL
 quadrature, Eq. 35); `J_dense` is Eq. (16) for every method alike, on the PCHIP-
@@ -21,10 +21,14 @@ from .guidance.propagate import propagate
 CONVERGED = ("feasible", "Solve_Succeeded")
 
 
+BLOCK = 5  # solves of one method back to back before the next method's turn
+
+
 def compare(problem, node_counts, methods, repeat: int) -> list[dict]:
-    """Every method at every node count. At each node count the methods' solves are
-    interleaved (one solve of each method per round, `repeat` rounds), so that a drift of the
-    host's speed meets every method alike and the ratios to IDVD hold."""
+    """Every method at every node count, `repeat` solves each. At each node count the
+    methods take turns in blocks of BLOCK solves back to back (warm caches, as in a
+    re-planning loop; one method's first solve after another's pays for the other's cache
+    footprint), so that a drift of the host's speed meets every method alike."""
     rows = []
     for n in node_counts:
         built = {m: make_planner(m, n, problem) for m in methods}
@@ -34,10 +38,11 @@ def compare(problem, node_counts, methods, repeat: int) -> list[dict]:
             guesses[m] = make_planner(spec.guess, n, problem)[0].solve(problem) if spec.guess else None
         times: dict[str, list[float]] = {m: [] for m in methods}
         last = {}
-        for _ in range(repeat):
+        while len(times[methods[-1]]) < repeat:
             for m in methods:
-                last[m] = built[m][0].solve(problem, guesses[m])
-                times[m].append(last[m].cpu_time_s)
+                for _ in range(min(BLOCK, repeat - len(times[m]))):
+                    last[m] = built[m][0].solve(problem, guesses[m])
+                    times[m].append(last[m].cpu_time_s)
         idvd_time = float(np.median(times["idvd"])) if "idvd" in times else None
         rows += [_row(m, n, last[m], times[m], built[m][1], idvd_time, problem) for m in methods]
     return rows

@@ -318,7 +318,7 @@ class IDVD:
             self._heading_miss(bc, q["V"]),
         ]
         if problem.obstacles:
-            pens += self._clearances(problem, bc, F)
+            pens.append(self._clearances(problem, bc, F))
         if self.rate_limit:
             rate = jet.mul(T[..., 1:] - T[..., :-1], jet.inv(t[:, 1:] - t[:, :-1])[:, None])
             pens.append(jet.relu(jet.affine(jet.absolute(rate), 1.0 / lim.dT_max, -1.0)).reshape(rows, -1))
@@ -338,17 +338,25 @@ class IDVD:
         out[0] = 2.0 * math.pi * round(miss / (2.0 * math.pi))
         return out
 
-    def _clearances(self, problem: Problem, bc: dict, F: np.ndarray) -> list[np.ndarray]:
+    def _clearances(self, problem: Problem, bc: dict, F: np.ndarray) -> np.ndarray:
         """Eq. (15) on a dense grid along the path: the relative intrusion into each no-fly
-        zone inflated by the vehicle radius."""
+        zone inflated by the vehicle radius, max(0, 1 - |x - c| / R), jets (R, zones x dense
+        points). Only the intruding points need derivatives: the others are zero."""
         if "dense" not in bc:
             bc["dense"] = (self._path_dense @ bc["B"]).reshape(F.shape[1], -1)  # (8 + 2K, 3 Nd)
-        X = (F @ bc["dense"]).reshape(F.shape[0], -1, 3)
-        out = []
-        for ob in problem.obstacles:
-            d = jet.affine(X, 1.0, -np.asarray(ob.center))
-            dist = jet.sqrt(jet.mul(d[..., 0], d[..., 0]) + jet.mul(d[..., 1], d[..., 1]) + jet.mul(d[..., 2], d[..., 2]))
-            out.append(jet.relu(jet.affine(dist, -1.0 / (ob.radius + problem.vehicle_radius), 1.0)))
+            bc["zones"] = np.array([ob.center for ob in problem.obstacles], dtype=float)[:, None, :]  # (Z, 1, 3)
+            bc["inflated"] = np.array([[ob.radius + problem.vehicle_radius] for ob in problem.obstacles])  # (Z, 1)
+        X = (F @ bc["dense"]).reshape(F.shape[0], -1, 3)  # (R, Nd, 3)
+        d = X[0] - bc["zones"]  # (Z, Nd, 3)
+        dist = np.sqrt(np.einsum("znk,znk->zn", d, d))
+        intrusion = 1.0 - dist / bc["inflated"]
+        out = np.zeros((F.shape[0], intrusion.size))
+        hit = np.flatnonzero(intrusion > 0.0)
+        if hit.size:
+            zone, point = np.divmod(hit, intrusion.shape[1])
+            out[0, hit] = intrusion.ravel()[hit]
+            slope = d[zone, point] / (dist[zone, point] * bc["inflated"][zone, 0])[:, None]  # -d(intrusion)/dx
+            out[1:, hit] = -np.einsum("rhk,hk->rh", X[1:, point], slope)
         return out
 
     def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float, deadline: float | None = None):
