@@ -109,12 +109,20 @@ def _stop(g: np.ndarray, cost: float, nfev: int, max_nfev: int, gtol: float, dea
 
 
 def _step(B: np.ndarray, g: np.ndarray, damping: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray):
-    """The damped step cut back onto the box, and the reduction the model B predicts for it
-    (0 when the damped matrix is not positive definite)."""
-    _, step, info = dposv(B + np.diag(damping), -g, overwrite_a=1, overwrite_b=1)
+    """The damped step, and the reduction the model B predicts for it (0 when the damped
+    matrix is not positive definite). Parameters held at a bound by the gradient stay
+    there (the step is solved for the others); a step crossing a bound is cut back onto it."""
+    free = ~(((x <= lower) & (g > 0.0)) | ((x >= upper) & (g < 0.0)))
+    h = np.zeros_like(x)
+    if free.all():
+        _, step, info = dposv(B + np.diag(damping), -g, overwrite_a=1, overwrite_b=1)
+    else:
+        Bf = B[np.ix_(free, free)]
+        _, step, info = dposv(Bf + np.diag(damping[free]), -g[free], overwrite_a=1, overwrite_b=1)
     if info != 0:
-        return None, 0.0
-    h = np.minimum(np.maximum(x + step, lower), upper) - x
+        return h, 0.0
+    h[free] = step
+    h = np.minimum(np.maximum(x + h, lower), upper) - x
     return h, -(g @ h + 0.5 * h @ B @ h)
 
 
