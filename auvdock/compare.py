@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .guidance.interpolate import resample
 from .guidance import planners
+from .guidance.interpolate import resample
 from .guidance.planners import make_planner
 from .guidance.problem import performance_index
 from .guidance.propagate import propagate

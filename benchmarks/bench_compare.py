@@ -12,6 +12,7 @@ import tempfile
 from pathlib import Path
 
 import _onecore  # noqa: F401  (must precede numpy)
+
 from auvdock.cli import main
 
 TARGETS = {50: "target >= 50, goal 100", 75: "target >= 500"}

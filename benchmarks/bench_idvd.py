@@ -19,6 +19,7 @@ from dataclasses import replace
 
 import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
+
 from auvdock.guidance.idvd import IDVD
 from auvdock.guidance.problem import Problem
 from auvdock.guidance.propagate import propagate

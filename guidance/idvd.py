@@ -237,8 +237,13 @@ class IDVD:
         return self._cache[1], self._cache[2]
 
     def evaluate(
-        self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None, weight: float = _PENALTY_WEIGHT,
-        full: bool = True, jac: bool = False,
+        self,
+        problem: Problem,
+        p: np.ndarray,
+        s: np.ndarray | None = None,
+        weight: float = _PENALTY_WEIGHT,
+        full: bool = True,
+        jac: bool = False,
     ) -> dict:
         """States, controls, times, J and penalties for the parameter vector p.
 
@@ -301,8 +306,7 @@ class IDVD:
         speed = np.abs(uwr[:1])
         drag = jet.chain(uwr, (lin + quad * speed) * uwr[:1], lin + 2.0 * quad * speed)  # Eqs. (3)-(4)
         T = inertia * acc - drag  # Eq. (40)
-        return {"V": V, "z": Z[:, 0], "u": uwr[:, 0], "w": uwr[:, 1], "r": uwr[:, 2], "T": T,
-                "Tu": T[:, 0], "Tw": T[:, 1], "Tr": T[:, 2]}
+        return {"V": V, "z": Z[:, 0], "u": uwr[:, 0], "w": uwr[:, 1], "r": uwr[:, 2], "T": T, "Tu": T[:, 0], "Tw": T[:, 1], "Tr": T[:, 2]}
 
     def _residuals(self, problem: Problem, bc: dict, t: np.ndarray, wts: np.ndarray, q: dict, F: np.ndarray, weight: float):
         """Eqs. (65)-(66) as residuals (jets (R, m)): J = the sum of squares of the control
@@ -386,9 +390,7 @@ class IDVD:
             out.append(p)
         return out
 
-    def solve(
-        self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5, deadline_s: float | None = None
-    ) -> Trajectory:
+    def solve(self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5, deadline_s: float | None = None) -> Trajectory:
         """Optimise the IDVD parameters; `warm` (an earlier IDVD solution) is tried first.
 
         Starting points are tried in turn until one ends feasible; the best is kept (feasible

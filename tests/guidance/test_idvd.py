@@ -4,11 +4,12 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
+
 from auvdock.guidance.idvd import IDVD, _basis, boundary_matrix
 from auvdock.guidance.problem import Obstacle, wrap_angle
 from auvdock.guidance.propagate import propagate
 from auvdock.scenarios import load_scenario
-from scipy.integrate import solve_ivp
 
 
 def check_bcs(traj, problem):
@@ -78,7 +79,6 @@ def test_inverse_dynamics_agree_with_forward_integration(idvd_offline, offline):
     p = idvd_offline[50].params
     m = offline.model
     cx, cy = offline.current
-
 
     def f(s, x):
         pts = np.array([s, min(s + 1e-7, 1.0), max(s - 1e-7, 0.0)])
@@ -195,7 +195,10 @@ def test_jacobian_matches_central_differences(offline, case):
             assert ev["penalty"] > 1e-3  # the penalty terms whose derivatives are checked are active
         J = ev["jacobian"]
         fd = np.stack(
-            [(gen.evaluate(problem, p + h * e, full=False)["residuals"][0] - gen.evaluate(problem, p - h * e, full=False)["residuals"][0]) / (2 * h) for e in np.eye(p.size)],
+            [
+                (gen.evaluate(problem, p + h * e, full=False)["residuals"][0] - gen.evaluate(problem, p - h * e, full=False)["residuals"][0]) / (2 * h)
+                for e in np.eye(p.size)
+            ],
             axis=1,
         )
         assert J.shape == fd.shape == (ev["residuals"].shape[1], gen.n_params)
