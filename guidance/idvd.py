@@ -37,8 +37,8 @@ Decisions (DESIGN.md, IDVD, and the errata there):
 - J and the penalties are a sum of squares, so the optimiser is a bounded Levenberg-
   Marquardt with a secant estimate of the second-order term (guidance/levmar.py) on the
   exact Jacobian: 10 evaluations offline at N = 50 to J = 0.20723 (scipy's trust-region
-  least squares with a batched forward-difference Jacobian, used before: 13 iterations,
-  each a batch of 8 residual evaluations, to J = 0.20724).
+  least squares with a batched forward-difference Jacobian, used before: 13 residual
+  evaluations and 8 Jacobians of 7 more each, to J = 0.20724).
 - The penalty weight is continued: first 0.1 (the bounds soft), then 1e4 unless no
   penalty term is active (then the stiff weight has the same minimum there). With the
   stiff weight from the start, the iterates meet the yaw-rate bound on their way along
