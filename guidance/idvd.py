@@ -7,6 +7,14 @@ coefficients per axis come from the boundary conditions up to the third derivati
 the end jerks and the speed-factor coefficients; everything else follows by inverse
 dynamics, Eqs. (38)-(48), with analytic chain-rule derivatives.
 
+Evaluation: Eq. (55)'s right-hand side is linear in a handful of features of the
+parameters (1, tau_f^k, the jerks, tau_f c_k, c_k), and the basis is fixed, so the path,
+its s-derivatives, dt/ds and t at the nodes are one matrix product with a matrix built
+once per problem. The inverse dynamics work on the horizontal velocity as a complex number
+(see `_inverse_dynamics`). Every quantity carries its derivatives with respect to the
+parameters (forward mode, guidance/jet.py), so the residuals come with their exact
+Jacobian in one pass, at about 1.5 times the cost of the residuals alone.
+
 Decisions (DESIGN.md, IDVD, and the errata there):
 - Eq. (43) defines lambda = dt/dtau but Eqs. (44) and (63) use lambda = dtau/dt; we use
   the latter. We parameterise its inverse, sigma(s) = dt/dtau = 1 + sum_k c_k phi_k(s)
@@ -26,11 +34,17 @@ Decisions (DESIGN.md, IDVD, and the errata there):
   (smooth for the gradient-based optimiser) instead of max over the nodes; no-fly zones
   (15), inflated by the vehicle radius, are checked on a dense grid along the path.
   The heading penalty keeps the turn the short way round (psi_N = psi_0 + wrap(psi_f - psi_0)).
-- J and the penalties are a sum of squares, so the optimiser is scipy's trust-region
-  least-squares (Gauss-Newton type, bounded), with a batched (vectorised) forward-
-  difference Jacobian about the residual just evaluated: an order of magnitude fewer
-  evaluations than L-BFGS-B with a gradient, and the same J as central differences
-  (0.20724 offline) in 16% less time.
+- J and the penalties are a sum of squares, so the optimiser is a bounded Levenberg-
+  Marquardt with a secant estimate of the second-order term (guidance/levmar.py) on the
+  exact Jacobian: 10 evaluations offline at N = 50 to J = 0.20723 (scipy's trust-region
+  least squares with a batched forward-difference Jacobian, used before: 13 residual
+  evaluations and 8 Jacobians of 7 more each, to J = 0.20724).
+- The penalty weight is continued: first 0.1 (the bounds soft), then 1e4 unless no
+  penalty term is active (then the stiff weight has the same minimum there). With the
+  stiff weight from the start, the iterates meet the yaw-rate bound on their way along
+  the flat valley of J, creep along it and stop early: on 200 boundary conditions of the
+  paper's Monte Carlo ranges, 41 ended more than 0.5% (up to 4%) above the J of the
+  scipy solver; with the soft start none did and 11 ended more than 0.5% below it.
 """
 
 from __future__ import annotations
@@ -41,19 +55,19 @@ import time
 import numpy as np
 from numpy.polynomial import Legendre, Polynomial
 from scipy.linalg import lu_factor, lu_solve
-from scipy.optimize import least_squares
 
+from . import jet, levmar
 from .planners import PlannerSpec, register
-from .problem import Problem, performance_index, wrap_angle
+from .problem import STATE_NAMES, Problem, performance_index, wrap_angle
 from .trajectory import Trajectory
 
 _PENALTY_WEIGHT = 1.0e4
-# With the rate bound the penalty landscape is flat and kinked; a continuation on the
-# penalty weight (each stage warm-starting the next) finds markedly better minima.
-_RATE_SCHEDULE = (1.0e1, 1.0e2, 1.0e3, 1.0e4)
+_SCHEDULE = (0.1, _PENALTY_WEIGHT)  # the penalty weight's continuation (module docstring)
+# With the rate bound the penalty landscape is flat and kinked; a finer continuation
+# (each stage warm-starting the next) finds markedly better minima.
+_RATE_SCHEDULE = (1.0e-1, 1.0e0, 1.0e1, 1.0e2, 1.0e3, 1.0e4)
 _SIGMA_MIN = 0.25  # smallest allowed dt/dtau relative to its end value
 _U_MIN = 0.05  # m/s: heading is undefined at zero speed through the water
-_FD_STEP = 1.0e-7  # forward-difference step on the O(1) scaled parameters
 _FEASIBLE = 1.0e-4  # sum of squared relative violations that counts as feasible
 
 
@@ -83,6 +97,24 @@ def _speed_basis(n_speed: int):
     return phis
 
 
+def _heading(V: np.ndarray, psi0: float) -> np.ndarray:
+    """Eq. (38)'s heading atan2(v_y, v_x), a jet, from the jet of the water-relative velocities
+    V = v_x + i v_y: unwrapped along the nodes (each step the turn from one node to the next,
+    in (-pi, pi]) on the branch of psi0 at the start; its tangents are Im(dV / V)."""
+    psi = np.empty(V.shape)
+    psi[1:] = (V[1:] / V[:1]).imag
+    psi[0, 0] = np.angle(V[0, 0])
+    psi[0, 0] += 2.0 * np.pi * round((psi0 - psi[0, 0]) / (2.0 * np.pi))
+    np.cumsum(_turns(V[0]), out=psi[0, 1:])
+    psi[0, 1:] += psi[0, 0]
+    return psi
+
+
+def _turns(V: np.ndarray) -> np.ndarray:
+    """The heading change from each node to the next, in (-pi, pi], of velocities V = v_x + i v_y."""
+    return np.angle(V[1:] * V[:-1].conj())
+
+
 class IDVD:
     """The IDVD generator at a fixed node count. Set-up is done once; `solve` is the timed part.
 
@@ -101,201 +133,248 @@ class IDVD:
         self.n_speed = n_speed
         self.rate_limit = rate_limit
         self.n_params = 5 + n_speed - 1
-        self._lu = lu_factor(boundary_matrix())
-        self._Ainv = lu_solve(self._lu, np.eye(8))
-        self._phis = phis = _speed_basis(n_speed)
-        self._bc_problem, self._bc = None, None
-        self._node_grid = self._grid(np.linspace(0.0, 1.0, nodes))  # Eqs. (60)-(61): even in the virtual arc
-        self._Bdense = _basis(np.linspace(0.0, 1.0, dense), 0)  # (Nd, 8)
-        self._phi2_ends = np.array([[p.deriv(2)(0.0), p.deriv(2)(1.0)] for p in phis])  # (K, 2)
-        self._phi_int = np.array([p.integ()(1.0) for p in phis])  # (K,)
+        self._Ainv = lu_solve(lu_factor(boundary_matrix()), np.eye(8))
+        self._phis = _speed_basis(n_speed)
+        self._phi_int = np.array([p.integ()(1.0) for p in self._phis])  # (K,)
+        self._features_constant = np.zeros((1 + self.n_params, 8 + 2 * n_speed))
+        self._features_constant[2:6, 4:8] = np.eye(4)  # d(jerk parameters)/dp
+        for k in range(1, n_speed):  # dc/dp_{4+k}: c_k itself and c_0 through the arrival time
+            self._features_constant[5 + k, 8 + n_speed + k] = 1.0
+            self._features_constant[5 + k, 8 + n_speed] = -self._phi_int[k] / self._phi_int[0]
+        self._phi2_ends = np.array([[p.deriv(2)(0.0), p.deriv(2)(1.0)] for p in self._phis])  # (K, 2)
+        self._s = np.linspace(0.0, 1.0, nodes)  # Eqs. (60)-(61): even in the virtual arc
+        self._grid_nodes = self._grid(self._s)
+        self._path_dense = _basis(np.linspace(0.0, 1.0, dense), 0) @ self._Ainv  # where the no-fly zones are checked
+        self._cache: tuple = (None, None, None)  # (problem, boundary data, node map)
         self.bounds = [(math.log(0.02), math.log(3.0))] + [(-100.0, 100.0)] * 4 + [(-20.0, 20.0)] * (n_speed - 1)
 
     # ------------------------------------------------------------------ evaluation
+    # Everything up to the inverse dynamics is linear in the features
+    #   F = [1, tau_f, tau_f^2, tau_f^3, p_1..p_4, tau_f c_0..tau_f c_{K-1}, c_0..c_{K-1}],
+    # so the path, its s-derivatives, dt/ds and t at the nodes are one matrix product F @ W.
+    def _features(self, problem: Problem, p: np.ndarray, rows: int) -> tuple[float, np.ndarray]:
+        """tau_f and the feature jet F (R, 8 + 2K); c_0 is solved so that the arrival time is T."""
+        K, T, integral = self.n_speed, problem.T, self._phi_int
+        tf = T * math.exp(p[0])
+        F = self._features_constant[:rows].copy()  # the derivatives that do not depend on p
+        c = F[:, 8 + K :]
+        c[0, 1:] = p[5:]
+        c[0, 0] = (T / tf - 1.0 - p[5:] @ integral[1:]) / integral[0]
+        F[0, :8] = 1.0, tf, tf * tf, tf**3, p[1], p[2], p[3], p[4]
+        if rows > 1:
+            c[1, 0] = -T / tf / integral[0]
+            F[1, 1:4] = tf, 2.0 * tf * tf, 3.0 * tf**3
+        F[:, 8 : 8 + K] = tf * c
+        if rows > 1:
+            F[1, 8 : 8 + K] += tf * c[0]
+        return tf, F
+
     def _boundary(self, problem: Problem) -> dict:
-        """The problem's boundary data in the physical domain, Eqs. (5)-(12), cached per problem."""
-        if self._bc_problem is problem:
-            return self._bc
-        m = problem.model
+        """The problem's boundary data, Eqs. (5)-(12), and Eq. (55)'s right-hand side as a linear
+        map of the features, B (8 + 2K, 8, 3) (rows in Eq. 55's order)."""
+        m, K = problem.model, self.n_speed
         x0, xf = np.asarray(problem.x0, dtype=float), np.asarray(problem.xf, dtype=float)
         psi0, u0, w0, r0 = x0[3:]
         psif, uf = xf[3], xf[4]
         du0, dw0, dr0 = m.accelerations(u0, w0, r0, *problem.controls0)
         e0, n0 = np.array([math.cos(psi0), math.sin(psi0), 0.0]), np.array([-math.sin(psi0), math.cos(psi0), 0.0])
-        ef = np.array([math.cos(psif), math.sin(psif), 0.0])
-        ez = np.array([0.0, 0.0, 1.0])
+        ef, ez = np.array([math.cos(psif), math.sin(psif), 0.0]), np.array([0.0, 0.0, 1.0])
         cur = np.array([*problem.current, 0.0])
-        lim = problem.limits
-        self._bc = {
-            "x0": x0,
-            "xf": xf,
+        dist = max(float(np.linalg.norm(xf[:3] - x0[:3])), 1.0)
+        v0, vf = u0 * e0 + w0 * ez + cur, uf * ef + cur
+        B = np.zeros((8 + 2 * K, 8, 3))
+        B[0, 0], B[0, 1] = x0[:3], xf[:3]  # positions
+        B[1, 2], B[1, 3] = v0, vf  # velocities in s: tau_f v (sigma = 1 at the ends, Eq. 57)
+        B[2, 4] = du0 * e0 + u0 * r0 * n0 + dw0 * ez  # tau_f^2 a0; a_f = 0 (Eq. 12)
+        B[3, 6] = (u0 * dr0 + 2.0 * du0 * r0) * n0  # tau_f^3 times the cross-track jerk fixed by T_r
+        B[4, 6], B[5, 6], B[6, 7], B[7, 7] = dist * e0, dist * ez, dist * ef, dist * ez  # free jerks
+        for k, (start, end) in enumerate(self._phi2_ends):  # the virtual jerks carry tau_f sigma'' v (Eq. 44)
+            B[8 + k, 6], B[8 + k, 7] = start * v0, end * vf
+        lim, rv = problem.limits, problem.vehicle_radius
+        scale = [1 / lim.Tu_max, 1 / lim.Tw_max, 1 / lim.Tr_max, 1 / lim.r_max, -1.0, -1.0 / _U_MIN, -1.0 / rv, 1.0 / rv]
+        offset = [-1.0, -1.0, -1.0, -1.0, _SIGMA_MIN, 1.0, 1.0, 1.0 - lim.z_max / rv]
+        keep = 8 if math.isfinite(lim.z_max) else 7
+        return {
+            "B": B,
+            "drag": (*(c[:, None] for c in m.drag_coefficients()), np.array([m.m, m.m, m.Iz])[:, None]),
             "psi0": psi0,
             "psi_target": psi0 + wrap_angle(psif - psi0),
-            "dist": max(float(np.linalg.norm(xf[:3] - x0[:3])), 1.0),
-            "e0": e0,
-            "n0": n0,
-            "ef": ef,
-            "ez": ez,
-            "v0": u0 * e0 + w0 * ez + cur,
-            "vf": uf * ef + cur,
-            "a0": du0 * e0 + u0 * r0 * n0 + dw0 * ez,
-            "jn0": u0 * dr0 + 2.0 * du0 * r0,  # cross-track jerk fixed by the T_r BC
-            "inv_bounds": 1.0 / np.array([lim.Tu_max, lim.Tw_max, lim.Tr_max, lim.r_max])[None, :, None],
+            "scale": np.array(scale[:keep])[:, None],  # (13)-(14), sigma >= SIGMA_MIN, u >= U_MIN, z in (0, z_max)
+            "offset": np.array(offset[:keep])[:, None],
         }
-        self._bc_problem = problem
-        return self._bc
 
     def _grid(self, s: np.ndarray) -> tuple:
-        """Basis values at arc points s: Eq. (51)'s orders 0-3 stacked (4n, 8) and the speed basis (K, 4, n)."""
-        s = np.asarray(s, dtype=float)
-        B2d = np.vstack([_basis(s, k) for k in range(4)])
-        phi = np.array([[p(s), p.deriv(1)(s), p.deriv(2)(s), p.integ()(s)] for p in self._phis])
-        return s, B2d, phi
+        """What the map F -> W needs of the arc points s and no problem: Eq. (51)'s orders 0-3
+        from the BCs (basis @ A^-1 of Eq. 55), (4 n, 8), and the columns of g, g', g'', t,
+        sigma and the trapezoid weights of t, (8 + 2K, 6 n)."""
+        n, nf, K = s.size, 8 + 2 * self.n_speed, self.n_speed
+        path = np.vstack([_basis(s, k) for k in range(4)]) @ self._Ainv
+        phi = np.array([[p(s), p.deriv(1)(s), p.deriv(2)(s), p.integ()(s)] for p in self._phis])  # (K, 4, n)
+        speed = np.zeros((nf, 6, n))  # g = tau_f sigma, g', g'', t, sigma, weights
+        speed[1, 0], speed[1, 3], speed[8 : 8 + K, :4] = 1.0, s, phi
+        speed[0, 4], speed[8 + K :, 4] = 1.0, phi[:, 0]
+        dt = np.diff(speed[:, 3], axis=-1)
+        speed[:, 5, :-1] += 0.5 * dt
+        speed[:, 5, 1:] += 0.5 * dt
+        return path, speed
+
+    def _map(self, problem: Problem, bc: dict, grid: tuple) -> np.ndarray:
+        """W (8 + 2K, 17 n): F @ W holds, at the grid's arc points, x + iy, V, V', V'' (complex,
+        real and imaginary parts interleaved), z, z', z'', g, g', g'', t, sigma and the
+        trapezoid weights of t; V = (x' - c_x g) + i (y' - c_y g) and g = dt/ds = tau_f sigma."""
+        path, speed = grid
+        nf, n = speed.shape[0], speed.shape[2]
+        X = (path @ bc["B"]).reshape(nf, 4, n, 3)
+        H = X[..., 0] + 1j * X[..., 1]
+        H[:, 1:] -= complex(*problem.current) * speed[:, :3]
+        return np.concatenate([H.reshape(nf, -1).view(float), X[:, :3, :, 2].reshape(nf, -1), speed.reshape(nf, -1)], axis=1)
+
+    def _prepared(self, problem: Problem) -> tuple[dict, np.ndarray]:
+        """The boundary data and the node map of `problem`, built once per problem."""
+        if self._cache[0] is not problem:
+            bc = self._boundary(problem)
+            self._cache = (problem, bc, self._map(problem, bc, self._grid_nodes))
+        return self._cache[1], self._cache[2]
 
     def evaluate(
-        self, problem: Problem, p: np.ndarray, s: np.ndarray | None = None, weight: float = _PENALTY_WEIGHT, full: bool = True
+        self,
+        problem: Problem,
+        p: np.ndarray,
+        s: np.ndarray | None = None,
+        weight: float = _PENALTY_WEIGHT,
+        full: bool = True,
+        jac: bool = False,
     ) -> dict:
-        """States, controls, times, J and penalties for a batch of parameter vectors p (B, P).
+        """States, controls, times, J and penalties for the parameter vector p.
 
         By default at the N nodes; `s` gives other points of the arc in [0, 1] (J and the
-        penalties then use those points). `full=False` returns only the residuals and penalty.
+        penalties then use those points). Every array is a jet (guidance/jet.py): row 0 is
+        the value and, with `jac=True`, row 1 + j its derivative with respect to p[j];
+        "jacobian" is then the residuals' (m, P). `full=False` leaves out the states and
+        controls (the heading is formed for them alone).
         """
-        p = np.atleast_2d(p)
-        s, B2d, phi = self._node_grid if s is None else self._grid(s)
-        bc = self._boundary(problem)
-        m, T, (cx, cy), dist = problem.model, problem.T, problem.current, bc["dist"]
-        x0, xf, psi0 = bc["x0"], bc["xf"], bc["psi0"]
-        e0, n0, ef, ez, v0, vf, a0, jn0 = (bc[k] for k in ("e0", "n0", "ef", "ez", "v0", "vf", "a0", "jn0"))
+        p = np.asarray(p, dtype=float).ravel()
+        bc, W = self._prepared(problem)
+        if s is not None:
+            s = np.asarray(s, dtype=float)
+            W = self._map(problem, bc, self._grid(s))
+        n = self.nodes if s is None else s.size
+        tf, F = self._features(problem, p, 1 + p.size if jac else 1)
+        rows = F.shape[0]
+        Y = F @ W
+        H = Y[:, : 8 * n].view(complex).reshape(rows, 4, n)  # x + iy, V, V', V''
+        Y = Y[:, 8 * n :].reshape(rows, 9, n)  # z, z', z'', g, g', g'', t, sigma, weights
+        q = self._inverse_dynamics(bc, H, Y[:, 0:3], Y[:, 3:6])
+        q["x"], q["y"], q["sigma"] = H[:, 0].real, H[:, 0].imag, Y[:, 7]
+        residuals, J, pen = self._residuals(problem, bc, Y[:, 6], Y[:, 8], q, F, weight)
+        out = {"residuals": residuals, "penalty": pen, "J": J, "t": Y[:, 6], "sigma": q["sigma"], "tau_f": tf, "_q": q}
+        if jac:
+            out["jacobian"] = residuals[1:].T
+        if full:
+            out.update(self._states_and_controls(bc, q))
+        return out
 
-        tf = T * np.exp(p[:, 0])
-        c = np.zeros((p.shape[0], self.n_speed))
-        c[:, 1:] = p[:, 5:]
-        c[:, 0] = (T / tf - 1.0 - c[:, 1:] @ self._phi_int[1:]) / self._phi_int[0]
-        sig, sig1, sig2, sig_int = (c @ phi.reshape(self.n_speed, -1)).reshape(-1, 4, s.size).transpose(1, 0, 2)
-        sig = sig + 1.0
-        t = tf[:, None] * (s + sig_int)
-        sig2_0, sig2_f = (c @ self._phi2_ends).T
+    @staticmethod
+    def _states_and_controls(bc: dict, q: dict) -> dict:
+        """The state jets (R, n, 7) and the control jets (R, n, 3) of an evaluation."""
+        q = dict(q, psi=_heading(q["V"], bc["psi0"]))
+        return {"states": np.stack([q[k] for k in STATE_NAMES], axis=-1), "controls": q["T"].transpose(0, 2, 1)}
 
-        tf1, tf2, tf3 = tf[:, None], tf[:, None] ** 2, tf[:, None] ** 3
-        j0 = dist * (p[:, 1:2] * e0 + p[:, 2:3] * ez) + tf3 * jn0 * n0 + tf1 * sig2_0[:, None] * v0
-        jf = dist * (p[:, 3:4] * ef + p[:, 4:5] * ez) + tf1 * sig2_f[:, None] * vf
-        rhs = np.empty((p.shape[0], 8, 3))  # rows in Eq. (55)'s order
-        rhs[:, 0], rhs[:, 1] = x0[:3], xf[:3]
-        rhs[:, 2], rhs[:, 3], rhs[:, 4], rhs[:, 5] = tf1 * v0, tf1 * vf, tf2 * a0, 0.0
-        rhs[:, 6], rhs[:, 7] = j0, jf
-        coef = self._Ainv @ rhs
-        X0, X1, X2, X3 = np.moveaxis((B2d @ coef).reshape(-1, 4, s.size, 3), 1, 0)
+    def _inverse_dynamics(self, bc: dict, H: np.ndarray, Z: np.ndarray, G: np.ndarray) -> dict:
+        """Eqs. (38)-(48): states and controls (jets) from the path's s-derivatives and g = dt/ds.
 
-        # virtual -> physical derivatives (Eq. 44 to third order), g = dt/ds
-        g = (tf1 * sig)[..., None]
-        g1 = (tf1 * sig1)[..., None]
-        g2 = (tf1 * sig2)[..., None]
-        ig = 1.0 / g
-        r1 = g1 * ig
-        vel = X1 * ig
-        acc = (X2 - X1 * r1) * ig * ig
-        jerk = (X3 - 3.0 * X2 * r1 - X1 * g2 * ig + 3.0 * X1 * r1 * r1) * ig * ig * ig
+        The horizontal water-relative velocity in s-units is the complex number
+        V = (x' - c_x g) + i (y' - c_y g) = g u exp(i psi) (H[:, 1]); its logarithmic derivatives
+        give the speed and turn rates in s: V'/V = (g u)'/(g u) + i psi' and
+        Im(V''/V) = psi'' + 2 Re(V'/V) psi'. With the chain rule of Eq. (44) (d/dt = d/ds / g):
+        (u, w, r) = (|V|, z', psi') / g and (du, dw, dr)/dt = ((|V| Re(V'/V), z'', psi'') - g' (u, w, r)) / g^2,
+        Eqs. (38)-(40) without forming the Cartesian accelerations and jerks.
+        """
+        g, g1 = G[:, 0:1], G[:, 1:2]
+        ig = jet.inv(g)
+        V = H[:, 1]
+        iV = jet.inv(V)
+        q = jet.mul(H[:, 2:4], iV[:, None])  # V'/V, V''/V
+        gu = jet.chain((V * iV[:1]).real, np.abs(V[0]), np.abs(V[0]))  # |V|: d|V| = |V| Re(dV / V)
+        first, second = np.empty((2, *V.shape[:1], 3, V.shape[1]))  # (g u, z', psi') and their s-derivatives
+        first[:, 0], first[:, 1], first[:, 2] = gu, Z[:, 1], q[:, 0].imag
+        second[:, 0], second[:, 1] = jet.mul(gu, q[:, 0].real), Z[:, 2]
+        second[:, 2] = q[:, 1].imag - 2.0 * jet.mul(q[:, 0].real, q[:, 0].imag)
+        uwr = jet.mul(first, ig)
+        acc = jet.mul(second - jet.mul(uwr, g1), jet.mul(ig, ig))
+        lin, quad, inertia = bc["drag"]
+        speed = np.abs(uwr[:1])
+        drag = jet.chain(uwr, (lin + quad * speed) * uwr[:1], lin + 2.0 * quad * speed)  # Eqs. (3)-(4)
+        T = inertia * acc - drag  # Eq. (40)
+        return {"V": V, "z": Z[:, 0], "u": uwr[:, 0], "w": uwr[:, 1], "r": uwr[:, 2], "T": T, "Tu": T[:, 0], "Tw": T[:, 1], "Tr": T[:, 2]}
 
-        # inverse dynamics, Eqs. (38)-(40)
-        vx, vy, w = vel[..., 0] - cx, vel[..., 1] - cy, vel[..., 2]
-        u2 = vx**2 + vy**2
-        u = np.sqrt(u2)
-        psi = np.arctan2(vy, vx)  # unwrapped along the nodes, starting at the psi0 branch
-        step = np.diff(psi, axis=1)
-        step -= (2.0 * np.pi) * np.round(step / (2.0 * np.pi))
-        psi[:, 1:] = psi[:, :1] + np.cumsum(step, axis=1)
-        psi += 2.0 * np.pi * np.round((psi0 - psi[:, :1]) / (2.0 * np.pi))
-        du = (vx * acc[..., 0] + vy * acc[..., 1]) / u
-        r = (vx * acc[..., 1] - vy * acc[..., 0]) / u2
-        dr = (vx * jerk[..., 1] - vy * jerk[..., 0]) / u2 - 2.0 * r * du / u
-        dw = acc[..., 2]
-        Tu, Tw, Tr = m.controls(u, w, r, du, dw, dr)
-
-        # Eq. (65)-(66) as residuals: J = sum of squares of the control residuals
-        # (trapezoid weights), and each penalty term is a squared residual.
-        lim = problem.limits
-        dt = np.diff(t, axis=1)
-        wts = np.zeros_like(t)
-        wts[:, :-1] += 0.5 * dt
-        wts[:, 1:] += 0.5 * dt
-        scale = np.sqrt(np.maximum(wts, 0.0) / (T * lim.Tu_max**2))
-        rv = problem.vehicle_radius
-        z = X0[..., 2]
-
-        def over(v, bound):
-            return np.maximum(0.0, np.abs(v) / bound - 1.0)
-
-        bounded = np.abs(np.stack([Tu, Tw, Tr, r], axis=1)) * bc["inv_bounds"] - 1.0  # (13)-(14)
+    def _residuals(self, problem: Problem, bc: dict, t: np.ndarray, wts: np.ndarray, q: dict, F: np.ndarray, weight: float):
+        """Eqs. (65)-(66) as residuals (jets (R, m)): J = the sum of squares of the control
+        residuals (trapezoid weights `wts` of the times t), each penalty term a squared residual."""
+        lim, rows, T = problem.limits, t.shape[0], q["T"]
+        scale = jet.sqrt(jet.relu(wts) * (1.0 / (problem.T * lim.Tu_max**2)))
+        control_res = jet.mul(T, scale[:, None]).reshape(rows, -1)
+        bounded = np.empty((rows, bc["scale"].shape[0], t.shape[1]))
+        bounded[:, :3], bounded[:, 3] = jet.absolute(T), jet.absolute(q["r"])
+        bounded[:, 4], bounded[:, 5], bounded[:, 6:] = q["sigma"], q["u"], q["z"][:, None]
         pens = [
-            np.maximum(0.0, bounded).reshape(p.shape[0], -1),
-            np.maximum(0.0, _SIGMA_MIN - sig),
-            np.maximum(0.0, 1.0 - u / _U_MIN),
-            (psi[:, -1:] - bc["psi_target"]),
-            np.maximum(0.0, 1.0 - z / rv),
+            jet.relu(jet.affine(bounded, bc["scale"], bc["offset"])).reshape(rows, -1),
+            self._heading_miss(bc, q["V"]),
         ]
-        if math.isfinite(lim.z_max):
-            pens.append(np.maximum(0.0, (z - (lim.z_max - rv)) / rv))
         if problem.obstacles:
-            Xd = self._Bdense @ coef
-            for ob in problem.obstacles:
-                d = np.linalg.norm(Xd - np.asarray(ob.center), axis=-1)
-                pens.append(np.maximum(0.0, 1.0 - d / (ob.radius + rv)))
+            pens.append(self._clearances(problem, bc, F))
         if self.rate_limit:
-            pens += [over(np.diff(Tk, axis=1) / dt, lim.dT_max) for Tk in (Tu, Tw, Tr)]
-        control_res = np.concatenate([scale * Tu, scale * Tw, scale * Tr], axis=1)
+            rate = jet.mul(T[..., 1:] - T[..., :-1], jet.inv(t[:, 1:] - t[:, :-1])[:, None])
+            pens.append(jet.relu(jet.affine(jet.absolute(rate), 1.0 / lim.dT_max, -1.0)).reshape(rows, -1))
         penalty_res = np.concatenate(pens, axis=1)
-        J = np.sum(control_res**2, axis=1)
-        pen = np.sum(penalty_res**2, axis=1)
-        residuals = np.concatenate([control_res, math.sqrt(weight) * penalty_res], axis=1)
-        if not full:
-            return {"residuals": residuals, "penalty": pen}
-        states = np.stack([X0[..., 0], X0[..., 1], X0[..., 2], psi, u, w, r], axis=-1)
-        controls = np.stack([Tu, Tw, Tr], axis=-1)
-        return {
-            "t": t,
-            "states": states,
-            "controls": controls,
-            "J": J,
-            "penalty": pen,
-            "residuals": residuals,
-            "sigma": sig,
-            "tau_f": tf,
-        }
+        J, pen = float(control_res[0] @ control_res[0]), float(penalty_res[0] @ penalty_res[0])
+        return np.concatenate([control_res, math.sqrt(weight) * penalty_res], axis=1), J, pen
 
-    def residuals(self, problem: Problem, p: np.ndarray, weight: float = _PENALTY_WEIGHT) -> np.ndarray:
-        """Residuals whose sum of squares is Eq. (65)'s control term plus Eq. (66)'s penalties.
+    @staticmethod
+    def _heading_miss(bc: dict, V: np.ndarray) -> np.ndarray:
+        """The heading BC the short way round, psi_N - (psi_0 + wrap(psi_f - psi_0)), a jet (R, 1).
 
-        The time term of Eq. (65) is zero by construction (the arrival time is exactly T).
-        """
-        res = self.evaluate(problem, p, weight=weight, full=False)["residuals"]
-        return np.where(np.isfinite(res), res, 1.0e6)
+        The path leaves along psi_0 and arrives along psi_f by construction (the end velocities
+        of Eq. 55), so the miss is a whole number of turns (rounded to it) and its derivatives
+        are zero; the total turn is the sum of the node-to-node turns."""
+        out = np.zeros((V.shape[0], 1))
+        miss = bc["psi0"] + float(_turns(V[0]).sum()) - bc["psi_target"]
+        out[0] = 2.0 * math.pi * round(miss / (2.0 * math.pi))
+        return out
 
-    def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float):
-        """scipy's trust-region least squares; the Jacobian is a forward difference, all P
-        perturbations in one batch, about the residual the optimiser has just evaluated."""
-        lo, hi = np.array(self.bounds).T
-        last = {}
+    def _clearances(self, problem: Problem, bc: dict, F: np.ndarray) -> np.ndarray:
+        """Eq. (15) on a dense grid along the path: the relative intrusion into each no-fly
+        zone inflated by the vehicle radius, max(0, 1 - |x - c| / R), jets (R, zones x dense
+        points). Only the intruding points need derivatives: the others are zero."""
+        if "dense" not in bc:
+            bc["dense"] = (self._path_dense @ bc["B"]).reshape(F.shape[1], -1)  # (8 + 2K, 3 Nd)
+            bc["zones"] = np.array([ob.center for ob in problem.obstacles], dtype=float)[:, None, :]  # (Z, 1, 3)
+            bc["inflated"] = np.array([[ob.radius + problem.vehicle_radius] for ob in problem.obstacles])  # (Z, 1)
+        X = (F @ bc["dense"]).reshape(F.shape[0], -1, 3)  # (R, Nd, 3)
+        d = X[0] - bc["zones"]  # (Z, Nd, 3)
+        dist = np.sqrt(np.einsum("znk,znk->zn", d, d))
+        intrusion = 1.0 - dist / bc["inflated"]
+        out = np.zeros((F.shape[0], intrusion.size))
+        hit = np.flatnonzero(intrusion > 0.0)
+        if hit.size:
+            zone, point = np.divmod(hit, intrusion.shape[1])
+            out[0, hit] = intrusion.ravel()[hit]
+            slope = d[zone, point] / (dist[zone, point] * bc["inflated"][zone, 0])[:, None]  # -d(intrusion)/dx
+            out[1:, hit] = -np.einsum("rhk,hk->rh", X[1:, point], slope)
+        return out
+
+    def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float, deadline: float | None = None):
+        """Least squares on the residuals with their exact Jacobian (guidance/levmar.py); returns
+        the solver's result and the evaluation at its point (kept from the solve, not redone)."""
+        seen = {}
 
         def fun(p):
-            last["p"], last["f"] = p.copy(), self.residuals(problem, p, weight)[0]
-            return last["f"]
+            ev = seen[p.tobytes()] = self.evaluate(problem, p, weight=weight, full=False, jac=True)
+            return ev["residuals"][0], ev["residuals"][1:]
 
-        def jac(p):
-            f0 = last["f"] if "p" in last and np.array_equal(last["p"], p) else self.residuals(problem, p, weight)[0]
-            return ((self.residuals(problem, p + np.eye(p.size) * _FD_STEP, weight) - f0) / _FD_STEP).T
-
-        return least_squares(
-            fun,
-            p0,
-            jac=jac,
-            bounds=(lo, hi),
-            method="trf",
-            x_scale="jac",
-            max_nfev=maxiter,
-            ftol=tol,
-            xtol=tol,
-            gtol=tol,
-        )
+        lo, hi = np.array(self.bounds).T
+        res = levmar.solve(fun, p0, lo, hi, max_nfev=maxiter, ftol=tol, xtol=tol, gtol=tol, deadline=deadline)
+        return res, seen[res.x.tobytes()]
 
     # ------------------------------------------------------------------ solve
     def starts(self, problem: Problem) -> list[np.ndarray]:
@@ -311,31 +390,41 @@ class IDVD:
             out.append(p)
         return out
 
-    def solve(self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5) -> Trajectory:
+    def solve(self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5, deadline_s: float | None = None) -> Trajectory:
         """Optimise the IDVD parameters; `warm` (an earlier IDVD solution) is tried first.
 
-        Starting points are tried in turn until one ends feasible; the best is kept.
+        Starting points are tried in turn until one ends feasible; the best is kept (feasible
+        first, then the lowest cost). `deadline_s` bounds the solve's CPU time
+        (time.process_time): past it the best iterate so far is returned, its status says
+        "deadline" and extras["deadline_hit"] is True (it can still be feasible).
         """
-        start = time.perf_counter()
+        start = time.process_time()
+        deadline = None if deadline_s is None else start + deadline_s
+        starts = self.starts(problem)
         if warm is not None and warm.params is not None and warm.params.size == self.n_params:
-            starts = [np.clip(warm.params, *np.array(self.bounds).T)] + self.starts(problem)
-        else:
-            starts = self.starts(problem)
-        schedule = _RATE_SCHEDULE if self.rate_limit else (_PENALTY_WEIGHT,)
-        best, nfev = None, 0
+            starts.insert(0, np.clip(warm.params, *np.array(self.bounds).T))
+        schedule = _RATE_SCHEDULE if self.rate_limit else _SCHEDULE
+        best: tuple | None = None
+        nfev = 0
         for p0 in starts:
             for weight in schedule:
-                res = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight)
+                res, ev = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight, deadline)
                 p0, nfev = res.x, nfev + res.nfev
-            if best is None or res.cost < best.cost:
-                best = res
-            if self.evaluate(problem, best.x)["penalty"][0] < _FEASIBLE:
+                if res.deadline_hit or not np.any(res.f[3 * self.nodes :]):
+                    break  # no penalty term is active: a stiffer weight has the same minimum here
+            rank = (not ev["penalty"] < _FEASIBLE, ev["J"] + _PENALTY_WEIGHT * ev["penalty"])
+            if best is None or rank < best[0]:
+                best = (rank, res, ev)
+            if not rank[0] or res.deadline_hit:
                 break  # the next start is only a fallback for an infeasible first one
-        ev = self.evaluate(problem, best.x)
-        cpu = time.perf_counter() - start
-        penalty = float(ev["penalty"][0])
-        t, states, controls = ev["t"][0], ev["states"][0], ev["controls"][0]
-        feasible = penalty < _FEASIBLE and np.all(np.isfinite(states))
+        assert best is not None
+        return self._trajectory(problem, best[1], best[2], nfev, time.process_time() - start)
+
+    def _trajectory(self, problem: Problem, res: levmar.Result, ev: dict, nfev: int, cpu: float) -> Trajectory:
+        penalty = ev["penalty"]
+        values = self._states_and_controls(self._prepared(problem)[0], {k: v[:1] for k, v in ev["_q"].items()})
+        t, states, controls = ev["t"][0], values["states"][0], values["controls"][0]
+        feasible = penalty < _FEASIBLE and bool(np.all(np.isfinite(states)))
         status = "feasible" if feasible else f"constraint violation (penalty {penalty:.3g})"
         return Trajectory(
             method=self.name,
@@ -344,14 +433,15 @@ class IDVD:
             controls=controls,
             J=performance_index(t, controls, problem),
             cpu_time_s=cpu,
-            success=bool(feasible),
-            status=f"{status}; optimiser: {best.message}",
-            params=best.x.copy(),
+            success=feasible,
+            status=f"{status}; optimiser: {res.message}",
+            params=res.x.copy(),
             extras={
-                "tau_f": float(ev["tau_f"][0]),
+                "tau_f": float(ev["tau_f"]),
                 "evaluations": int(nfev),
+                "deadline_hit": res.deadline_hit,
                 # the paper's Fig. 15: virtual arc and speed factor lambda = dtau/dt at the nodes
-                "tau": (self._node_grid[0] * float(ev["tau_f"][0])).tolist(),
+                "tau": (self._s * float(ev["tau_f"])).tolist(),
                 "speed_factor": (1.0 / ev["sigma"][0]).tolist(),
             },
         )
