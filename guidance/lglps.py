@@ -73,6 +73,25 @@ def lgl_differentiation(tau: np.ndarray) -> np.ndarray:
     return D
 
 
+def _dynamics(ca, X, U, P, states: int):
+    """Eqs. (1)-(4) at every node; in the 10-state form the controls are states whose derivatives are U."""
+    cx, cy = P[1], P[2]
+    m, Iz, Xu, Xuu, Zw, Zww, Nr, Nrr = (P[3 + i] for i in range(8))
+    psi, u, w, r = X[:, 3], X[:, 4], X[:, 5], X[:, 6]
+    T_ctrl = X[:, 7:10] if states == 10 else U
+    Tu, Tw, Tr = T_ctrl[:, 0], T_ctrl[:, 1], T_ctrl[:, 2]
+    f = ca.horzcat(
+        u * ca.cos(psi) + cx,
+        u * ca.sin(psi) + cy,
+        w,
+        r,
+        ((Xu + Xuu * ca.fabs(u)) * u + Tu) / m,
+        ((Zw + Zww * ca.fabs(w)) * w + Tw) / m,
+        ((Nr + Nrr * ca.fabs(r)) * r + Tr) / Iz,
+    )
+    return ca.horzcat(f, U) if states == 10 else f
+
+
 class LGLPS:
     """The LGLPS NLP at a fixed node count and formulation (7 or 10 states).
 
@@ -102,23 +121,10 @@ class LGLPS:
         U = ca.mtimes(Us, ca.DM(np.diag(self.su)))
         # parameters: T, cx, cy, model (8), Tu_max, then obstacles (x, y, z, R) each
         P = ca.SX.sym("P", 12 + 4 * n_obstacles)
-        T, cx, cy = P[0], P[1], P[2]
-        m, Iz, Xu, Xuu, Zw, Zww, Nr, Nrr = (P[3 + i] for i in range(8))
-        Tu_max = P[11]
-        psi, u, w, r = X[:, 3], X[:, 4], X[:, 5], X[:, 6]
+        T, Tu_max = P[0], P[11]
+        f = _dynamics(ca, X, U, P, states)
         T_ctrl = X[:, 7:10] if states == 10 else U
         Tu, Tw, Tr = T_ctrl[:, 0], T_ctrl[:, 1], T_ctrl[:, 2]
-        f = ca.horzcat(
-            u * ca.cos(psi) + cx,
-            u * ca.sin(psi) + cy,
-            w,
-            r,
-            ((Xu + Xuu * ca.fabs(u)) * u + Tu) / m,
-            ((Zw + Zww * ca.fabs(w)) * w + Tw) / m,
-            ((Nr + Nrr * ca.fabs(r)) * r + Tr) / Iz,
-        )
-        if states == 10:
-            f = ca.horzcat(f, U)
         defect = ca.mtimes(ca.mtimes(ca.DM(self.D), X) - 0.5 * T * f, ca.DM(np.diag(1.0 / self.sx)))  # Eq. (33), scaled
         g = [ca.reshape(defect, -1, 1)]
         for j in range(n_obstacles):
