@@ -3,6 +3,8 @@
     auvdock plan SCENARIO [--method idvd|idvd-rate|lglps7|lglps10] [--nodes N] [--out traj.json]
     auvdock compare SCENARIO [--nodes 15,25,50,75] [--repeat K] [--out compare.json]
     auvdock run SCENARIO [--method ...] [--seed S] [--rrd PATH] [--json PATH] [--no-record]
+    auvdock montecarlo SCENARIO [--set start|dock|both|seeds] [--trials N] [--hydro F] [--seed S]
+                       [--workers N] [--scheduler ADDR] [--out DIR] [--resume] [--record]
     auvdock replay PATH
 
 Exit status: 0 success (a feasible plan; docked), 1 not (an infeasible plan; not docked,
@@ -25,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import montecarlo
 from .compare import CONVERGED, compare, compare_table
 from .errors import InputError, OptionError, RunError
 from .guidance import planners
@@ -265,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--pace", type=float, help="with --connect: simulated seconds per wall second (default: as fast as it runs)")
     p.set_defaults(func=cmd_run)
+    montecarlo.add_parser(sub)
     p = sub.add_parser("replay", help="open a recording in the Rerun viewer")
     p.add_argument("path")
     p.set_defaults(func=cmd_replay)

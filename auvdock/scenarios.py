@@ -59,6 +59,9 @@ SCHEMA: dict[str, Any] = {
         )
     },
     "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
+    # `auvdock montecarlo`: half-widths of the uniform draws about the nominal start or dock
+    # pose (the paper's Sec. 5.2: +-5 m, +-5 m, +-2 m, +-20 deg)
+    "montecarlo": {"x": 5.0, "y": 5.0, "z": 2.0, "psi_deg": 20.0},
 }
 
 
@@ -169,6 +172,20 @@ def _problem(d: dict) -> Problem:
 _KEY_NAMES = {"x0": "start", "xf": "dock"}
 
 
+def _check_montecarlo(file: str, data: dict) -> None:
+    """[montecarlo] half-widths: >= 0, headings within a half turn, and a depth range that
+    keeps every drawn start and dock above the seabed."""
+    mc = data["montecarlo"]
+    for key, value in mc.items():
+        if value < 0:
+            raise ScenarioError(file, f"montecarlo.{key}", f"must be >= 0, got {value}")
+    if mc["psi_deg"] > 180.0:
+        raise ScenarioError(file, "montecarlo.psi_deg", f"must be <= 180, got {mc['psi_deg']}")
+    for end in ("start", "dock"):
+        if not data[end]["z"] + mc["z"] < data["seabed"]["depth"]:
+            raise ScenarioError(file, "montecarlo.z", f"draws reach the seabed: {end} z = {data[end]['z']} m + {mc['z']} m >= seabed.depth = {data['seabed']['depth']} m")
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Read and validate a scenario: a built-in name (`offline`) or a path to a TOML file."""
     path = Path(name_or_path)
@@ -206,6 +223,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     vehicle = data["vehicle"]["model"]
     if vehicle not in builtin_vehicles():
         raise ScenarioError(file, "vehicle.model", f"no such vehicle (have: {', '.join(builtin_vehicles())})")
+    _check_montecarlo(file, data)
     usbl = None
     if "usbl" in raw:
         u = data["usbl"]

@@ -1,0 +1,125 @@
+"""Monte Carlo campaigns on Dask: the 1 -> 2 worker speed-up and the engine's per-trial
+overhead, measured in the same run; with --full also the paper's 400 offline trials.
+
+    python benchmarks/bench_montecarlo.py [--trials 12] [--repeat 2] [--full [--out DIR]]
+
+- speed-up: `offline --set start --trials K` on a fresh LocalCluster of 1 and then of 2
+  workers, alternated --repeat times; wall time from the first submission to the last
+  result (cluster start-up and the report excluded); the ratio of the medians.
+- engine overhead per trial (2 workers): from Dask's task stream, for each trial the
+  worker-side time around the trial function (task deserialisation, result
+  serialisation: the task's compute span minus the trial's own wall time) plus the gap
+  until the same worker starts its next trial (scheduling, transfer of the result and of
+  the next task), as a share of the trials' own wall time. The last trial of each worker
+  has no next one: the tail, when one worker idles while the other finishes, is not the
+  engine's and is reported apart as the campaign's efficiency (sum of trial wall times over
+  workers x wall time).
+- --full: `auvdock montecarlo offline --set both --trials 200 --workers 2` as a user runs
+  it (a subprocess: start-up, 400 trials, report), its wall time and docked count.
+
+Wall times on a shared host are noisy: compare the ratios, not the seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from distributed import get_task_stream
+
+from auvdock import montecarlo as mc
+
+
+def campaign(trials: int, out: Path) -> mc.Campaign:
+    args = argparse.Namespace(scenario="offline", set="start", trials=trials, hydro=None, seed=0, workers=None, scheduler=None, out=str(out), resume=False, record=False)
+    return mc.campaign_from_args(args)
+
+
+def timed_campaign(workers: int, trials: list) -> tuple[float, list[dict], list[dict]]:
+    rows: list[dict] = []
+    with mc.dask_client(workers, None) as client:
+        with get_task_stream(client) as stream:
+            t0 = time.perf_counter()
+            mc.execute(client, trials, lambda t, row, extras: rows.append(row))
+            wall = time.perf_counter() - t0
+        tasks = stream.data
+    return wall, rows, tasks
+
+
+def engine_overhead(rows: list[dict], tasks: list[dict]) -> tuple[float, float, float]:
+    """(engine time / the trials' wall time, mean seconds a trial around the trial function,
+    mean gap to the next trial), over the trials with a next trial on the same worker."""
+    own = {r["trial"]: r["wall_time_s"] for r in rows}
+    by_worker: dict[str, list[tuple[float, float, float]]] = {}
+    for task in tasks:
+        compute = next(s for s in task["startstops"] if s["action"] == "compute")
+        trial = int(str(task["key"]).rsplit("-", 1)[1])
+        by_worker.setdefault(task["worker"], []).append((compute["start"], compute["stop"], own[trial]))
+    around, gaps, counted, n = 0.0, 0.0, 0.0, 0
+    for spans in by_worker.values():
+        spans.sort()
+        for (start, stop, wall), (next_start, _, _) in itertools.pairwise(spans):
+            around += stop - start - wall
+            gaps += next_start - stop
+            counted += wall
+            n += 1
+    return (around + gaps) / counted, around / max(n, 1), gaps / max(n, 1)
+
+
+def speedup(trials_n: int, repeat: int) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        trials = mc.trial_list(campaign(trials_n, Path(tmp) / "c"))
+    walls: dict[int, list[float]] = {1: [], 2: []}
+    overheads, efficiencies, around, gaps = [], [], [], []
+    for _ in range(repeat):
+        for workers in (1, 2):
+            wall, rows, tasks = timed_campaign(workers, trials)
+            walls[workers].append(wall)
+            assert len(rows) == trials_n and all(r["status"] == "ok" for r in rows)
+            if workers == 2:
+                share, a, g = engine_overhead(rows, tasks)
+                overheads.append(share)
+                around.append(a)
+                gaps.append(g)
+                efficiencies.append(sum(r["wall_time_s"] for r in rows) / (2 * wall))
+            print(f"  {workers} worker(s): {wall:6.2f} s wall for {trials_n} trials", flush=True)
+    w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
+    print(f"speed-up 1 -> 2 workers: {w1 / w2:.2f}x  (median wall {w1:.2f} s vs {w2:.2f} s, {repeat} alternated runs each, offline --set start --trials {trials_n})")
+    runs = ", ".join(f"{100 * o:.2f}%" for o in overheads)
+    print(f"engine overhead per trial (2 workers): {100 * statistics.median(overheads):.2f}% of the trial's own wall time (runs: {runs})")
+    print(f"  of which around the trial function {1e3 * statistics.median(around):.2f} ms, gap to the next trial {1e3 * statistics.median(gaps):.2f} ms (medians of the runs' means)")
+    print(f"campaign efficiency (2 workers, tail included): {100 * statistics.median(efficiencies):.1f}% (sum of trial wall times / (2 x wall))")
+
+
+def full(out: Path) -> None:
+    cmd = [str(Path(sys.executable).parent / "auvdock"), "montecarlo", "offline", "--set", "both", "--trials", "200", "--workers", "2", "--out", str(out)]
+    print("running:", " ".join(cmd[1:]), flush=True)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, check=False, stdout=subprocess.PIPE, text=True)
+    wall = time.perf_counter() - t0
+    summary = json.loads((out / "summary.json").read_text())
+    print(proc.stdout[proc.stdout.find("campaign  ") :])
+    print(f"full campaign: {summary['docked']} of {summary['done']} docked, {wall:.1f} s wall for the whole command (exit {proc.returncode}), results in {out}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--trials", type=int, default=12, help="trials of the speed-up campaign")
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--full", action="store_true", help="also the 400 offline trials with 2 workers")
+    ap.add_argument("--out", default=None, help="--full: results directory (default: a new temporary one)")
+    args = ap.parse_args()
+    speedup(args.trials, args.repeat)
+    if args.full:
+        full(Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_mc_")) / "offline_both")
+
+
+if __name__ == "__main__":
+    main()

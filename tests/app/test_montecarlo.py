@@ -1,0 +1,332 @@
+"""`auvdock montecarlo` (the paper's Sec. 5.2, Fig. 21) on Dask: reproducible draws, rows
+identical whatever the number of workers, no trial lost or doubled when a worker dies or
+the campaign is interrupted and resumed, a real `dask scheduler`, each row's command
+re-running its trial, and bad input refused before any trial runs.
+
+The campaigns are small (a few trials of a 30 s scenario with the dock 12 m ahead)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shlex
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from auvdock.sim.vehicle import GROUPS
+
+from auvdock import montecarlo as mc
+from auvdock.cli import main
+
+SHORT = """\
+T = 30.0
+
+[start]
+x = 0.0
+y = 0.0
+z = 5.0
+psi_deg = 0.0
+u = 0.4
+
+[dock]
+x = 12.0
+y = 2.0
+z = 5.5
+psi_deg = 10.0
+u = 0.4
+
+[seabed]
+depth = 30.0
+
+[montecarlo]
+x = 1.0
+y = 1.0
+z = 0.5
+psi_deg = 5.0
+"""
+TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s")
+BIN = Path(sys.executable).parent
+
+
+@pytest.fixture(scope="module")
+def short(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("scenario") / "short.toml"
+    path.write_text(SHORT)
+    return path
+
+
+def flags(short: Path, out: Path, *more: str, trials: int = 2) -> list[str]:
+    return ["montecarlo", str(short), "--set", "both", "--trials", str(trials), "--out", str(out), *more]
+
+
+def rows_of(out: Path) -> list[dict]:
+    return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+
+
+def comparable(rows: list[dict], out: Path) -> list[dict]:
+    """Rows by trial without the timing columns, the command's directory made neutral."""
+    keep = [{k: v for k, v in r.items() if k not in TIMING} for r in sorted(rows, key=lambda r: r["trial"])]
+    for r in keep:
+        r["command"] = r["command"].replace(str(out), "DIR")
+    return keep
+
+
+@pytest.fixture(scope="module")
+def two_workers(short, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("mc") / "two"
+    assert main(flags(short, out, "--workers", "2")) == 0
+    return out
+
+
+def _args(scenario, **kw) -> argparse.Namespace:
+    base = {"scenario": str(scenario), "set": None, "trials": 3, "hydro": None, "seed": 7, "workers": None, "scheduler": None, "out": "/nonexistent/mc", "resume": False, "record": False}
+    return argparse.Namespace(**{**base, **kw})
+
+
+def test_draws_are_per_trial_and_within_the_ranges(short):
+    both = mc.trial_list(mc.campaign_from_args(_args(short, set="both")))
+    start = mc.trial_list(mc.campaign_from_args(_args(short, set="start")))
+    dock = mc.trial_list(mc.campaign_from_args(_args(short, set="dock")))
+    key = lambda t: (t.set, t.index, t.seed, t.factors, t.bcs)
+    assert [key(t) for t in both] == [key(t) for t in start + dock]  # `both` is `start` plus `dock`
+    assert [t.trial for t in both] == list(range(6)) and [t.seed for t in both] == [7, 8, 9] * 2
+    for t in both:
+        moved, fixed = (t.set, "dock" if t.set == "start" else "start")
+        nominal = {"start": (0.0, 0.0, 5.0, 0.0), "dock": (12.0, 2.0, 5.5, 10.0)}
+        for k, half, x in zip(mc.BC_KEYS, (1.0, 1.0, 0.5, 5.0), nominal[moved]):
+            assert abs(t.bcs[f"{moved}_{k}"] - x) <= half and t.bcs[f"{moved}_{k}"] != x
+        assert [t.bcs[f"{fixed}_{k}"] for k in mc.BC_KEYS] == list(nominal[fixed])
+        assert set(t.factors) == set(GROUPS) and all(0.9 <= f <= 1.1 for f in t.factors.values())
+    assert len({t.bcs["start_x"] for t in start}) == 3  # each trial its own draw
+    seeds = mc.trial_list(mc.campaign_from_args(_args(short, set="seeds")))
+    assert [t.command for t in seeds] == [f"auvdock run {short} --seed {s}" for s in (7, 8, 9)]  # hydro off in `seeds`
+
+
+def test_default_set_is_seeds_online_and_both_offline():
+    assert mc.campaign_from_args(_args("online")).set == "seeds"
+    assert mc.campaign_from_args(_args("offline")).set == "both"
+    assert mc.campaign_from_args(_args("offline")).hydro == 0.1
+
+
+def test_one_and_two_workers_give_the_same_rows(short, two_workers, tmp_path):
+    out = tmp_path / "one"
+    assert main(flags(short, out, "--workers", "1")) == 0
+    one, two = rows_of(out), rows_of(two_workers)
+    assert sorted(r["trial"] for r in one) == [0, 1, 2, 3]
+    assert comparable(one, out) == comparable(two, two_workers)  # floats through repr: bit for bit
+    assert all(r["status"] == "ok" and r["docked"] for r in two)
+    assert len({r["worker"] for r in two}) == 2 and len({r["drho_m"] for r in two}) == 4
+
+
+def test_a_rows_command_reruns_its_trial(two_workers, tmp_path, capsys):
+    row = next(r for r in rows_of(two_workers) if r["set"] == "dock" and r["index"] == 1)
+    argv = shlex.split(row["command"])
+    assert argv[:3] == ["auvdock", "run", str(two_workers / "scenarios" / "trial_0003.toml")] and "--uncertainty" in argv
+    capsys.readouterr()
+    assert main([*argv[1:], "--no-record", "--json", str(tmp_path / "r.json")]) == 0
+    again = json.loads((tmp_path / "r.json").read_text())
+    assert (again["drho_m"], again["dpsi_deg"]) == (row["drho_m"], row["dpsi_deg"])
+    assert f"delta rho           {row['drho_m']:.3f} m" in capsys.readouterr().out
+
+
+def test_the_report(two_workers):
+    import pyarrow.parquet as pq
+    import rerun
+
+    rows = sorted(rows_of(two_workers), key=lambda r: r["trial"])
+    table = pq.read_table(two_workers / "trials.parquet").to_pylist()
+    assert [{k: r[k] for k in rows[0]} for r in table] == rows
+    summary = json.loads((two_workers / "summary.json").read_text())
+    assert summary["docked"] == summary["done"] == 4 and summary["pass_rate"] == 1.0
+    assert summary["tolerance"] == {"drho_m": 0.6, "dpsi_deg": 9.0}
+    drho = summary["sets"]["dock"]["metrics"]["drho_m"]
+    values = [r["drho_m"] for r in rows if r["set"] == "dock"]
+    assert drho["median"] == pytest.approx(float(np.median(values))) and drho["max"] == max(values)
+    assert drho["worst"]["command"] == next(r["command"] for r in rows if r["drho_m"] == max(values))
+    for name in ("fig21_boxplots.png", "drho_dpsi.png", "paths_plan.png"):
+        assert (two_workers / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    entities = {c.entity_path for c in rerun.chunk.RrdReader(two_workers / "campaign.rrd").store().stream()}
+    assert {f"/world/trials/{r['set']}/trial_{r['trial']:04d}" for r in rows} <= entities
+    paths = [json.loads(line) for line in (two_workers / "paths.jsonl").read_text().splitlines()]
+    assert sorted(p["trial"] for p in paths) == [0, 1, 2, 3]
+    end = {p["trial"]: p["xyz"][-1] for p in paths}
+    for r in rows:  # the last point of each path is where Eq. (67) was measured
+        d = math.dist(end[r["trial"]], (r["dock_x"], r["dock_y"], r["dock_z"]))
+        assert d == pytest.approx(r["drho_m"], abs=2e-3)
+
+
+def _wait_for_rows(out: Path, n: int, proc, seconds: float = 60.0) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "trials.jsonl").exists() and len(rows_of(out)) >= n:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"fewer than {n} rows in {out} after {seconds} s")
+
+
+def test_interrupted_then_resumed_keeps_every_trial_once(short, tmp_path):
+    out = tmp_path / "interrupted"
+    argv = flags(short, out, "--workers", "1", trials=4)
+    proc = subprocess.Popen([str(BIN / "auvdock"), *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        _wait_for_rows(out, 2, proc)
+        os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C on a terminal: the whole process group
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130
+    assert err.strip().splitlines() == [err.strip()] and "--resume" in err  # one line, no worker tracebacks
+    before = (out / "trials.jsonl").read_bytes()
+    kept = len(before.splitlines())
+    assert 2 <= kept < 8
+    assert main([*argv, "--resume"]) == 0
+    after = (out / "trials.jsonl").read_bytes()
+    assert after.startswith(before)  # the earlier rows unchanged
+    assert sorted(r["trial"] for r in rows_of(out)) == list(range(8))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1."""
+    from distributed import Client
+
+    dask = shutil.which("dask", path=str(BIN))
+    if dask is None:
+        pytest.skip("no dask command in this environment")
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet)]
+    procs += [subprocess.Popen([dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"], **quiet) for _ in range(2)]
+    try:
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for p in reversed(procs):
+            with _suppress_lookup():
+                os.killpg(p.pid, signal.SIGTERM)
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(timeout=10)
+
+
+def _suppress_lookup():
+    import contextlib
+
+    return contextlib.suppress(ProcessLookupError)
+
+
+def test_scheduler_runs_the_same_campaign(dask_cluster, short, two_workers, tmp_path):
+    out = tmp_path / "remote"
+    assert main(flags(short, out, "--scheduler", dask_cluster)) == 0
+    rows = rows_of(out)
+    assert comparable(rows, out) == comparable(rows_of(two_workers), two_workers)
+    assert {r["worker"] for r in rows} <= _workers(dask_cluster)
+
+
+def _workers(address: str) -> set[str]:
+    from distributed import Client
+
+    with Client(address, timeout="30s") as client:
+        return set(client.scheduler_info()["workers"])
+
+
+def test_a_killed_worker_loses_no_trial(dask_cluster, short, tmp_path):
+    """SIGKILL a worker while it holds a trial: the scheduler retries it on the other."""
+    from distributed import Client
+
+    out = tmp_path / "killed"
+    env = {**os.environ, "DASK_SCHEDULER_ADDRESS": dask_cluster}
+    proc = subprocess.Popen([str(BIN / "auvdock"), *flags(short, out, trials=3)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        with Client(dask_cluster, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+            pids = client.run(os.getpid)
+            deadline, victim = time.monotonic() + 60, None
+            while victim is None and time.monotonic() < deadline and proc.poll() is None:
+                busy = [w for w, keys in client.processing().items() if w in pids and any("auvdock-trial" in str(k) for k in keys)]
+                victim = busy[0] if busy else None
+                time.sleep(0.02)
+            assert victim is not None, "no worker was seen running a trial"
+            os.kill(pids[victim], signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    rows = rows_of(out)
+    assert sorted(r["trial"] for r in rows) == list(range(6))  # every trial, exactly once
+    assert all(r["status"] == "ok" for r in rows)
+    assert "Traceback" not in err
+
+
+BAD_FLAGS = [
+    (["--trials", "0"], "--trials"),
+    (["--hydro", "1.0"], "--hydro"),
+    (["--hydro", "nan"], "--hydro"),
+    (["--seed", "-1"], "--seed"),
+    (["--workers", "0"], "--workers"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"], "--workers"),
+    (["--scheduler", "127.0.0.1"], "--scheduler"),
+    (["--resume"], "--resume"),
+]
+
+
+@pytest.mark.parametrize("extra, key", BAD_FLAGS)
+def test_bad_flags_exit_2_before_any_trial(short, tmp_path, capsys, extra, key):
+    out = tmp_path / "out"
+    assert main(["montecarlo", str(short), "--trials", "2", "--out", str(out), *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"auvdock: {key}:")
+    assert not out.exists()
+
+
+BAD_TABLES = [
+    ("x = -1.0", "montecarlo.x"),
+    ('psi_deg = "wide"', "montecarlo.psi_deg"),
+    ("psi_deg = 200.0", "montecarlo.psi_deg"),
+    ("roll_deg = 1.0", "montecarlo.roll_deg"),
+    ("z = 25.0", "montecarlo.z"),  # draws reach the seabed
+    ("z = inf", "montecarlo.z"),
+]
+
+
+@pytest.mark.parametrize("line, key", BAD_TABLES)
+def test_bad_montecarlo_values_exit_2_before_any_trial(tmp_path, capsys, line, key):
+    path = tmp_path / "bad.toml"
+    path.write_text(SHORT.split("[montecarlo]")[0] + "[montecarlo]\n" + line + "\n")
+    out = tmp_path / "out"
+    assert main(["montecarlo", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f": {key}:" in err[0], err
+    assert not out.exists()
+
+
+def test_a_draw_outside_the_scenarios_limits_exits_2(tmp_path, capsys):
+    path = tmp_path / "zmax.toml"
+    path.write_text(SHORT.replace("[seabed]", "[limits]\nz_max = 5.8\n\n[seabed]"))  # the dock at 5.5 +- 0.5 m
+    out = tmp_path / "out"
+    assert main(["montecarlo", str(path), "--set", "dock", "--trials", "20", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "montecarlo: trial" in err[0] and "z_max" in err[0]
+    assert not out.exists()
