@@ -111,6 +111,17 @@ def test_draws_are_per_trial_and_within_the_ranges(short):
     assert [t.command for t in seeds] == [f"auvdock run {short} --seed {s}" for s in (7, 8, 9)]  # hydro off in `seeds`
 
 
+def test_a_trial_that_raises_is_a_failed_row(tmp_path):
+    """No plan to fly (40 m in 5 s): the run raises; the row says so and names the command."""
+    path = tmp_path / "unreachable.toml"
+    path.write_text(SHORT.replace("T = 30.0", "T = 5.0").replace("x = 12.0", "x = 40.0"))
+    trial = mc.trial_list(mc.campaign_from_args(_args(path, set="seeds", trials=1)))[0]
+    row, extras = mc.run_trial(trial)
+    assert row["status"] == "failed" and row["docked"] is False and extras == {}
+    assert row["error"].startswith("RunError: plan failed") and row["drho_m"] is None
+    assert row["command"] == f"auvdock run {path} --seed 7"
+
+
 def test_default_set_is_seeds_online_and_both_offline():
     assert mc.campaign_from_args(_args("online")).set == "seeds"
     assert mc.campaign_from_args(_args("offline")).set == "both"
