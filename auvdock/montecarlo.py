@@ -35,7 +35,8 @@ dies is rescheduled by the Dask scheduler on another worker (up to its
 that raises is recorded as failed with its error, and the campaign goes on.
 
 Results, never lost: each finished trial is appended at once to DIR/trials.jsonl (flushed
-and fsynced) after its path to DIR/paths.jsonl; `--resume` skips the trials already there;
+and fsynced) after its path to DIR/paths.jsonl; `--resume` skips the trials already there,
+failed ones included (delete a line to run its trial again);
 Ctrl-C stops the campaign, keeps every finished trial and writes the report of those. The
 report (auvdock/campaign_report.py) is written at the end.
 """
@@ -284,11 +285,17 @@ def _quiet_dask() -> None:
         logging.getLogger(name).setLevel(logging.ERROR)
 
 
-def check_address(address: str) -> None:
-    """A scheduler address Dask can dial: tcp://HOST:PORT or tls://HOST:PORT (checked before
-    a Client is made: a Client that fails on a malformed address hangs at exit)."""
+def scheduler_address(args) -> str | None:
+    """--scheduler, else DASK_SCHEDULER_ADDRESS, else None (a local cluster); an address Dask
+    can dial, tcp://HOST:PORT or tls://HOST:PORT (checked before a Client is made: a Client
+    that fails on a malformed address hangs at exit)."""
     from distributed.comm.addressing import parse_address, parse_host_port
 
+    address = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
+    if address is None:
+        return None
+    if args.workers is not None:
+        raise OptionError("--workers", "sizes a local cluster; with --scheduler (or DASK_SCHEDULER_ADDRESS) the cluster's own workers run the trials")
     try:
         scheme, location = parse_address(address)
         if scheme not in ("tcp", "tls"):
@@ -296,6 +303,7 @@ def check_address(address: str) -> None:
         parse_host_port(location)
     except ValueError as err:
         raise OptionError("--scheduler", f"needs tcp://HOST:PORT, got {address!r} ({err})") from None
+    return address
 
 
 def _worker_plugin():
@@ -319,7 +327,6 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator:
 
     _quiet_dask()
     if scheduler:
-        check_address(scheduler)
         try:
             client = Client(scheduler, timeout="10s", set_as_default=False)
         except (OSError, TimeoutError, ValueError, TypeError) as err:
@@ -503,8 +510,6 @@ def campaign_from_args(args) -> Campaign:
         raise OptionError("--seed", f"must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise OptionError("--workers", f"must be >= 1, got {args.workers}")
-    if args.workers is not None and args.scheduler:
-        raise OptionError("--workers", "sizes the local cluster; with --scheduler the cluster's own workers run the trials")
     scenario = load_scenario(args.scenario)
     set_name = args.set or ("seeds" if scenario.usbl is not None else "both")
     hydro = args.hydro if args.hydro is not None else (0.0 if set_name == "seeds" else PAPER_HYDRO)
@@ -563,7 +568,7 @@ def run_campaign(store: Store, trials: list[Trial], workers: int, scheduler: str
 def cmd_montecarlo(args) -> int:
     _require_extras()
     campaign = campaign_from_args(args)
-    scheduler = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
+    scheduler = scheduler_address(args)
     trials = trial_list(campaign)
     store = Store(campaign, args.resume)
     wall0 = time.perf_counter()
