@@ -104,9 +104,7 @@ def summarize(campaign, total: int, rows: list[dict], wall_s: float) -> dict:
         "pass_rate": docked / len(rows) if rows else None,
         "tolerance": {"drho_m": DOCK_RADIUS_M, "dpsi_deg": DOCK_HEADING_DEG},
         "sets": sets,
-        "not_docked": [
-            {k: r[k] for k in ("trial", "set", "index", "status", "error", "ended", "message", "drho_m", "dpsi_deg", "command")} for r in misses
-        ],
+        "not_docked": [{k: r[k] for k in ("trial", "set", "index", "status", "error", "ended", "message", "drho_m", "dpsi_deg", "command")} for r in misses],
         "wall_time_s": wall_s,
         "trial_wall_time_s": sum(r["wall_time_s"] for r in rows if r.get("wall_time_s") is not None),
     }
@@ -116,13 +114,17 @@ def _num(v, fmt: str) -> str:
     return "-" if v is None else format(v, fmt)
 
 
+_COLUMNS = (("median", 9), ("q1", 9), ("q3", 9), ("whisker_low", 10), ("whisker_high", 10), ("max", 9))
+
+
 def summary_table(summary: dict) -> str:
     """The summary as the table `auvdock montecarlo` prints."""
     done, docked = summary["done"], summary["docked"]
     tol = summary["tolerance"]
     rate = f" ({100 * docked / done:.1f}%)" if done else ""
+    progress = f"{done} of {summary['trials']} trials done ({summary['failed']} failed)"
     lines = [
-        f"campaign  {summary['scenario']}   set {summary['set']}   seed {summary['seed']}   hydro {summary['hydro']:g}   {done} of {summary['trials']} trials done ({summary['failed']} failed)",
+        f"campaign  {summary['scenario']}   set {summary['set']}   seed {summary['seed']}   hydro {summary['hydro']:g}   {progress}",
         f"docked    {docked} of {done}{rate} per Eq. (67): drho <= {tol['drho_m']:g} m and dpsi <= {tol['dpsi_deg']:g} deg",
         "",
         f"{'set':<7}{'docked':>9}  {'metric':<16}{'median':>9}{'q1':>9}{'q3':>9}{'whisk lo':>10}{'whisk hi':>10}{'max':>9}  worst",
@@ -132,7 +134,7 @@ def summary_table(summary: dict) -> str:
         head = f"{name:<7}{s['docked']:>4}/{s['done']:<4}"
         for key, label, unit, _ in METRICS:
             m = s["metrics"][key]
-            cells = "".join(f"{_num(m.get(c), '.3f'):>{w}}" for c, w in (("median", 9), ("q1", 9), ("q3", 9), ("whisker_low", 10), ("whisker_high", 10), ("max", 9)))
+            cells = "".join(f"{_num(m.get(c), '.3f'):>{w}}" for c, w in _COLUMNS)
             w = m["worst"]
             lines.append(f"{head}  {label + ' (' + unit + ')':<16}{cells}  {'-' if w is None else 'trial ' + str(w['trial'])}")
             head = " " * len(head)
@@ -174,7 +176,7 @@ def fig21_boxplots(path: Path, summary: dict, rows: list[dict]) -> None:
     fig = Figure(figsize=(12, 4.2), layout="constrained")
     sets = list(summary["sets"])
     titles = ("(a) final position error", "(b) final heading error", "(c) computational effectiveness")
-    for ax, (key, label, unit, scale), title, tol in zip(fig.subplots(1, 3), METRICS, titles, (DOCK_RADIUS_M, DOCK_HEADING_DEG, None)):
+    for ax, (key, label, unit, scale), title, tol in zip(fig.subplots(1, 3), METRICS, titles, (DOCK_RADIUS_M, DOCK_HEADING_DEG, None), strict=True):
         data = [[r[key] * scale for r in rows if r["set"] == s and r[key] is not None] or [math.nan] for s in sets]
         ax.boxplot(data, tick_labels=sets)
         if tol is not None:
@@ -247,7 +249,8 @@ def campaign_rrd(path: Path, campaign, rows: list[dict], paths: dict, summary: d
             rec.log(f"world/docks/{i}", rr.LineStrips3D(_funnel_strips(Dock((x, y, z), math.radians(psi))), colors=[[160, 160, 170]], radii=0.01), static=True)
         obstacles = tomllib.loads(campaign.text).get("obstacles", [])
         if obstacles:
-            rec.log("world/no_fly_zones", rr.Ellipsoids3D(centers=[[o["x"], o["y"], o["z"]] for o in obstacles], half_sizes=[[o["radius"]] * 3 for o in obstacles], colors=[RED]), static=True)
+            zones = rr.Ellipsoids3D(centers=[[o["x"], o["y"], o["z"]] for o in obstacles], half_sizes=[[o["radius"]] * 3 for o in obstacles], colors=[RED])
+            rec.log("world/no_fly_zones", zones, static=True)
         for r in rows:
             if paths.get(r["trial"]):
                 colour = GREEN if r["docked"] else RED

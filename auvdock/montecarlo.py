@@ -186,11 +186,11 @@ def draw_trial(c: Campaign, set_name: str, index: int, trial: int) -> Trial:
     rng = np.random.default_rng([c.seed, _SET_CODE[set_name], index])
     u_groups = rng.uniform(-1.0, 1.0, len(GROUPS))
     u_bcs = rng.uniform(-1.0, 1.0, len(BC_KEYS))
-    factors = {g: float(1.0 + c.hydro * u) for g, u in zip(GROUPS, u_groups)} if c.hydro > 0 else {}
+    factors = {g: float(1.0 + c.hydro * u) for g, u in zip(GROUPS, u_groups, strict=True)} if c.hydro > 0 else {}
     raw = tomllib.loads(c.text)
     name, text, arg = c.name, c.text, c.scenario
     if set_name in ("start", "dock"):
-        raw[set_name] = {**raw[set_name], **{k: float(raw[set_name][k]) + c.ranges[k] * float(u) for k, u in zip(BC_KEYS, u_bcs)}}
+        raw[set_name] = {**raw[set_name], **{k: float(raw[set_name][k]) + c.ranges[k] * float(u) for k, u in zip(BC_KEYS, u_bcs, strict=True)}}
         name = f"trial_{trial:04d}"
         drawn = ", ".join(BC_KEYS)
         text = f"# trial {trial} of `auvdock montecarlo {c.scenario} --set {c.set} --seed {c.seed}`: [{set_name}] {drawn} drawn\n" + toml_text(raw)
@@ -226,19 +226,19 @@ def _load_text(folder: Path, name: str, text: str):
 def run_config(scenario, seed: int, factors: dict):
     """The RunConfig `auvdock run SCENARIO --seed S --uncertainty ...` flies."""
     from .sim.estimator import EstimatorNoise
-    from .sim.loop import RunConfig
+    from .sim.simulation import RunConfig
 
     return RunConfig(seed=seed, noise=EstimatorNoise.from_table(scenario.data["estimator"]), uncertainty=dict(factors))
 
 
 def _import_sim() -> None:
-    import auvdock.sim.loop  # noqa: F401
+    import auvdock.sim.simulation  # noqa: F401
 
 
 def run_trial(trial: Trial) -> tuple[dict, dict]:
     """Run one trial: (its row, extras: the path every PATH_STEP_S and the recording's bytes).
     Any exception is the trial's failure, recorded in its row."""
-    from .sim.loop import run
+    from .sim.simulation import run
 
     wall0, cpu0 = time.perf_counter(), time.process_time()
     row = {**trial.columns(), **dict.fromkeys(RESULT_COLUMNS)}
@@ -254,7 +254,7 @@ def run_trial(trial: Trial) -> tuple[dict, dict]:
                 from .recording import write_recording
 
                 extras["rrd"] = write_recording(Path(tmp) / "trial.rrd", scenario, result, log).read_bytes()
-    except Exception as err:  # noqa: BLE001  (a trial that raises is recorded as failed; the campaign goes on)
+    except Exception as err:  # a trial that raises is recorded as failed; the campaign goes on
         row.update(status="failed", error=_one_line(err), docked=False)
     row.update(wall_time_s=time.perf_counter() - wall0, cpu_time_s=time.process_time() - cpu0, worker=_worker_name())
     return row, extras
@@ -355,7 +355,7 @@ def execute(client, trials: list[Trial], on_done: Callable[[Trial, dict, dict], 
 
     token = uuid.uuid4().hex[:8]
     futures = client.map(run_trial, trials, key=[f"auvdock-trial-{token}-{t.trial}" for t in trials], pure=False)
-    by_key = {f.key: t for f, t in zip(futures, trials)}
+    by_key = {f.key: t for f, t in zip(futures, trials, strict=True)}
     try:
         for fut in as_completed(futures, loop=client.loop):
             trial = by_key[fut.key]
@@ -363,7 +363,7 @@ def execute(client, trials: list[Trial], on_done: Callable[[Trial, dict, dict], 
                 row, extras = fut.result()
             except CancelledError:
                 raise RunError("the Dask scheduler cancelled the campaign's trials (lost connection?); --resume finishes it") from None
-            except Exception as err:  # noqa: BLE001  (the engine's failure of this trial)
+            except Exception as err:  # the engine failed this trial (KilledWorker, unpicklable task)
                 row, extras = trial.failed_row(err), {}
             on_done(trial, row, extras)
             fut.release()
@@ -587,7 +587,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     """The `montecarlo` subcommand of auvdock/cli.py."""
     p = sub.add_parser("montecarlo", help="Monte Carlo campaign of SITL runs on Dask (the paper's Sec. 5.2, Fig. 21)")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--set", choices=SETS, help="start / dock: the paper's two sets; both: 2 x N trials; seeds: only the run's seed varies (default: seeds for a scenario with [usbl], else both)")
+    sets = "start / dock: the paper's two sets; both: 2 x N trials; seeds: only the run's seed varies (default: seeds for a scenario with [usbl], else both)"
+    p.add_argument("--set", choices=SETS, help=sets)
     p.add_argument("--trials", type=int, default=200, help="trials per set (default 200)")
     p.add_argument("--hydro", type=float, help="coefficient groups drawn from U(1 - F, 1 + F) (default 0.1; 0 with --set seeds)")
     p.add_argument("--seed", type=int, default=0, help="campaign seed (default 0); trial k runs with seed S + k")

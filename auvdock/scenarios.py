@@ -183,7 +183,8 @@ def _check_montecarlo(file: str, data: dict) -> None:
         raise ScenarioError(file, "montecarlo.psi_deg", f"must be <= 180, got {mc['psi_deg']}")
     for end in ("start", "dock"):
         if not data[end]["z"] + mc["z"] < data["seabed"]["depth"]:
-            raise ScenarioError(file, "montecarlo.z", f"draws reach the seabed: {end} z = {data[end]['z']} m + {mc['z']} m >= seabed.depth = {data['seabed']['depth']} m")
+            deepest = f"{end} z = {data[end]['z']} m + {mc['z']} m"
+            raise ScenarioError(file, "montecarlo.z", f"draws reach the seabed: {deepest} >= seabed.depth = {data['seabed']['depth']} m")
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

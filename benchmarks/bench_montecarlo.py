@@ -38,7 +38,8 @@ from auvdock import montecarlo as mc
 
 
 def campaign(trials: int, out: Path) -> mc.Campaign:
-    args = argparse.Namespace(scenario="offline", set="start", trials=trials, hydro=None, seed=0, workers=None, scheduler=None, out=str(out), resume=False, record=False)
+    flags = {"set": "start", "trials": trials, "hydro": None, "seed": 0, "workers": None, "scheduler": None, "resume": False, "record": False}
+    args = argparse.Namespace(scenario="offline", out=str(out), **flags)
     return mc.campaign_from_args(args)
 
 
@@ -91,10 +92,12 @@ def speedup(trials_n: int, repeat: int) -> None:
                 efficiencies.append(sum(r["wall_time_s"] for r in rows) / (2 * wall))
             print(f"  {workers} worker(s): {wall:6.2f} s wall for {trials_n} trials", flush=True)
     w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
-    print(f"speed-up 1 -> 2 workers: {w1 / w2:.2f}x  (median wall {w1:.2f} s vs {w2:.2f} s, {repeat} alternated runs each, offline --set start --trials {trials_n})")
+    print(f"speed-up 1 -> 2 workers: {w1 / w2:.2f}x  (median wall {w1:.2f} s vs {w2:.2f} s, {repeat} alternated runs each)")
+    print(f"  pairs: {', '.join(f'{a / b:.2f}x' for a, b in zip(walls[1], walls[2], strict=True))}; campaign offline --set start --trials {trials_n}")
     runs = ", ".join(f"{100 * o:.2f}%" for o in overheads)
     print(f"engine overhead per trial (2 workers): {100 * statistics.median(overheads):.2f}% of the trial's own wall time (runs: {runs})")
-    print(f"  of which around the trial function {1e3 * statistics.median(around):.2f} ms, gap to the next trial {1e3 * statistics.median(gaps):.2f} ms (medians of the runs' means)")
+    a, g = 1e3 * statistics.median(around), 1e3 * statistics.median(gaps)
+    print(f"  of which around the trial function {a:.2f} ms, gap to the next trial {g:.2f} ms (medians of the runs' means)")
     print(f"campaign efficiency (2 workers, tail included): {100 * statistics.median(efficiencies):.1f}% (sum of trial wall times / (2 x wall))")
 
 

@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from auvdock.sim.vehicle import GROUPS
 
 from auvdock import montecarlo as mc
 from auvdock.cli import main
+from auvdock.sim.vehicle import GROUPS
 
 SHORT = """\
 T = 30.0
@@ -88,7 +88,8 @@ def two_workers(short, tmp_path_factory) -> Path:
 
 
 def _args(scenario, **kw) -> argparse.Namespace:
-    base = {"scenario": str(scenario), "set": None, "trials": 3, "hydro": None, "seed": 7, "workers": None, "scheduler": None, "out": "/nonexistent/mc", "resume": False, "record": False}
+    base = {"scenario": str(scenario), "set": None, "trials": 3, "hydro": None, "seed": 7, "workers": None, "scheduler": None}
+    base |= {"out": "/nonexistent/mc", "resume": False, "record": False}
     return argparse.Namespace(**{**base, **kw})
 
 
@@ -96,13 +97,16 @@ def test_draws_are_per_trial_and_within_the_ranges(short):
     both = mc.trial_list(mc.campaign_from_args(_args(short, set="both")))
     start = mc.trial_list(mc.campaign_from_args(_args(short, set="start")))
     dock = mc.trial_list(mc.campaign_from_args(_args(short, set="dock")))
-    key = lambda t: (t.set, t.index, t.seed, t.factors, t.bcs)
+
+    def key(t):
+        return (t.set, t.index, t.seed, t.factors, t.bcs)
+
     assert [key(t) for t in both] == [key(t) for t in start + dock]  # `both` is `start` plus `dock`
     assert [t.trial for t in both] == list(range(6)) and [t.seed for t in both] == [7, 8, 9] * 2
     for t in both:
         moved, fixed = (t.set, "dock" if t.set == "start" else "start")
         nominal = {"start": (0.0, 0.0, 5.0, 0.0), "dock": (12.0, 2.0, 5.5, 10.0)}
-        for k, half, x in zip(mc.BC_KEYS, (1.0, 1.0, 0.5, 5.0), nominal[moved]):
+        for k, half, x in zip(mc.BC_KEYS, (1.0, 1.0, 0.5, 5.0), nominal[moved], strict=True):
             assert abs(t.bcs[f"{moved}_{k}"] - x) <= half and t.bcs[f"{moved}_{k}"] != x
         assert [t.bcs[f"{fixed}_{k}"] for k in mc.BC_KEYS] == list(nominal[fixed])
         assert set(t.factors) == set(GROUPS) and all(0.9 <= f <= 1.1 for f in t.factors.values())
@@ -224,7 +228,8 @@ def dask_cluster():
     address = f"tcp://127.0.0.1:{port}"
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
     procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet)]
-    procs += [subprocess.Popen([dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"], **quiet) for _ in range(2)]
+    worker = [dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"]
+    procs += [subprocess.Popen(worker, **quiet) for _ in range(2)]
     try:
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(2, timeout=60)
