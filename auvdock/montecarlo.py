@@ -280,9 +280,11 @@ def _worker_name() -> str:
 
 
 def _quiet_dask() -> None:
-    """Dask's INFO/WARNING chatter (workers joining, a worker restarted) off the terminal."""
+    """Dask's logging off the terminal: workers joining, a worker restarted, a heartbeat
+    that meets a scheduler already closed at shutdown. What matters to a campaign, a
+    trial that failed and why, is in its row."""
     for name in ("distributed", "tornado", "bokeh"):
-        logging.getLogger(name).setLevel(logging.ERROR)
+        logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 def scheduler_address(args) -> str | None:
@@ -336,7 +338,7 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator:
             yield client
         return
     with (
-        LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR) as cluster,
+        LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL) as cluster,
         Client(cluster, set_as_default=False) as client,
     ):
         client.register_plugin(_worker_plugin(), name="auvdock-ignore-sigint")

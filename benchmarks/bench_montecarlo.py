@@ -14,6 +14,10 @@ overhead, measured in the same run; with --full also the paper's 400 offline tri
   has no next one: the tail, when one worker idles while the other finishes, is not the
   engine's and is reported apart as the campaign's efficiency (sum of trial wall times over
   workers x wall time).
+- per run: how many trials ran at once (sum of the trials' wall times over the campaign's
+  wall time: the engine's parallelism) and the share of a core each trial had (its CPU
+  time over its wall time). On a host shared with other jobs the second falls when the
+  other jobs take a core, and the wall-time speed-up with it: read the two together.
 - --full: `auvdock montecarlo offline --set both --trials 200 --workers 2` as a user runs
   it (a subprocess: start-up, 400 trials, report), its wall time and docked count.
 
@@ -90,7 +94,10 @@ def speedup(trials_n: int, repeat: int) -> None:
                 around.append(a)
                 gaps.append(g)
                 efficiencies.append(sum(r["wall_time_s"] for r in rows) / (2 * wall))
-            print(f"  {workers} worker(s): {wall:6.2f} s wall for {trials_n} trials", flush=True)
+            busy = sum(r["wall_time_s"] for r in rows)
+            core = sum(r["cpu_time_s"] for r in rows) / busy
+            at_once = f"{busy / wall:.2f} trials at once, each with {100 * core:.0f}% of a core"
+            print(f"  {workers} worker(s): {wall:6.2f} s wall for {trials_n} trials; {at_once}", flush=True)
     w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
     print(f"speed-up 1 -> 2 workers: {w1 / w2:.2f}x  (median wall {w1:.2f} s vs {w2:.2f} s, {repeat} alternated runs each)")
     print(f"  pairs: {', '.join(f'{a / b:.2f}x' for a, b in zip(walls[1], walls[2], strict=True))}; campaign offline --set start --trials {trials_n}")
