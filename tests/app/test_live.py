@@ -2,6 +2,7 @@
 flies; the test starts the server itself (the rerun binary, saving what arrives)."""
 
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -29,6 +30,7 @@ def test_a_run_streams_to_a_grpc_server(tmp_path):
         env=dict(os.environ, CI="true"),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        start_new_session=True,  # the rerun script starts the viewer binary as a child: stop both
     )
     try:
         deadline = time.monotonic() + 20
@@ -45,7 +47,7 @@ def test_a_run_streams_to_a_grpc_server(tmp_path):
             size = saved.stat().st_size if saved.exists() else -1
             time.sleep(0.5)  # until what the server saves stops growing
     finally:
-        server.terminate()
+        os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
     arrived = list(rerun.chunk.RrdReader(saved).stream())  # a live save has no footer: scan it
     entities = {c.entity_path for c in arrived}
