@@ -1,70 +1,254 @@
 """The `auvdock` command line: headless scenario runner.
 
-    auvdock plan SCENARIO [--method idvd|idvd-rate|lglps7|lglps10] [--nodes N] [--out traj.json]
-    auvdock compare SCENARIO [--nodes 15,25,50,75] [--repeat K] [--out compare.json]
-    auvdock run SCENARIO [--method ...] [--seed S] [--rrd PATH] [--json PATH] [--no-record]
+    auvdock plan SCENARIO [--method idvd|idvd-rate|lglps7|lglps10|baseline] [--nodes N] [--cold] [--out traj.json]
+    auvdock compare SCENARIO [--nodes 15,25,50,75] [--methods ...] [--repeat K] [--out compare.json]
+    auvdock run SCENARIO [--method ...] [--seed S] [--rrd PATH | --no-record] [--json PATH]
     auvdock montecarlo SCENARIO [--set start|dock|both|seeds] [--trials N] [--hydro F] [--seed S]
                        [--workers N] [--scheduler ADDR] [--out DIR] [--resume] [--record]
     auvdock replay PATH
+    auvdock SUBCOMMAND ... --debug      (anywhere on the line: tracebacks on)
 
-Exit status: 0 success (a feasible plan; docked), 1 not (an infeasible plan; not docked,
-or no plan to fly), 2 bad input (one line on stderr naming the file, the key and why;
-nothing written).
+The rule, in one place (`main`), for every subcommand (one added later included):
+- exit 0: success (a feasible plan; docked);
+- exit 1: a valid request that did not succeed (an infeasible plan, a run that did not
+  dock, an output that failed after the work): one line on stderr saying what happened;
+- exit 2: bad input, refused before any work: one line naming the file or the option,
+  the key and why; nothing written;
+- exit 130: Ctrl-C, one line, whenever it comes (the heavy imports happen inside `main`);
+- anything unexpected: one line "auvdock: internal error: ..." and exit 1.
+No traceback reaches the terminal unless `--debug` asks for it. A subcommand returns 0,
+or raises: `InputError` for exit 2, any other `AuvdockError` (or an `OSError` of a write)
+for exit 1. Python's and MuJoCo's warnings never reach the terminal: `run` keeps them in
+its result, `--debug` shows the others. docs/cli.md lists the limits and the cases.
+
+This module imports only the standard library and auvdock.errors at load time: numpy,
+the planners, MuJoCo and Rerun are imported by the subcommand that needs them.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import shutil
-import subprocess
+import signal
 import sys
-import tempfile
 import time
+import traceback
+import warnings
 from pathlib import Path
 
-import numpy as np
+from .errors import AuvdockError, InputError, OptionError, PlanError, RunError
+from .files import check_writable, reserve, write_json_atomic
 
-from . import montecarlo
-from .compare import CONVERGED, compare, compare_table
-from .errors import InputError, OptionError, RunError
-from .guidance import planners
-from .guidance.planners import make_planner
-from .guidance.propagate import propagate
-from .scenarios import load_scenario
-from .sim.vehicle import GROUPS
+__all__ = ["build_parser", "check_writable", "main", "write_json_atomic"]
+
+FACTOR_RANGE = (0.5, 2.0)
+"""--uncertainty factors: every coefficient group flies the offline scenario to T without
+divergence at 0.5 and at 2.0 (added mass beyond about 2x breaks the added-mass split of
+sim/hydrodynamics.py: its explicit residual's loop gain nears 1)."""
+SEED_LIMIT = 2**128  # numpy's SeedSequence pools 128 bits: larger seeds add nothing
+MAX_REPEAT = 100  # compare: solves per cell
+MAX_NODE_COUNTS = 20  # compare: node counts in one table
 
 
-def write_json_atomic(path: str | Path, obj) -> None:
-    """Write JSON through a temporary file and a rename: never a half-written file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+# ---------------------------------------------------------------- the rule
+def say(message: str) -> None:
+    """One line on stderr, prefixed like every message of the command line."""
+    print(f"auvdock: {message}", file=sys.stderr, flush=True)
+
+
+def _one_line(err: BaseException) -> str:
+    text = " ".join(str(err).split())
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
+def _failed(code: int, message: str, debug: bool) -> int:
+    if debug:
+        traceback.print_exc()
+    say(message)
+    return code
+
+
+class _Interrupts:
+    """Ctrl-C as the program's own: seen here even when a C extension turns the
+    KeyboardInterrupt into another exception (pybind11 makes one during a module's
+    initialisation an ImportError) or swallows it."""
+
+    seen = False
+
+    @classmethod
+    def handler(cls, signum, frame):
+        cls.seen = True
+        raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand under the rule of the module docstring; returns the exit status."""
+    as_program = argv is None and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if as_program:
+        signal.signal(signal.SIGINT, _Interrupts.handler)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
     try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(obj, f)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        with warnings.catch_warnings():
+            if not debug:
+                warnings.simplefilter("ignore")
+            args = build_parser().parse_args(argv)
+            status = args.func(args)
+        return _failed(130, "interrupted", debug) if _Interrupts.seen and status != 130 else status
+    except KeyboardInterrupt:
+        return _failed(130, "interrupted", debug)
+    except InputError as err:
+        return _failed(2, str(err), debug)
+    except AuvdockError as err:
+        return _failed(1, str(err), debug)
+    except BrokenPipeError:
+        _quiet_stdout()
+        return _failed(1, "output closed early (broken pipe)", debug)
+    except OSError as err:
+        where = f"{err.filename}: " if err.filename else ""
+        return _failed(1, f"{where}{err.strerror or _one_line(err)}", debug)
+    except SystemExit as err:  # argparse's --help
+        return err.code if isinstance(err.code, int) else 1
+    except Exception as err:  # noqa: BLE001  (the rule: anything unexpected is one line)
+        if _Interrupts.seen:
+            return _failed(130, "interrupted", debug)
+        return _failed(1, f"internal error: {type(err).__name__}: {_one_line(err)} (run with --debug for the traceback)", debug)
+    finally:
+        if as_program:
+            # the result is out: a Ctrl-C while the interpreter shuts down (Rerun's and
+            # MuJoCo's clean-up) ends the process (status 130), not in a Python traceback
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def check_writable(option: str, path) -> None:
-    """Refuse an output path that cannot be written, before any work is done."""
-    if path is None:
-        return
-    path = Path(path)
-    parent = path.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if path.is_dir() or not os.access(parent, os.W_OK):
-        raise OptionError(option, f"cannot write {path}")
+def _quiet_stdout() -> None:
+    """After a broken pipe: point stdout at /dev/null so the exit flush is silent."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows an option's default unless it is empty (None, False, "") or the help says it."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, False, "") or "default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the rule: a usage error is one line and exit 2 (not usage + error),
+    and every subcommand's --help shows the defaults."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _Help)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str):
+        raise OptionError(self.prog.removeprefix("auvdock").strip(), message)
+
+
+# ---------------------------------------------------------------- option values
+def _short(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"needs a non-negative integer, got {_short(text)!r}") from None
+    if not 0 <= value < SEED_LIMIT:
+        raise argparse.ArgumentTypeError(f"must lie in [0, 2**128), got {_short(text)}")
+    return value
+
+
+def _repeat(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"needs an integer, got {_short(text)!r}") from None
+    if not 1 <= value <= MAX_REPEAT:
+        raise argparse.ArgumentTypeError(f"must lie in [1, {MAX_REPEAT}], got {value}")
+    return value
+
+
+def _pace(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"needs a number, got {_short(text)!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite factor > 0, got {_short(text)}")
+    return value
+
+
+def _items(text: str) -> list[str]:
+    """Comma-separated items: none empty, none repeated, at least one."""
+    items = [v.strip() for v in text.split(",")]
+    if not any(items):
+        raise argparse.ArgumentTypeError(f"needs at least one value, got {_short(text)!r}")
+    if "" in items:
+        raise argparse.ArgumentTypeError(f"has an empty item: {_short(text)!r}")
+    repeated = sorted({v for v in items if items.count(v) > 1})
+    if repeated:
+        raise argparse.ArgumentTypeError(f"repeats {_short(', '.join(repeated))}")
+    return items
+
+
+def _node_counts(text: str) -> list[int]:
+    try:
+        values = [int(v) for v in _items(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"needs comma-separated integers, got {_short(text)!r}") from None
+    if len(values) > MAX_NODE_COUNTS or len(set(values)) < len(values):
+        raise argparse.ArgumentTypeError(f"needs at most {MAX_NODE_COUNTS} different node counts, got {_short(text)!r}")
+    return values
+
+
+def _methods(text: str) -> list[str]:
+    from .guidance import planners
+
+    names = _items(text)
+    unknown = [m for m in names if m not in planners.names()]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown method {_short(unknown[0])!r} (have: {', '.join(planners.names())})")
+    return names
+
+
+def _uncertainty(text: str) -> dict[str, float]:
+    """`group=factor,...`: known groups, each once, factors finite in FACTOR_RANGE."""
+    from .sim.vehicle import GROUPS
+
+    lo, hi = FACTOR_RANGE
+    out: dict[str, float] = {}
+    for item in filter(None, (v.strip() for v in text.split(","))):
+        group, _, value = item.partition("=")
+        if group not in GROUPS:
+            raise argparse.ArgumentTypeError(f"unknown coefficient group {_short(group)!r} (have: {', '.join(GROUPS)})")
+        if group in out:
+            raise argparse.ArgumentTypeError(f"{group} given twice")
+        try:
+            factor = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{group} needs a number, got {_short(value)!r}") from None
+        if not (math.isfinite(factor) and lo <= factor <= hi):
+            raise argparse.ArgumentTypeError(f"{group} factor must lie in [{lo:g}, {hi:g}], got {_short(value)}")
+        out[group] = factor
+    return out
+
+
+# ---------------------------------------------------------------- plan
 def plan_report(name: str, traj, problem, setup_s: float) -> str:
     """The human-readable summary `auvdock plan` prints."""
+    import numpy as np
+
+    from .guidance.propagate import propagate
+
     res = traj.bc_residuals(problem)
     _, err = propagate(traj, problem)
     lim = problem.limits
@@ -99,6 +283,9 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
 
 
 def cmd_plan(args) -> int:
+    from .guidance.planners import make_planner
+    from .scenarios import load_scenario
+
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
     planner, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
@@ -109,53 +296,37 @@ def cmd_plan(args) -> int:
         out["setup_cpu_time_s"] = setup_s
         write_json_atomic(args.out, out)
         print(f"{'written':<20}{args.out}")
-    return 0 if traj.success else 1
+    if not traj.success:
+        raise PlanError(f"{scenario.name}: {traj.method} at {traj.nodes} nodes found no feasible plan: {_short(traj.status, 120)}")
+    return 0
 
 
-def _int_list(text: str, name: str) -> list[int]:
-    try:
-        values = [int(v) for v in text.split(",") if v]
-    except ValueError:
-        raise OptionError(f"--{name}", f"needs comma-separated integers, got {text!r}") from None
-    if not values or min(values) < 3:
-        raise OptionError(f"--{name}", f"node counts must be >= 3, got {text!r}")
-    return values
-
-
+# ---------------------------------------------------------------- compare
 def cmd_compare(args) -> int:
+    from .compare import CONVERGED, compare, compare_table
+    from .guidance import planners
+    from .scenarios import load_scenario
+
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
-    problem = scenario.problem
-    node_counts = _int_list(args.nodes, "nodes")
-    methods = [m for m in args.methods.split(",") if m]
-    for m in methods:
-        planners.spec(m, "--methods")
-    if args.repeat < 1:
-        raise OptionError("--repeat", f"must be >= 1, got {args.repeat}")
-    rows = compare(problem, node_counts, methods, args.repeat)
-    print(compare_table(rows, node_counts, methods))
+    for m in args.methods:
+        for n in args.nodes:
+            guess = planners.check_nodes(m, n, "--methods").guess
+            if guess:
+                planners.check_nodes(guess, n)
+    rows = compare(scenario.problem, args.nodes, args.methods, args.repeat, progress=lambda line: print(f"compare: {line}", file=sys.stderr, flush=True))
+    print(compare_table(rows, args.nodes, args.methods))
     if args.out:
         write_json_atomic(args.out, {"scenario": scenario.name, "repeat": args.repeat, "rows": rows})
         print(f"written {args.out}")
-    return 0 if all(r["status"] in CONVERGED for r in rows) else 1
+    bad = [f"{r['method']}@{r['nodes']}" for r in rows if r["status"] not in CONVERGED]
+    if bad:
+        raise PlanError(f"{scenario.name}: {len(bad)} of {len(rows)} cells did not converge: {_short(', '.join(bad), 200)}")
+    return 0
 
 
-def _uncertainty(text: str) -> dict:
-    out = {}
-    for item in filter(None, text.split(",")):
-        group, _, value = item.partition("=")
-        if group not in GROUPS:
-            raise OptionError("--uncertainty", f"unknown coefficient group {group!r} (have: {', '.join(GROUPS)})")
-        try:
-            out[group] = float(value)
-        except ValueError:
-            raise OptionError("--uncertainty", f"{group} needs a number, got {value!r}") from None
-        if not out[group] > 0:
-            raise OptionError("--uncertainty", f"{group} factor must be > 0, got {value}")
-    return out
-
-
-def run_report(result) -> str:
+# ---------------------------------------------------------------- run
+def run_report(result, notes=()) -> str:
     rows = [
         ("scenario", f"{result.scenario}   method {result.method}"),
         ("docked (Eq. 67)", "yes" if result.docked else "NO"),
@@ -168,95 +339,175 @@ def run_report(result) -> str:
         ("control energy", f"{result.control_energy:.0f} N^2 s"),
         ("plans", f"{1 + result.replans}, CPU {', '.join(f'{1e3 * t:.1f} ms' for t in result.plan_cpu_time_s)}"),
         *[("plan kept", s) for s in result.plan_status if "previous plan kept" in s],
-        ("recording", result.rrd or "off"),
+        *([("warnings", f"{len(notes)} (in the result JSON), the first: {_short(notes[0], 100)}")] if notes else []),
     ]
     return "\n".join(f"{k:<20}{v}" for k, v in rows)
 
 
-def cmd_run(args) -> int:
-    from .recording import write_recording
-    from .sim.estimator import EstimatorNoise
-    from .sim.simulation import RunConfig, run
+def _recording_target(args, scenario) -> Path | None:
+    """The recording's path, checked (and, for the default name, reserved) before any work."""
+    if args.no_record:
+        if args.rrd:
+            raise OptionError("--rrd", "contradicts --no-record: give one or the other")
+        return None
+    if args.rrd:
+        target = Path(args.rrd)
+    else:
+        target = Path("runs") / f"{scenario.name}_{time.strftime('%Y%m%d-%H%M%S')}_s{args.seed}.rrd"
+    check_writable("--rrd", target)
+    if args.json and Path(args.json).resolve() == target.resolve():
+        raise OptionError("--json", f"is the recording's path too ({target})")
+    from .recording import BYTES_PER_SECOND  # Rerun loads (or fails) before the run, not after
 
+    need = scenario.problem.T * BYTES_PER_SECOND
+    free = shutil.disk_usage(next(p for p in target.parents if p.exists())).free
+    if need > free:
+        raise OptionError("--rrd", f"the recording needs about {need / 1e6:.0f} MB, {target.parent} has {free / 1e6:.0f} MB free")
+    return target if args.rrd else reserve(target)
+
+
+def _fly(scenario, cfg, observers) -> tuple:
+    """One run, its Python and MuJoCo warnings collected (never printed)."""
+    from .sim.simulation import run
+    from .sim.world import MujocoWarnings
+
+    notes: list[str] = []
+    with warnings.catch_warnings(record=True) as caught, MujocoWarnings(notes):
+        warnings.simplefilter("default")
+        try:
+            result, log = run(scenario, cfg, observers=observers)
+        except RunError as err:
+            raise RunError(f"{scenario.name}: {err}") from None
+    notes += [f"{w.category.__name__}: {w.message}" for w in caught]
+    return result, log, notes[:50]
+
+
+def cmd_run(args) -> int:
+    from .guidance import planners
+    from .scenarios import load_scenario
+
+    planners.check_nodes(args.method, args.nodes)
     check_writable("--json", args.json)
-    check_writable("--rrd", args.rrd)
     scenario = load_scenario(args.scenario)
-    planners.spec(args.method)
-    cfg = RunConfig(
-        method=args.method,
-        nodes=args.nodes,
-        seed=args.seed,
-        noise=EstimatorNoise.none() if args.noise == "none" else EstimatorNoise.from_table(scenario.data["estimator"]),
-        uncertainty=_uncertainty(args.uncertainty),
-        thrust_mode=args.thrust_mode,
-    )
-    observers = []
     if args.pace is not None and args.connect is None:
         raise OptionError("--pace", "paces the live stream: give --connect too")
-    if args.pace is not None and not (math.isfinite(args.pace) and args.pace > 0):
-        raise OptionError("--pace", f"must be a finite factor > 0, got {args.pace}")
     if args.connect is not None:
-        from .live import LiveStream, viewer_url
+        from .live import viewer_url
 
-        observers.append(LiveStream(viewer_url(args.connect), scenario, args.pace))
+        url = viewer_url(args.connect)
+    target = _recording_target(args, scenario)
+    placeholder = target if target is not None and not args.rrd else None
     try:
-        result, log = run(scenario, cfg, observers=observers)
-    except RunError as err:
-        print(f"auvdock: {scenario.path}: {err}", file=sys.stderr)
-        return 1
-    if not args.no_record:
-        rrd = args.rrd or Path("runs") / f"{scenario.name}_{time.strftime('%Y%m%d-%H%M%S')}_s{args.seed}.rrd"
-        result.rrd = str(write_recording(rrd, scenario, result, log))
-    print(run_report(result))
-    if args.json:
-        write_json_atomic(args.json, result.to_json())
-    return 0 if result.docked else 1
+        from .sim.estimator import EstimatorNoise
+        from .sim.simulation import RunConfig
+
+        noise = EstimatorNoise.none() if args.noise == "none" else EstimatorNoise.from_table(scenario.data["estimator"])
+        cfg = RunConfig(method=args.method, nodes=args.nodes, seed=args.seed, noise=noise, uncertainty=args.uncertainty, thrust_mode=args.thrust_mode)
+        observers = []
+        if args.connect is not None:
+            from .live import LiveStream
+
+            observers.append(LiveStream(url, scenario, args.pace))
+        result, log, notes = _fly(scenario, cfg, observers)
+        print(run_report(result, notes))
+        if args.json:
+            write_json_atomic(args.json, {**result.to_json(), "warnings": notes})
+        lost = _record(target, scenario, result, log, args.json, notes) if target else None
+    except BaseException:
+        if placeholder is not None and placeholder.exists() and placeholder.stat().st_size == 0:
+            placeholder.unlink()
+        raise
+    if not target:
+        print(f"{'recording':<20}off")
+    if not result.docked:
+        what = result.message if result.ended != "arrival time" else f"delta rho {result.drho_m:.2f} m, delta psi {result.dpsi_deg:.1f} deg at T (Eq. 67: 0.6 m, 9 deg)"
+        raise RunError(f"{scenario.name}: not docked: {what}" + (f"; {lost}" if lost else ""))
+    if lost:
+        say(lost)
+    return 0
 
 
+def _record(target: Path, scenario, result, log, json_path, notes) -> str | None:
+    """Write the recording after the result; a failure costs the recording only (and says so)."""
+    from .recording import write_recording
+
+    result.rrd = str(target)
+    try:
+        write_recording(target, scenario, result, log)
+    except Exception as err:  # noqa: BLE001  (an OSError, or Rerun's own: the result is out already)
+        result.rrd = None
+        if target.exists() and target.stat().st_size == 0:
+            target.unlink()
+        kept = f"the result is in {json_path}" if json_path else "the result is printed above"
+        return f"recording {target} not written ({_one_line(err)}); {kept}"
+    print(f"{'recording':<20}{target}")
+    if json_path:
+        write_json_atomic(json_path, {**result.to_json(), "warnings": notes})
+    return None
+
+
+# ---------------------------------------------------------------- replay
 def cmd_replay(args) -> int:
+    from .recording import MAGIC
+
     path = Path(args.path)
+    if path.is_dir():
+        raise OptionError(str(path), "is a folder, not a recording")
     if not path.is_file():
         raise OptionError(str(path), "no such recording")
+    try:
+        with path.open("rb") as f:
+            head = f.read(len(MAGIC))
+    except OSError as err:
+        raise OptionError(str(path), f"cannot read it: {err.strerror or err}") from None
+    if head != MAGIC:
+        raise OptionError(str(path), "not a Rerun recording (an .rrd file begins with the bytes RRF)")
     viewer = shutil.which("rerun")
     if viewer is None:
-        print(f"auvdock: the Rerun viewer is not installed; `pip install rerun-sdk`, then `rerun {path}`", file=sys.stderr)
-        return 1
+        raise AuvdockError(f"the Rerun viewer is not installed; `pip install rerun-sdk`, then `rerun {path}`")
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and sys.platform.startswith("linux"):
-        print(
-            f"auvdock: no display here; copy {path} to a machine with one and run `rerun {path}` "
-            f"(or `rerun --serve-web {path}` here and open the printed address in a browser)",
-            file=sys.stderr,
+        raise AuvdockError(
+            f"no display here; copy {path} to a machine with one and run `rerun {path}` "
+            f"(or `rerun --serve-web {path}` here and open the printed address in a browser)"
         )
-        return 1
+    import subprocess
+
     return subprocess.call([viewer, str(path)])
 
 
+# ---------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="auvdock", description="AUV docking SITL simulator")
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("plan", help="plan a reference trajectory for a scenario")
+    from . import montecarlo
+    from .guidance import planners
+
+    methods = ", ".join(planners.names())
+    parser = _Parser(prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted.")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks (accepted anywhere on the command line)")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,replay}")
+    p = sub.add_parser("plan", help="plan a reference trajectory for a scenario", description="Plan one reference trajectory and print its figures.")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(planners.names())})")
-    p.add_argument("--nodes", type=int, default=50, help="number of nodes N (default 50)")
+    p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
+    p.add_argument("--nodes", type=int, default=50, help="number of nodes N (each method's range: docs/cli.md)")
     p.add_argument("--cold", action="store_true", help="LGLPS: straight-line initial guess instead of IDVD's solution")
     p.add_argument("--out", help="write the trajectory JSON here")
     p.set_defaults(func=cmd_plan)
-    p = sub.add_parser("compare", help="every method at every node count: the paper's Table 1")
+    p = sub.add_parser("compare", help="every method at every node count: the paper's Table 1", description="Solve every method at every node count (progress on stderr, one line per cell) and print the paper's Table 1.")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--nodes", default="15,25,50,75", help="comma-separated node counts")
-    p.add_argument("--methods", default=",".join(planners.names()), help="comma-separated methods")
-    p.add_argument("--repeat", type=int, default=5, help="solves per cell (median CPU time)")
+    p.add_argument("--nodes", type=_node_counts, default="15,25,50,75", help=f"comma-separated node counts (at most {MAX_NODE_COUNTS})")
+    p.add_argument("--methods", type=_methods, default=",".join(planners.names()), help="comma-separated methods")
+    p.add_argument("--repeat", type=_repeat, default=5, help=f"solves per cell, 1 to {MAX_REPEAT} (the median CPU time is reported)")
     p.add_argument("--out", help="write the comparison JSON here")
     p.set_defaults(func=cmd_compare)
-    p = sub.add_parser("run", help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun")
+    p = sub.add_parser("run", help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun", description="Fly one closed-loop docking run; the result table (and JSON) comes before the recording.")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help=f"trajectory generator ({', '.join(planners.names())})")
-    p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N (default 50)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise")
+    p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
+    p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the estimator noise, 0 <= S < 2**128")
     p.add_argument("--noise", choices=("default", "none"), default="default", help="estimator noise: the scenario's [estimator] table (or the defaults), or none")
-    p.add_argument("--uncertainty", default="", help="coefficient group scale factors, e.g. quadratic_damping=1.1,added_mass=0.9")
+    lo, hi = FACTOR_RANGE
+    p.add_argument("--uncertainty", type=_uncertainty, default="", help=f"coefficient group scale factors in [{lo:g}, {hi:g}], e.g. quadratic_damping=1.1,added_mass=0.9")
     p.add_argument("--thrust-mode", choices=("force", "speed"), default="force", help="thrusters commanded by force or propeller speed")
-    p.add_argument("--rrd", help="recording path (default runs/<scenario>_<time>_s<seed>.rrd)")
+    p.add_argument("--rrd", help="recording path (default: a new runs/<scenario>_<time>_s<seed>.rrd)")
     p.add_argument("--no-record", action="store_true", help="no Rerun recording")
     p.add_argument("--json", help="write the result JSON here")
     p.add_argument(
@@ -266,22 +517,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ADDR",
         help="stream each control tick to a running Rerun viewer at HOST:PORT (default 127.0.0.1:9876) while it flies",
     )
-    p.add_argument("--pace", type=float, help="with --connect: simulated seconds per wall second (default: as fast as it runs)")
+    p.add_argument("--pace", type=_pace, help="with --connect: simulated seconds per wall second (default: as fast as it runs)")
     p.set_defaults(func=cmd_run)
     montecarlo.add_parser(sub)
-    p = sub.add_parser("replay", help="open a recording in the Rerun viewer")
-    p.add_argument("path")
+    p = sub.add_parser("replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer.")
+    p.add_argument("path", help="the .rrd file")
     p.set_defaults(func=cmd_replay)
     return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except InputError as err:
-        print(f"auvdock: {err}", file=sys.stderr)
-        return 2
 
 
 if __name__ == "__main__":

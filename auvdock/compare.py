@@ -10,6 +10,8 @@ interpolated controls at 2001 even times, so methods and node counts compare fai
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .guidance import planners
@@ -24,16 +26,23 @@ CONVERGED = ("feasible", "Solve_Succeeded")
 BLOCK = 5  # solves of one method back to back before the next method's turn
 
 
-def compare(problem, node_counts, methods, repeat: int) -> list[dict]:
+def compare(problem, node_counts, methods, repeat: int, progress: Callable[[str], None] | None = None) -> list[dict]:
     """Every method at every node count, `repeat` solves each. At each node count the
     methods take turns in blocks of BLOCK solves back to back (warm caches, as in a
     re-planning loop; one method's first solve after another's pays for the other's cache
-    footprint), so that a drift of the host's speed meets every method alike."""
+    footprint), so that a drift of the host's speed meets every method alike.
+    `progress(line)` hears of each cell as it is set up (its solves follow, in turns with
+    the other methods at that node count)."""
     rows = []
+    total, k = len(node_counts) * len(methods), 0
     for n in node_counts:
-        built = {m: make_planner(m, n, problem) for m in methods}
+        built = {}
         guesses = {}
         for m in methods:
+            k += 1
+            if progress is not None:
+                progress(f"[{k}/{total}] {m} at {n} nodes, {repeat} solve{'s' if repeat > 1 else ''}")
+            built[m] = make_planner(m, n, problem)
             spec = planners.spec(m)
             guesses[m] = make_planner(spec.guess, n, problem)[0].solve(problem) if spec.guess else None
         times: dict[str, list[float]] = {m: [] for m in methods}

@@ -6,13 +6,15 @@ reference path); every control step on the `sim_time` timeline, sent in bulk wit
 delivered thrusts, fin angles, tracking errors; the result as a text document; a
 default blueprint (3D view beside plots). The file is written to a temporary name and
 renamed when complete, so a path either holds a whole recording or nothing.
+
+`MAGIC` is how a recording file begins (Rerun's RRF container, version 2 in rerun-sdk
+0.41): `auvdock replay` checks it before handing a file to the viewer.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import uuid
 from pathlib import Path
 
@@ -20,7 +22,11 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from .files import atomic_path
 from .sim.dock import MOUTH_RADIUS, funnel_rods
+
+MAGIC = b"RRF"  # then the container version byte, b"2" today
+BYTES_PER_SECOND = 33_000  # of simulated time (measured: 3.95 MB for the 120 s offline run, 37.6 MB for 1200 s)
 
 ENTITIES = (
     "world/seabed",
@@ -67,26 +73,23 @@ def _funnel_strips(dock) -> list[np.ndarray]:
 
 
 def write_recording(path: str | Path, scenario, result, log) -> Path:
-    """Write the run's recording to `path` (atomically); returns the path."""
+    """Write the run's recording to `path` (whole or not at all, mode 0644 under the usual
+    umask: auvdock/files.py); returns the path."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    rec = rr.RecordingStream("auvdock", recording_id=uuid.uuid4())
-    try:
-        rec.save(str(tmp))
-        rec.send_blueprint(blueprint())
-        log_static_scene(rec, scenario, log)
-        if len(log.plans) > 1:  # the online scenario: every plan flown
-            for i, (t, plan_path) in enumerate(log.plans):
-                log_plan(rec, i, t, plan_path)
-        log_time_series(rec, log)
-        log_outcome(rec, result, log)
-        rec.flush()
-        rec.disconnect()
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp:
+        rec = rr.RecordingStream("auvdock", recording_id=uuid.uuid4())
+        try:
+            rec.save(str(tmp))
+            rec.send_blueprint(blueprint())
+            log_static_scene(rec, scenario, log)
+            if len(log.plans) > 1:  # the online scenario: every plan flown
+                for i, (t, plan_path) in enumerate(log.plans):
+                    log_plan(rec, i, t, plan_path)
+            log_time_series(rec, log)
+            log_outcome(rec, result, log)
+            rec.flush()
+        finally:
+            rec.disconnect()
     return path
 
 

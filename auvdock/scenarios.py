@@ -4,6 +4,12 @@ A scenario is a built-in name (a file in models/scenarios/) or a path. Every key
 checked against the schema below: unknown keys, missing fields, wrong types and
 non-finite numbers raise `ScenarioError`, whose message is one line naming the file,
 the key and why. Degrees appear only in keys ending in `_deg` (rates in deg/s).
+
+Every input is bounded before any work (`RANGES`, with their reasons; docs/cli.md lists
+them): the file (a regular UTF-8 file of at most 1 MiB), the arrival time (`T_MAX_S`,
+which sets a run's memory), every number, the number of no-fly zones, and the start's
+distance from the dock. Values that contradict each other (a start inside a no-fly zone,
+initial controls past their limits, ...) are refused too.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from typing import Any
 
 from .errors import ScenarioError
 from .guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
+from .guidance.propagate import DOCK_RADIUS_M
 from .models import models_dir, table
 from .sim.dock import Dock
 from .sim.scenario import Scenario
@@ -22,6 +29,46 @@ from .sim.usbl import UsblModel
 from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
 
 REQUIRED = object()
+
+MAX_FILE_BYTES = 1 << 20  # the built-in scenarios are under 2 kB; 100 no-fly zones are 6 kB
+MAX_OBSTACLES = 100  # the online scenario has 6; each adds N path constraints to LGLPS's NLP
+
+T_MAX_S = 3600.0
+"""The longest arrival time. A run logs every control step (50 a second) at about 3 kB
+of memory each (measured: peak RSS grows 161 MB from T = 120 s to 1200 s) and 0.7 kB of
+recording, and `plan`'s open-loop check integrates at 0.01 s: an hour is 180 000 control
+steps, about 0.55 GB and a 110 MB recording. The paper's approaches last 120 s."""
+RUN_BYTES_PER_S = 50 * 3_000  # a run's log memory per second of T (see T_MAX_S)
+
+_POSITION = (-1e5, 1e5, "m", "100 km: beyond any USBL's range and an hour's approach")
+_DAMPING = (-1e6, 0.0, "", "a drag coefficient opposes the motion (Eqs. 3-4)")
+RANGES: dict[str, tuple] = {
+    # name (obstacles[i].x as obstacles.x): (lo, hi, unit, reason); checked after the
+    # specific checks (> 0, below the seabed, above the current), whose messages say more
+    "T": (1.0, T_MAX_S, "s", "a run's memory grows with T"),
+    **{f"{end}.{k}": _POSITION for end in ("start", "dock", "obstacles") for k in ("x", "y", "z")},
+    **{f"{end}.psi_deg": (-360.0, 360.0, "deg", "") for end in ("start", "dock")},
+    **{f"{end}.u": (-10.0, 10.0, "m/s", "4x the fastest vehicle of this class") for end in ("start", "dock")},
+    "start.w": (-10.0, 10.0, "m/s", ""),
+    "start.r_deg": (-360.0, 360.0, "deg/s", ""),
+    **{f"current.{k}": (-10.0, 10.0, "m/s", "") for k in ("x", "y")},
+    **{f"limits.{k}": (0.0, 1e4, "N", "") for k in ("Tu_max", "Tw_max", "Tr_max")},
+    "limits.r_max_deg": (0.0, 360.0, "deg/s", ""),
+    "limits.dT_max": (0.0, 1e4, "N/s", ""),
+    **{f"model.{k}": (1e-3, 1e6, "", "") for k in ("m", "Iz")},
+    **{f"model.{k}": _DAMPING for k in ("Xu", "Xuu", "Zw", "Zww", "Nr", "Nrr")},
+    "vehicle.radius": (0.0, 10.0, "m", ""),
+    "usbl.period_s": (1.0, T_MAX_S, "s", "each fix re-plans"),
+    "usbl.sigma_coeff": (0.0, 1.0, "1/m^2", ""),
+    **{f"estimator.{k}": (0.0, 100.0, "m", "") for k in ("position", "depth", "position_bias")},
+    "estimator.velocity": (0.0, 10.0, "m/s", ""),
+    **{f"estimator.{k}": (0.0, 180.0, "deg", "") for k in ("attitude_deg", "heading_deg", "heading_bias_deg")},
+    "estimator.rate_deg": (0.0, 360.0, "deg/s", ""),
+    "estimator.correlation_time_s": (0.0, T_MAX_S, "s", ""),
+    "obstacles.radius": (0.0, 1e4, "m", ""),
+    **{f"montecarlo.{k}": (0.0, 1e5, "m", "") for k in ("x", "y", "z")},
+    "montecarlo.psi_deg": (0.0, 180.0, "deg", ""),
+}
 
 
 _NUM = float
@@ -69,10 +116,19 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.stem for p in (models_dir() / "scenarios").glob("*.toml"))
 
 
+def _short(value, limit: int = 60) -> str:
+    """repr(value), cut to `limit` characters: a message stays one readable line."""
+    text = repr(value) if not isinstance(value, str) else value
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _number(file: str, key: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(file, key, f"must be a number, got {type(value).__name__} {value!r}")
-    value = float(value)
+        raise ScenarioError(file, key, f"must be a number, got {type(value).__name__} {_short(value)}")
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ScenarioError(file, key, f"is out of range (an integer of {len(str(value))} digits)") from None
     if math.isnan(value):
         raise ScenarioError(file, key, "is NaN")
     return value
@@ -83,7 +139,7 @@ def _table(file: str, prefix: str, spec: dict, data) -> dict:
         raise ScenarioError(file, prefix, f"must be a table, got {type(data).__name__}")
     for key in data:
         if key not in spec:
-            raise ScenarioError(file, f"{prefix}.{key}", f"unknown key (allowed: {', '.join(spec)})")
+            raise ScenarioError(file, f"{prefix}.{_short(key)}", f"unknown key (allowed: {', '.join(spec)})")
     out = {}
     for key, default in spec.items():
         name = f"{prefix}.{key}"
@@ -93,7 +149,7 @@ def _table(file: str, prefix: str, spec: dict, data) -> dict:
             out[key] = default
         elif isinstance(default, str):
             if not isinstance(data[key], str):
-                raise ScenarioError(file, name, f"must be a string, got {type(data[key]).__name__} {data[key]!r}")
+                raise ScenarioError(file, name, f"must be a string, got {type(data[key]).__name__} {_short(data[key])}")
             out[key] = data[key]
         else:
             out[key] = _number(file, name, data[key])
@@ -116,7 +172,7 @@ def _validate(file: str, data: dict) -> dict:
     schema = _schema()
     for key in data:
         if key not in schema:
-            raise ScenarioError(file, key, f"unknown key (allowed: {', '.join(schema)})")
+            raise ScenarioError(file, _short(key), f"unknown key (allowed: {', '.join(schema)})")
     out: dict[str, Any] = {}
     for key, spec in schema.items():
         if spec is REQUIRED:
@@ -127,6 +183,8 @@ def _validate(file: str, data: dict) -> dict:
             items = data.get(key, [])
             if not isinstance(items, list):
                 raise ScenarioError(file, key, "must be an array of tables ([[obstacles]])")
+            if len(items) > MAX_OBSTACLES:
+                raise ScenarioError(file, key, f"at most {MAX_OBSTACLES} no-fly zones, got {len(items)}")
             out[key] = [_table(file, f"{key}[{i}]", spec[0], item) for i, item in enumerate(items)]
         else:
             out[key] = _table(file, key, spec, data.get(key, {}))
@@ -187,6 +245,73 @@ def _check_montecarlo(file: str, data: dict) -> None:
             raise ScenarioError(file, "montecarlo.z", f"draws reach the seabed: {deepest} >= seabed.depth = {data['seabed']['depth']} m")
 
 
+def _read(file: str, path: Path) -> dict:
+    """The TOML tables of a regular UTF-8 file of at most MAX_FILE_BYTES."""
+    try:
+        if path.is_dir():
+            raise ScenarioError(file, "scenario", "is a folder, not a scenario file")
+        if path.exists() and not path.is_file():
+            raise ScenarioError(file, "scenario", "is not a regular file")
+        with path.open("rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        raise ScenarioError(file, "scenario", "file not found") from None
+    except OSError as err:
+        raise ScenarioError(file, "scenario", f"cannot read it: {err.strerror or err}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(file, "scenario", f"larger than {MAX_FILE_BYTES >> 20} MiB: not a scenario file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ScenarioError(file, "scenario", f"not UTF-8 text (byte {err.start}): a binary file?") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(file, "toml", str(err).splitlines()[0]) from None
+    except RecursionError:
+        raise ScenarioError(file, "toml", "nested too deeply") from None
+
+
+def _numbers(data: dict):
+    """(name, range key, value) of every number in the validated tables."""
+    for key, value in data.items():
+        if isinstance(value, float):
+            yield key, key, value
+        elif isinstance(value, dict):
+            for k, v in value.items():
+                yield f"{key}.{k}", f"{key}.{k}", v
+        elif isinstance(value, list):
+            for i, item in enumerate(value):
+                for k, v in item.items():
+                    yield f"{key}[{i}].{k}", f"{key}.{k}", v
+
+
+def _check_ranges(file: str, data: dict) -> None:
+    for name, key, value in _numbers(data):
+        if value is None or key not in RANGES:
+            continue
+        lo, hi, unit, reason = RANGES[key]
+        if lo <= value <= hi:
+            continue
+        why = f"must lie in [{lo:g}, {hi:g}]{' ' + unit if unit else ''}, got {value:g}"
+        if key == "T" and value > hi:
+            why += f" (a run logs about {RUN_BYTES_PER_S / 1e3:g} kB a second: T = {value:g} s would need {value * RUN_BYTES_PER_S / 1e9:.3g} GB)"
+        elif reason:
+            why += f" ({reason})"
+        raise ScenarioError(file, name, why)
+
+
+def _check_consistency(file: str, problem: Problem) -> None:
+    """Values that are each in range but contradict each other."""
+    gap = math.dist(problem.x0[:3], problem.xf[:3])
+    if gap <= DOCK_RADIUS_M:
+        raise ScenarioError(file, "dock", f"lies {gap:.3g} m from the start, within Eq. (67)'s {DOCK_RADIUS_M:g} m: nothing to plan")
+    if problem.T0 is not None:
+        for name, value, limit in zip(("Tu", "Tw", "Tr"), problem.T0, problem.limits.T_max):
+            if abs(value) > limit:
+                raise ScenarioError(file, f"start.{name}", f"|{value:g}| N exceeds limits.{name}_max = {limit:g} N")
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Read and validate a scenario: a built-in name (`offline`) or a path to a TOML file."""
     path = Path(name_or_path)
@@ -195,12 +320,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         if not path.exists():
             raise ScenarioError(str(name_or_path), "scenario", f"no such built-in (have: {', '.join(builtin_scenarios())})")
     file = str(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(file, "scenario", "file not found") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(file, "toml", str(err).splitlines()[0]) from None
+    raw = _read(file, path)
     data = _validate(file, raw)
     for end in ("start", "dock"):
         if not data["seabed"]["depth"] > data[end]["z"]:
@@ -234,4 +354,6 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         if not 0 <= u["min_remaining_s"] < problem.T:
             raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
         usbl = UsblModel(u["period_s"], u["sigma_coeff"], u["min_remaining_s"])
+    _check_ranges(file, data if usbl else {k: v for k, v in data.items() if k != "usbl"})
+    _check_consistency(file, problem)
     return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl, vehicle=vehicle)

@@ -59,4 +59,7 @@ class HermiteBaseline:
         )
 
 
-register(PlannerSpec("baseline", lambda nodes, problem, cold: HermiteBaseline(nodes), 5, "cubic Hermite path at constant ground speed"))
+# min_nodes 2: the curve is sampled at N even times, and any N >= 2 plans, flies and
+# compares (a run's PCHIP through 2 nodes is the straight chord: it reaches T, but docks
+# on the offline scenario only from about 25 nodes).
+register(PlannerSpec("baseline", lambda nodes, problem, cold: HermiteBaseline(nodes), 2, "cubic Hermite path at constant ground speed"))

@@ -447,6 +447,9 @@ class IDVD:
         )
 
 
+# min_nodes 5: the speed factor's positivity is penalised at the nodes only, and with 3
+# nodes (one interior) node times can fall out of order (PCHIP refuses them; the offline
+# scenario at 3 nodes); with 4, 3 of 30 perturbed offline starts do; with 5, none of 90.
 register(PlannerSpec("idvd", lambda nodes, problem, cold: IDVD(nodes), 5, "IDVD, the paper's real-time generator (Sec. 4)"))
 register(
     PlannerSpec(

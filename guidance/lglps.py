@@ -14,11 +14,15 @@ paper's sign convention (H of Eq. 17, maximised); the Hamiltonian (17) follows.
 
 Decisions: "N nodes" means N collocation points (polynomial order N - 1), so the
 comparison with IDVD is at equal node counts. The heading BC is the short way round,
-psi_f' = psi_0 + wrap(psi_f - psi_0), as for IDVD.
+psi_f' = psi_0 + wrap(psi_f - psi_0), as for IDVD. CasADi's warnings (written through
+sys.stderr) are kept off the terminal; a Ctrl-C that CasADi catches inside IPOPT is
+raised again as KeyboardInterrupt.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import time
 
 import numpy as np
@@ -216,9 +220,12 @@ class LGLPS:
         lbx, ubx = lbx / self.scale, ubx / self.scale
         x0 = np.clip(self.initial_guess(problem, warm) / self.scale, lbx, ubx)
         start = time.process_time()  # CPU time of every thread of the process (IPOPT may use several)
-        sol = self.solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
+        with contextlib.redirect_stderr(io.StringIO()) as said:  # CasADi warns through sys.stderr
+            sol = self.solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
         cpu = time.process_time() - start
         status = self.solver.stats()["return_status"]
+        if status == "NonIpopt_Exception_Thrown" and "KeyboardInterrupt" in said.getvalue():
+            raise KeyboardInterrupt  # CasADi caught Ctrl-C inside IPOPT and ended the solve: pass it on
         xs = np.array(sol["x"]).ravel()
         x = xs * self.scale
         X = x[: n * ns].reshape((n, ns), order="F")
@@ -266,13 +273,23 @@ class _Benchmark:
         return self.gen.solve(problem, warm)
 
 
+# min_nodes: the NLP has (states + 3) N variables, states N collocation defects and the
+# end conditions fixed (14 for 7 states, 20 for 10), so 3N - 14 and 3N - 20 free ones.
+# 7 states: at 5 nodes (1 free) IPOPT converges on the offline scenario but not the
+# online one, and on 8 of 20 perturbed offline starts; at 6, on all. 10 states: at 7
+# nodes (1 free) it reports the problem infeasible on every built-in; at 8, it converges.
+# max_nodes 200: the dense differentiation matrix makes set-up and solve grow fast, at
+# 200 nodes about 40 s (7 states) and 70 s (10) of CPU and 0.4-0.5 GB; at 400, 5 min, 1 GB.
+LGLPS_MIN_NODES = {7: 6, 10: 8}
+LGLPS_MAX_NODES = 200
 for _states in (7, 10):
     register(
         PlannerSpec(
             f"lglps{_states}",
             lambda nodes, problem, cold, states=_states: _Benchmark(nodes, states, problem, cold),
-            5,
+            LGLPS_MIN_NODES[_states],
             f"the {_states}-state LGL pseudospectral benchmark (Sec. 3; CasADi + IPOPT)",
             guess="idvd",
+            max_nodes=LGLPS_MAX_NODES,
         )
     )

@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib.metadata import entry_points
+from numbers import Integral
 from typing import Protocol
 
 from auvdock.errors import OptionError
@@ -25,6 +26,11 @@ from .problem import Problem
 from .trajectory import Trajectory
 
 PLUGINS = ("idvd", "lglps", "baseline")  # modules of this package that register planners
+
+MAX_NODES = 400
+"""The most nodes any planner takes (a planner may register fewer, LGLPS does): IDVD
+solves 400 nodes in about 0.7 s of CPU; the SITL loop resamples every plan to one node
+per control step anyway, so more nodes buy nothing but set-up time."""
 
 
 class Planner(Protocol):
@@ -38,13 +44,17 @@ class Planner(Protocol):
 
 @dataclass(frozen=True)
 class PlannerSpec:
-    """A registered generator: `build(nodes, problem, cold)` is its one-off set-up."""
+    """A registered generator: `build(nodes, problem, cold)` is its one-off set-up.
+
+    `min_nodes` is the fewest nodes it can really use (plan, run and compare work there
+    on the built-in scenarios; each registration says why), `max_nodes` the most."""
 
     name: str
     build: Callable[[int, Problem | None, bool], Planner]
     min_nodes: int
     summary: str
     guess: str | None = None  # the planner whose solution is the default initial guess ("cold" skips it)
+    max_nodes: int = MAX_NODES
 
 
 _REGISTRY: dict[str, PlannerSpec] = {}
@@ -82,18 +92,21 @@ def spec(name: str, option: str = "--method") -> PlannerSpec:
     return _REGISTRY[name]
 
 
+def check_nodes(name: str, nodes: int, option: str = "--method") -> PlannerSpec:
+    """The planner's spec, if `nodes` is a count it takes (else OptionError naming --nodes)."""
+    s = spec(name, option)
+    if isinstance(nodes, bool) or not isinstance(nodes, Integral) or not s.min_nodes <= nodes <= s.max_nodes:
+        raise OptionError("--nodes", f"method {name} needs {s.min_nodes} to {s.max_nodes} nodes, got {nodes}")
+    return s
+
+
 def make_planner(name: str, nodes: int, problem: Problem | None = None, cold: bool = False, option: str = "--method") -> tuple[Planner, float]:
     """Build a registered planner for `nodes` nodes; returns (planner, set-up CPU seconds).
 
     `problem` tells the set-up what it must size for (LGLPS: the number of no-fly zones)."""
-    s = spec(name, option)
+    s = check_nodes(name, nodes, option)
     if cold and s.guess is None:
         raise OptionError("--cold", f"method {name!r} takes no initial guess, so --cold has no meaning for it")
-    if not s.min_nodes <= nodes <= MAX_NODES:
-        raise OptionError("--nodes", f"method {name} needs {s.min_nodes} to {MAX_NODES} nodes, got {nodes}")
     start = time.process_time()
     planner = s.build(nodes, problem, cold)
     return planner, time.process_time() - start
-
-
-MAX_NODES = 400  # past this the LGLPS NLP's dense set-up and IDVD's grids outgrow any use

@@ -6,7 +6,9 @@ of sim/dock.py as rods (cone and tube, its axis along the DS heading), spherical
 zones and a seabed plane. World frame NED, gravity +z.
 
 Compile every model before installing the hydrodynamics callback (see
-sim/hydrodynamics.py): `World.physics()` is the context to step in.
+sim/hydrodynamics.py): `World.physics()` is the context to step in. Inside it MuJoCo's
+warnings (a diverging state, say) go to `World.warnings`, not to MuJoCo's default
+MUJOCO_LOG.TXT in the working folder (`MujocoWarnings`).
 """
 
 from __future__ import annotations
@@ -90,6 +92,51 @@ def _vehicle_spec(params: VehicleParams, thrust_mode: str, timestep: float | Non
     return spec
 
 
+class MujocoWarnings:
+    """A context routing MuJoCo's warnings into `sink`, instead of its default (a line
+    appended to MUJOCO_LOG.TXT in the working folder, and printed). The handler is
+    process-wide, like the physics callbacks: an enclosing handler still receives each
+    message, and leaving restores it. A plain class, cheap enough to enter every tick."""
+
+    __slots__ = ("previous", "sink")
+
+    def __init__(self, sink: list[str]):
+        self.sink, self.previous = sink, None
+
+    def __call__(self, message: str) -> None:
+        self.sink.append(message)
+        if self.previous is not None:
+            self.previous(message)
+
+    def __enter__(self) -> list[str]:
+        self.previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self)
+        return self.sink
+
+    def __exit__(self, *exc) -> None:
+        mujoco.set_mju_user_warning(self.previous)
+
+
+class _Physics:
+    """World.physics(): the hydrodynamics installed and MuJoCo's warnings routed."""
+
+    __slots__ = ("hydro", "warnings")
+
+    def __init__(self, world: World):
+        self.hydro, self.warnings = world.hydro.installed(world.data), MujocoWarnings(world.warnings)
+
+    def __enter__(self):
+        hydro = self.hydro.__enter__()
+        self.warnings.__enter__()
+        return hydro
+
+    def __exit__(self, *exc) -> None:
+        try:
+            self.hydro.__exit__(*exc)
+        finally:
+            self.warnings.__exit__(*exc)
+
+
 class World:
     """A compiled MuJoCo scene with the vehicle's hydrodynamics ready to install."""
 
@@ -138,6 +185,7 @@ class World:
         self.data = mujoco.MjData(self.model)
         self.thrust_mode = thrust_mode
         self.current = tuple(current)
+        self.warnings: list[str] = []  # MuJoCo's, collected while stepping in physics()
         self.vehicle_geoms = {
             i for i in range(self.model.ngeom) if self.model.geom_bodyid[i] == self.model.body("auv").id
         }
@@ -166,8 +214,9 @@ class World:
         return d.qpos[:3].copy(), np.array(quat_to_euler(d.qpos[3:7])), np.concatenate([vrel, d.qvel[3:6]])
 
     def physics(self):
-        """The context in which to step: hydrodynamics applied to this world's data."""
-        return self.hydro.installed(self.data)
+        """The context in which to step: hydrodynamics applied to this world's data, MuJoCo's
+        warnings into `self.warnings`."""
+        return _Physics(self)
 
     def step(self, n: int = 1):
         mujoco.mj_step(self.model, self.data, nstep=n)

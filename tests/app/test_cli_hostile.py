@@ -1,0 +1,446 @@
+"""The command line under hostile use: every case exits 0, 1, 2 or 130 with one line on
+stderr and no traceback; bad input writes nothing; a failed recording costs the recording
+only. The cases of the table run as subprocesses (as a user runs `auvdock`, in their own
+working folder), the corpus tests/data/bad_scenarios/ in-process (and a few as
+subprocesses). docs/cli.md lists the cases and their exits."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+from auvdock.models import models_dir
+
+from auvdock import cli
+from auvdock.cli import main
+
+CORPUS = Path(__file__).resolve().parents[1] / "data" / "bad_scenarios"
+EXPECTED = [line.split("\t") for line in (CORPUS / "expected.tsv").read_text().splitlines() if not line.startswith("#")]
+OFFLINE = (models_dir() / "scenarios" / "offline.toml").read_text()
+SHORT = """# 12 m in 30 s: a run of a few seconds
+T = 30.0
+[start]
+x = 0.0
+y = 0.0
+z = 5.0
+psi_deg = 0.0
+u = 0.4
+[dock]
+x = 12.0
+y = 2.0
+z = 5.5
+psi_deg = 10.0
+u = 0.4
+"""
+ROOT = os.geteuid() == 0 if hasattr(os, "geteuid") else False
+
+
+def auvdock(*args: str, cwd: Path, code: str | None = None) -> subprocess.Popen:
+    """`python -m auvdock.cli ARGS` (or a Python snippet) started in `cwd`."""
+    cmd = [sys.executable, "-c", code, *args] if code else [sys.executable, "-m", "auvdock.cli", *args]
+    return subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+# A test runner started in the background inherits SIGINT ignored (a user's shell does
+# not): the Ctrl-C cases give Python its usual handler back before running the CLI.
+AS_FROM_A_SHELL = "import runpy, signal, sys\nsignal.signal(signal.SIGINT, signal.default_int_handler)\nsys.argv[0] = 'auvdock'\nrunpy.run_module('auvdock.cli', run_name='__main__')\n"
+
+
+def finished(proc: subprocess.Popen, timeout: float = 300) -> tuple[int, str, str]:
+    out, err = proc.communicate(timeout=timeout)
+    return proc.returncode, out, err
+
+
+def one_line(err: str) -> str:
+    assert "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("auvdock: "), lines[0]
+    return lines[0]
+
+
+def files(folder: Path) -> dict:
+    return {p.relative_to(folder): (p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(folder.rglob("*"))}
+
+
+def usual_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+# ---------------------------------------------------------------- refused before any work: exit 2
+# (id, arguments, what the one line must say); {corpus}, {dir} (a folder), {file} (a file)
+# The issue's table and the cases of the older tests, as a user runs them:
+REFUSED = [
+    ("binary scenario", ["plan", "{corpus}/binary_png.toml"], "not UTF-8 text"),
+    ("folder as scenario", ["run", "{corpus}/a_folder.toml"], "is a folder"),
+    ("T = 1e6", ["plan", "{corpus}/range_T_1e6.toml"], "would need 150 GB"),
+    ("T = 1e9", ["run", "{corpus}/range_T_1e9.toml"], "T: must lie in [1, 3600] s"),
+    ("plan --nodes 3", ["plan", "offline", "--nodes", "3"], "--nodes: method idvd needs 5 to 400 nodes, got 3"),
+    ("run --nodes 3", ["run", "offline", "--nodes", "3"], "--nodes: method idvd needs 5"),
+    ("compare --nodes 3", ["compare", "offline", "--nodes", "3"], "--nodes: method idvd needs 5"),
+    ("run --seed -1", ["run", "offline", "--seed", "-1"], "--seed: must lie in [0, 2**128)"),
+    ("start equal to the dock", ["plan", "{corpus}/contra_start_is_dock.toml"], "dock: lies 0 m from the start"),
+    ("--uncertainty added_mass=inf", ["run", "offline", "--uncertainty", "added_mass=inf"], "added_mass factor must lie in [0.5, 2]"),
+    ("default runs/ cannot be written", ["run", "offline"], "runs is not a folder"),
+    ("--rrd cannot be replaced (a folder)", ["run", "offline", "--rrd", "{dir}"], "--rrd: cannot write"),
+    ("--rrd cannot be replaced (a device)", ["run", "offline", "--rrd", "/dev/null"], "not a regular file"),
+    ("compare --methods ,", ["compare", "offline", "--methods", ","], "--methods: needs at least one value"),
+    ("--no-record --rrd X", ["run", "offline", "--no-record", "--rrd", "x.rrd"], "--rrd: contradicts --no-record"),
+    ("--cold with IDVD", ["plan", "offline", "--cold"], "--cold: method 'idvd' takes no initial guess"),
+    ("--uncertainty group repeated", ["run", "offline", "--uncertainty", "added_mass=1.1,added_mass=0.9"], "added_mass given twice"),
+    ("unknown built-in", ["plan", "no_such_scenario"], "no such built-in"),
+    ("missing scenario file", ["plan", "missing.toml"], "file not found"),
+    ("--out is a folder", ["plan", "offline", "--out", "{dir}"], "--out: cannot write"),
+    ("--json is a folder", ["run", "offline", "--json", "{dir}"], "--json: cannot write"),
+]
+# More of the same, in-process (the same checks, without a Python start-up each):
+REFUSED_IN_PROCESS = [
+    ("device as scenario", ["plan", "/dev/zero"], "not a regular file"),
+    ("compare lglps10 below its minimum", ["compare", "offline", "--methods", "idvd,lglps10", "--nodes", "25,7"], "method lglps10 needs 8"),
+    ("run --seed 2**128", ["run", "offline", "--seed", str(2**128)], "--seed"),
+    ("--uncertainty out of range", ["run", "offline", "--uncertainty", "fin_lift=3"], "--uncertainty"),
+    ("--uncertainty nan", ["run", "offline", "--uncertainty", "fin_lift=nan"], "--uncertainty"),
+    ("--uncertainty unknown group", ["run", "offline", "--uncertainty", "mass=1.1"], "unknown coefficient group"),
+    ("--out is a device", ["plan", "offline", "--out", "/dev/null"], "not a regular file"),
+    ("--out under a file", ["plan", "offline", "--out", "{file}/t.json"], "is not a folder"),
+    ("--out name too long", ["plan", "offline", "--out", "x" * 250 + ".json"], "longer than this file system allows"),
+    ("--json is the recording", ["run", "offline", "--rrd", "r.rrd", "--json", "r.rrd"], "--json: is the recording's path"),
+    ("compare --methods repeated", ["compare", "offline", "--methods", "idvd,idvd"], "repeats idvd"),
+    ("compare --nodes empty item", ["compare", "offline", "--nodes", "15,,25"], "has an empty item"),
+    ("compare --repeat 0", ["compare", "offline", "--repeat", "0"], "--repeat: must lie in [1, 100]"),
+    ("unknown method", ["plan", "offline", "--method", "rrt"], "unknown method 'rrt'"),
+    ("--nodes not an integer", ["plan", "offline", "--nodes", "1e3"], "argument --nodes: invalid int value"),
+    ("unknown subcommand", ["fly", "offline"], "invalid choice: 'fly'"),
+    ("no scenario", ["plan"], "required: scenario"),
+    ("replay a scenario file", ["replay", "{corpus}/syntax_json.toml"], "not a Rerun recording"),
+    ("replay a missing file", ["replay", "missing.rrd"], "no such recording"),
+]
+
+
+def _case(tmp: Path, case: tuple) -> tuple[Path, list[str]]:
+    """The case's working folder (with a_dir/ and a_file in it) and its arguments."""
+    name, args, _ = case
+    folder = tmp / name.replace(" ", "_").replace("/", "_")
+    folder.mkdir()
+    (folder / "a_dir").mkdir()
+    (folder / "a_file").write_text("x")
+    if name == "default runs/ cannot be written":
+        (folder / "runs").write_text("a file where the folder would go\n")
+    return folder, [a.format(corpus=CORPUS, dir=folder / "a_dir", file=folder / "a_file") for a in args]
+
+
+@pytest.fixture(scope="module")
+def refused(tmp_path_factory):
+    """Every REFUSED case as a subprocess (two at a time): id -> (exit, stdout, stderr, before, after)."""
+    tmp = tmp_path_factory.mktemp("refused")
+
+    def one(case):
+        folder, args = _case(tmp, case)
+        before = files(folder)
+        code, out, err = finished(auvdock(*args, cwd=folder), timeout=120)
+        return case[0], (code, out, err, before, files(folder))
+
+    with ThreadPoolExecutor(2) as pool:
+        return dict(pool.map(one, REFUSED))
+
+
+def _refused(code, out, err, before, after, says) -> None:
+    assert code == 2, err
+    assert says in one_line(err)
+    assert out == "" and after == before  # nothing printed, nothing written (no runs/, no MUJOCO_LOG.TXT)
+    assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
+
+
+@pytest.mark.parametrize("case", REFUSED, ids=[c[0] for c in REFUSED])
+def test_bad_input_is_refused_before_any_work(refused, case):
+    _refused(*refused[case[0]], case[2])
+
+
+@pytest.mark.parametrize("case", REFUSED_IN_PROCESS, ids=[c[0] for c in REFUSED_IN_PROCESS])
+def test_more_bad_input_is_refused_before_any_work(tmp_path, monkeypatch, capsys, case):
+    folder, args = _case(tmp_path, case)
+    monkeypatch.chdir(folder)
+    before = files(folder)
+    code = main(args)
+    out, err = capsys.readouterr()
+    _refused(code, out, err, before, files(folder), case[2])
+
+
+@pytest.mark.skipif(ROOT, reason="root writes through permission bits; the 'runs is a file' case covers root")
+def test_read_only_folder_is_refused_before_any_work(tmp_path):
+    (tmp_path / "old.rrd").write_bytes(b"RRF2 an old recording")
+    tmp_path.chmod(0o555)
+    try:
+        for args in (["run", "offline"], ["run", "offline", "--rrd", "old.rrd"], ["plan", "offline", "--out", "p.json"]):
+            code, _, err = finished(auvdock(*args, cwd=tmp_path))
+            assert code == 2 and "cannot write" in one_line(err)
+    finally:
+        tmp_path.chmod(0o755)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old.rrd"]
+
+
+# ---------------------------------------------------------------- runs: results first, never lost
+@pytest.fixture
+def short(tmp_path) -> Path:
+    path = tmp_path / "short.toml"
+    path.write_text(SHORT)
+    return path
+
+
+FAILING_RECORDING = """import sys
+import auvdock.recording
+def full(*args):
+    raise OSError(28, "No space left on device")
+auvdock.recording._time_series = full  # fails half-way through the write
+from auvdock.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_failed_recording_costs_the_recording_only(tmp_path, short):
+    """The recording write fails half-way (as a full disk would): the table and the JSON
+    are out, the exit status is the docking's, one line says the recording failed, the old
+    file at --rrd is kept, no temporary file is left."""
+    (tmp_path / "old.rrd").write_bytes(b"RRF2 an earlier recording")
+    for rrd in ([], ["--rrd", "old.rrd"]):
+        code, out, err = finished(auvdock("run", str(short), "--json", "r.json", *rrd, cwd=tmp_path, code=FAILING_RECORDING))
+        assert code == 0, err  # docked: the recording's failure does not change it
+        line = one_line(err)
+        assert "not written" in line and "No space left on device" in line and "the result is in r.json" in line
+        assert "docked (Eq. 67)     yes" in out
+        result = json.loads((tmp_path / "r.json").read_text())
+        assert result["docked"] is True and result["rrd"] is None
+    assert (tmp_path / "old.rrd").read_bytes() == b"RRF2 an earlier recording"
+    assert not list((tmp_path / "runs").iterdir())  # the reserved default name is released
+    assert not [p for p in tmp_path.rglob(".*tmp")]
+
+
+def test_runs_write_whole_files_with_the_usual_mode_and_never_collide(tmp_path, short):
+    """Two runs of the same scenario and seed started together: two recordings (the default
+    names cannot collide), each a whole Rerun file; every file written is 0644 under 022."""
+    procs = [auvdock("run", str(short), "--json", f"r{i}.json", cwd=tmp_path) for i in (0, 1)]
+    results = [finished(p) for p in procs]
+    assert [r[0] for r in results] == [0, 0], results
+    assert all(r[2] == "" for r in results)
+    rrds = sorted((tmp_path / "runs").iterdir())
+    assert len(rrds) == 2 and {json.loads((tmp_path / f"r{i}.json").read_text())["rrd"] for i in (0, 1)} == {f"runs/{p.name}" for p in rrds}
+    for path in [*rrds, tmp_path / "r0.json"]:
+        assert path.read_bytes()[:3] == b"RRF" or path.suffix == ".json"
+        assert path.stat().st_mode & 0o777 == usual_mode(), path
+    names = [p.name for p in tmp_path.iterdir()]
+    assert "MUJOCO_LOG.TXT" not in names and not [n for n in names if n.endswith(".tmp")]
+
+
+def test_a_default_name_taken_gets_a_suffix(tmp_path, monkeypatch):
+    from auvdock.files import reserve
+
+    taken = tmp_path / "runs" / "offline_20260101-000000_s0.rrd"
+    first = reserve(taken)
+    assert first == taken and reserve(taken) == taken.with_name("offline_20260101-000000_s0_2.rrd")
+    assert first.stat().st_mode & 0o777 == usual_mode()
+
+
+def test_plan_and_compare_files_have_the_usual_mode(tmp_path, capsys):
+    assert main(["plan", "offline", "--nodes", "10", "--out", str(tmp_path / "p.json")]) == 0
+    assert main(["compare", "offline", "--nodes", "10", "--methods", "idvd,baseline", "--repeat", "1", "--out", str(tmp_path / "c.json")]) == 0
+    for name in ("p.json", "c.json"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == usual_mode()
+
+
+def test_a_run_that_cannot_plan_is_one_line_exit_1_and_leaves_nothing(tmp_path):
+    code, out, err = finished(auvdock("run", str(CORPUS / "huge_far_apart.toml"), "--json", "r.json", cwd=tmp_path))
+    assert code == 1 and "plan failed" in one_line(err) and out == ""
+    assert list(tmp_path.iterdir()) == [tmp_path / "runs"] and not list((tmp_path / "runs").iterdir())
+
+
+def test_a_diverging_run_keeps_mujocos_warnings_out_of_the_working_folder(tmp_path, short, monkeypatch, capsys):
+    """Past the factor range (allowed here by hand) the physics diverges: the run ends,
+    exit 1 with one line, MuJoCo's warnings are in the result JSON, no MUJOCO_LOG.TXT."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(cli, "_uncertainty", lambda text: {"added_mass": math.inf})
+    assert main(["run", str(short), "--uncertainty", "added_mass=inf", "--no-record", "--json", "r.json"]) == 1
+    line = one_line(capsys.readouterr().err)
+    assert "not docked: physics diverged" in line
+    result = json.loads((tmp_path / "r.json").read_text())
+    assert result["ended"] == "diverged" and any("Nan, Inf or huge value" in w for w in result["warnings"])
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_world_routes_mujoco_warnings_into_its_list(tmp_path, monkeypatch):
+    import numpy as np
+    from auvdock.sim.world import World
+
+    monkeypatch.chdir(tmp_path)
+    world = World()
+    world.data.qvel[0] = np.nan
+    with world.physics():
+        world.step(2)
+    assert any("Nan, Inf or huge value" in w for w in world.warnings)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+# ---------------------------------------------------------------- Ctrl-C
+def _mapped(pid: int, library: str) -> bool:
+    try:
+        return library in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc to see what the child has loaded")
+@pytest.mark.parametrize(
+    "args, library, after",
+    [
+        (["run", "offline", "--no-record"], "_multiarray_umath", 0.0),  # while numpy is being imported
+        (["run", "offline", "--no-record"], "libmujoco", 0.0),  # while MuJoCo is being imported
+        (["run", "offline", "--no-record"], "libmujoco", 0.8),  # in the run's first second
+        (["compare", "offline", "--nodes", "40", "--methods", "lglps10", "--repeat", "3"], "casadi", 0.5),  # LGLPS
+    ],
+    ids=["importing numpy", "importing mujoco", "first second of a run", "compare"],
+)
+def test_ctrl_c_is_exit_130_with_one_line(tmp_path, args, library, after):
+    proc = auvdock(*args, cwd=tmp_path, code=AS_FROM_A_SHELL)
+    limit = time.monotonic() + 60
+    while not _mapped(proc.pid, library) and proc.poll() is None and time.monotonic() < limit:
+        time.sleep(0.002)
+    time.sleep(after)
+    proc.send_signal(signal.SIGINT)
+    code, _, err = finished(proc)
+    lines = [line for line in err.strip().splitlines() if not line.startswith("compare: [")]  # compare's progress
+    assert code == 130 and "Traceback" not in err and lines == ["auvdock: interrupted"], err
+    assert not [p for p in tmp_path.rglob("*") if p.is_file()]
+
+
+def test_ctrl_c_inside_ipopt_is_not_swallowed(offline):
+    """CasADi catches Ctrl-C inside IPOPT and ends the solve; the planner raises it again."""
+    import threading
+
+    from auvdock.guidance.planners import make_planner
+
+    planner, _ = make_planner("lglps10", 60, offline, cold=True)  # a solve of about 0.6 s of CPU
+    timer = threading.Timer(0.15, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            planner.solve(offline)
+    finally:
+        timer.cancel()
+    assert "raise KeyboardInterrupt" in str(caught.traceback[-1].statement)
+
+
+# ---------------------------------------------------------------- exit 1, progress, help, --debug
+def test_an_infeasible_plan_is_one_line_exit_1(tmp_path):
+    code, out, err = finished(auvdock("plan", str(CORPUS / "huge_far_apart.toml"), cwd=tmp_path))
+    assert code == 1 and "found no feasible plan" in one_line(err) and "status" in out
+
+
+def test_plan_idvd_rate_says_idvd_rate(tmp_path):
+    code, out, err = finished(auvdock("plan", "offline", "--method", "idvd-rate", "--nodes", "15", "--out", "t.json", cwd=tmp_path))
+    assert code == 0 and err == ""
+    assert "method idvd-rate" in out and json.loads((tmp_path / "t.json").read_text())["method"] == "idvd-rate"
+
+
+def test_compare_shows_progress_one_line_per_cell(tmp_path):
+    code, out, err = finished(auvdock("compare", "offline", "--nodes", "8,10", "--methods", "idvd,baseline", "--repeat", "1", cwd=tmp_path))
+    assert code == 0 and "CPU time, ms" in out
+    assert err.splitlines() == [f"compare: [{k}/4] {m} at {n} nodes, 1 solve" for k, (n, m) in enumerate([(8, "idvd"), (8, "baseline"), (10, "idvd"), (10, "baseline")], 1)]
+
+
+def test_help_shows_defaults_and_replay_has_help(capsys):
+    assert main(["compare", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(default: 5)" in text and "(default: 15,25,50,75)" in text and "(default: None)" not in text
+    assert main(["replay", "--help"]) == 0
+    assert "the .rrd file" in capsys.readouterr().out
+
+
+def test_debug_shows_the_traceback_and_internal_errors_are_one_line(tmp_path, monkeypatch, capsys):
+    code, _, err = finished(auvdock("plan", str(CORPUS / "nonfinite_T_nan.toml"), "--debug", cwd=tmp_path))
+    assert code == 2 and "Traceback" in err and err.strip().splitlines()[-1].endswith("T: is NaN")
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr("auvdock.guidance.propagate.propagate", broken)
+    assert main(["plan", "offline", "--nodes", "10"]) == 1
+    assert "auvdock: internal error: ZeroDivisionError: float division by zero" in one_line(capsys.readouterr().err)
+    assert main(["plan", "offline", "--nodes", "10", "--debug"]) == 1
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_a_closed_pipe_is_one_line(tmp_path):
+    proc = auvdock("compare", "offline", "--nodes", "8", "--methods", "idvd,baseline", "--repeat", "1", cwd=tmp_path)
+    proc.stdout.close()  # `auvdock compare ... | head -0`
+    err = proc.stderr.read()
+    proc.wait(timeout=120)
+    assert proc.returncode == 1 and "broken pipe" in one_line("\n".join(l for l in err.splitlines() if not l.startswith("compare: [")))
+
+
+def test_minimum_node_counts_plan_run_and_compare(tmp_path, short, capsys):
+    """Each method at its registered minimum: plan and compare converge, a run flies to T."""
+    from auvdock.guidance import planners
+
+    for name in planners.names():
+        n = planners.spec(name).min_nodes
+        assert main(["plan", "offline", "--method", name, "--nodes", str(n)]) == 0, name
+        assert main(["plan", "offline", "--method", name, "--nodes", str(n - 1)]) == 2, name
+    cells = ",".join(planners.names())
+    assert main(["compare", "offline", "--methods", cells, "--nodes", str(max(planners.spec(m).min_nodes for m in planners.names())), "--repeat", "1"]) == 0
+    for name in planners.names():
+        n = planners.spec(name).min_nodes
+        code = main(["run", str(short), "--method", name, "--nodes", str(n), "--no-record", "--noise", "none"])
+        assert code in (0, 1) and "arrival time at t = 30.00 s" in capsys.readouterr().out, name
+
+
+# ---------------------------------------------------------------- the corpus
+@contextlib.contextmanager
+def cpu_deadline(seconds: float):
+    """A hang guard, not a timing claim: SIGPROF after `seconds` of this process's CPU."""
+
+    def expired(signum, frame):
+        raise TimeoutError(f"more than {seconds} s of CPU")
+
+    old = signal.signal(signal.SIGPROF, expired)
+    signal.setitimer(signal.ITIMER_PROF, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGPROF, old)
+
+
+def test_the_corpus_has_40_hostile_files_all_listed():
+    listed = {row[0] for row in EXPECTED}
+    present = {p.name for p in CORPUS.iterdir()} - {"expected.tsv"}
+    assert listed == present and len(listed) >= 40
+
+
+@pytest.mark.parametrize("name, code, key, why", EXPECTED, ids=[row[0] for row in EXPECTED])
+def test_hostile_scenario_file(tmp_path, capsys, name, code, key, why):
+    path = CORPUS / name
+    out = tmp_path / "plan.json"
+    with cpu_deadline(10):
+        status = main(["plan", str(path), "--out", str(out)])
+    line = one_line(capsys.readouterr().err)
+    assert status == int(code), line
+    if status == 2:
+        assert str(path) in line and (f": {key}:" in line or not key), line
+        assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["binary_random.toml", "syntax_deep_nesting.toml", "huge_many_obstacles.toml"])
+def test_hostile_scenario_file_as_a_user_runs_it(tmp_path, name):
+    code, out, err = finished(auvdock("run", str(CORPUS / name), cwd=tmp_path), timeout=60)
+    assert code == 2 and str(CORPUS / name) in one_line(err) and out == ""
+    assert not list(tmp_path.iterdir())
