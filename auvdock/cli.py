@@ -44,9 +44,10 @@ from .files import check_writable, reserve, write_json_atomic
 __all__ = ["build_parser", "check_writable", "main", "write_json_atomic"]
 
 FACTOR_RANGE = (0.5, 2.0)
-"""--uncertainty factors: every coefficient group flies the offline scenario to T without
-divergence at 0.5 and at 2.0 (added mass beyond about 2x breaks the added-mass split of
-sim/hydrodynamics.py: its explicit residual's loop gain nears 1)."""
+"""--uncertainty factors. A decision: a factor of two either way is model uncertainty;
+past it a scaled coefficient set describes another vehicle, for which the sliding-mode
+gains were not tuned. Measured on the offline scenario: every group flies to T at 0.5
+and at 2 (all dock but linear_damping at both ends); nor do added mass at 10 or the dampings at 5 diverge."""
 SEED_LIMIT = 2**128  # numpy's SeedSequence pools 128 bits: larger seeds add nothing
 MAX_REPEAT = 100  # compare: solves per cell
 MAX_NODE_COUNTS = 20  # compare: node counts in one table

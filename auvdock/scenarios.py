@@ -31,13 +31,17 @@ from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
 REQUIRED = object()
 
 MAX_FILE_BYTES = 1 << 20  # the built-in scenarios are under 2 kB; 100 no-fly zones are 6 kB
-MAX_OBSTACLES = 100  # the online scenario has 6; each adds N path constraints to LGLPS's NLP
+MAX_OBSTACLES = 100
+"""The online scenario has 6. Each zone adds N path constraints to LGLPS's NLP and a
+penalty term to IDVD's; with 100 (measured, offline at 50 nodes) IDVD solves in about
+1.5 s, LGLPS's set-up takes 1.5 s and a run 3 s of CPU."""
 
 T_MAX_S = 3600.0
 """The longest arrival time. A run logs every control step (50 a second) at about 3 kB
-of memory each (measured: peak RSS grows 161 MB from T = 120 s to 1200 s) and 0.7 kB of
-recording, and `plan`'s open-loop check integrates at 0.01 s: an hour is 180 000 control
-steps, about 0.55 GB and a 110 MB recording. The paper's approaches last 120 s."""
+of memory each and 0.66 kB of recording, and `plan`'s open-loop check integrates at
+0.01 s. Measured: an hour (180 000 control steps) peaks at 0.66 GB and 24 s of CPU for
+a run (0.14 GB at 120 s), 0.3 GB for a plan; its recording would be about 120 MB. The
+paper's approaches last 120 s."""
 RUN_BYTES_PER_S = 50 * 3_000  # a run's log memory per second of T (see T_MAX_S)
 
 _POSITION = (-1e5, 1e5, "m", "100 km: beyond any USBL's range and an hour's approach")
@@ -45,7 +49,7 @@ _DAMPING = (-1e6, 0.0, "", "a drag coefficient opposes the motion (Eqs. 3-4)")
 RANGES: dict[str, tuple] = {
     # name (obstacles[i].x as obstacles.x): (lo, hi, unit, reason); checked after the
     # specific checks (> 0, below the seabed, above the current), whose messages say more
-    "T": (1.0, T_MAX_S, "s", "a run's memory grows with T"),
+    "T": (1.0, T_MAX_S, "s", "a run needs 50 control steps at least"),  # above: the memory it would need
     **{f"{end}.{k}": _POSITION for end in ("start", "dock", "obstacles") for k in ("x", "y", "z")},
     **{f"{end}.psi_deg": (-360.0, 360.0, "deg", "") for end in ("start", "dock")},
     **{f"{end}.u": (-10.0, 10.0, "m/s", "4x the fastest vehicle of this class") for end in ("start", "dock")},
@@ -55,7 +59,8 @@ RANGES: dict[str, tuple] = {
     **{f"limits.{k}": (0.0, 1e4, "N", "") for k in ("Tu_max", "Tw_max", "Tr_max")},
     "limits.r_max_deg": (0.0, 360.0, "deg/s", ""),
     "limits.dT_max": (0.0, 1e4, "N/s", ""),
-    **{f"model.{k}": (1e-3, 1e6, "", "") for k in ("m", "Iz")},
+    "model.m": (1e-3, 1e6, "kg", ""),
+    "model.Iz": (1e-3, 1e6, "kg m^2", ""),
     **{f"model.{k}": _DAMPING for k in ("Xu", "Xuu", "Zw", "Zww", "Nr", "Nrr")},
     "vehicle.radius": (0.0, 10.0, "m", ""),
     "usbl.period_s": (1.0, T_MAX_S, "s", "each fix re-plans"),

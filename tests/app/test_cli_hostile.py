@@ -444,3 +444,10 @@ def test_hostile_scenario_file_as_a_user_runs_it(tmp_path, name):
     code, out, err = finished(auvdock("run", str(CORPUS / name), cwd=tmp_path), timeout=60)
     assert code == 2 and str(CORPUS / name) in one_line(err) and out == ""
     assert not list(tmp_path.iterdir())
+
+
+def test_docs_list_every_range():
+    from auvdock.scenarios import RANGES
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "cli.md").read_text()
+    assert not [key for key in RANGES if f"`{key}`" not in doc]
