@@ -447,9 +447,10 @@ class IDVD:
         )
 
 
-# min_nodes 5: the speed factor's positivity is penalised at the nodes only, and with 3
-# nodes (one interior) node times can fall out of order (PCHIP refuses them; the offline
-# scenario at 3 nodes); with 4, 3 of 30 perturbed offline starts do; with 5, none of 90.
+# min_nodes 5: the speed factor's positivity is penalised at the nodes only, and with few
+# nodes the node times can fall out of order (PCHIP refuses them): at 3 nodes on the
+# offline and online scenarios; at 4 on 7 of 90 starts perturbed about the three built-in
+# scenarios (+-20 m, +-0.5 rad); at 5 on none of the 90 (89 feasible).
 register(PlannerSpec("idvd", lambda nodes, problem, cold: IDVD(nodes), 5, "IDVD, the paper's real-time generator (Sec. 4)"))
 register(
     PlannerSpec(

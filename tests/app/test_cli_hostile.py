@@ -202,7 +202,7 @@ FAILING_RECORDING = """import sys
 import auvdock.recording
 def full(*args):
     raise OSError(28, "No space left on device")
-auvdock.recording._time_series = full  # fails half-way through the write
+auvdock.recording.log_time_series = full  # fails half-way through the write
 from auvdock.cli import main
 sys.exit(main(sys.argv[1:]))
 """
@@ -304,13 +304,15 @@ def _mapped(pid: int, library: str) -> bool:
     [
         (["run", "offline", "--no-record"], "_multiarray_umath", 0.0),  # while numpy is being imported
         (["run", "offline", "--no-record"], "libmujoco", 0.0),  # while MuJoCo is being imported
-        (["run", "offline", "--no-record"], "libmujoco", 0.8),  # in the run's first second
-        (["compare", "offline", "--nodes", "40", "--methods", "lglps10", "--repeat", "3"], "casadi", 0.5),  # LGLPS
+        (["run", "{long}", "--method", "baseline", "--no-record"], "libmujoco", 0.8),  # in the run's first second
+        (["compare", "offline", "--nodes", "60", "--methods", "lglps10", "--repeat", "10"], "casadi", 0.5),  # LGLPS: seconds of work
     ],
     ids=["importing numpy", "importing mujoco", "first second of a run", "compare"],
 )
 def test_ctrl_c_is_exit_130_with_one_line(tmp_path, args, library, after):
-    proc = auvdock(*args, cwd=tmp_path, code=AS_FROM_A_SHELL)
+    long = tmp_path.parent / f"{tmp_path.name}_long.toml"  # 600 s: a run of several seconds
+    long.write_text(OFFLINE.replace("T = 120.0", "T = 600.0"))
+    proc = auvdock(*[a.format(long=long) for a in args], cwd=tmp_path, code=AS_FROM_A_SHELL)
     limit = time.monotonic() + 60
     while not _mapped(proc.pid, library) and proc.poll() is None and time.monotonic() < limit:
         time.sleep(0.002)
