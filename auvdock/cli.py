@@ -28,6 +28,7 @@ the planners, MuJoCo and Rerun are imported by the subcommand that needs them.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import shutil
@@ -113,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         return _failed(1, f"{where}{err.strerror or _one_line(err)}", debug)
     except SystemExit as err:  # argparse's --help
         return err.code if isinstance(err.code, int) else 1
-    except Exception as err:  # noqa: BLE001  (the rule: anything unexpected is one line)
+    except Exception as err:
         if _Interrupts.seen:
             return _failed(130, "interrupted", debug)
         return _failed(1, f"internal error: {type(err).__name__}: {_one_line(err)} (run with --debug for the traceback)", debug)
@@ -126,10 +127,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _quiet_stdout() -> None:
     """After a broken pipe: point stdout at /dev/null so the exit flush is silent."""
-    try:
+    with contextlib.suppress(OSError, ValueError, AttributeError):
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    except (OSError, ValueError, AttributeError):
-        pass
 
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter):
@@ -261,8 +260,7 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
         ("arrival time", f"{traj.t[-1]:.4f} s   (T = {problem.T:g} s)"),
         (
             "max |Tu| |Tw| |Tr|",
-            f"{peak[0]:.2f} N  {peak[1]:.2f} N  {peak[2]:.2f} N m   "
-            f"(limits {lim.Tu_max:g}, {lim.Tw_max:g}, {lim.Tr_max:g})",
+            f"{peak[0]:.2f} N  {peak[1]:.2f} N  {peak[2]:.2f} N m   (limits {lim.Tu_max:g}, {lim.Tw_max:g}, {lim.Tr_max:g})",
         ),
         (
             "max |r|",
@@ -270,13 +268,11 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
         ),
         (
             "BC residuals",
-            f"states {max(res['state0'], res['statef']):.2e}   controls "
-            f"{max(res['controls0'], res['controlsf']):.2e} N   arrival {res['arrival_time']:.2e} s",
+            f"states {max(res['state0'], res['statef']):.2e}   controls {max(res['controls0'], res['controlsf']):.2e} N   arrival {res['arrival_time']:.2e} s",
         ),
         (
             "open loop (RK4)",
-            f"drho {err.drho_m:.3f} m   dpsi {err.dpsi_deg:.3f} deg   "
-            f"({'within' if err.docked else 'outside'} Eq. 67's 0.6 m / 9 deg)",
+            f"drho {err.drho_m:.3f} m   dpsi {err.dpsi_deg:.3f} deg   ({'within' if err.docked else 'outside'} Eq. 67's 0.6 m / 9 deg)",
         ),
         ("status", traj.status),
     ]
@@ -421,7 +417,11 @@ def cmd_run(args) -> int:
     if not target:
         print(f"{'recording':<20}off")
     if not result.docked:
-        what = result.message if result.ended != "arrival time" else f"delta rho {result.drho_m:.2f} m, delta psi {result.dpsi_deg:.1f} deg at T (Eq. 67: 0.6 m, 9 deg)"
+        what = (
+            result.message
+            if result.ended != "arrival time"
+            else f"delta rho {result.drho_m:.2f} m, delta psi {result.dpsi_deg:.1f} deg at T (Eq. 67: 0.6 m, 9 deg)"
+        )
         raise RunError(f"{scenario.name}: not docked: {what}" + (f"; {lost}" if lost else ""))
     if lost:
         say(lost)
@@ -435,7 +435,7 @@ def _record(target: Path, scenario, result, log, json_path, notes) -> str | None
     result.rrd = str(target)
     try:
         write_recording(target, scenario, result, log)
-    except Exception as err:  # noqa: BLE001  (an OSError, or Rerun's own: the result is out already)
+    except Exception as err:
         result.rrd = None
         if target.exists() and target.stat().st_size == 0:
             target.unlink()
@@ -482,7 +482,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .guidance import planners
 
     methods = ", ".join(planners.names())
-    parser = _Parser(prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted.")
+    parser = _Parser(
+        prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted."
+    )
     parser.add_argument("--debug", action="store_true", help="show tracebacks (accepted anywhere on the command line)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,replay}")
     p = sub.add_parser("plan", help="plan a reference trajectory for a scenario", description="Plan one reference trajectory and print its figures.")
@@ -492,21 +494,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cold", action="store_true", help="LGLPS: straight-line initial guess instead of IDVD's solution")
     p.add_argument("--out", help="write the trajectory JSON here")
     p.set_defaults(func=cmd_plan)
-    p = sub.add_parser("compare", help="every method at every node count: the paper's Table 1", description="Solve every method at every node count (progress on stderr, one line per cell) and print the paper's Table 1.")
+    p = sub.add_parser(
+        "compare",
+        help="every method at every node count: the paper's Table 1",
+        description="Solve every method at every node count (progress on stderr, one line per cell) and print the paper's Table 1.",
+    )
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
     p.add_argument("--nodes", type=_node_counts, default="15,25,50,75", help=f"comma-separated node counts (at most {MAX_NODE_COUNTS})")
     p.add_argument("--methods", type=_methods, default=",".join(planners.names()), help="comma-separated methods")
     p.add_argument("--repeat", type=_repeat, default=5, help=f"solves per cell, 1 to {MAX_REPEAT} (the median CPU time is reported)")
     p.add_argument("--out", help="write the comparison JSON here")
     p.set_defaults(func=cmd_compare)
-    p = sub.add_parser("run", help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun", description="Fly one closed-loop docking run; the result table (and JSON) comes before the recording.")
+    p = sub.add_parser(
+        "run",
+        help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun",
+        description="Fly one closed-loop docking run; the result table (and JSON) comes before the recording.",
+    )
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
     p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
     p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the estimator noise, 0 <= S < 2**128")
-    p.add_argument("--noise", choices=("default", "none"), default="default", help="estimator noise: the scenario's [estimator] table (or the defaults), or none")
+    p.add_argument(
+        "--noise", choices=("default", "none"), default="default", help="estimator noise: the scenario's [estimator] table (or the defaults), or none"
+    )
     lo, hi = FACTOR_RANGE
-    p.add_argument("--uncertainty", type=_uncertainty, default="", help=f"coefficient group scale factors in [{lo:g}, {hi:g}], e.g. quadratic_damping=1.1,added_mass=0.9")
+    p.add_argument(
+        "--uncertainty", type=_uncertainty, default="", help=f"coefficient group scale factors in [{lo:g}, {hi:g}], e.g. quadratic_damping=1.1,added_mass=0.9"
+    )
     p.add_argument("--thrust-mode", choices=("force", "speed"), default="force", help="thrusters commanded by force or propeller speed")
     p.add_argument("--rrd", help="recording path (default: a new runs/<scenario>_<time>_s<seed>.rrd)")
     p.add_argument("--no-record", action="store_true", help="no Rerun recording")
@@ -521,7 +535,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pace", type=_pace, help="with --connect: simulated seconds per wall second (default: as fast as it runs)")
     p.set_defaults(func=cmd_run)
     montecarlo.add_parser(sub)
-    p = sub.add_parser("replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer.")
+    p = sub.add_parser(
+        "replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer."
+    )
     p.add_argument("path", help="the .rrd file")
     p.set_defaults(func=cmd_replay)
     return parser

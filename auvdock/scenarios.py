@@ -312,7 +312,7 @@ def _check_consistency(file: str, problem: Problem) -> None:
     if gap <= DOCK_RADIUS_M:
         raise ScenarioError(file, "dock", f"lies {gap:.3g} m from the start, within Eq. (67)'s {DOCK_RADIUS_M:g} m: nothing to plan")
     if problem.T0 is not None:
-        for name, value, limit in zip(("Tu", "Tw", "Tr"), problem.T0, problem.limits.T_max):
+        for name, value, limit in zip(("Tu", "Tw", "Tr"), problem.T0, problem.limits.T_max, strict=True):
             if abs(value) > limit:
                 raise ScenarioError(file, f"start.{name}", f"|{value:g}| N exceeds limits.{name}_max = {limit:g} N")
 

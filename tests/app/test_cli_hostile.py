@@ -18,10 +18,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from auvdock.models import models_dir
 
 from auvdock import cli
 from auvdock.cli import main
+from auvdock.models import models_dir
 
 CORPUS = Path(__file__).resolve().parents[1] / "data" / "bad_scenarios"
 EXPECTED = [line.split("\t") for line in (CORPUS / "expected.tsv").read_text().splitlines() if not line.startswith("#")]
@@ -52,7 +52,11 @@ def auvdock(*args: str, cwd: Path, code: str | None = None) -> subprocess.Popen:
 
 # A test runner started in the background inherits SIGINT ignored (a user's shell does
 # not): the Ctrl-C cases give Python its usual handler back before running the CLI.
-AS_FROM_A_SHELL = "import runpy, signal, sys\nsignal.signal(signal.SIGINT, signal.default_int_handler)\nsys.argv[0] = 'auvdock'\nrunpy.run_module('auvdock.cli', run_name='__main__')\n"
+AS_FROM_A_SHELL = """import runpy, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
+sys.argv[0] = "auvdock"
+runpy.run_module("auvdock.cli", run_name="__main__")
+"""
 
 
 def finished(proc: subprocess.Popen, timeout: float = 300) -> tuple[int, str, str]:
@@ -279,6 +283,7 @@ def test_a_diverging_run_keeps_mujocos_warnings_out_of_the_working_folder(tmp_pa
 
 def test_world_routes_mujoco_warnings_into_its_list(tmp_path, monkeypatch):
     import numpy as np
+
     from auvdock.sim.world import World
 
     monkeypatch.chdir(tmp_path)
@@ -356,7 +361,9 @@ def test_plan_idvd_rate_says_idvd_rate(tmp_path):
 def test_compare_shows_progress_one_line_per_cell(tmp_path):
     code, out, err = finished(auvdock("compare", "offline", "--nodes", "8,10", "--methods", "idvd,baseline", "--repeat", "1", cwd=tmp_path))
     assert code == 0 and "CPU time, ms" in out
-    assert err.splitlines() == [f"compare: [{k}/4] {m} at {n} nodes, 1 solve" for k, (n, m) in enumerate([(8, "idvd"), (8, "baseline"), (10, "idvd"), (10, "baseline")], 1)]
+    assert err.splitlines() == [
+        f"compare: [{k}/4] {m} at {n} nodes, 1 solve" for k, (n, m) in enumerate([(8, "idvd"), (8, "baseline"), (10, "idvd"), (10, "baseline")], 1)
+    ]
 
 
 def test_help_shows_defaults_and_replay_has_help(capsys):
