@@ -107,6 +107,8 @@ REFUSED = [
     ("missing scenario file", ["plan", "missing.toml"], "file not found"),
     ("--out is a folder", ["plan", "offline", "--out", "{dir}"], "--out: cannot write"),
     ("--json is a folder", ["run", "offline", "--json", "{dir}"], "--json: cannot write"),
+    ("montecarlo --trials 0", ["montecarlo", "offline", "--trials", "0"], "--trials: must be >= 1"),
+    ("montecarlo: a bad [montecarlo] value", ["montecarlo", "{corpus}/range_montecarlo_huge.toml"], "montecarlo.x: must lie in [0, 100000] m"),
 ]
 # More of the same, in-process (the same checks, without a Python start-up each):
 REFUSED_IN_PROCESS = [
@@ -129,6 +131,8 @@ REFUSED_IN_PROCESS = [
     ("no scenario", ["plan"], "required: scenario"),
     ("replay a scenario file", ["replay", "{corpus}/syntax_json.toml"], "not a Rerun recording"),
     ("replay a missing file", ["replay", "missing.rrd"], "no such recording"),
+    ("montecarlo --hydro 1.5", ["montecarlo", "offline", "--hydro", "1.5"], "--hydro: must lie in [0, 1)"),
+    ("montecarlo draws reach the seabed", ["montecarlo", "{corpus}/contra_montecarlo_seabed.toml"], "montecarlo.z: draws reach the seabed"),
 ]
 
 
