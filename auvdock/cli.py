@@ -477,34 +477,7 @@ def cmd_replay(args) -> int:
 
 
 # ---------------------------------------------------------------- the parser
-def build_parser() -> argparse.ArgumentParser:
-    from . import montecarlo
-    from .guidance import planners
-
-    methods = ", ".join(planners.names())
-    parser = _Parser(
-        prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted."
-    )
-    parser.add_argument("--debug", action="store_true", help="show tracebacks (accepted anywhere on the command line)")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,replay}")
-    p = sub.add_parser("plan", help="plan a reference trajectory for a scenario", description="Plan one reference trajectory and print its figures.")
-    p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
-    p.add_argument("--nodes", type=int, default=50, help="number of nodes N (each method's range: docs/cli.md)")
-    p.add_argument("--cold", action="store_true", help="LGLPS: straight-line initial guess instead of IDVD's solution")
-    p.add_argument("--out", help="write the trajectory JSON here")
-    p.set_defaults(func=cmd_plan)
-    p = sub.add_parser(
-        "compare",
-        help="every method at every node count: the paper's Table 1",
-        description="Solve every method at every node count (progress on stderr, one line per cell) and print the paper's Table 1.",
-    )
-    p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--nodes", type=_node_counts, default="15,25,50,75", help=f"comma-separated node counts (at most {MAX_NODE_COUNTS})")
-    p.add_argument("--methods", type=_methods, default=",".join(planners.names()), help="comma-separated methods")
-    p.add_argument("--repeat", type=_repeat, default=5, help=f"solves per cell, 1 to {MAX_REPEAT} (the median CPU time is reported)")
-    p.add_argument("--out", help="write the comparison JSON here")
-    p.set_defaults(func=cmd_compare)
+def _add_run(sub, methods: str) -> None:
     p = sub.add_parser(
         "run",
         help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun",
@@ -534,6 +507,37 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--pace", type=_pace, help="with --connect: simulated seconds per wall second (default: as fast as it runs)")
     p.set_defaults(func=cmd_run)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import montecarlo
+    from .guidance import planners
+
+    methods = ", ".join(planners.names())
+    parser = _Parser(
+        prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted."
+    )
+    parser.add_argument("--debug", action="store_true", help="show tracebacks (accepted anywhere on the command line)")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,replay}")
+    p = sub.add_parser("plan", help="plan a reference trajectory for a scenario", description="Plan one reference trajectory and print its figures.")
+    p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
+    p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
+    p.add_argument("--nodes", type=int, default=50, help="number of nodes N (each method's range: docs/cli.md)")
+    p.add_argument("--cold", action="store_true", help="LGLPS: straight-line initial guess instead of IDVD's solution")
+    p.add_argument("--out", help="write the trajectory JSON here")
+    p.set_defaults(func=cmd_plan)
+    p = sub.add_parser(
+        "compare",
+        help="every method at every node count: the paper's Table 1",
+        description="Solve every method at every node count (progress on stderr, one line per cell) and print the paper's Table 1.",
+    )
+    p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
+    p.add_argument("--nodes", type=_node_counts, default="15,25,50,75", help=f"comma-separated node counts (at most {MAX_NODE_COUNTS})")
+    p.add_argument("--methods", type=_methods, default=",".join(planners.names()), help="comma-separated methods")
+    p.add_argument("--repeat", type=_repeat, default=5, help=f"solves per cell, 1 to {MAX_REPEAT} (the median CPU time is reported)")
+    p.add_argument("--out", help="write the comparison JSON here")
+    p.set_defaults(func=cmd_compare)
+    _add_run(sub, methods)
     montecarlo.add_parser(sub)
     p = sub.add_parser(
         "replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer."
