@@ -70,6 +70,7 @@ from .sim.vehicle import GROUPS
 
 SETS = ("start", "dock", "both", "seeds")
 _SET_CODE = {"start": 1, "dock": 2, "seeds": 3}
+MAX_TRIALS = 100_000  # per set (each ~1 s of CPU and ~2 kB of results): split anything larger
 PAPER_HYDRO = 0.1  # Sec. 5.2: "a 10% variation (uncertainty) applied to hydrodynamic coefficients"
 BC_KEYS = ("x", "y", "z", "psi_deg")
 PATH_STEP_S = 0.5  # the trial paths kept for the plan view and campaign.rrd
@@ -506,8 +507,8 @@ class Progress:
 
 def campaign_from_args(args) -> Campaign:
     """Validate every flag and the scenario before anything runs or is written."""
-    if args.trials < 1:
-        raise OptionError("--trials", f"must be >= 1, got {args.trials}")
+    if not 1 <= args.trials <= MAX_TRIALS:
+        raise OptionError("--trials", f"must lie in [1, {MAX_TRIALS}] per set, got {args.trials}")
     if args.seed < 0:
         raise OptionError("--seed", f"must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
@@ -582,7 +583,11 @@ def cmd_montecarlo(args) -> int:
         kept = f"{len(store.rows)} of {len(trials)} trials kept in {store.rows_file}"
         print(f"auvdock: {stopped}: {kept}; the same command with --resume finishes the campaign", file=sys.stderr)
         return 130 if stopped == "interrupted" else 1
-    return 0 if all(r["docked"] for r in store.rows) else 1
+    missed = sum(not r["docked"] for r in store.rows)
+    if missed:
+        print(f"auvdock: {missed} of {len(store.rows)} trials did not dock (Eq. 67); their rows are in {store.rows_file}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def add_parser(sub) -> argparse.ArgumentParser:

@@ -298,6 +298,7 @@ def test_a_killed_worker_loses_no_trial(dask_cluster, short, tmp_path):
 
 BAD_FLAGS = [
     (["--trials", "0"], "--trials"),
+    (["--trials", "1000000000"], "--trials"),
     (["--hydro", "1.0"], "--hydro"),
     (["--hydro", "nan"], "--hydro"),
     (["--seed", "-1"], "--seed"),
