@@ -189,6 +189,7 @@ class World:
         self.vehicle_geoms = {
             i for i in range(self.model.ngeom) if self.model.geom_bodyid[i] == self.model.body("auv").id
         }
+        self._physics = _Physics(self)  # one context, entered every control tick
 
     def set_state(self, position, euler=(0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)):
         """Place the vehicle: world position, ZYX Euler angles, body velocities relative to the water."""
@@ -216,7 +217,7 @@ class World:
     def physics(self):
         """The context in which to step: hydrodynamics applied to this world's data, MuJoCo's
         warnings into `self.warnings`."""
-        return _Physics(self)
+        return self._physics
 
     def step(self, n: int = 1):
         mujoco.mj_step(self.model, self.data, nstep=n)

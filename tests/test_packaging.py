@@ -1,5 +1,6 @@
 """The folders ship as auvdock.guidance/control/sim/models and never shadow other packages."""
 
+import os
 import subprocess
 import sys
 import zipfile
@@ -70,3 +71,21 @@ def test_plan_and_compare_never_import_mujoco_or_rerun(tmp_path):
         "assert not bad, bad\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=str(tmp_path), capture_output=True)
+
+
+def test_the_physics_compiles_where_no_numba_cache_is_writable(tmp_path):
+    """Read-only site-packages and no writable cache directory: numba compiles in the process."""
+    code = (
+        "import tempfile\n"
+        "def refuse(*a, **k):\n"
+        "    raise PermissionError('read-only')\n"
+        "tempfile.TemporaryFile = refuse  # how numba probes a cache directory\n"
+        "from auvdock.sim.world import World\n"
+        "w = World()\n"
+        "w.set_state((0, 0, 5), nu=(0.4, 0, 0, 0, 0, 0))\n"
+        "with w.physics():\n"
+        "    w.step(10)\n"
+        "assert w.data.qpos[0] > 0.0\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": ""}
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=str(tmp_path), env=env, capture_output=True)

@@ -223,3 +223,34 @@ def test_unpowered_vehicle_drifts_with_the_current():
     assert np.allclose(world.data.qvel[:2], current, atol=0.01)
     _, _, nu = world.body_state()
     assert np.max(np.abs(nu[:3])) < 0.01  # at rest relative to the water
+
+
+@pytest.mark.parametrize("mode", ["force", "speed"])
+def test_compiled_force_routines_equal_their_source_interpreted(mode, monkeypatch):
+    """numba's body wrench and passive force against the same functions run by Python, on
+    random states: fins in and beyond stall, flow from astern, thrusts of both signs."""
+    from auvdock.sim import hydrodynamics as H
+
+    world = World(current=(0.25, -0.1), thrust_mode=mode)
+    h, args = world.hydro, world.hydro.arguments(world.data)
+    rng = np.random.default_rng(7)
+    compiled = []
+    for _ in range(200):
+        q = rng.normal(size=4)
+        world.data.qpos[3:7] = q / np.linalg.norm(q)
+        world.data.qvel[:6] = rng.normal(0.0, [0.6, 0.3, 0.3, 0.3, 0.3, 0.3])  # u < 0 now and then
+        world.data.qacc[:6] = rng.normal(0.0, 0.5, 6)
+        world.data.act[:] = np.concatenate([rng.normal(0.0, 8.0, 5), rng.normal(0.0, 0.5, 4)])  # beyond stall at times
+        world.data.qfrc_passive[:] = 0.0
+        H.passive_force(*args)
+        d = world.data
+        state = (d.qpos.copy(), d.qvel.copy(), d.qacc.copy(), d.act.copy())
+        compiled.append((d.qfrc_passive[:6].copy(), np.array(h.model.wrench(*d.qvel[:6], d.act)), state))
+    monkeypatch.setattr(H, "body_wrench", H.body_wrench.py_func)
+    monkeypatch.setattr(H, "_quat_to_matrix", H.quat_to_matrix)
+    for force, wrench, (qpos, qvel, qacc, act) in compiled:
+        world.data.qpos[:], world.data.qvel[:], world.data.qacc[:], world.data.act[:] = qpos, qvel, qacc, act
+        world.data.qfrc_passive[:] = 0.0
+        H.passive_force.py_func(*args)
+        assert np.allclose(world.data.qfrc_passive[:6], force, rtol=1e-12, atol=1e-12)
+        assert np.allclose(h.model.wrench(*qvel[:6], act), wrench, rtol=1e-12, atol=1e-12)
