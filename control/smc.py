@@ -29,8 +29,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from .allocation import FinAllocator, ThrustAllocator
 
 
@@ -101,7 +99,7 @@ class Estimate:
 class Setpoint:
     """The reference for one control step (from the plan and the traveling WP)."""
 
-    wp: np.ndarray  # traveling WP (3)
+    wp: tuple[float, float, float]  # traveling WP
     chord: float  # course of the path from the vehicle's place on it to the WP (rad)
     u_ref: float  # reference surge speed at time t
     du_ref: float
@@ -124,7 +122,7 @@ class SlidingModeController:
         x, y, z = est.position
         phi, theta, psi = est.euler
         u, v, w, p, q, r = est.nu
-        wx, wy, wz = sp.wp.tolist()
+        wx, wy, wz = sp.wp
         # surge: reference speed plus along-track timing correction
         u_d = sp.u_ref + max(-g.du_max, min(g.du_max, g.k_s * sp.s_error))
         Tu = m.m_u * sp.du_ref - (m.Xu + m.Xuu * abs(u)) * u - g.K_u * sat((u - u_d) / g.phi_u)

@@ -56,8 +56,8 @@ class TravelingWaypoint:
         (a0, a1, a2), (d0, d1, d2) = self._pts[i], self._seg[i]
         return (a0 + f * d0, a1 + f * d1, a2 + f * d2), i, f
 
-    def update(self, position) -> np.ndarray:
-        """Advance the WP for a new vehicle position (3 floats); returns the WP (3,)."""
+    def update(self, position) -> tuple[float, float, float]:
+        """Advance the WP for a new vehicle position (3 floats); returns the WP."""
         c0, c1, c2 = position
         R2 = self.radius**2
         i, f0 = self.index, self.frac
@@ -76,15 +76,15 @@ class TravelingWaypoint:
                 continue
             if t >= f0:
                 self.index, self.frac = i, t
-                return np.array([a0 + t * d0, a1 + t * d1, a2 + t * d2])
+                return (a0 + t * d0, a1 + t * d1, a2 + t * d2)
             if i == self.index:  # the WP is already ahead of the sphere: hold it
                 f = self.frac
-                return np.array([a0 + f * d0, a1 + f * d1, a2 + f * d2])
+                return (a0 + f * d0, a1 + f * d1, a2 + f * d2)
             break
         # the path ahead misses the sphere: lead R beyond the nearest point ahead, never back
         c = np.array([c0, c1, c2])
         p, self.index, self.frac = self.point_at(max(self._nearest_ahead(c) + self.radius, self.s))
-        return np.array(p)
+        return p
 
     def _nearest_ahead(self, c: np.ndarray) -> float:
         lo = self.index
@@ -96,10 +96,10 @@ class TravelingWaypoint:
         k = int(np.argmin(dist))
         return float(self.arclength[lo + k] + t[k] * self.seglen[lo + k])
 
-    def nearest_arclength(self, position) -> float:
-        """Arclength of the vehicle's place on the path: its projection, tracked from the last
-        call by walking segment to segment (the vehicle moves a fraction of a segment per step),
-        never past the WP."""
+    def nearest(self, position) -> tuple[float, tuple[float, float, float]]:
+        """Arclength and point of the vehicle's place on the path: its projection, tracked from
+        the last call by walking segment to segment (the vehicle moves a fraction of a segment
+        per step), never past the WP."""
         c0, c1, c2 = position
         pts, seg, L = self._pts, self._seg, self._len
 
@@ -118,4 +118,6 @@ class TravelingWaypoint:
                 j -= 1
                 t = proj(j)
         self._near = j
-        return self._arc[j] + min(max(t, 0.0), 1.0) * L[j]
+        t = min(max(t, 0.0), 1.0)
+        (a0, a1, a2), (d0, d1, d2) = pts[j], seg[j]
+        return self._arc[j] + t * L[j], (a0 + t * d0, a1 + t * d1, a2 + t * d2)

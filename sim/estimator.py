@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import add
 
 import numpy as np
 from scipy.signal import lfilter
 
 from ..control.smc import Estimate
 from .hydrodynamics import quat_to_matrix
-from .world import quat_to_euler
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,8 @@ class Estimator:
         self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
 
-    def true_state(self) -> Estimate:
+    def _truth(self) -> tuple[float, ...]:
+        """The true state as 15 floats: CG position, Euler angles, nu, ground velocity."""
         _, _, _, qw, qx, qy, qz = self._qpos.tolist()
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix(qw, qx, qy, qz)
         vx, vy, vz, p, q, r = self._qvel.tolist()
@@ -88,16 +89,19 @@ class Estimator:
         # ground velocity of the CG: v + R (omega x r_g); body velocity through the water at the CB
         ox, oy, oz = q * gz - r * gy, r * gx - p * gz, p * gy - q * gx
         wx, wy, wz = vx - cx, vy - cy, vz
-        return Estimate(
-            position=tuple(self._xipos.tolist()),
-            euler=quat_to_euler((qw, qx, qy, qz)),
-            nu=(r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz, p, q, r),
-            v_ground=(vx + r00 * ox + r01 * oy + r02 * oz, vy + r10 * ox + r11 * oy + r12 * oz, vz + r20 * ox + r21 * oy + r22 * oz),
-        )
+        x, y, z = self._xipos.tolist()
+        # ZYX Euler angles from R (the same numbers as world.quat_to_euler, without a second call)
+        phi, theta, psi = math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
+        u, v, w = r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz
+        return (x, y, z, phi, theta, psi, u, v, w, p, q, r, vx + r00 * ox + r01 * oy + r02 * oz, vy + r10 * ox + r11 * oy + r12 * oz, vz + r20 * ox + r21 * oy + r22 * oz)
+
+    def true_state(self) -> Estimate:
+        return _estimate(self._truth())
 
     def estimate(self) -> tuple[Estimate, Estimate]:
         """(truth, estimate) for this instant."""
-        truth = self.true_state()
+        row = self._truth()
+        truth = _estimate(row)
         if self.exact:
             return truth, truth
         if self._next == len(self._block):
@@ -109,5 +113,8 @@ class Estimator:
             self._next = 0
         e = self._block[self._next]
         self._next += 1
-        row = [a + b for a, b in zip((*truth.position, *truth.euler, *truth.nu, *truth.v_ground), e, strict=True)]
-        return truth, Estimate(tuple(row[:3]), tuple(row[3:6]), tuple(row[6:12]), tuple(row[12:]))
+        return truth, _estimate(tuple(map(add, row, e)))
+
+
+def _estimate(row: tuple[float, ...]) -> Estimate:
+    return Estimate(row[:3], row[3:6], row[6:12], row[12:])

@@ -182,11 +182,11 @@ class HydroModel:
         self.k_thrust = np.array([th.kT for th in params.thrusters] if thrust_mode == "speed" else [], dtype=float)
         self._k = self.k_thrust.tolist()
 
-    def thrusts(self, act) -> list[float]:
+    def thrusts(self, act: list[float]) -> list[float]:
         """Thrust (N) of each thruster from its lagged command (force, or speed in rad/s)."""
         n = self.n_thrusters
         if self.thrust_mode == "force":
-            return [float(a) for a in act[:n]]
+            return act[:n]
         return [k * a * abs(a) for k, a in zip(self._k, act[:n], strict=True)]
 
     def wrench(self, u, v, w, p, q, r, act) -> tuple[float, ...]:

@@ -47,22 +47,20 @@ class ActivePlan:
         self._s = self.twp.arclength[:n].tolist()
         self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
         self._du, self._dr = self.du.tolist(), self.dr.tolist()
-        self._position = st[:, :3]
+        self._position = st[:, :3].tolist()
 
-    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, np.ndarray]:
+    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, list[float]]:
         """The controller's reference at step k, and the plan's own position then."""
         j = min(k - self.k0, self.last)
         pos = x, y, _ = est.position
-        wp = self.twp.update(pos)
-        s_v = self.twp.nearest_arclength(pos)
+        wp = wx, wy, _ = self.twp.update(pos)
+        s_v, (hx, hy, _) = self.twp.nearest(pos)
         s = self._s
         kv = min(max(bisect.bisect_right(s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
         fv = min(max((s_v - s[kv]) / max(s[kv + 1] - s[kv], 1e-12), 0.0), 1.0)
         on_plan = s_v < s[-1]
         psi_n, r_n, dr_n = self._psi, self._r, self._dr
-        (hx, hy, _), _, _ = self.twp.point_at(s_v)
         psi = est.euler[2]
-        wx, wy, _ = wp.tolist()
         sp = Setpoint(
             wp=wp,
             chord=math.atan2(wy - hy, wx - hx),

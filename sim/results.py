@@ -88,33 +88,30 @@ class RunLog:
     vehicle: VehicleParams  # what flew: actuator names (the columns above), hull dimensions
 
 
-_WIDTHS = {"t": 0, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "reference": 3}
+_WIDTHS = {"t": 1, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "reference": 3}
 
 
 class LogBuilder:
-    """Rows appended into arrays sized for the whole run (no per-step list growth)."""
+    """Rows appended into one array sized for the whole run (no per-step list growth), one
+    assignment per row; `build` hands out each field's columns."""
 
     def __init__(self, rows: int, vehicle: VehicleParams):
         self.vehicle = vehicle
         n_thrusters, n_fins = len(vehicle.thrusters), len(vehicle.fins.names)
         widths = {**_WIDTHS, "command": n_thrusters + n_fins, "thrust": n_thrusters, "fins": n_fins}
-        self._arrays = {k: np.zeros((rows, w) if w else rows) for k, w in widths.items()}
+        edges = np.cumsum([0, *widths.values()]).tolist()
+        self._columns = {k: slice(a, b) for k, a, b in zip(widths, edges[:-1], edges[1:], strict=True)}
+        self._rows = np.zeros((rows, edges[-1]))
         self.n = 0
 
     def append(self, t: float, position, quat, euler, nu, wp, reference, command, thrust, fins) -> None:
-        a, i = self._arrays, self.n
-        a["t"][i] = t
-        a["position"][i] = position
-        a["quat"][i] = quat
-        a["euler"][i] = euler
-        a["nu"][i] = nu
-        a["wp"][i] = wp
-        a["reference"][i] = reference
-        a["command"][i] = command
-        a["thrust"][i] = thrust
-        a["fins"][i] = fins
-        self.n = i + 1
+        """One row; every argument but t a sequence of floats (lists or tuples are the fastest)."""
+        self._rows[self.n] = (t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins)
+        self.n += 1
 
     def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0) -> RunLog:
         """The rows from `start` to the last appended (views, not copies)."""
-        return RunLog(path=path, plans=plans, fixes=fixes, vehicle=self.vehicle, **{k: v[start : self.n] for k, v in self._arrays.items()})
+        rows = self._rows[start : self.n]
+        fields = {k: rows[:, c] for k, c in self._columns.items()}
+        fields["t"] = fields["t"][:, 0]
+        return RunLog(path=path, plans=plans, fixes=fixes, vehicle=self.vehicle, **fields)

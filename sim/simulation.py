@@ -133,7 +133,7 @@ class Simulation:
         self._log = LogBuilder(self.K + 1, self.world.params)
         self.k, self.steps_done = 0, 0
         self.ended: tuple[str, str] | None = None
-        self._wp = np.asarray(problem.x0[:3], dtype=float)
+        self._wp = tuple(float(v) for v in problem.x0[:3])
         self._start_motion()
 
     def _start_motion(self) -> None:
@@ -185,7 +185,8 @@ class Simulation:
 
     def _record(self, t: float, truth, reference, command) -> None:
         d = self.world.data
-        self._log.append(t, truth.position, d.qpos[3:7], truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), d.act[self._n_thrusters :])
+        fins = d.act[self._n_thrusters :].tolist()
+        self._log.append(t, truth.position, d.qpos[3:7].tolist(), truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), fins)
 
     def _finish(self) -> None:
         if self.ended[0] != "diverged":

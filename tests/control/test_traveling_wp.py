@@ -13,7 +13,7 @@ def straight(n=200, step=0.1):
 def test_waypoint_lies_on_the_sphere_ahead():
     wp = TravelingWaypoint(straight())
     for x in (0.0, 2.0, 5.5, 10.0):
-        p = wp.update([x, 0.3, 0.0])
+        p = np.array(wp.update([x, 0.3, 0.0]))
         assert abs(np.linalg.norm(p - [x, 0.3, 0.0]) - 1.0) < 1e-9
         assert p[0] > x
 
@@ -42,7 +42,7 @@ def test_does_not_skip_a_loop():
 
 def test_off_path_vehicle_gets_a_point_ahead_of_its_nearest():
     wp = TravelingWaypoint(straight())
-    p = wp.update([4.0, 5.0, 0.0])  # 5 m off the path: the sphere misses it
+    p = np.array(wp.update([4.0, 5.0, 0.0]))  # 5 m off the path: the sphere misses it
     assert p[1] == 0.0 and 4.9 <= p[0] <= 5.1
 
 
@@ -60,4 +60,5 @@ def test_nearest_arclength_tracks_the_projection():
     wp = TravelingWaypoint(straight())
     for x in np.linspace(0, 15, 300):
         wp.update([x, 0.2, 0.0])
-        assert abs(wp.nearest_arclength([x, 0.2, 0.0]) - x) < 1e-9
+        s, point = wp.nearest([x, 0.2, 0.0])
+        assert abs(s - x) < 1e-9 and np.allclose(point, [x, 0.0, 0.0], atol=1e-9)
