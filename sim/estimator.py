@@ -17,7 +17,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from ..control.smc import Estimate
-from .hydrodynamics import quat_to_matrix
+from .hydrodynamics import _quat_to_matrix, compiled
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,7 @@ class Estimator:
         self.bias_psi = float(self.rng.normal(0.0, 1.0)) * n.heading_bias
         self.current = tuple(world.current)[:2]
         self.rg = tuple(world.params.rg)
+        self._frame = np.array([*self.rg, *self.current])
         self.body = world.model.body("auv").id
         d = world.data  # views into the MjData, read every tick
         self._qpos, self._qvel, self._xipos = d.qpos, d.qvel, d.xipos[self.body]
@@ -80,20 +81,7 @@ class Estimator:
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
 
     def _truth(self) -> tuple[float, ...]:
-        """The true state as 15 floats: CG position, Euler angles, nu, ground velocity."""
-        _, _, _, qw, qx, qy, qz = self._qpos.tolist()
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix(qw, qx, qy, qz)
-        vx, vy, vz, p, q, r = self._qvel.tolist()
-        gx, gy, gz = self.rg
-        cx, cy = self.current
-        # ground velocity of the CG: v + R (omega x r_g); body velocity through the water at the CB
-        ox, oy, oz = q * gz - r * gy, r * gx - p * gz, p * gy - q * gx
-        wx, wy, wz = vx - cx, vy - cy, vz
-        x, y, z = self._xipos.tolist()
-        # ZYX Euler angles from R (the same numbers as world.quat_to_euler, without a second call)
-        phi, theta, psi = math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
-        u, v, w = r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz
-        return (x, y, z, phi, theta, psi, u, v, w, p, q, r, vx + r00 * ox + r01 * oy + r02 * oz, vy + r10 * ox + r11 * oy + r12 * oz, vz + r20 * ox + r21 * oy + r22 * oz)
+        return true_state_row(self._qpos, self._qvel, self._xipos, self._frame)
 
     def true_state(self) -> Estimate:
         return _estimate(self._truth())
@@ -118,3 +106,20 @@ class Estimator:
 
 def _estimate(row: tuple[float, ...]) -> Estimate:
     return Estimate(row[:3], row[3:6], row[6:12], row[12:])
+
+
+@compiled
+def true_state_row(qpos, qvel, xipos, frame) -> tuple:
+    """The true state as 15 floats: CG position, Euler angles, nu, ground velocity, from the
+    MjData's qpos, qvel and the vehicle's xipos; `frame`: the CG offset r_g (3) and the current (2)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _quat_to_matrix(qpos[3], qpos[4], qpos[5], qpos[6])
+    vx, vy, vz, p, q, r = qvel[0], qvel[1], qvel[2], qvel[3], qvel[4], qvel[5]
+    gx, gy, gz, cx, cy = frame
+    # ground velocity of the CG: v + R (omega x r_g); body velocity through the water at the CB
+    ox, oy, oz = q * gz - r * gy, r * gx - p * gz, p * gy - q * gx
+    wx, wy, wz = vx - cx, vy - cy, vz
+    # ZYX Euler angles from R (the same numbers as world.quat_to_euler)
+    phi, theta, psi = math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
+    u, v, w = r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz
+    gvx, gvy, gvz = vx + r00 * ox + r01 * oy + r02 * oz, vy + r10 * ox + r11 * oy + r12 * oz, vz + r20 * ox + r21 * oy + r22 * oz
+    return xipos[0], xipos[1], xipos[2], phi, theta, psi, u, v, w, p, q, r, gvx, gvy, gvz

@@ -254,3 +254,23 @@ def test_compiled_force_routines_equal_their_source_interpreted(mode, monkeypatc
         H.passive_force.py_func(*args)
         assert np.allclose(world.data.qfrc_passive[:6], force, rtol=1e-12, atol=1e-12)
         assert np.allclose(h.model.wrench(*qvel[:6], act), wrench, rtol=1e-12, atol=1e-12)
+
+
+def test_the_estimators_truth_is_the_worlds_state():
+    """The compiled true state against World.body_state and quat_to_euler (numpy), on random states."""
+    from auvdock.sim.estimator import Estimator, EstimatorNoise
+    from auvdock.sim.world import quat_to_euler
+
+    world = World(current=(0.25, -0.1))
+    est = Estimator(world, EstimatorNoise.none())
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        world.set_state(rng.normal(0.0, 10.0, 3), rng.uniform(-1.0, 1.0, 3), rng.normal(0.0, 0.5, 6))
+        truth = est.true_state()
+        d = world.data
+        _, _, nu = world.body_state()
+        R = d.xmat[est.body].reshape(3, 3)
+        v_cg = d.qvel[:3] + R @ np.cross(d.qvel[3:6], world.params.rg)
+        assert np.allclose(truth.position, d.xipos[est.body], atol=1e-12)
+        assert np.allclose(truth.euler, quat_to_euler(d.qpos[3:7]), atol=1e-12)
+        assert np.allclose(truth.nu, nu, atol=1e-12) and np.allclose(truth.v_ground, v_cg, atol=1e-12)
