@@ -26,6 +26,12 @@ def extend_path(points: np.ndarray, heading: float, length: float, step: float =
     return np.vstack([points, extra])
 
 
+def float_rows(a: np.ndarray) -> list[tuple[float, ...]]:
+    """The rows of a 2-D array as tuples of Python floats, built from its columns (tuples of
+    floats drop out of the garbage collector's tracking; a list per row would not)."""
+    return list(zip(*a.T.tolist(), strict=True))
+
+
 class TravelingWaypoint:
     """Forward-only sphere/path intersection. `points` (K, 3) is the (extended) path."""
 
@@ -34,8 +40,8 @@ class TravelingWaypoint:
         self.seg = np.diff(self.points, axis=0)
         self.seglen = np.maximum(np.linalg.norm(self.seg, axis=1), 1e-12)
         self.arclength = np.concatenate([[0.0], np.cumsum(self.seglen)])
-        # the same as Python lists: the per-step scalar math below is several times faster on them
-        self._pts, self._seg = self.points.tolist(), self.seg.tolist()
+        # the same as Python floats: the per-step scalar math below is several times faster on them
+        self._pts, self._seg = float_rows(self.points), float_rows(self.seg)
         self._len, self._arc = self.seglen.tolist(), self.arclength.tolist()
         self.radius = radius
         self.window = window

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from ..control.smc import Estimate
+from ..control.traveling_wp import float_rows
 from .hydrodynamics import _quat_to_matrix, compiled
 
 
@@ -97,7 +98,7 @@ class Estimator:
             if self._a:  # e_k = a e_{k-1} + sqrt(1 - a^2) w_k: unit variance, correlated
                 w, _ = lfilter([math.sqrt(1.0 - self._a**2)], [1.0, -self._a], w, axis=0, zi=self._a * self._state[None, :])
                 self._state = w[-1]
-            self._block = (w * self.sigma + self.offset).tolist()
+            self._block = float_rows(w * self.sigma + self.offset)
             self._next = 0
         e = self._block[self._next]
         self._next += 1

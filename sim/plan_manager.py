@@ -23,7 +23,7 @@ import numpy as np
 from auvdock.errors import RunError
 
 from ..control.smc import Estimate, Setpoint
-from ..control.traveling_wp import TravelingWaypoint, extend_path
+from ..control.traveling_wp import TravelingWaypoint, extend_path, float_rows
 from ..guidance.interpolate import resample
 from ..guidance.problem import Problem, ProblemError
 from .results import PlanRecord
@@ -47,9 +47,9 @@ class ActivePlan:
         self._s = self.twp.arclength[:n].tolist()
         self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
         self._du, self._dr = self.du.tolist(), self.dr.tolist()
-        self._position = st[:, :3].tolist()
+        self._position = float_rows(st[:, :3])
 
-    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, list[float]]:
+    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, tuple[float, ...]]:
         """The controller's reference at step k, and the plan's own position then."""
         j = min(k - self.k0, self.last)
         pos = x, y, _ = est.position
