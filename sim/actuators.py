@@ -3,7 +3,8 @@ angles, and the thrust-to-command map (force, or propeller speed n with T = k n|
 
 The first-order lags themselves are the MuJoCo actuators' filter dynamics (their
 activation is the lagged command; see the vehicle's MJCF and sim/hydrodynamics.py).
-Actuators are in the MJCF's order: the thrusters, then the fins (sim/vehicle.py).
+Actuators are in the MJCF's order: the thrusters, then the fins (sim/vehicle.py). The limits
+are applied by a compiled routine (sim/jit.py), a few values per control step.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from .jit import compiled
 
 
 class ActuatorCommander:
@@ -27,11 +30,11 @@ class ActuatorCommander:
         self.k = np.array([t.kT for t in P.thrusters])
         self.speed_mode = world.thrust_mode == "speed"
         self.last = [0.0] * (n + n_fins)  # the command in force (thrusts N, fins rad)
-        self.saturated = np.zeros(n + n_fins, dtype=int)  # control steps at a limit
-        self._steps = (self.rate * dt).tolist()
-        self._max = self.max.tolist()
-        self._at_limit = (self.max * (1.0 - 1e-9)).tolist()
-        self._k = self.k.tolist()
+        self.saturated = np.zeros(n + n_fins, dtype=np.int64)  # control steps at a limit
+        # per actuator: slew per control step, limit, the edge counted as saturated
+        self._limits = np.column_stack([self.rate * dt, self.max, self.max * (1.0 - 1e-9)])
+        self._k_speed = self.k if self.speed_mode else np.zeros(0)
+        self._last = np.zeros(n + n_fins)
         self._ctrl = world.data.ctrl
         self._act = world.data.act
 
@@ -39,6 +42,7 @@ class ActuatorCommander:
         """Start with these thrusts already delivered (steady motion at t = 0): commands and lags."""
         n = self.n_thrusters
         self.last[:n] = [float(f) for f in thrust]
+        self._last[:] = self.last
         act = np.asarray(thrust, dtype=float)
         if self.speed_mode:
             act = np.sign(act) * np.sqrt(np.abs(act) / self.k)
@@ -46,25 +50,28 @@ class ActuatorCommander:
         self._ctrl[:n] = act
 
     def apply(self, thrust, fins) -> list[float]:
-        """Rate-limit and saturate, write data.ctrl; returns the limited command (thrusts N, fins rad).
-
-        Scalar Python on purpose: a few values per control step cost less than numpy's overhead."""
-        cmd = []
-        saturated = self.saturated
-        for i, (w, last, step, hi, edge) in enumerate(zip((*thrust, *fins), self.last, self._steps, self._max, self._at_limit, strict=True)):
-            c = last + step if w > last + step else (last - step if w < last - step else w)
-            c = hi if c > hi else (-hi if c < -hi else c)
-            if c >= edge or c <= -edge:
-                saturated[i] += 1
-            cmd.append(c)
-        self.last = cmd
-        if self.speed_mode:
-            n = self.n_thrusters
-            self._ctrl[:] = [math.copysign(math.sqrt(abs(c) / k), c) for c, k in zip(cmd[:n], self._k, strict=True)] + cmd[n:]
-        else:
-            self._ctrl[:] = cmd
-        return cmd
+        """Rate-limit and saturate, write data.ctrl; returns the limited command (thrusts N, fins rad)."""
+        limit_commands((*thrust, *fins), self._last, self._limits, self.saturated, self._ctrl, self._k_speed)
+        self.last = self._last.tolist()
+        return self.last
 
     def actual_thrusts(self) -> list[float]:
         """Thrust each thruster delivers now (after its lag)."""
         return self.world.hydro.model.thrusts(self._act.tolist())
+
+
+@compiled
+def limit_commands(desired, last, limits, saturated, ctrl, k_speed) -> None:
+    """Each actuator's command moved from `last` towards `desired` by at most its slew per
+    step and held within its limit (`limits` rows: slew, limit, saturation edge), in place;
+    counts the steps at a limit and writes the MuJoCo controls: the command, or for a
+    thruster with kT in `k_speed` the shaft speed n = sign(T) sqrt(|T| / kT)."""
+    for i in range(len(last)):
+        w, c = desired[i], last[i]
+        step, hi, edge = limits[i, 0], limits[i, 1], limits[i, 2]
+        c = c + step if w > c + step else (c - step if w < c - step else w)
+        c = hi if c > hi else (-hi if c < -hi else c)
+        if c >= edge or c <= -edge:
+            saturated[i] += 1
+        last[i] = c
+        ctrl[i] = math.copysign(math.sqrt(abs(c) / k_speed[i]), c) if i < len(k_speed) else c

@@ -18,7 +18,8 @@ from scipy.signal import lfilter
 
 from ..control.smc import Estimate
 from ..control.traveling_wp import float_rows
-from .hydrodynamics import _quat_to_matrix, compiled
+from .hydrodynamics import quat_to_matrix_jit
+from .jit import compiled
 
 
 @dataclass(frozen=True)
@@ -36,11 +37,11 @@ class EstimatorNoise:
     correlation_time: float = 1.0  # s, of the Gauss-Markov noise (0: white)
 
     @staticmethod
-    def none() -> "EstimatorNoise":
+    def none() -> EstimatorNoise:
         return EstimatorNoise(0, 0, 0, 0, 0, 0, 0, 0, 0)
 
     @staticmethod
-    def from_table(table: dict) -> "EstimatorNoise":
+    def from_table(table: dict) -> EstimatorNoise:
         """From a scenario's [estimator] table (degrees where a key ends in _deg); None keeps a default."""
         out = {}
         for key, value in table.items():
@@ -113,7 +114,7 @@ def _estimate(row: tuple[float, ...]) -> Estimate:
 def true_state_row(qpos, qvel, xipos, frame) -> tuple:
     """The true state as 15 floats: CG position, Euler angles, nu, ground velocity, from the
     MjData's qpos, qvel and the vehicle's xipos; `frame`: the CG offset r_g (3) and the current (2)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _quat_to_matrix(qpos[3], qpos[4], qpos[5], qpos[6])
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix_jit(qpos[3], qpos[4], qpos[5], qpos[6])
     vx, vy, vz, p, q, r = qvel[0], qvel[1], qvel[2], qvel[3], qvel[4], qvel[5]
     gx, gy, gz, cx, cy = frame
     # ground velocity of the CG: v + R (omega x r_g); body velocity through the water at the CB

@@ -22,18 +22,16 @@ nu_r' = nu' + omega x v_c = a - omega x v_r. So the explicit force is
 Callbacks are process-wide and break later model compiles: install them only inside
 `Hydrodynamics.installed()` (after compiling), which dispatches on the MjData in hand.
 
-The two force routines are compiled by numba (scalar code on the MjData's own arrays; the
-physics step costs about a third of what it did with them interpreted). The first call in
-a process loads them from numba's on-disk cache, or compiles them (about 1 s) and writes
-the cache: beside this file, or in the user's cache directory where that is read-only.
+The two force routines are compiled (sim/jit.py: numba, scalar code on the MjData's own
+arrays): the physics step costs about a third of what it did with them interpreted.
 """
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
-from numba import njit
 
+from .jit import compiled
 from .vehicle import VehicleParams
 
 # the order of the coefficient vector `HydroModel.coef` (diagonal added mass, the two
@@ -55,16 +53,7 @@ def quat_to_matrix(qw, qx, qy, qz):
     )
 
 
-def compiled(f):
-    """`f` compiled by numba, cached on disk where numba finds a writable place (NUMBA_CACHE_DIR,
-    the module's __pycache__, else the user's cache directory), else compiled in each process."""
-    try:
-        return njit(cache=True)(f)
-    except RuntimeError:  # numba: no cache location is writable
-        return njit(f)
-
-
-_quat_to_matrix = compiled(quat_to_matrix)  # the same, compiled for passive_force
+quat_to_matrix_jit = compiled(quat_to_matrix)  # the same, compiled for passive_force
 
 
 @compiled
@@ -120,7 +109,7 @@ def passive_force(qpos, qvel, qacc, act, qfrc, inertia, coef, fins, columns, k_t
     the residual M_A - armature (6), M_A's diagonal (3) and coupling terms (a_vr, a_wq),
     the current (3, world) and the buoyancy B."""
     r0, r1, r2, r3, r4, r5, a0, a1, a2, a_vr, a_wq, cx, cy, cz, B = inertia
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _quat_to_matrix(qpos[3], qpos[4], qpos[5], qpos[6])
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix_jit(qpos[3], qpos[4], qpos[5], qpos[6])
     # body frame (x_b = R^T x_w): velocity through the water, previous step's acceleration
     vx, vy, vz, p, q, r = qvel[0] - cx, qvel[1] - cy, qvel[2] - cz, qvel[3], qvel[4], qvel[5]
     u = r00 * vx + r10 * vy + r20 * vz

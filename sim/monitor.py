@@ -24,12 +24,13 @@ class Monitor:
         self.dock_contacts = 0
         self.energy = 0.0
         self._bad_qacc = world.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]  # a live view
+        self._qpos = world.data.qpos  # a view
 
     def after_step(self, t: float, thrusts, dt: float) -> tuple[str, str] | None:
         """Account for `dt` seconds just stepped; (ended, message) when the run must stop."""
         d = self.world.data
         self.energy += sum([f * f for f in thrusts]) * dt
-        if not math.isfinite(sum(d.qpos.tolist())) or self._bad_qacc.number > 0:  # a NaN or inf anywhere
+        if not math.isfinite(sum(self._qpos.tolist())) or self._bad_qacc.number > 0:  # a NaN or inf anywhere
             return "diverged", f"physics diverged (non-finite state) at t = {t:.2f} s"
         hit = None
         if d.ncon:

@@ -130,6 +130,7 @@ class Simulation:
         self.monitor = Monitor(self.world, problem.obstacles, self.world.params.geometry.hull_radius)
         self.observers = list(observers)
         self._n_thrusters = len(self.world.params.thrusters)
+        self._quat, self._fin_angles = self.world.data.qpos[3:7], self.world.data.act[self._n_thrusters :]  # views, logged every tick
         self._log = LogBuilder(self.K + 1, self.world.params)
         self.k, self.steps_done = 0, 0
         self.ended: tuple[str, str] | None = None
@@ -184,9 +185,8 @@ class Simulation:
         return self.result()
 
     def _record(self, t: float, truth, reference, command) -> None:
-        d = self.world.data
-        fins = d.act[self._n_thrusters :].tolist()
-        self._log.append(t, truth.position, d.qpos[3:7].tolist(), truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), fins)
+        quat, fins = self._quat.tolist(), self._fin_angles.tolist()
+        self._log.append(t, truth.position, quat, truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), fins)
 
     def _finish(self) -> None:
         if self.ended[0] != "diverged":

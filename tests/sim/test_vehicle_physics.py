@@ -247,7 +247,7 @@ def test_compiled_force_routines_equal_their_source_interpreted(mode, monkeypatc
         state = (d.qpos.copy(), d.qvel.copy(), d.qacc.copy(), d.act.copy())
         compiled.append((d.qfrc_passive[:6].copy(), np.array(h.model.wrench(*d.qvel[:6], d.act)), state))
     monkeypatch.setattr(H, "body_wrench", H.body_wrench.py_func)
-    monkeypatch.setattr(H, "_quat_to_matrix", H.quat_to_matrix)
+    monkeypatch.setattr(H, "quat_to_matrix_jit", H.quat_to_matrix)
     for force, wrench, (qpos, qvel, qacc, act) in compiled:
         world.data.qpos[:], world.data.qvel[:], world.data.qacc[:], world.data.act[:] = qpos, qvel, qacc, act
         world.data.qfrc_passive[:] = 0.0
@@ -274,3 +274,29 @@ def test_the_estimators_truth_is_the_worlds_state():
         assert np.allclose(truth.position, d.xipos[est.body], atol=1e-12)
         assert np.allclose(truth.euler, quat_to_euler(d.qpos[3:7]), atol=1e-12)
         assert np.allclose(truth.nu, nu, atol=1e-12) and np.allclose(truth.v_ground, v_cg, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode", ["force", "speed"])
+def test_commands_are_slew_limited_and_saturated(mode):
+    """Each command moves by at most its slew per step, stops at its limit (counted there), and
+    the controls are the commands (or the shaft speeds that give them)."""
+    from auvdock.sim.actuators import ActuatorCommander
+
+    world = World(thrust_mode=mode)
+    dt = 0.02
+    cmd = ActuatorCommander(world, dt)
+    P = world.params
+    want = [1e3, -1e3, 0.5, 0.0, -0.25], [1.0, -1.0, 0.01, 0.0]
+    steps = [t.rate * dt for t in P.thrusters] + [P.fins.rate * dt] * 4
+    limits = [t.max for t in P.thrusters] + [P.fins.max] * 4
+    first = cmd.apply(*want)
+    assert first == pytest.approx([max(-s, min(s, w)) for s, w in zip(steps, [*want[0], *want[1]], strict=True)])
+    at_limit = np.zeros(9, dtype=int)
+    for _ in range(2000):
+        last = cmd.apply(*want)
+        at_limit += np.abs(last) >= np.array(limits) * (1 - 1e-9)
+    assert last == pytest.approx([max(-m, min(m, w)) for m, w in zip(limits, [*want[0], *want[1]], strict=True)])
+    assert cmd.saturated.tolist() == at_limit.tolist() and at_limit.astype(bool).tolist() == [1, 1, 0, 0, 0, 1, 1, 0, 0]
+    k = [t.kT for t in P.thrusters] if mode == "speed" else [1.0] * 5
+    thrust_ctrl = [math.copysign(math.sqrt(abs(c) / kT), c) if mode == "speed" else c for c, kT in zip(last[:5], k, strict=True)]
+    assert world.data.ctrl.tolist() == pytest.approx(thrust_ctrl + last[5:])
