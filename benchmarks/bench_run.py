@@ -7,7 +7,8 @@ or log), so the loop's overhead is a ratio measured in the same process. One cor
 
 Wall time is wall time (time.perf_counter); CPU time (time.process_time) is printed
 beside it because the host is shared. The repeats are interleaved (run, recording,
-bare physics) so the three see the same load.
+bare physics) so the three see the same load. The once-per-process costs of the compiled
+routines (sim/jit.py) are printed apart: numba's import and the first run's extra time.
 """
 
 import argparse
@@ -18,9 +19,14 @@ from pathlib import Path
 import _onecore  # noqa: F401  (must precede numpy)
 import numpy as np
 
-from auvdock.recording import write_recording
-from auvdock.scenarios import load_scenario
-from auvdock.sim.simulation import RunConfig, Simulation, run
+_cpu0 = time.process_time()
+import numba  # noqa: E402, F401  (timed: what the compiled routines cost a process)
+
+_cpu_numba = time.process_time() - _cpu0
+
+from auvdock.recording import write_recording  # noqa: E402
+from auvdock.scenarios import load_scenario  # noqa: E402
+from auvdock.sim.simulation import RunConfig, Simulation, run  # noqa: E402
 
 
 def bare_physics(scenario, config: RunConfig, commands: np.ndarray) -> tuple[float, float, np.ndarray, int]:
@@ -50,7 +56,7 @@ def main():
     args = ap.parse_args()
     scenario = load_scenario("offline")
     config = RunConfig()
-    run(scenario, config)  # warm caches
+    first = timed(run, scenario, config)[1]  # warm caches: numba loads (or compiles) its routines here
     rows = {"run without recording": [], "run with recording": [], "bare physics": []}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
@@ -66,6 +72,10 @@ def main():
     for name, (wall, cpu) in med.items():
         print(f"  {name:<22} {wall:7.3f} s wall {cpu:7.3f} s CPU {T / wall:6.0f}x real time  {cpu / med['bare physics'][1]:5.2f}x bare")
     print(f"  bare physics per physics step: {1e6 * med['bare physics'][1] / steps:.1f} us CPU ({steps} steps)")
+    print(
+        f"per process: import numba {_cpu_numba:.2f} s CPU; the first run {first:.2f} s CPU "
+        f"({first - med['run without recording'][1]:.2f} s more than the others: numba's cache load, or its compile)"
+    )
     print(
         f"last run: drho {result.drho_m:.3f} m, dpsi {result.dpsi_deg:.2f} deg, docked {result.docked}; "
         f"bare replay ends {1e3 * float(np.linalg.norm(final - log.position[-1])):.3f} mm from the run's final position"

@@ -59,7 +59,7 @@ class ReferenceVehicle:
         act = x[13:22]
         vcb = R.T @ self.current
         nu_r = np.concatenate([v - vcb, om])
-        tau = np.array(self.hydro.wrench(*nu_r, act.tolist()))
+        tau = np.array(self.hydro.wrench(*nu_r, act))
         # restoring: weight at the CG, buoyancy at the CB (origin)
         Fw = R.T @ np.array([0.0, 0.0, P.W])
         Fb = R.T @ np.array([0.0, 0.0, -P.B])
