@@ -336,9 +336,20 @@ def run_report(result, notes=()) -> str:
         ("control energy", f"{result.control_energy:.0f} N^2 s"),
         ("plans", f"{1 + result.replans}, CPU {', '.join(f'{1e3 * t:.1f} ms' for t in result.plan_cpu_time_s)}"),
         *[("plan kept", s) for s in result.plan_status if "previous plan kept" in s],
+        *[("plan relaxed", _relaxed(p)) for p in result.plans if p["flown"] and p["relaxation"] != "none"],
         *([("warnings", f"{len(notes)} (in the result JSON), the first: {_short(notes[0], 100)}")] if notes else []),
     ]
     return "\n".join(f"{k:<20}{v}" for k, v in rows)
+
+
+def _relaxed(plan: dict) -> str:
+    """One line on a plan flown with a relaxation (sim/plan_manager.py, guidance/relaxation.py)."""
+    v = plan["violation"]
+    zones = "clear of the zones" if v["clearance_m"] is None or v["clearance_m"] >= 0 else f"{-v['clearance_m']:.2f} m into a zone's margin"
+    return (
+        f"t = {plan['t']:.1f} s: {plan['relaxation']} (u_f {plan['final_speed']:.2f} m/s; controls {100 * v['controls']:.1f}%, "
+        f"yaw rate {100 * v['yaw_rate']:.1f}% over their bounds; {zones})"
+    )
 
 
 def _recording_target(args, scenario) -> Path | None:

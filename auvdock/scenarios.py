@@ -24,8 +24,9 @@ from .guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedMo
 from .guidance.propagate import DOCK_RADIUS_M
 from .models import models_dir, table
 from .sim.dock import Dock
+from .sim.hull import TRACKING_ALLOWANCE, planner_margin
 from .sim.scenario import Scenario
-from .sim.usbl import UsblModel
+from .sim.usbl import USBL_ERRORS, UsblModel
 from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
 
 REQUIRED = object()
@@ -62,9 +63,10 @@ RANGES: dict[str, tuple] = {
     "model.m": (1e-3, 1e6, "kg", ""),
     "model.Iz": (1e-3, 1e6, "kg m^2", ""),
     **{f"model.{k}": _DAMPING for k in ("Xu", "Xuu", "Zw", "Zww", "Nr", "Nrr")},
-    "vehicle.radius": (0.0, 10.0, "m", ""),
+    "vehicle.tracking_allowance": (0.0, 10.0, "m", ""),
     "usbl.period_s": (1.0, T_MAX_S, "s", "each fix re-plans"),
     "usbl.sigma_coeff": (0.0, 1.0, "1/m^2", ""),
+    "usbl.replan_budget_s": (0.0, 60.0, "s", "CPU time a re-plan may take"),
     **{f"estimator.{k}": (0.0, 100.0, "m", "") for k in ("position", "depth", "position_bias")},
     "estimator.velocity": (0.0, 10.0, "m/s", ""),
     **{f"estimator.{k}": (0.0, 180.0, "deg", "") for k in ("attitude_deg", "heading_deg", "heading_bias_deg")},
@@ -92,9 +94,12 @@ SCHEMA: dict[str, Any] = {
         "dT_max": 0.5,
     },
     "model": None,  # the defaults are models/reduced_model.toml (see _schema)
-    "vehicle": {"radius": 0.1, "model": DEFAULT_VEHICLE},
+    # tracking_allowance: m the closed loop may stray from the plan; the no-fly-zone margin
+    # is the vehicle's bounding sphere (sim/hull.py) plus this
+    "vehicle": {"tracking_allowance": TRACKING_ALLOWANCE, "model": DEFAULT_VEHICLE},
     "seabed": {"depth": math.inf},
-    "usbl": {"period_s": 20.0, "sigma_coeff": 4.1e-6, "min_remaining_s": 15.0},
+    # error: Eq. (68)'s one delta for all three coordinates ("scalar") or one per axis
+    "usbl": {"period_s": 20.0, "sigma_coeff": 4.1e-6, "min_remaining_s": 15.0, "error": "scalar", "replan_budget_s": 0.15},
     # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
     "estimator": {
         k: None
@@ -210,8 +215,9 @@ def _problem(d: dict) -> Problem:
     for name in ("m", "Iz"):
         if not model[name] > 0:
             raise ProblemError(f"model.{name}", f"must be > 0, got {model[name]}")
-    if not d["vehicle"]["radius"] > 0:
-        raise ProblemError("vehicle.radius", f"must be > 0, got {d['vehicle']['radius']}")
+    allowance = d["vehicle"]["tracking_allowance"]
+    if not allowance >= 0:
+        raise ProblemError("vehicle.tracking_allowance", f"must be >= 0, got {allowance}")
     return Problem(
         x0=(s["x"], s["y"], s["z"], rad(s["psi_deg"]), s["u"], s["w"], rad(s["r_deg"])),
         xf=(k["x"], k["y"], k["z"], rad(k["psi_deg"]), k["u"], 0.0, 0.0),
@@ -228,7 +234,7 @@ def _problem(d: dict) -> Problem:
         ),
         obstacles=tuple(Obstacle((o["x"], o["y"], o["z"]), o["radius"]) for o in d["obstacles"]),
         T0=None if controls[0] is None else controls,
-        vehicle_radius=d["vehicle"]["radius"],
+        vehicle_radius=planner_margin(d["vehicle"]["model"], allowance),
     )
 
 
@@ -330,6 +336,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     for end in ("start", "dock"):
         if not data["seabed"]["depth"] > data[end]["z"]:
             raise ScenarioError(file, "seabed.depth", f"must lie below the {end} (z = {data[end]['z']} m), got {data['seabed']['depth']}")
+    vehicle = data["vehicle"]["model"]
+    if vehicle not in builtin_vehicles():
+        raise ScenarioError(file, "vehicle.model", f"no such vehicle (have: {', '.join(builtin_vehicles())})")
     try:
         problem = _problem(data)
     except ProblemError as err:
@@ -346,19 +355,18 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     for key, value in data["estimator"].items():
         if value is not None and value < 0:
             raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
-    vehicle = data["vehicle"]["model"]
-    if vehicle not in builtin_vehicles():
-        raise ScenarioError(file, "vehicle.model", f"no such vehicle (have: {', '.join(builtin_vehicles())})")
     _check_montecarlo(file, data)
     usbl = None
     if "usbl" in raw:
         u = data["usbl"]
-        for key in ("period_s", "sigma_coeff"):
+        for key in ("period_s", "sigma_coeff", "replan_budget_s"):
             if not u[key] > 0:
                 raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
         if not 0 <= u["min_remaining_s"] < problem.T:
             raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
-        usbl = UsblModel(u["period_s"], u["sigma_coeff"], u["min_remaining_s"])
+        if u["error"] not in USBL_ERRORS:
+            raise ScenarioError(file, "usbl.error", f"must be one of {', '.join(USBL_ERRORS)}, got {u['error']!r}")
+        usbl = UsblModel(u["period_s"], u["sigma_coeff"], u["min_remaining_s"], u["error"], u["replan_budget_s"])
     _check_ranges(file, data if usbl else {k: v for k, v in data.items() if k != "usbl"})
     _check_consistency(file, problem)
     return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl, vehicle=vehicle)

@@ -1,7 +1,14 @@
 """What the SITL loop watches after every physics step: contacts (the funnel guides the
 vehicle in and is counted; a no-fly zone or the seabed ends the run), the clearance to
 every no-fly zone, a diverged physics state, and the control energy (the integral of the
-squared delivered thrusts)."""
+squared delivered thrusts).
+
+The clearance is the vehicle's own: MuJoCo's signed distance (mj_geomDistance) from each
+of the vehicle's geoms (hull and fins) to each no-fly zone of the world, the smallest
+over the run; negative means the hull is inside a zone. A zone farther from the body
+origin than the vehicle's bounding radius plus the smallest clearance so far cannot
+lower it and is skipped.
+"""
 
 from __future__ import annotations
 
@@ -9,17 +16,21 @@ import math
 
 import mujoco
 
+from .hull import bounding_radius
+
 
 class Monitor:
-    def __init__(self, world, obstacles, hull_radius: float):
+    def __init__(self, world):
         self.world = world
-        self.nfz = [(tuple(float(c) for c in o.center), float(o.radius)) for o in obstacles]
-        self.hull_radius = hull_radius
+        m = world.model
         self.kind = {}
-        for i in range(world.model.ngeom):
-            name = world.model.geom(i).name
+        for i in range(m.ngeom):
+            name = m.geom(i).name
             self.kind[i] = "nfz" if name.startswith("nfz_") else ("dock" if name.startswith("dock_") else name)
-        self.body = world.model.body("auv").id
+        self.nfz = [(i, m.geom_pos[i].tolist(), float(m.geom_size[i, 0])) for i in range(m.ngeom) if self.kind[i] == "nfz"]
+        self.hull = sorted(world.vehicle_geoms)
+        self.reach = bounding_radius(world.params.mjcf)
+        self.body = m.body("auv").id
         self.min_clearance = math.inf
         self.dock_contacts = 0
         self.energy = 0.0
@@ -42,9 +53,17 @@ class Monitor:
                 elif other in ("nfz", "seabed"):
                     hit = other
         if self.nfz:
-            pos = d.xipos[self.body].tolist()
-            for center, radius in self.nfz:
-                self.min_clearance = min(self.min_clearance, math.dist(pos, center) - radius - self.hull_radius)
+            self._clearance()
         if hit:
             return "collision", f"collision with {'a no-fly zone' if hit == 'nfz' else 'the seabed'} at t = {t:.2f} s"
         return None
+
+    def _clearance(self) -> None:
+        m, d = self.world.model, self.world.data
+        origin = d.xpos[self.body].tolist()
+        for zone, center, radius in self.nfz:
+            bound = math.dist(origin, center) - radius - self.reach
+            if bound < self.min_clearance:
+                cap = min(self.min_clearance, bound + 2.0 * self.reach) if math.isfinite(self.min_clearance) else bound + 2.0 * self.reach
+                for g in self.hull:
+                    self.min_clearance = min(self.min_clearance, mujoco.mj_geomDistance(m, d, g, zone, cap, None))

@@ -21,8 +21,14 @@ class PlanRecord:
     wall_s: float
     status: str  # the planner's status, or why the previous plan was kept
     flown: bool  # it became the plan in force
-    perceived_ds: list  # [x, y, z] the plan aimed at
+    perceived_ds: list  # [x, y, z] the plan aimed at (the fix, moved out of any no-fly zone)
     posed: bool = True  # False: the fix gave a problem that could not be posed (nothing solved)
+    fix: list | None = None  # [x, y, z] of the USBL fix (None offline)
+    relaxation: str = "none"  # the stage of guidance/relaxation.py's ladder that gave the plan
+    deadline_hit: bool = False  # the re-plan budget ran out
+    violation: dict = field(default_factory=dict)  # against the problem as posed (relaxation.violation)
+    final_speed: float = math.nan  # m/s, the arrival surge speed planned
+    zones_shrunk: list = field(default_factory=list)  # zones shrunk to the vehicle's clearance for this re-plan
 
 
 @dataclass

@@ -127,7 +127,7 @@ class Simulation:
         self.estimator = estimator if estimator is not None else Estimator(self.world, config.noise, config.seed, self.dt_c)
         self.controller = controller if controller is not None else SlidingModeController(control_model(self.world), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
-        self.monitor = Monitor(self.world, problem.obstacles, self.world.params.geometry.hull_radius)
+        self.monitor = Monitor(self.world)
         self.observers = list(observers)
         self._n_thrusters = len(self.world.params.thrusters)
         self._quat, self._fin_angles = self.world.data.qpos[3:7], self.world.data.act[self._n_thrusters :]  # views, logged every tick

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun.chunk
-from auvdock.errors import RunError
 from auvdock.guidance.planners import make_planner
 from auvdock.sim.simulation import RunConfig, Simulation, build_world, run
 from auvdock.cli import main
@@ -103,21 +102,23 @@ def test_recording_holds_the_run(tmp_path, exact_run, offline_scenario):
 
 
 class FailingPlanner:
-    """IDVD whose solves numbered in `fail` come back failed (as if infeasible)."""
+    """IDVD whose solves for which `fail(call number, problem)` holds come back failed (as if infeasible)."""
 
     def __init__(self, fail):
-        self.inner, self.fail, self.calls = make_planner("idvd", 50)[0], set(fail), 0
+        self.inner, self.fail, self.calls = make_planner("idvd", 50)[0], fail, 0
         self.name, self.nodes = "idvd", 50
 
     def solve(self, problem, warm=None):
         self.calls += 1
         traj = self.inner.solve(problem, warm)
-        return replace(traj, success=False, status="constraint violation (forced)") if self.calls in self.fail else traj
+        return replace(traj, success=False, status="constraint violation (forced)") if self.fail(self.calls, problem) else traj
 
 
-def test_a_failed_plan_with_no_earlier_plan_stops_with_a_clear_error(offline_scenario):
-    with pytest.raises(RunError, match="plan failed and no earlier plan"):
-        Simulation(offline_scenario, RunConfig(), planner=FailingPlanner({1}))
+def test_a_failed_first_plan_flies_the_next_stage_of_the_relaxation_ladder(offline_scenario):
+    """A plan is always flown: the problem as posed fails, u_f free (stage 2) is flown."""
+    sim = Simulation(offline_scenario, RunConfig(), planner=FailingPlanner(lambda call, problem: call == 1))
+    first = sim.plans.records[0]
+    assert first.flown and first.relaxation == "final speed" and "forced" not in first.status
 
 
 def test_physics_divergence_ends_the_run_and_the_recording_stays_valid(tmp_path, offline_scenario):
@@ -176,10 +177,10 @@ def online_run():
 
 
 def test_online_scenario_replans_around_no_fly_zones_and_docks(online_run):
-    """Sec. 5.3: USBL fixes every 20 s, re-plans from the current state, six no-fly zones."""
+    """Sec. 5.3: USBL fixes every 10 s, re-plans from the current state, six no-fly zones."""
     result, log = online_run
     assert result.docked, result
-    assert result.replans >= 3 and len(result.dock_fixes) == 1 + 5
+    assert result.replans >= 6 and len(result.dock_fixes) == 1 + 11  # t = 0, 10, ..., 110 s
     assert result.min_clearance_m > 0.0
     # the fixes sharpen as the range closes (Eq. 68): the last is within a few decimetres
     true = np.array([180.0, 70.0, 11.0])
@@ -197,9 +198,11 @@ def test_online_recording_shows_the_fixes_and_plans(tmp_path, online_run):
 
 
 def test_a_failed_replan_keeps_the_previous_plan():
-    """A failed solve never crashes a run: the plan in force stays, and the result says so."""
-    result, log = run(load_scenario("online"), RunConfig(seed=4), planner=FailingPlanner({2}))
+    """A failed solve never crashes a run: the plan in force stays, and the result says so
+    (every stage of the relaxation ladder fails at the first re-plan, t = 10 s)."""
+    result, log = run(load_scenario("online"), RunConfig(seed=0), planner=FailingPlanner(lambda call, problem: abs(problem.T - 110.0) < 1e-6))
     assert "previous plan kept" in result.plan_status[1] and "forced" in result.plan_status[1]
+    assert result.plans[1]["relaxation"] == "least violation"
     assert result.replans == len(result.dock_fixes) - 2  # every re-plan but the failed one
     assert result.plans[1]["flown"] is False and all(p["flown"] for p in result.plans[2:])
     assert result.ended == "arrival time"
