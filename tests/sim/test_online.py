@@ -197,6 +197,15 @@ def test_a_replan_from_inside_a_zones_margin_is_posed_with_that_zone_shrunk():
         assert np.min(np.linalg.norm(path - zone.center, axis=1)) >= zone.radius + 0.5 * scenario.problem.vehicle_radius - CLEAR_TOLERANCE
 
 
+def test_the_budget_is_handed_to_a_planner_that_takes_a_deadline():
+    """IDVD takes `deadline_s`: a budget far too small for a hopeless problem stops its
+    first solve at the deadline, and the ladder there."""
+    hopeless = replace(load_scenario("offline").problem, T=50.0)
+    traj = RelaxedPlanner(IDVD(30)).solve(hopeless, budget_s=1e-3)
+    assert traj.extras["deadline_hit"] and not traj.success
+    assert len(traj.extras["stages"]) == 1 and "deadline" in traj.extras["stages"][0][1]
+
+
 def test_a_non_finite_estimated_state_ends_the_run_with_one_line():
     scenario = load_scenario("online")
     pm = manager(scenario, IDVD(30), seed=3)
