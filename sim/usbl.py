@@ -29,7 +29,7 @@ class UsblModel:
     sigma_coeff: float = 4.1e-6  # 1/m^2, sigma(D) = sigma_coeff D^2
     min_remaining: float = 15.0  # s: no re-plan closer to T than this (the final approach)
     error: str = "scalar"  # one of USBL_ERRORS
-    replan_budget: float = 0.15  # CPU s each plan may take (the first plan and every re-plan)
+    replan_budget: float = 0.15  # CPU s each re-plan may take (the first plan, made before the mission clock starts, has none)
 
     def __post_init__(self):
         if self.error not in USBL_ERRORS:
