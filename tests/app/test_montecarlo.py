@@ -116,13 +116,14 @@ def test_draws_are_per_trial_and_within_the_ranges(short):
 
 
 def test_a_trial_that_raises_is_a_failed_row(tmp_path):
-    """No plan to fly (40 m in 5 s): the run raises; the row says so and names the command."""
-    path = tmp_path / "unreachable.toml"
-    path.write_text(SHORT.replace("T = 30.0", "T = 5.0").replace("x = 12.0", "x = 40.0"))
+    """No problem to pose (a USBL fix off by thousands of metres puts the DS above the
+    surface): the run raises; the row says so and names the command."""
+    path = tmp_path / "unposable.toml"
+    path.write_text(SHORT + "\n[usbl]\nsigma_coeff = 1.0\n")
     trial = mc.trial_list(mc.campaign_from_args(_args(path, set="seeds", trials=1)))[0]
     row, extras = mc.run_trial(trial)
     assert row["status"] == "failed" and row["docked"] is False and extras == {}
-    assert row["error"].startswith("RunError: plan failed") and row["drho_m"] is None
+    assert row["error"].startswith("RunError: the first USBL fix") and row["drho_m"] is None
     assert row["command"] == f"auvdock run {path} --seed 7"
 
 
