@@ -266,10 +266,20 @@ def test_plan_and_compare_files_have_the_usual_mode(tmp_path, capsys):
         assert (tmp_path / name).stat().st_mode & 0o777 == usual_mode()
 
 
-def test_a_run_that_cannot_plan_is_one_line_exit_1_and_leaves_nothing(tmp_path):
-    code, out, err = finished(auvdock("run", str(CORPUS / "huge_far_apart.toml"), "--json", "r.json", cwd=tmp_path))
-    assert code == 1 and "plan failed" in one_line(err) and out == ""
-    assert list(tmp_path.iterdir()) == [tmp_path / "runs"] and not list((tmp_path / "runs").iterdir())
+def test_a_run_that_cannot_be_posed_is_one_line_exit_1_and_leaves_nothing(tmp_path):
+    """A USBL fix off by kilometres puts the DS above the surface: no problem to pose."""
+    scenario, work = tmp_path / "unposable.toml", tmp_path / "work"
+    scenario.write_text(SHORT + "[usbl]\nsigma_coeff = 1.0\n")
+    work.mkdir()
+    code, out, err = finished(auvdock("run", str(scenario), "--json", "r.json", cwd=work))
+    assert code == 1 and "cannot be posed" in one_line(err) and out == ""
+    assert list(work.iterdir()) == [work / "runs"] and not list((work / "runs").iterdir())
+
+
+def test_a_run_that_no_plan_reaches_flies_the_least_violating_one(tmp_path):
+    """A plan is always flown: the dock 9 km away is not reached, the run says so (exit 1)."""
+    code, out, err = finished(auvdock("run", str(CORPUS / "huge_far_apart.toml"), "--no-record", cwd=tmp_path))
+    assert code == 1 and "not docked" in one_line(err) and "least violation" in out
 
 
 def test_a_diverging_run_keeps_mujocos_warnings_out_of_the_working_folder(tmp_path, short, monkeypatch, capsys):
