@@ -5,6 +5,7 @@
     auvdock run SCENARIO [--method ...] [--seed S] [--rrd PATH | --no-record] [--json PATH]
     auvdock montecarlo SCENARIO [--set start|dock|both|seeds] [--trials N] [--hydro F] [--seed S]
                        [--workers N] [--scheduler ADDR] [--out DIR] [--resume] [--record]
+    auvdock reproduce [--out DIR] [--quick] [--workers N] [--seed S] [--figure N]
     auvdock replay PATH
     auvdock SUBCOMMAND ... --debug      (anywhere on the line: tracebacks on)
 
@@ -510,7 +511,7 @@ def _add_run(sub, methods: str) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import montecarlo
+    from . import montecarlo, reproduce
     from .guidance import planners
 
     methods = ", ".join(planners.names())
@@ -518,7 +519,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted."
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks (accepted anywhere on the command line)")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,replay}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,reproduce,replay}")
     p = sub.add_parser("plan", help="plan a reference trajectory for a scenario", description="Plan one reference trajectory and print its figures.")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
     p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
@@ -539,6 +540,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_compare)
     _add_run(sub, methods)
     montecarlo.add_parser(sub)
+    reproduce.add_arguments(sub.add_parser("reproduce", help="the paper's tables and figures, ours beside them: DIR/report.md"))
     p = sub.add_parser(
         "replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer."
     )

@@ -1,0 +1,681 @@
+"""`auvdock reproduce`: the paper's evaluation end to end, every table beside the paper's.
+
+    auvdock reproduce [--out DIR] [--quick] [--workers N] [--seed S] [--figure N]
+
+writes DIR/report.md, the figures as PNG beside it (each captioned with the paper's figure
+number and the command that regenerates it alone) and DIR/report.json (every table's
+cells). Sections: Sec. 3.3 (the LGLPS benchmark, Figs. 4-10), Sec. 4/5.1 (IDVD beside
+both LGLPS solutions, Figs. 11-15), Table 1 and Figs. 16-18 (`auvdock compare`), Table 2
+(open-loop propagation, guidance/propagate.py), Table 3 and Figs. 19-20 (the closed-loop
+SITL run), Fig. 21 (the Monte Carlo campaign, both sets, 10% hydrodynamics) and
+Figs. 23-25 (one online realisation and the online campaign's success rate).
+
+Sizes: the full run (the paper's 200 + 200 trials), `--quick` (one solve per Table 1
+cell, a few trials; the same figures) and a test-only `--tiny` (two node counts, one
+trial per set: a check that the pipeline works, not a reproduction; the report says so).
+Numbers are deterministic for a seed; timings are not. Everything is written to a
+staging folder first and moved into DIR at the end, so a failure leaves DIR untouched.
+
+Decision: the planners' `cpu_time_s` is the solve's time.perf_counter span (a wall time
+of one thread); the report calls it solve time. The paper's Table 1 prints no unit; we
+read it as milliseconds (its Requirement 7: a fraction of a second) and compare ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from .compare import compare
+from .errors import OptionError, RunError
+from .guidance import idvd as idvd_module
+from .guidance.lglps import lgl_nodes
+from .guidance.planners import make_planner
+from .guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M, propagate
+from .guidance.trajectory import Trajectory
+from .scenarios import load_scenario
+
+NODES = 50  # the paper's Figs. 4-15, 19-20 and Table 3
+METHODS = ("idvd", "idvd-rate", "lglps7", "lglps10")  # Table 1's (and the rate-bounded IDVD)
+BENCHMARKS = ("idvd", "lglps7", "lglps10")  # Figs. 11-14 and Table 3
+
+
+@dataclass(frozen=True)
+class Sizes:
+    name: str
+    repeat: int  # solves per Table 1 cell (median time)
+    node_counts: tuple[int, ...]
+    trials: int  # Monte Carlo trials per set (start, dock)
+    online_seeds: int  # online realisations for the success rate
+
+
+SIZES = {
+    "full": Sizes("full", 5, (15, 25, 50, 75), 200, 100),
+    "quick": Sizes("quick", 1, (15, 25, 50, 75), 10, 6),
+    "tiny": Sizes("tiny", 1, (15, 25), 1, 1),  # the test's; not a reproduction
+}
+
+# The paper's figures (Tables 1-3, Sec. 5.1-5.3)
+PAPER_CPU = {"idvd": (3, 4, 7, 7), "lglps7": (4, 16, 94, 281), "lglps10": (7, 39, 330, 1016)}  # Table 1
+PAPER_NODES = (15, 25, 50, 75)
+PAPER_OPEN_LOOP = {15: (1.60, 3.80), 25: (0.90, 0.88), 50: (0.86, 0.16), 75: (0.38, 0.41)}  # Table 2
+PAPER_SITL = {"idvd": (0.1, 1.1), "lglps7": (0.2, 8.2), "lglps10": (0.7, 0.5)}  # Table 3
+PAPER_J_GAP = 0.24  # Sec. 5.1: IDVD's J about 24% above the 10-state LGLPS
+PAPER_ONLINE_J = (0.26, 0.68, 0.85)  # Sec. 5.3: J of the first plan and of the two updates
+PAPER_TRIALS = 200  # per set, all 400 docked (Sec. 5.2)
+
+
+# ---------------------------------------------------------------------- campaigns
+CAMPAIGN_COLUMNS = ("trial", "set", "seed", "docked", "drho_m", "dpsi_deg", "plan_cpu_first_s", "plan_cpu_max_s", "replans", "min_clearance_m", "ended")
+_BOX = {"x": 5.0, "y": 5.0, "z": 2.0, "psi_deg": 20.0}  # Sec. 5.2's hypercube about Eq. (37)
+
+
+def campaign(scenario: str, sets: tuple[str, ...], trials: int, seed: int, workers: int, out: Path) -> list[dict]:
+    """The Monte Carlo campaign's result rows (one dict per trial, at least CAMPAIGN_COLUMNS):
+    `trials` trials of each set ("start", "dock": Sec. 5.2's draws with 10% hydrodynamics;
+    "seeds": the run's seed only) of a scenario, from the campaign seed.
+
+    Stand-in until `auvdock montecarlo` lands: a direct loop of SITL runs in this process
+    (`workers` and `out` unused); each trial's draws come from (seed, set, trial) alone."""
+    rows = []
+    for s in sets:
+        for i in range(trials):
+            rows.append(_trial(load_scenario(scenario), s, i, seed))
+    return rows
+
+
+def _trial(scenario, set_name: str, i: int, seed: int) -> dict:
+    from .sim.dock import Dock
+    from .sim.loop import RunConfig, run
+    from .sim.vehicle import GROUPS
+
+    rng = np.random.default_rng([seed, ("start", "dock", "seeds").index(set_name), i])
+    cfg = RunConfig(seed=seed + i)
+    if set_name in ("start", "dock"):
+        d = rng.uniform(-1.0, 1.0, 4) * [_BOX["x"], _BOX["y"], _BOX["z"], math.radians(_BOX["psi_deg"])]
+        p = scenario.problem
+        key = "x0" if set_name == "start" else "xf"
+        state = list(getattr(p, key))
+        state[:4] = [v + dv for v, dv in zip(state[:4], d)]
+        scenario = replace(scenario, problem=replace(p, **{key: tuple(state)}))
+        if set_name == "dock":
+            scenario = replace(scenario, dock=Dock(tuple(state[:3]), state[3]))
+        cfg = replace(cfg, uncertainty={g: float(rng.uniform(0.9, 1.1)) for g in GROUPS})
+    try:
+        result, _ = run(scenario, cfg)
+    except RunError as err:
+        return {"trial": i, "set": set_name, "seed": cfg.seed, "docked": False, "drho_m": None, "dpsi_deg": None,
+                "plan_cpu_first_s": None, "plan_cpu_max_s": None, "replans": 0, "min_clearance_m": None, "ended": str(err)}  # fmt: skip
+    times = result.plan_cpu_time_s
+    return {
+        "trial": i, "set": set_name, "seed": cfg.seed, "docked": result.docked, "drho_m": result.drho_m,
+        "dpsi_deg": result.dpsi_deg, "plan_cpu_first_s": times[0], "plan_cpu_max_s": max(times),
+        "replans": result.replans, "min_clearance_m": result.min_clearance_m, "ended": result.ended,
+    }  # fmt: skip
+
+
+# ---------------------------------------------------------------------- the evaluation's data
+@dataclass
+class Context:
+    """The evaluation's data, each piece computed once, when a section first asks for it."""
+
+    sizes: Sizes
+    seed: int
+    workers: int
+    work: Path  # the staging folder (campaign outputs go below it)
+    timings: dict = field(default_factory=dict)  # piece -> (wall s, CPU s)
+
+    def timed(self, name: str, compute):
+        wall, cpu = time.perf_counter(), time.process_time()
+        value = compute()
+        self.timings[name] = (time.perf_counter() - wall, time.process_time() - cpu)
+        return value
+
+    @cached_property
+    def offline(self):
+        return load_scenario("offline")
+
+    @cached_property
+    def solutions(self) -> dict[str, Trajectory]:
+        """The 50-node IDVD solution and both LGLPS solutions started from it (Fig. 7)."""
+
+        def solve():
+            problem = self.offline.problem
+            out = {"idvd": make_planner("idvd", NODES, problem)[0].solve(problem)}
+            for m in ("lglps7", "lglps10"):
+                out[m] = make_planner(m, NODES, problem)[0].solve(problem, out["idvd"])
+            return out
+
+        return self.timed("50-node solutions (Figs. 4-15)", solve)
+
+    @cached_property
+    def benchmark(self) -> list[dict]:
+        """`auvdock compare`'s rows: every method at every node count (Tables 1-2, Figs. 16-17)."""
+        problem = self.offline.problem
+        return self.timed("Table 1 (compare)", lambda: compare(problem, self.sizes.node_counts, METHODS, self.sizes.repeat))
+
+    @cached_property
+    def node_times(self) -> dict[tuple[str, int], np.ndarray]:
+        """Fig. 18: IDVD's node times (even in the virtual arc) and the LGL nodes (Eq. 32)."""
+        problem = self.offline.problem
+        out = {}
+        for n in self.sizes.node_counts:
+            out[("idvd", n)] = make_planner("idvd", n, problem)[0].solve(problem).t
+            out[("lglps7", n)] = 0.5 * problem.T * (lgl_nodes(n) + 1.0)
+        return out
+
+    @cached_property
+    def closed_loop(self) -> dict:
+        """Table 3: the SITL run flying each 50-node reference (RunConfig's defaults, the seed)."""
+        from .sim.loop import RunConfig, run
+
+        def fly():
+            return {m: run(self.offline, RunConfig(method=m, nodes=NODES, seed=self.seed)) for m in BENCHMARKS}
+
+        return self.timed("Table 3 (closed loop)", fly)
+
+    @cached_property
+    def campaign_rows(self) -> list[dict]:
+        """Fig. 21: both trial sets of the offline scenario, 10% hydrodynamic variation."""
+        out = self.work / "montecarlo-offline"
+        return self.timed("Fig. 21 (Monte Carlo)", lambda: campaign("offline", ("start", "dock"), self.sizes.trials, self.seed, self.workers, out))
+
+    @cached_property
+    def online_rows(self) -> list[dict]:
+        """The online scenario over seeds seed .. seed + n - 1 (its success rate)."""
+        out = self.work / "montecarlo-online"
+        return self.timed("online campaign", lambda: campaign("online", ("seeds",), self.sizes.online_seeds, self.seed, self.workers, out))
+
+    @cached_property
+    def online(self) -> tuple:
+        """One online realisation (the seed): (result, log, [(t, plan flown)])."""
+        return self.timed("Figs. 23-25 (online run)", lambda: online_realisation(load_scenario("online"), self.seed))
+
+
+def online_realisation(scenario, seed: int) -> tuple:
+    """One SITL run with every plan it flew: (RunResult, RunLog, [(t0, Trajectory)]).
+
+    Stand-in until the loop hands plans out (sim.simulation's injectable planner): the
+    loop's planner is wrapped for the run so that each solve is kept; the plans flown are
+    the successful ones, in order, matching RunLog.plans."""
+    from .sim import loop
+
+    solved: list[Trajectory] = []
+    build = loop.make_planner
+
+    class Kept:
+        def __init__(self, planner):
+            self.planner, self.name, self.nodes = planner, planner.name, planner.nodes
+
+        def solve(self, problem, warm=None):
+            solved.append(self.planner.solve(problem, warm))
+            return solved[-1]
+
+    def kept_planner(*args, **kwargs):
+        planner, setup_s = build(*args, **kwargs)
+        return Kept(planner), setup_s
+
+    loop.make_planner = kept_planner
+    try:
+        result, log = loop.run(scenario, loop.RunConfig(seed=seed))
+    finally:
+        loop.make_planner = build
+    flown = [t for t in solved if t.success]
+    return result, log, [(t0, traj) for (t0, _), traj in zip(log.plans, flown)]
+
+
+def thruster_wrench(thrust: np.ndarray) -> np.ndarray:
+    """(K, 3): surge force, heave force and yaw moment of the five delivered thrusts (K, 5),
+    each thrust along its axis at its site (the vehicle's geometry, sim/hydrodynamics.py)."""
+    from .sim.vehicle import FINS
+    from .sim.world import World
+
+    frames = World().hydro.model.frames[len(FINS) :]
+    A = np.array([[axis[0], axis[2], arm[2]] for axis, arm in frames])
+    return np.asarray(thrust) @ A
+
+
+# ---------------------------------------------------------------------- the report
+def num(value, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "—"
+    return f"{value:.{digits}f}"
+
+
+def ratio(ours, paper) -> str:
+    return "—" if ours is None or paper in (None, 0) else f"{ours / paper:.2f}"
+
+
+def diff(ours, paper, digits: int = 2) -> str:
+    return "—" if ours is None or paper is None else f"{ours - paper:+.{digits}f}"
+
+
+class Writer:
+    """Collects the report's markdown and tables and renders the wanted figures as PNG."""
+
+    def __init__(self, folder: Path, want: set[int] | None, command: str):
+        self.folder, self.want, self.command = folder, want, command
+        self.lines: list[str] = []
+        self.tables: dict[str, dict] = {}
+        self.figures: list[str] = []
+
+    def text(self, *lines: str) -> None:
+        self.lines += [*lines, ""]
+
+    def figure(self, number: int, build, caption: str) -> None:
+        """Fig. `number` (the paper's numbering): build() -> Figure, only when wanted."""
+        if self.want is not None and number not in self.want:
+            return
+        from . import figures
+
+        name = f"fig{number:02d}.png"
+        figures.save(build(), self.folder / name)
+        self.figures.append(name)
+        again = f"{self.command} --figure {number}"
+        self.text(f"![Fig. {number}]({name})", "", f"*Fig. {number} (the paper's Fig. {number}).* {caption} Regenerate alone: `{again}`")
+
+    def table(self, key: str, title: str, header: list[str], rows: list[list], note: str) -> None:
+        """A table with the paper's column(s), ours and their ratio or difference; `note` says why they differ."""
+        cells = [[str(c) for c in row] for row in rows]
+        self.tables[key] = {"title": title, "header": header, "rows": cells, "note": note}
+        md = ["| " + " | ".join(header) + " |", "|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|"]
+        md += ["| " + " | ".join(row) + " |" for row in cells]
+        self.text(f"**{title}**", "", *md, "", f"*What differs and why:* {note}")
+
+
+def errata() -> list[str]:
+    """The decisions and errata of guidance/idvd.py's docstring, as markdown bullets."""
+    doc = idvd_module.__doc__ or ""
+    body = doc.split("Decisions", 1)[-1].split("\n", 1)[-1]
+    items, cur = [], ""
+    for line in body.splitlines():
+        if line.startswith("- "):
+            if cur:
+                items.append(cur)
+            cur = line.strip()
+        elif line.strip():
+            cur += ("" if cur.endswith("-") else " ") + line.strip()
+    return items + ([cur] if cur else [])
+
+
+# ---------------------------------------------------------------------- sections
+def section_lglps(ctx: Context, w: Writer) -> None:
+    """Sec. 3.3: the 7- and 10-state LGLPS solutions, their co-states and Hamiltonians."""
+    from . import figures as F
+
+    sol, sc = ctx.solutions, ctx.offline
+    p, l7, l10 = sc.problem, sol["lglps7"], sol["lglps10"]
+    w.text(
+        f"Both solved with IPOPT (CasADi, exact sparse derivatives) on {NODES} LGL nodes, started from "
+        f"the IDVD solution: 7-state {l7.status}, J = {l7.J:.4f}, {l7.extras['iterations']} iterations; "
+        f"10-state {l10.status}, J = {l10.J:.4f}, {l10.extras['iterations']} iterations. The paper used "
+        "MATLAB's fmincon. Co-states are the KKT multipliers of the collocation defects over the LGL weights."
+    )
+    w.figure(4, lambda: F.fig_lglps7_solution(l7, p, sc.dock), "The 7-state solution: 3D path with the current, u and w, yaw and yaw rate (bound r_max dashed), the controls (bound dashed): they jump at both ends (Eqs. 11-12 are not enforced).")
+    w.figure(5, lambda: F.fig_costates(l7), "Co-states of the 7-state solution: lambda_x, lambda_y, lambda_z should be constant (Eq. 18); lambda_r near 0 on the singular arc (Eq. 23).")
+    w.figure(6, lambda: F.fig_hamiltonian(l7), "Hamiltonian (17) of the 7-state solution (constant if optimal; dashed: its median).")
+    w.figure(7, lambda: F.fig_lglps_plan_view(l7, l10, sol["idvd"], p, sc.dock), "Bird's view: the 10-state against the 7-state solution and the IDVD initial guess of both; right: the arrival, funnel to scale.")
+    w.figure(8, lambda: F.fig_lglps10_histories(l10, p), "The 10-state solution: u and w, yaw, yaw rate; the control states T_u, T_w, T_r with the bounds (14) and BCs (11)-(12) met; the new controls v = dT/dt with the bounds (25), bang-singular-bang (Eq. 28).")
+    w.figure(9, lambda: F.fig_costates(l10), "Co-states of the 10-state solution, with lambda_Tu, lambda_Tw, lambda_Tr of Eq. (27).")
+    w.figure(10, lambda: F.fig_hamiltonian(l10), "Hamiltonian (26) of the 10-state solution.")
+
+
+def section_idvd(ctx: Context, w: Writer) -> None:
+    """Sec. 4 / 5.1: the IDVD solution beside both LGLPS solutions at 50 nodes."""
+    from . import figures as F
+
+    sol, sc = ctx.solutions, ctx.offline
+    p = sc.problem
+    trajs = [sol[m] for m in BENCHMARKS]
+    gap10, gap7 = sol["idvd"].J / sol["lglps10"].J - 1.0, sol["idvd"].J / sol["lglps7"].J - 1.0
+    w.table(
+        "J_50",
+        f"J (Eq. 16) at {NODES} nodes, each method's own quadrature",
+        ["quantity", "paper", "ours", "difference"],
+        [
+            ["IDVD J above the 10-state LGLPS J", f"{100 * PAPER_J_GAP:.0f}%", f"{100 * gap10:+.1f}%", f"{100 * (gap10 - PAPER_J_GAP):+.1f} pp"],
+            ["IDVD J above the 7-state LGLPS J", "—", f"{100 * gap7:+.1f}%", "—"],
+            *[[f"J, {m}", "— (Fig. 16 only)", f"{sol[m].J:.4f}", "—"] for m in BENCHMARKS],
+        ],
+        "the speed law: our IDVD parameterises dt/dtau with terms that vanish at both ends and solves the arrival time exactly "
+        "(guidance/idvd.py), where the paper's node-to-node law (Eqs. 62-63) is the likely cause of its 24% gap; our IDVD lies "
+        "below the 10-state optimum because it has no control-rate bound (the rate-bounded IDVD is in Table 1).",
+    )
+    w.figure(11, lambda: F.fig_paths_3d(trajs, p, sc.dock), "The 3D paths from the start to the DS: IDVD and both LGLPS solutions; funnel to scale, depth exaggerated.")
+    w.figure(12, lambda: F.fig_velocities(trajs, p), "Surge and heave speeds, yaw and yaw rate (bound dashed) of each method: all BCs met; IDVD aligns with the DS at arrival.")
+    w.figure(13, lambda: F.fig_controls(trajs, p), "Controls of each method with the bounds (14) dashed.")
+    w.figure(14, lambda: F.fig_accelerations(trajs, p), "Second derivatives of the coordinates by Eq. (9) at the nodes: IDVD departs and arrives smoothly (Eqs. 9-10).")
+    w.figure(15, lambda: F.fig_speed_factor(sol["idvd"]), "IDVD's speed factor lambda = dtau/dt over the virtual arc, its derivative, and the mapping t(tau) between the domains.")
+
+
+def _cell(rows: list[dict], method: str, n: int) -> dict | None:
+    return next((r for r in rows if r["method"] == method and r["nodes"] == n), None)
+
+
+def _paper_cpu(method: str, n: int) -> tuple[float | None, float | None]:
+    """Table 1's time and its ratio to IDVD (None where the paper has no such cell)."""
+    if method not in PAPER_CPU or n not in PAPER_NODES:
+        return None, None
+    i = PAPER_NODES.index(n)
+    return PAPER_CPU[method][i], PAPER_CPU[method][i] / PAPER_CPU["idvd"][i]
+
+
+def section_benchmark(ctx: Context, w: Writer) -> None:
+    """Table 1 and Figs. 16-18: time and J of every method at every node count."""
+    from . import figures as F
+
+    rows, sizes = ctx.benchmark, ctx.sizes
+    table = []
+    for m in METHODS:
+        for n in sizes.node_counts:
+            r = _cell(rows, m, n)
+            paper, paper_x = _paper_cpu(m, n)
+            ours, ours_x = 1e3 * r["cpu_time_s"], r["ratio_to_idvd"]
+            table.append([m, n, num(paper, 0), num(ours, 1), ratio(ours, paper), num(paper_x, 1), num(ours_x, 1), ratio(ours_x, paper_x), f"{r['J']:.4f}", f"{r['J_dense']:.4f}", r["status"]])
+    w.table(
+        "table1",
+        f"Table 1: solve time (median of {sizes.repeat}) and J per method and node count",
+        ["method", "N", "paper, ms", "ours, ms", "ours / paper", "paper, x IDVD", "ours, x IDVD", "ours / paper (x IDVD)", "J (own quadrature)", "J (dense PCHIP)", "status"],
+        table,
+        "the faster IPOPT benchmark: our LGLPS is IPOPT through CasADi with exact sparse derivatives, far faster than the paper's "
+        "MATLAB fmincon, so its time relative to IDVD is lower at small N (the growth with N remains); our IDVD is scipy "
+        "least-squares in Python. Times are the planners' solve spans on a shared 2-core VM (noisy: compare the ratios, measured "
+        "in one run); the paper's table prints no unit (read as ms). idvd-rate (IDVD with the 10-state rate bound) is ours.",
+    )
+    w.figure(16, lambda: F.fig_performance_index(rows), "J (Eq. 16, on each method's PCHIP controls at 2001 even times, so methods compare alike) against the number of nodes.")
+    w.figure(17, lambda: F.fig_cpu_time(rows), f"Median solve time of {sizes.repeat} solves against the number of nodes (log scale).")
+    w.figure(18, lambda: F.fig_node_distribution(ctx.node_times, ctx.offline.problem.T), "Where the nodes fall in time: the LGL nodes of both LGLPS formulations (Eq. 32) and IDVD's (even in the virtual arc, Eq. 60).")
+
+
+def section_open_loop(ctx: Context, w: Writer) -> None:
+    """Table 2: the IDVD controls integrated open loop (RK4, 0.01 s) from the start."""
+    table = []
+    for n in ctx.sizes.node_counts:
+        r = _cell(ctx.benchmark, "idvd", n)
+        pr, pp = PAPER_OPEN_LOOP.get(n, (None, None))
+        table.append([n, num(pr), num(r["drho_m"], 3), ratio(r["drho_m"], pr), num(pp), num(r["dpsi_deg"], 3), ratio(r["dpsi_deg"], pp)])
+    w.table(
+        "table2",
+        "Table 2: arrival errors of the IDVD controls integrated open loop (PCHIP, RK4 at 0.01 s, Eq. 67)",
+        ["N", "paper Delta rho, m", "ours, m", "ours / paper", "paper Delta psi, deg", "ours, deg", "ours / paper"],
+        table,
+        "the speed law and the errata: our IDVD's states and controls come from analytic chain-rule derivatives (not finite "
+        "differences) and its nodes are even in a virtual arc whose speed factor is smooth, so at 50 and 75 nodes the PCHIP "
+        "controls reproduce the plan one to two orders of magnitude more closely; through 15 or 25 uneven nodes PCHIP is "
+        "coarse for open-loop flight (ours is worse at 15 nodes, and in heading at 25).",
+    )
+
+
+def section_closed_loop(ctx: Context, w: Writer) -> None:
+    """Table 3 and Figs. 19-20: the 50-node references flown in the SITL loop."""
+    from . import figures as F
+
+    runs, sc = ctx.closed_loop, ctx.offline
+    table = []
+    for m in BENCHMARKS:
+        res = runs[m][0]
+        pr, pp = PAPER_SITL[m]
+        table.append([m, num(pr, 1), num(res.drho_m, 3), ratio(res.drho_m, pr), num(pp, 1), num(res.dpsi_deg, 2), ratio(res.dpsi_deg, pp), "yes" if res.docked else "NO", f"{100 * res.saturation_fraction:.2f}%"])
+    w.table(
+        "table3",
+        f"Table 3: arrival errors of the {NODES}-node references in the SITL loop (6-DOF vehicle, estimator noise seed {ctx.seed})",
+        ["method", "paper Delta rho, m", "ours, m", "ours / paper", "paper Delta psi, deg", "ours, deg", "ours / paper", "docked (Eq. 67)", "thruster saturation"],
+        table,
+        "the vehicle and the loop: ours is Prestero's REMUS-100 coefficients with the paper's linear damping in MuJoCo (the paper's "
+        "Flinders AUV model is not published), our sliding-mode controller and traveling waypoint, Gauss-Markov estimator noise; "
+        "the references are our converged IPOPT solutions and the IDVD of the speed law above.",
+    )
+    log = runs["idvd"][1]
+    plan = ctx.solutions["idvd"]
+    history, _ = propagate(plan, sc.problem)
+    w.figure(19, lambda: F.fig_closed_loop_path(plan, history, log, sc.problem, sc.dock), "The IDVD plan, its controls integrated open loop, and the SITL run on the 6-DOF vehicle: 3D, the arrival to scale with Eq. (67)'s 0.6 m circle, and the SITL's distance from the plan.")
+    w.figure(20, lambda: F.fig_closed_loop_controls(plan, log.t, thruster_wrench(log.thrust), sc.problem), "The plan's controls against the SITL vehicle's delivered surge force, heave force and yaw moment (its five thrusters; the vehicle's 66 kg heave inertia with added mass is not the plan's 30.5 kg).")
+
+
+def _box(rows: list[dict], key: str) -> dict:
+    v = np.array([r[key] for r in rows if r[key] is not None], dtype=float)
+    if v.size == 0:
+        return {"median": None, "max": None}
+    return {"median": float(np.median(v)), "max": float(np.max(v))}
+
+
+def _margin(worst, tol: float, unit: str) -> str:
+    if worst is None:
+        return "—"
+    return f"{tol - worst:.2f} {unit} inside the tolerance" if worst <= tol else f"{worst - tol:.2f} {unit} OUTSIDE"
+
+
+def _ms(seconds):
+    return None if seconds is None else 1e3 * seconds
+
+
+def section_montecarlo(ctx: Context, w: Writer) -> None:
+    """Fig. 21: the Monte Carlo campaign, Sec. 5.2's two sets of trials."""
+    from . import figures as F
+
+    rows = ctx.campaign_rows
+    table = []
+    for s in ("start", "dock"):
+        mine = [r for r in rows if r["set"] == s]
+        k, n = sum(r["docked"] for r in mine), len(mine)
+        rho, psi, cpu = _box(mine, "drho_m"), _box(mine, "dpsi_deg"), _box(mine, "plan_cpu_first_s")
+        table += [
+            [s, "docked (Eq. 67)", f"{PAPER_TRIALS} of {PAPER_TRIALS} (100%)", f"{k} of {n} ({100 * k / max(n, 1):.1f}%)", f"{100 * k / max(n, 1) - 100:+.1f} pp"],
+            [s, "Delta rho, m: worst (median)", f"<= {DOCK_RADIUS_M:g} (all docked)", f"{num(rho['max'], 3)} ({num(rho['median'], 3)})", _margin(rho["max"], DOCK_RADIUS_M, "m")],
+            [s, "Delta psi, deg: worst (median)", f"<= {DOCK_HEADING_DEG:g} (all docked)", f"{num(psi['max'], 2)} ({num(psi['median'], 2)})", _margin(psi["max"], DOCK_HEADING_DEG, "deg")],
+            [s, "first plan solve time, ms: largest (median)", "— (Fig. 21c, box plot only)", f"{num(_ms(cpu['max']), 1)} ({num(_ms(cpu['median']), 1)})", "—"],
+        ]
+    w.table(
+        "montecarlo",
+        f"Sec. 5.2's Monte Carlo trials: {ctx.sizes.trials} per set (the paper: {PAPER_TRIALS}), campaign seed {ctx.seed}",
+        ["set", "quantity", "paper", "ours", "difference"],
+        table,
+        "the draws are the paper's (x, y, z, psi of the start or of the DS uniform within +-5 m, +-5 m, +-2 m, +-20 deg about Eq. 37; "
+        "each hydrodynamic coefficient group within +-10%) on our vehicle and loop (Table 3's note); the paper shows box plots only.",
+    )
+    w.figure(21, lambda: F.fig_campaign_boxplots(rows, ("start", "dock"), DOCK_RADIUS_M, DOCK_HEADING_DEG), "Box plots per set of the final position and heading errors (Eq. 67's tolerances dashed) and of the first plan's solve time.")
+
+
+def section_online(ctx: Context, w: Writer) -> None:
+    """Figs. 23-25 and Sec. 5.3: one online realisation and the success rate over seeds."""
+    from . import figures as F
+
+    result, log, plans = ctx.online
+    sc = load_scenario("online")
+    rows = ctx.online_rows
+    k, n = sum(r["docked"] for r in rows), len(rows)
+    names = ["J, first plan", "J, 1st update", "J, 2nd update"]
+    table = [[names[i] if i < 3 else f"J, plan {i + 1}", num(PAPER_ONLINE_J[i]) if i < 3 else "—", num(tr.J, 3), diff(tr.J, PAPER_ONLINE_J[i] if i < 3 else None)] for i, (_, tr) in enumerate(plans)]
+    table += [
+        ["plans flown", "3", str(len(plans)), f"{len(plans) - 3:+d}"],
+        ["this realisation docked (Eq. 67)", "yes", "yes" if result.docked else "NO", "—"],
+        ["Delta rho, m / Delta psi, deg", "— (within Eq. 67)", f"{result.drho_m:.3f} / {result.dpsi_deg:.2f}", "—"],
+        ["smallest no-fly-zone clearance, m", "— (none entered)", num(result.min_clearance_m), "—"],
+        [f"docked over seeds {ctx.seed}-{ctx.seed + n - 1}", "— (one realisation shown)", f"{k} of {n} ({100 * k / max(n, 1):.0f}%)", "—"],
+    ]
+    w.table(
+        "online",
+        f"Sec. 5.3: the online scenario (USBL fixes every 20 s, six no-fly zones), realisation seed {ctx.seed}",
+        ["quantity", "paper", "ours", "difference"],
+        table,
+        "the scenario: the paper lists neither its no-fly zones nor its fix period (ours: six zones placed by us about the route, "
+        "a fix every 20 s, so five or six plans where the paper shows three), and J per update depends on where each fix puts the "
+        "DS (the paper's moved farther each time); a re-plan that cannot be posed or solved leaves the plan in force: "
+        + ("; ".join(s for s in result.plan_status if "kept" in s) or "none in this realisation") + ".",
+    )
+    w.figure(23, lambda: F.fig_online_path(log, sc.problem, sc.dock), "One online realisation: each plan flown from its update point (circles) towards the DS its USBL fix showed (triangles), the SITL path, the true DS and the no-fly zones (dashed: the planner's margin).")
+    w.figure(24, lambda: F.fig_online_velocities(plans, sc.problem), "Surge and heave speed, yaw and yaw rate of every plan of the realisation.")
+    w.figure(25, lambda: F.fig_online_controls(plans, sc.problem), "Controls of every plan of the realisation, with the bounds (14) dashed (this scenario caps T_w at 10 N).")
+
+
+SECTIONS = (  # (title, section, the paper's figures it draws)
+    ("Sec. 3.3: the LGLPS benchmark (7 and 10 states)", section_lglps, (4, 5, 6, 7, 8, 9, 10)),
+    ("Sec. 4 and 5.1: IDVD beside both LGLPS solutions", section_idvd, (11, 12, 13, 14, 15)),
+    ("Table 1 and Figs. 16-18: computational performance", section_benchmark, (16, 17, 18)),
+    ("Table 2: open-loop propagation", section_open_loop, ()),
+    ("Table 3 and Figs. 19-20: the closed-loop SITL run", section_closed_loop, (19, 20)),
+    ("Sec. 5.2 and Fig. 21: Monte Carlo trials", section_montecarlo, (21,)),
+    ("Sec. 5.3 and Figs. 23-25: online docking with USBL fixes", section_online, (23, 24, 25)),
+)
+FIGURES = tuple(n for *_, figs in SECTIONS for n in figs)
+
+
+# ---------------------------------------------------------------------- provenance and the command
+def provenance() -> list[str]:
+    """Package version, git commit (when the package sits in a git checkout), machine."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ours = version("auvdock")
+    except PackageNotFoundError:
+        from . import __version__ as ours
+    here = Path(__file__).resolve().parent
+    try:
+        git = lambda *a: subprocess.run(["git", "-C", str(here), *a], capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+        commit = git("rev-parse", "HEAD") + (" (with uncommitted changes)" if git("status", "--porcelain", "--untracked-files=no") else "")
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown (not a git checkout)"
+    cpu = "unknown"
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name"))
+    except (OSError, StopIteration):
+        cpu = platform.processor() or cpu
+    libs = []
+    for lib in ("numpy", "scipy", "casadi", "mujoco", "matplotlib"):
+        try:
+            libs.append(f"{lib} {version(lib)}")
+        except PackageNotFoundError:
+            pass
+    return [
+        f"- auvdock {ours}, git commit {commit}",
+        f"- machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}; Python {platform.python_version()}; {', '.join(libs)}",
+    ]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """`auvdock reproduce`'s options (registered by auvdock/cli.py)."""
+    p.add_argument("--out", default="report", help="folder for report.md, report.json and the figures (default report/)")
+    p.add_argument("--quick", action="store_true", help="one solve per Table 1 cell and a few trials per campaign (about two minutes)")
+    p.add_argument("--tiny", action="store_true", help=argparse.SUPPRESS)  # the test's sizes: not a reproduction
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="campaign worker processes (default: the number of cores)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise, the USBL fixes and the campaigns' draws")
+    p.add_argument("--figure", type=int, help="regenerate this one figure (the paper's number) into --out, nothing else")
+    p.set_defaults(func=cmd_reproduce)
+
+
+def _check(args) -> Sizes:
+    if args.quick and args.tiny:
+        raise OptionError("--tiny", "is the test's sizing; give --quick or --tiny, not both")
+    if args.workers < 1:
+        raise OptionError("--workers", f"must be >= 1, got {args.workers}")
+    if args.figure is not None and args.figure not in FIGURES:
+        raise OptionError("--figure", f"the report draws the paper's Figs. {', '.join(map(str, FIGURES))}; got {args.figure}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise OptionError("--out", f"{out} exists and is not a folder")
+    parent = out if out.exists() else out.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not os.access(parent, os.W_OK):
+        raise OptionError("--out", f"cannot write in {parent}")
+    return SIZES["tiny" if args.tiny else "quick" if args.quick else "full"]
+
+
+def command_line(args) -> str:
+    size = " --quick" if args.quick else " --tiny" if args.tiny else ""
+    return f"auvdock reproduce --out {args.out} --seed {args.seed}{size}"
+
+
+def _header(args, ctx: Context, wall: float, cpu: float) -> list[str]:
+    s = ctx.sizes
+    what = {
+        "full": "the full evaluation",
+        "quick": "the quick evaluation (fewer repeats and trials than the paper; the same figures)",
+        "tiny": "the test's sizes: a check that every piece runs, NOT a reproduction",
+    }[s.name]
+    pieces = "; ".join(f"{k} {v[0]:.1f} s" for k, v in ctx.timings.items())
+    return [
+        "# The paper's tables and figures, ours beside them",
+        "",
+        (
+            "A reproduction of *IDVD-based trajectory generator for autonomous underwater docking operations* with `auvdock`: "
+            "each table gives the paper's figure, ours and their ratio or difference, with a line on what differs and why; "
+            "each figure carries the paper's number and the command that regenerates it alone."
+        ),
+        "",
+        (
+            f"- command: `{command_line(args)}` ({what}): {s.repeat} solve(s) per Table 1 cell at N = "
+            f"{', '.join(map(str, s.node_counts))}; {s.trials} Monte Carlo trials per set; {s.online_seeds} online seeds"
+        ),
+        *provenance(),
+        f"- run time: {wall:.0f} s wall ({wall / 60:.1f} min), {cpu:.0f} s CPU in this process; by piece (wall): {pieces}",
+        "- timings aside (solve times, run time), the same command writes the same numbers.",
+        "",
+        "## Errata and decisions",
+        "",
+        "The paper's equations as we read them; where it is wrong or vague we decided (from `guidance/idvd.py`):",
+        "",
+        *errata(),
+        "",
+    ]
+
+
+def _publish(staging: Path, out: Path) -> list[str]:
+    """Move every file of the staging folder into `out` (replacing same-named ones)."""
+    out.mkdir(parents=True, exist_ok=True)
+    moved = []
+    for item in sorted(staging.iterdir()):
+        target = out / item.name
+        if target.is_dir() and item.is_dir():
+            shutil.rmtree(target)
+        os.replace(item, target)
+        moved.append(item.name)
+    return moved
+
+
+def _anchor(out: Path) -> Path:
+    """The nearest existing folder at or above `out`: the staging folder goes there."""
+    p = out if out.exists() else out.parent
+    while not p.exists():
+        p = p.parent
+    return p
+
+
+def cmd_reproduce(args) -> int:
+    sizes = _check(args)
+    out = Path(args.out)
+    staging = Path(tempfile.mkdtemp(prefix=".auvdock-reproduce-", dir=_anchor(out.resolve())))
+    try:
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        ctx = Context(sizes, args.seed, args.workers, staging)
+        writer = Writer(staging, None if args.figure is None else {args.figure}, command_line(args))
+        for title, section, figs in SECTIONS:
+            if args.figure is not None and args.figure not in figs:
+                continue
+            start = time.perf_counter()
+            writer.text(f"## {title}")
+            section(ctx, writer)
+            print(f"reproduce: {title}: {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+        if args.figure is None:
+            wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+            (staging / "report.md").write_text("\n".join(_header(args, ctx, wall, cpu) + writer.lines))
+            meta = {"command": command_line(args), "sizes": sizes.__dict__, "seed": args.seed, "wall_s": wall, "figures": writer.figures, "tables": writer.tables}
+            (staging / "report.json").write_text(json.dumps(meta, indent=1))
+        moved = _publish(staging, out)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    print(f"written {out}/: {', '.join(m for m in moved if m.endswith(('.md', '.png')))}")
+    return 0
