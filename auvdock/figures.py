@@ -7,7 +7,7 @@ rows) and returns a `Figure`; none solves or simulates anything. Conventions:
   N, N m), and bounds (Eqs. 13-14, 25, 67) drawn as grey dashed lines;
 - NED: x north, y east, z depth (the 3D axes point depth down); plan views are x against
   y at equal scale;
-- the DS funnel (from `auvdock.sim.dock`, i.e. models/docking_station.toml) and the
+- the DS funnel (`Dock.funnel_strips`, from models/docking_station.toml) and the
   no-fly zones (Eq. 15; dashed: inflated by the vehicle's margin) are drawn to scale. In
   3D the depth axis is exaggerated (`DEPTH_EXAGGERATION`, said on the axis), so spheres
   look flattened there; plan views are true to scale.
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib import colormaps
@@ -24,8 +25,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .guidance.problem import Problem
+from .guidance.propagate import DOCK_RADIUS_M
 from .guidance.trajectory import Trajectory
-from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, THROAT_RADIUS, TUBE_LENGTH, Dock
+from .sim.dock import Dock
 
 STYLE = {  # method -> (label, colour), the same in every figure
     "idvd": ("IDVD", "#1f77b4"),
@@ -37,7 +39,7 @@ STYLE = {  # method -> (label, colour), the same in every figure
     "sitl": ("SITL (6-DOF)", "#ff7f0e"),
     "guess": ("initial guess (IDVD)", "#7f7f7f"),
 }
-BOUND = {"color": "0.45", "linestyle": "--", "linewidth": 1.0}
+BOUND: dict[str, Any] = {"color": "0.45", "linestyle": "--", "linewidth": 1.0}
 NFZ_COLOUR = "#e377c2"
 DEPTH_EXAGGERATION = 3.0
 DPI = 110
@@ -52,38 +54,11 @@ def colour(key: str) -> str:
 
 
 # ---------------------------------------------------------------------- scene pieces
-def funnel_outline(dock: Dock) -> np.ndarray:
-    """The funnel's plan-view outline (closed polygon, (9, 2)): mouth, throat, tube end."""
-    a = dock.axis[:2]
-    n = np.array([-a[1], a[0]])
-    p0 = np.asarray(dock.position[:2], dtype=float)
-    s_end = CONE_LENGTH + TUBE_LENGTH
-    side = [(0.0, MOUTH_RADIUS), (CONE_LENGTH, THROAT_RADIUS), (s_end, THROAT_RADIUS)]
-    pts = [p0 + s * a + r * n for s, r in side] + [p0 + s * a - r * n for s, r in reversed(side)]
-    return np.array(pts + [pts[0]])
-
-
-def funnel_surface(dock: Dock, k: int = 24) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The funnel as a surface of revolution about the DS axis: cone (mouth to throat), tube."""
-    a = dock.axis
-    n1 = np.array([-a[1], a[0], 0.0])
-    n2 = np.array([0.0, 0.0, 1.0])
-    s = np.array([0.0, CONE_LENGTH, CONE_LENGTH + TUBE_LENGTH])
-    r = np.array([MOUTH_RADIUS, THROAT_RADIUS, THROAT_RADIUS])
-    th = np.linspace(0.0, 2.0 * math.pi, k)
-    ring = np.cos(th)[None, :, None] * n1 + np.sin(th)[None, :, None] * n2  # (1, k, 3)
-    pts = np.asarray(dock.position)[None, None, :] + s[:, None, None] * a + r[:, None, None] * ring
-    return pts[..., 0], pts[..., 1], pts[..., 2]
-
-
 def draw_dock(ax, dock: Dock, three_d: bool) -> None:
-    """The DS funnel to scale, plus a marker at the DS position (the mouth's centre)."""
-    if three_d:
-        ax.plot_surface(*funnel_surface(dock), color="k", alpha=0.35, linewidth=0)
-        ax.scatter(*dock.position, marker="v", color="k", s=40, label="DS (funnel to scale)")
-    else:
-        ax.plot(*funnel_outline(dock).T, color="k", linewidth=1.2)
-        ax.plot(*dock.position[:2], marker="v", color="k", linestyle="none", label="DS (funnel to scale)")
+    """The DS funnel to scale (its rods and mouth ring, `Dock.funnel_strips`), a marker at the DS position."""
+    for strip in dock.funnel_strips():
+        ax.plot(*(strip.T if three_d else strip[:, :2].T), color="k", linewidth=0.6)
+    ax.plot(*(dock.position if three_d else dock.position[:2]), marker="v", color="k", linestyle="none", label="DS (funnel to scale)")
 
 
 def draw_obstacles(ax, problem: Problem, three_d: bool) -> None:
@@ -143,7 +118,7 @@ def plan_axes(ax) -> None:
 
 def scene_3d(fig: Figure, pos, problem: Problem, dock: Dock, paths: dict):
     """A 3D view of named paths ((n, 3) arrays, keyed by STYLE key or label) with the DS and zones."""
-    box = scene_box(list(paths.values()) + [np.array([dock.position])])
+    box = scene_box([*paths.values(), np.array([dock.position])])
     ax = axes_3d(fig, pos, box)
     for key, p in paths.items():
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color=colour(key), label=label(key), linewidth=1.6)
@@ -208,7 +183,7 @@ def plot_controls(axes, t: np.ndarray, controls: np.ndarray, key: str, problem: 
 
 def control_bounds(axes, problem: Problem) -> None:
     lim = problem.limits
-    for ax, b in zip(axes, (lim.Tu_max, lim.Tw_max, lim.Tr_max)):
+    for ax, b in zip(axes, (lim.Tu_max, lim.Tw_max, lim.Tr_max), strict=False):
         bounds(ax, b)
 
 
@@ -263,7 +238,7 @@ def fig_costates(traj: Trajectory) -> Figure:
     groups = _costate_groups(traj)
     fig, axes = new_figure(len(groups), 1, height=2.4, width=9.0)
     lam = traj.extras["costates"]
-    for ax, (title, names) in zip(axes, groups):
+    for ax, (title, names) in zip(axes, groups, strict=True):
         for name in names:
             ax.plot(traj.t, lam[f"lambda_{name}"], marker=".", markersize=3, label=f"lambda_{name}")
         ax.set_ylabel(f"{title}")
@@ -290,7 +265,8 @@ def fig_lglps_plan_view(l7: Trajectory, l10: Trajectory, guess: Trajectory, prob
     fig, axes = new_figure(1, 2, height=5.0, width=12.0)
     for ax in axes:
         for key, tr in (("guess", guess), ("lglps7", l7), ("lglps10", l10)):
-            ax.plot(tr.states[:, 0], tr.states[:, 1], color=colour(key), label=label(key), linestyle="--" if key == "guess" else "-", marker="." if ax is axes[1] else None)
+            style = {"linestyle": "--" if key == "guess" else "-", "marker": "." if ax is axes[1] else None}
+            ax.plot(tr.states[:, 0], tr.states[:, 1], color=colour(key), label=label(key), **style)
         draw_dock(ax, dock, False)
         plan_axes(ax)
     xf = np.asarray(problem.xf[:2])
@@ -442,7 +418,7 @@ def fig_closed_loop_path(plan: Trajectory, propagated: np.ndarray, log, problem:
         ax.plot(p[:, 0], p[:, 1], color=colour(key), label=label(key), marker="." if key == plan.method else None)
     draw_dock(ax, dock, False)
     th = np.linspace(0, 2 * math.pi, 90)
-    ax.plot(problem.xf[0] + MOUTH_RADIUS * np.cos(th), problem.xf[1] + MOUTH_RADIUS * np.sin(th), **BOUND, label="Eq. (67): 0.6 m")
+    ax.plot(problem.xf[0] + DOCK_RADIUS_M * np.cos(th), problem.xf[1] + DOCK_RADIUS_M * np.sin(th), **BOUND, label=f"Eq. (67): {DOCK_RADIUS_M:g} m")
     xf = problem.xf
     ax.set_xlim(xf[0] - 4, xf[0] + 3)
     ax.set_ylim(xf[1] - 4, xf[1] + 3)
@@ -474,9 +450,9 @@ def fig_campaign_boxplots(rows: Sequence[dict], sets: Sequence[str], tol_m: floa
     tolerances, (c) the first plan's solve time."""
     fig, axes = new_figure(1, 3, height=4.2, width=13.0)
     cols = (("drho_m", "Delta rho, m", tol_m), ("dpsi_deg", "Delta psi, deg", tol_deg), ("plan_cpu_first_s", "first plan solve time, ms", None))
-    for ax, (key, name, tol) in zip(axes, cols):
+    for ax, (key, name, tol) in zip(axes, cols, strict=True):
         data = [[(1e3 if key.endswith("_s") else 1.0) * r[key] for r in rows if r["set"] == s and r[key] is not None] for s in sets]
-        ax.boxplot(data, tick_labels=[f"{s}\n({len(d)} trials)" for s, d in zip(sets, data)], whis=1.5)
+        ax.boxplot(data, tick_labels=[f"{s}\n({len(d)} trials)" for s, d in zip(sets, data, strict=True)], whis=1.5)
         if tol is not None:
             ax.axhline(tol, **BOUND, label=f"Eq. (67): {tol:g}")
             ax.legend(fontsize=7)
@@ -501,12 +477,12 @@ def fig_online_path(log, problem: Problem, dock: Dock) -> Figure:
     ax = fig.add_subplot(grid[0, 1])
     ax.plot(log.position[:, 0], log.position[:, 1], color=colour("sitl"), label=label("sitl"))
     shades = plan_colours(len(log.plans))
-    for i, ((t0, path), c) in enumerate(zip(log.plans, shades)):
+    for i, ((t0, path), c) in enumerate(zip(log.plans, shades, strict=True)):
         k = int(np.searchsorted(log.t, t0))
         for a, p in ((ax3, path), (ax, path[:, :2])):
             a.plot(*p.T, color=c, linestyle="--", linewidth=1.0, label=f"plan {i + 1} (t = {t0:.0f} s)" if a is ax else None)
             a.plot(*log.position[k, : p.shape[1]], "o", color=c)
-    for t0, fix in log.fixes:
+    for _, fix in log.fixes:
         for a, p in ((ax3, fix), (ax, fix[:2])):
             a.plot(*p, "^", color="k", markersize=5, markerfacecolor="none")
     ax.plot([], [], "^", color="k", markerfacecolor="none", label="perceived DS (USBL fix)")
@@ -520,7 +496,7 @@ def fig_online_path(log, problem: Problem, dock: Dock) -> Figure:
 def fig_online_velocities(plans: Sequence[tuple[float, Trajectory]], problem: Problem) -> Figure:
     """Fig. 24: (a) surge and heave speed, (b) yaw and yaw rate of every plan of the run."""
     fig, axes = new_figure(1, 3, height=3.6, width=14.0)
-    for i, ((t0, tr), c) in enumerate(zip(plans, plan_colours(len(plans)))):
+    for i, ((t0, tr), c) in enumerate(zip(plans, plan_colours(len(plans)), strict=True)):
         plot_velocities(axes, t0 + tr.t - tr.t[0], tr.states, tr.method, problem, shade=c, lab=f"plan {i + 1}")
     bounds(axes[2], math.degrees(problem.limits.r_max))
     finish(axes)
@@ -530,7 +506,7 @@ def fig_online_velocities(plans: Sequence[tuple[float, Trajectory]], problem: Pr
 def fig_online_controls(plans: Sequence[tuple[float, Trajectory]], problem: Problem) -> Figure:
     """Fig. 25: the controls of every plan of the run with the bounds (14)."""
     fig, axes = new_figure(3, 1, height=2.4, width=10.0)
-    for i, ((t0, tr), c) in enumerate(zip(plans, plan_colours(len(plans)))):
+    for i, ((t0, tr), c) in enumerate(zip(plans, plan_colours(len(plans)), strict=True)):
         plot_controls(axes, t0 + tr.t - tr.t[0], tr.controls, tr.method, problem, shade=c, lab=f"plan {i + 1}: J = {tr.J:.3f}")
     control_bounds(axes, problem)
     finish(axes)

@@ -23,7 +23,6 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from .files import atomic_path
-from .sim.dock import MOUTH_RADIUS, funnel_rods
 
 MAGIC = b"RRF"  # then the container version byte, b"2" today
 BYTES_PER_SECOND = 33_000  # of simulated time (measured: 3.95 MB for the 120 s offline run, 37.6 MB for 1200 s)
@@ -65,13 +64,6 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
-def _funnel_strips(dock) -> list[np.ndarray]:
-    """The funnel's rods and its mouth ring, in the world frame."""
-    a = np.linspace(0, 2 * math.pi, 33)
-    ring = np.column_stack([np.zeros_like(a), MOUTH_RADIUS * np.cos(a), MOUTH_RADIUS * np.sin(a)])
-    return [dock.to_world(rod) for rod in funnel_rods()] + [dock.to_world(ring)]
-
-
 def write_recording(path: str | Path, scenario, result, log) -> Path:
     """Write the run's recording to `path` (whole or not at all, mode 0644 under the usual
     umask: auvdock/files.py); returns the path."""
@@ -105,7 +97,7 @@ def log_static_scene(rec, scenario, log) -> None:
         rr.Boxes3D(centers=[[(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, depth + 0.05]], half_sizes=[[(hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, 0.05]], colors=[[140, 125, 100]]),
         static=True,
     )
-    rec.log("world/dock", rr.LineStrips3D(_funnel_strips(scenario.dock), colors=[[160, 160, 170]], radii=0.01), static=True)
+    rec.log("world/dock", rr.LineStrips3D(scenario.dock.funnel_strips(), colors=[[160, 160, 170]], radii=0.01), static=True)
     if problem.obstacles:
         rec.log(
             "world/no_fly_zones",

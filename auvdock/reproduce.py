@@ -24,6 +24,7 @@ read it as milliseconds (its Requirement 7: a fraction of a second) and compare 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -76,6 +77,14 @@ PAPER_SITL = {"idvd": (0.1, 1.1), "lglps7": (0.2, 8.2), "lglps10": (0.7, 0.5)}  
 PAPER_J_GAP = 0.24  # Sec. 5.1: IDVD's J about 24% above the 10-state LGLPS
 PAPER_ONLINE_J = (0.26, 0.68, 0.85)  # Sec. 5.3: J of the first plan and of the two updates
 PAPER_TRIALS = 200  # per set, all 400 docked (Sec. 5.2)
+TABLE1_HEADER = [
+    *("method", "N", "paper, ms", "ours, ms", "ours / paper", "paper, x IDVD", "ours, x IDVD", "ours / paper (x IDVD)"),
+    *("J (own quadrature)", "J (dense PCHIP)", "status"),
+]
+TABLE3_HEADER = [
+    *("method", "paper Delta rho, m", "ours, m", "ours / paper", "paper Delta psi, deg", "ours, deg", "ours / paper"),
+    *("docked (Eq. 67)", "thruster saturation"),
+]
 
 
 # ---------------------------------------------------------------------- campaigns
@@ -99,7 +108,7 @@ def campaign(scenario: str, sets: tuple[str, ...], trials: int, seed: int, worke
 
 def _trial(scenario, set_name: str, i: int, seed: int) -> dict:
     from .sim.dock import Dock
-    from .sim.loop import RunConfig, run
+    from .sim.simulation import RunConfig, run
     from .sim.vehicle import GROUPS
 
     rng = np.random.default_rng([seed, ("start", "dock", "seeds").index(set_name), i])
@@ -109,7 +118,7 @@ def _trial(scenario, set_name: str, i: int, seed: int) -> dict:
         p = scenario.problem
         key = "x0" if set_name == "start" else "xf"
         state = list(getattr(p, key))
-        state[:4] = [v + dv for v, dv in zip(state[:4], d)]
+        state[:4] = [v + dv for v, dv in zip(state[:4], d, strict=True)]
         scenario = replace(scenario, problem=replace(p, **{key: tuple(state)}))
         if set_name == "dock":
             scenario = replace(scenario, dock=Dock(tuple(state[:3]), state[3]))
@@ -180,7 +189,7 @@ class Context:
     @cached_property
     def closed_loop(self) -> dict:
         """Table 3: the SITL run flying each 50-node reference (RunConfig's defaults, the seed)."""
-        from .sim.loop import RunConfig, run
+        from .sim.simulation import RunConfig, run
 
         def fly():
             return {m: run(self.offline, RunConfig(method=m, nodes=NODES, seed=self.seed)) for m in BENCHMARKS}
@@ -206,35 +215,19 @@ class Context:
 
 
 def online_realisation(scenario, seed: int) -> tuple:
-    """One SITL run with every plan it flew: (RunResult, RunLog, [(t0, Trajectory)]).
+    """One SITL run with every plan it flew: (RunResult, RunLog, [(t0, Trajectory)]); an
+    observer of the simulation keeps each plan when it comes into force."""
+    from .sim.simulation import RunConfig, run
 
-    Stand-in until the loop hands plans out (sim.simulation's injectable planner): the
-    loop's planner is wrapped for the run so that each solve is kept; the plans flown are
-    the successful ones, in order, matching RunLog.plans."""
-    from .sim import loop
+    flown: list[Trajectory] = []
 
-    solved: list[Trajectory] = []
-    build = loop.make_planner
+    def keep(sim) -> None:
+        traj = sim.plans.current.traj
+        if not flown or flown[-1] is not traj:
+            flown.append(traj)
 
-    class Kept:
-        def __init__(self, planner):
-            self.planner, self.name, self.nodes = planner, planner.name, planner.nodes
-
-        def solve(self, problem, warm=None):
-            solved.append(self.planner.solve(problem, warm))
-            return solved[-1]
-
-    def kept_planner(*args, **kwargs):
-        planner, setup_s = build(*args, **kwargs)
-        return Kept(planner), setup_s
-
-    loop.make_planner = kept_planner
-    try:
-        result, log = loop.run(scenario, loop.RunConfig(seed=seed))
-    finally:
-        loop.make_planner = build
-    flown = [t for t in solved if t.success]
-    return result, log, [(t0, traj) for (t0, _), traj in zip(log.plans, flown)]
+    result, log = run(scenario, RunConfig(seed=seed), observers=[keep])
+    return result, log, [(t0, traj) for (t0, _), traj in zip(log.plans, flown, strict=True)]
 
 
 def thruster_wrench(thrust: np.ndarray) -> np.ndarray:
@@ -275,7 +268,7 @@ class Writer:
     def text(self, *lines: str) -> None:
         self.lines += [*lines, ""]
 
-    def figure(self, number: int, build, caption: str) -> None:
+    def figure(self, number: int, build) -> None:
         """Fig. `number` (the paper's numbering): build() -> Figure, only when wanted."""
         if self.want is not None and number not in self.want:
             return
@@ -285,7 +278,7 @@ class Writer:
         figures.save(build(), self.folder / name)
         self.figures.append(name)
         again = f"{self.command} --figure {number}"
-        self.text(f"![Fig. {number}]({name})", "", f"*Fig. {number} (the paper's Fig. {number}).* {caption} Regenerate alone: `{again}`")
+        self.text(f"![Fig. {number}]({name})", "", f"*Fig. {number} (the paper's Fig. {number}).* {CAPTIONS[number]} Regenerate alone: `{again}`")
 
     def table(self, key: str, title: str, header: list[str], rows: list[list], note: str) -> None:
         """A table with the paper's column(s), ours and their ratio or difference; `note` says why they differ."""
@@ -312,6 +305,58 @@ def errata() -> list[str]:
 
 
 # ---------------------------------------------------------------------- sections
+CAPTIONS = {  # the paper's figure number -> our caption (the command that regenerates it is added)
+    4: (
+        "The 7-state solution: 3D path with the current, u and w, yaw and yaw rate (bound r_max dashed), the controls (bound "
+        "dashed): they jump at both ends (Eqs. 11-12 are not enforced)."
+    ),
+    5: (
+        "Co-states of the 7-state solution: lambda_x, lambda_y, lambda_z should be constant (Eq. 18); lambda_r near 0 on the "
+        "singular arc (Eq. 23)."
+    ),
+    6: "Hamiltonian (17) of the 7-state solution (constant if optimal; dashed: its median).",
+    7: (
+        "Bird's view: the 10-state against the 7-state solution and the IDVD initial guess of both; right: the arrival, funnel to"
+        " scale."
+    ),
+    8: (
+        "The 10-state solution: u and w, yaw, yaw rate; the control states T_u, T_w, T_r with the bounds (14) and BCs (11)-(12) "
+        "met; the new controls v = dT/dt with the bounds (25), bang-singular-bang (Eq. 28)."
+    ),
+    9: "Co-states of the 10-state solution, with lambda_Tu, lambda_Tw, lambda_Tr of Eq. (27).",
+    10: "Hamiltonian (26) of the 10-state solution.",
+    11: "The 3D paths from the start to the DS: IDVD and both LGLPS solutions; funnel to scale, depth exaggerated.",
+    12: "Surge and heave speeds, yaw and yaw rate (bound dashed) of each method: all BCs met; IDVD aligns with the DS at arrival.",
+    13: "Controls of each method with the bounds (14) dashed.",
+    14: "Second derivatives of the coordinates by Eq. (9) at the nodes: IDVD departs and arrives smoothly (Eqs. 9-10).",
+    15: "IDVD's speed factor lambda = dtau/dt over the virtual arc, its derivative, and the mapping t(tau) between the domains.",
+    16: "J (Eq. 16, on each method's PCHIP controls at 2001 even times, so methods compare alike) against the number of nodes.",
+    17: "Median solve time (of the repeats Table 1 states) against the number of nodes, log scale.",
+    18: (
+        "Where the nodes fall in time: the LGL nodes of both LGLPS formulations (Eq. 32) and IDVD's (even in the virtual arc, Eq."
+        " 60)."
+    ),
+    19: (
+        "The IDVD plan, its controls integrated open loop, and the SITL run on the 6-DOF vehicle: 3D, the arrival to scale with "
+        "Eq. (67)'s 0.6 m circle, and the SITL's distance from the plan."
+    ),
+    20: (
+        "The plan's controls against the SITL vehicle's delivered surge force, heave force and yaw moment (its five thrusters; "
+        "the vehicle's 66 kg heave inertia with added mass is not the plan's 30.5 kg)."
+    ),
+    21: (
+        "Box plots per set of the final position and heading errors (Eq. 67's tolerances dashed) and of the first plan's solve "
+        "time."
+    ),
+    23: (
+        "One online realisation: each plan flown from its update point (circles) towards the DS its USBL fix showed (triangles), "
+        "the SITL path, the true DS and the no-fly zones (dashed: the planner's margin)."
+    ),
+    24: "Surge and heave speed, yaw and yaw rate of every plan of the realisation.",
+    25: "Controls of every plan of the realisation, with the bounds (14) dashed (this scenario caps T_w at 10 N).",
+}
+
+
 def section_lglps(ctx: Context, w: Writer) -> None:
     """Sec. 3.3: the 7- and 10-state LGLPS solutions, their co-states and Hamiltonians."""
     from . import figures as F
@@ -324,13 +369,13 @@ def section_lglps(ctx: Context, w: Writer) -> None:
         f"10-state {l10.status}, J = {l10.J:.4f}, {l10.extras['iterations']} iterations. The paper used "
         "MATLAB's fmincon. Co-states are the KKT multipliers of the collocation defects over the LGL weights."
     )
-    w.figure(4, lambda: F.fig_lglps7_solution(l7, p, sc.dock), "The 7-state solution: 3D path with the current, u and w, yaw and yaw rate (bound r_max dashed), the controls (bound dashed): they jump at both ends (Eqs. 11-12 are not enforced).")
-    w.figure(5, lambda: F.fig_costates(l7), "Co-states of the 7-state solution: lambda_x, lambda_y, lambda_z should be constant (Eq. 18); lambda_r near 0 on the singular arc (Eq. 23).")
-    w.figure(6, lambda: F.fig_hamiltonian(l7), "Hamiltonian (17) of the 7-state solution (constant if optimal; dashed: its median).")
-    w.figure(7, lambda: F.fig_lglps_plan_view(l7, l10, sol["idvd"], p, sc.dock), "Bird's view: the 10-state against the 7-state solution and the IDVD initial guess of both; right: the arrival, funnel to scale.")
-    w.figure(8, lambda: F.fig_lglps10_histories(l10, p), "The 10-state solution: u and w, yaw, yaw rate; the control states T_u, T_w, T_r with the bounds (14) and BCs (11)-(12) met; the new controls v = dT/dt with the bounds (25), bang-singular-bang (Eq. 28).")
-    w.figure(9, lambda: F.fig_costates(l10), "Co-states of the 10-state solution, with lambda_Tu, lambda_Tw, lambda_Tr of Eq. (27).")
-    w.figure(10, lambda: F.fig_hamiltonian(l10), "Hamiltonian (26) of the 10-state solution.")
+    w.figure(4, lambda: F.fig_lglps7_solution(l7, p, sc.dock))
+    w.figure(5, lambda: F.fig_costates(l7))
+    w.figure(6, lambda: F.fig_hamiltonian(l7))
+    w.figure(7, lambda: F.fig_lglps_plan_view(l7, l10, sol["idvd"], p, sc.dock))
+    w.figure(8, lambda: F.fig_lglps10_histories(l10, p))
+    w.figure(9, lambda: F.fig_costates(l10))
+    w.figure(10, lambda: F.fig_hamiltonian(l10))
 
 
 def section_idvd(ctx: Context, w: Writer) -> None:
@@ -354,15 +399,15 @@ def section_idvd(ctx: Context, w: Writer) -> None:
         "(guidance/idvd.py), where the paper's node-to-node law (Eqs. 62-63) is the likely cause of its 24% gap; our IDVD lies "
         "below the 10-state optimum because it has no control-rate bound (the rate-bounded IDVD is in Table 1).",
     )
-    w.figure(11, lambda: F.fig_paths_3d(trajs, p, sc.dock), "The 3D paths from the start to the DS: IDVD and both LGLPS solutions; funnel to scale, depth exaggerated.")
-    w.figure(12, lambda: F.fig_velocities(trajs, p), "Surge and heave speeds, yaw and yaw rate (bound dashed) of each method: all BCs met; IDVD aligns with the DS at arrival.")
-    w.figure(13, lambda: F.fig_controls(trajs, p), "Controls of each method with the bounds (14) dashed.")
-    w.figure(14, lambda: F.fig_accelerations(trajs, p), "Second derivatives of the coordinates by Eq. (9) at the nodes: IDVD departs and arrives smoothly (Eqs. 9-10).")
-    w.figure(15, lambda: F.fig_speed_factor(sol["idvd"]), "IDVD's speed factor lambda = dtau/dt over the virtual arc, its derivative, and the mapping t(tau) between the domains.")
+    w.figure(11, lambda: F.fig_paths_3d(trajs, p, sc.dock))
+    w.figure(12, lambda: F.fig_velocities(trajs, p))
+    w.figure(13, lambda: F.fig_controls(trajs, p))
+    w.figure(14, lambda: F.fig_accelerations(trajs, p))
+    w.figure(15, lambda: F.fig_speed_factor(sol["idvd"]))
 
 
-def _cell(rows: list[dict], method: str, n: int) -> dict | None:
-    return next((r for r in rows if r["method"] == method and r["nodes"] == n), None)
+def _cell(rows: list[dict], method: str, n: int) -> dict:
+    return next(r for r in rows if r["method"] == method and r["nodes"] == n)
 
 
 def _paper_cpu(method: str, n: int) -> tuple[float | None, float | None]:
@@ -384,20 +429,21 @@ def section_benchmark(ctx: Context, w: Writer) -> None:
             r = _cell(rows, m, n)
             paper, paper_x = _paper_cpu(m, n)
             ours, ours_x = 1e3 * r["cpu_time_s"], r["ratio_to_idvd"]
-            table.append([m, n, num(paper, 0), num(ours, 1), ratio(ours, paper), num(paper_x, 1), num(ours_x, 1), ratio(ours_x, paper_x), f"{r['J']:.4f}", f"{r['J_dense']:.4f}", r["status"]])
+            times = [num(paper, 0), num(ours, 1), ratio(ours, paper), num(paper_x, 1), num(ours_x, 1), ratio(ours_x, paper_x)]
+            table.append([m, n, *times, f"{r['J']:.4f}", f"{r['J_dense']:.4f}", r["status"]])
     w.table(
         "table1",
         f"Table 1: solve time (median of {sizes.repeat}) and J per method and node count",
-        ["method", "N", "paper, ms", "ours, ms", "ours / paper", "paper, x IDVD", "ours, x IDVD", "ours / paper (x IDVD)", "J (own quadrature)", "J (dense PCHIP)", "status"],
+        TABLE1_HEADER,
         table,
         "the faster IPOPT benchmark: our LGLPS is IPOPT through CasADi with exact sparse derivatives, far faster than the paper's "
         "MATLAB fmincon, so its time relative to IDVD is lower at small N (the growth with N remains); our IDVD is scipy "
         "least-squares in Python. Times are the planners' solve spans on a shared 2-core VM (noisy: compare the ratios, measured "
         "in one run); the paper's table prints no unit (read as ms). idvd-rate (IDVD with the 10-state rate bound) is ours.",
     )
-    w.figure(16, lambda: F.fig_performance_index(rows), "J (Eq. 16, on each method's PCHIP controls at 2001 even times, so methods compare alike) against the number of nodes.")
-    w.figure(17, lambda: F.fig_cpu_time(rows), f"Median solve time of {sizes.repeat} solves against the number of nodes (log scale).")
-    w.figure(18, lambda: F.fig_node_distribution(ctx.node_times, ctx.offline.problem.T), "Where the nodes fall in time: the LGL nodes of both LGLPS formulations (Eq. 32) and IDVD's (even in the virtual arc, Eq. 60).")
+    w.figure(16, lambda: F.fig_performance_index(rows))
+    w.figure(17, lambda: F.fig_cpu_time(rows))
+    w.figure(18, lambda: F.fig_node_distribution(ctx.node_times, ctx.offline.problem.T))
 
 
 def section_open_loop(ctx: Context, w: Writer) -> None:
@@ -428,11 +474,12 @@ def section_closed_loop(ctx: Context, w: Writer) -> None:
     for m in BENCHMARKS:
         res = runs[m][0]
         pr, pp = PAPER_SITL[m]
-        table.append([m, num(pr, 1), num(res.drho_m, 3), ratio(res.drho_m, pr), num(pp, 1), num(res.dpsi_deg, 2), ratio(res.dpsi_deg, pp), "yes" if res.docked else "NO", f"{100 * res.saturation_fraction:.2f}%"])
+        errors = [num(pr, 1), num(res.drho_m, 3), ratio(res.drho_m, pr), num(pp, 1), num(res.dpsi_deg, 2), ratio(res.dpsi_deg, pp)]
+        table.append([m, *errors, "yes" if res.docked else "NO", f"{100 * res.saturation_fraction:.2f}%"])
     w.table(
         "table3",
         f"Table 3: arrival errors of the {NODES}-node references in the SITL loop (6-DOF vehicle, estimator noise seed {ctx.seed})",
-        ["method", "paper Delta rho, m", "ours, m", "ours / paper", "paper Delta psi, deg", "ours, deg", "ours / paper", "docked (Eq. 67)", "thruster saturation"],
+        TABLE3_HEADER,
         table,
         "the vehicle and the loop: ours is Prestero's REMUS-100 coefficients with the paper's linear damping in MuJoCo (the paper's "
         "Flinders AUV model is not published), our sliding-mode controller and traveling waypoint, Gauss-Markov estimator noise; "
@@ -441,8 +488,8 @@ def section_closed_loop(ctx: Context, w: Writer) -> None:
     log = runs["idvd"][1]
     plan = ctx.solutions["idvd"]
     history, _ = propagate(plan, sc.problem)
-    w.figure(19, lambda: F.fig_closed_loop_path(plan, history, log, sc.problem, sc.dock), "The IDVD plan, its controls integrated open loop, and the SITL run on the 6-DOF vehicle: 3D, the arrival to scale with Eq. (67)'s 0.6 m circle, and the SITL's distance from the plan.")
-    w.figure(20, lambda: F.fig_closed_loop_controls(plan, log.t, thruster_wrench(log.thrust), sc.problem), "The plan's controls against the SITL vehicle's delivered surge force, heave force and yaw moment (its five thrusters; the vehicle's 66 kg heave inertia with added mass is not the plan's 30.5 kg).")
+    w.figure(19, lambda: F.fig_closed_loop_path(plan, history, log, sc.problem, sc.dock))
+    w.figure(20, lambda: F.fig_closed_loop_controls(plan, log.t, thruster_wrench(log.thrust), sc.problem))
 
 
 def _box(rows: list[dict], key: str) -> dict:
@@ -456,6 +503,10 @@ def _margin(worst, tol: float, unit: str) -> str:
     if worst is None:
         return "—"
     return f"{tol - worst:.2f} {unit} inside the tolerance" if worst <= tol else f"{worst - tol:.2f} {unit} OUTSIDE"
+
+
+def _worst(box: dict, digits: int) -> str:
+    return f"{num(box['max'], digits)} ({num(box['median'], digits)})"
 
 
 def _ms(seconds):
@@ -472,10 +523,11 @@ def section_montecarlo(ctx: Context, w: Writer) -> None:
         mine = [r for r in rows if r["set"] == s]
         k, n = sum(r["docked"] for r in mine), len(mine)
         rho, psi, cpu = _box(mine, "drho_m"), _box(mine, "dpsi_deg"), _box(mine, "plan_cpu_first_s")
+        pct = 100 * k / max(n, 1)
         table += [
-            [s, "docked (Eq. 67)", f"{PAPER_TRIALS} of {PAPER_TRIALS} (100%)", f"{k} of {n} ({100 * k / max(n, 1):.1f}%)", f"{100 * k / max(n, 1) - 100:+.1f} pp"],
-            [s, "Delta rho, m: worst (median)", f"<= {DOCK_RADIUS_M:g} (all docked)", f"{num(rho['max'], 3)} ({num(rho['median'], 3)})", _margin(rho["max"], DOCK_RADIUS_M, "m")],
-            [s, "Delta psi, deg: worst (median)", f"<= {DOCK_HEADING_DEG:g} (all docked)", f"{num(psi['max'], 2)} ({num(psi['median'], 2)})", _margin(psi["max"], DOCK_HEADING_DEG, "deg")],
+            [s, "docked (Eq. 67)", f"{PAPER_TRIALS} of {PAPER_TRIALS} (100%)", f"{k} of {n} ({pct:.1f}%)", f"{pct - 100:+.1f} pp"],
+            [s, "Delta rho, m: worst (median)", f"<= {DOCK_RADIUS_M:g} (all docked)", _worst(rho, 3), _margin(rho["max"], DOCK_RADIUS_M, "m")],
+            [s, "Delta psi, deg: worst (median)", f"<= {DOCK_HEADING_DEG:g} (all docked)", _worst(psi, 2), _margin(psi["max"], DOCK_HEADING_DEG, "deg")],
             [s, "first plan solve time, ms: largest (median)", "— (Fig. 21c, box plot only)", f"{num(_ms(cpu['max']), 1)} ({num(_ms(cpu['median']), 1)})", "—"],
         ]
     w.table(
@@ -486,7 +538,7 @@ def section_montecarlo(ctx: Context, w: Writer) -> None:
         "the draws are the paper's (x, y, z, psi of the start or of the DS uniform within +-5 m, +-5 m, +-2 m, +-20 deg about Eq. 37; "
         "each hydrodynamic coefficient group within +-10%) on our vehicle and loop (Table 3's note); the paper shows box plots only.",
     )
-    w.figure(21, lambda: F.fig_campaign_boxplots(rows, ("start", "dock"), DOCK_RADIUS_M, DOCK_HEADING_DEG), "Box plots per set of the final position and heading errors (Eq. 67's tolerances dashed) and of the first plan's solve time.")
+    w.figure(21, lambda: F.fig_campaign_boxplots(rows, ("start", "dock"), DOCK_RADIUS_M, DOCK_HEADING_DEG))
 
 
 def section_online(ctx: Context, w: Writer) -> None:
@@ -498,7 +550,10 @@ def section_online(ctx: Context, w: Writer) -> None:
     rows = ctx.online_rows
     k, n = sum(r["docked"] for r in rows), len(rows)
     names = ["J, first plan", "J, 1st update", "J, 2nd update"]
-    table = [[names[i] if i < 3 else f"J, plan {i + 1}", num(PAPER_ONLINE_J[i]) if i < 3 else "—", num(tr.J, 3), diff(tr.J, PAPER_ONLINE_J[i] if i < 3 else None)] for i, (_, tr) in enumerate(plans)]
+    table = []
+    for i, (_, tr) in enumerate(plans):
+        paper = PAPER_ONLINE_J[i] if i < len(PAPER_ONLINE_J) else None
+        table.append([names[i] if i < len(names) else f"J, plan {i + 1}", num(paper), num(tr.J, 3), diff(tr.J, paper)])
     table += [
         ["plans flown", "3", str(len(plans)), f"{len(plans) - 3:+d}"],
         ["this realisation docked (Eq. 67)", "yes", "yes" if result.docked else "NO", "—"],
@@ -516,9 +571,9 @@ def section_online(ctx: Context, w: Writer) -> None:
         "DS (the paper's moved farther each time); a re-plan that cannot be posed or solved leaves the plan in force: "
         + ("; ".join(s for s in result.plan_status if "kept" in s) or "none in this realisation") + ".",
     )
-    w.figure(23, lambda: F.fig_online_path(log, sc.problem, sc.dock), "One online realisation: each plan flown from its update point (circles) towards the DS its USBL fix showed (triangles), the SITL path, the true DS and the no-fly zones (dashed: the planner's margin).")
-    w.figure(24, lambda: F.fig_online_velocities(plans, sc.problem), "Surge and heave speed, yaw and yaw rate of every plan of the realisation.")
-    w.figure(25, lambda: F.fig_online_controls(plans, sc.problem), "Controls of every plan of the realisation, with the bounds (14) dashed (this scenario caps T_w at 10 N).")
+    w.figure(23, lambda: F.fig_online_path(log, sc.problem, sc.dock))
+    w.figure(24, lambda: F.fig_online_velocities(plans, sc.problem))
+    w.figure(25, lambda: F.fig_online_controls(plans, sc.problem))
 
 
 SECTIONS = (  # (title, section, the paper's figures it draws)
@@ -534,6 +589,10 @@ FIGURES = tuple(n for *_, figs in SECTIONS for n in figs)
 
 
 # ---------------------------------------------------------------------- provenance and the command
+def _git(folder: Path, *args: str) -> str:
+    return subprocess.run(["git", "-C", str(folder), *args], capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+
+
 def provenance() -> list[str]:
     """Package version, git commit (when the package sits in a git checkout), machine."""
     from importlib.metadata import PackageNotFoundError, version
@@ -544,8 +603,7 @@ def provenance() -> list[str]:
         from . import __version__ as ours
     here = Path(__file__).resolve().parent
     try:
-        git = lambda *a: subprocess.run(["git", "-C", str(here), *a], capture_output=True, text=True, timeout=10, check=True).stdout.strip()
-        commit = git("rev-parse", "HEAD") + (" (with uncommitted changes)" if git("status", "--porcelain", "--untracked-files=no") else "")
+        commit = _git(here, "rev-parse", "HEAD") + (" (with uncommitted changes)" if _git(here, "status", "--porcelain", "--untracked-files=no") else "")
     except (OSError, subprocess.SubprocessError):
         commit = "unknown (not a git checkout)"
     cpu = "unknown"
@@ -555,10 +613,8 @@ def provenance() -> list[str]:
         cpu = platform.processor() or cpu
     libs = []
     for lib in ("numpy", "scipy", "casadi", "mujoco", "matplotlib"):
-        try:
+        with contextlib.suppress(PackageNotFoundError):
             libs.append(f"{lib} {version(lib)}")
-        except PackageNotFoundError:
-            pass
     return [
         f"- auvdock {ours}, git commit {commit}",
         f"- machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}; Python {platform.python_version()}; {', '.join(libs)}",
@@ -672,7 +728,8 @@ def cmd_reproduce(args) -> int:
         if args.figure is None:
             wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
             (staging / "report.md").write_text("\n".join(_header(args, ctx, wall, cpu) + writer.lines))
-            meta = {"command": command_line(args), "sizes": sizes.__dict__, "seed": args.seed, "wall_s": wall, "figures": writer.figures, "tables": writer.tables}
+            meta = {"command": command_line(args), "sizes": sizes.__dict__, "seed": args.seed, "wall_s": wall}
+            meta |= {"figures": writer.figures, "tables": writer.tables}
             (staging / "report.json").write_text(json.dumps(meta, indent=1))
         moved = _publish(staging, out)
     finally:

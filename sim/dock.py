@@ -52,6 +52,13 @@ class Dock:
         R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         return np.asarray(points, dtype=float) @ R.T + np.asarray(self.position, dtype=float)
 
+    def funnel_strips(self) -> list[np.ndarray]:
+        """The funnel's rods (`funnel_rods`) and its mouth ring as polylines in the world frame:
+        what the recording and the report's figures draw."""
+        a = np.linspace(0, 2 * math.pi, 33)
+        ring = np.column_stack([np.zeros_like(a), MOUTH_RADIUS * np.cos(a), MOUTH_RADIUS * np.sin(a)])
+        return [self.to_world(rod) for rod in funnel_rods()] + [self.to_world(ring)]
+
     @property
     def axis(self) -> np.ndarray:
         return np.array([math.cos(self.heading), math.sin(self.heading), 0.0])

@@ -5,6 +5,7 @@ import json
 import re
 
 import pytest
+
 from auvdock.cli import main
 
 
