@@ -77,14 +77,17 @@ def draw_obstacles(ax, problem: Problem, three_d: bool) -> None:
             ax.plot(cx + Rm * np.cos(th), cy + Rm * np.sin(th), color=NFZ_COLOUR, linestyle="--", linewidth=0.8)
 
 
-def draw_current(ax, problem: Problem) -> None:
-    """Arrows of the constant current (c_x, c_y) across a plan view (the paper's Fig. 4a)."""
+def draw_current(ax, problem: Problem, length: float = 4.0) -> None:
+    """A few arrows of the constant current (c_x, c_y) across a plan view (the paper's Fig. 4a),
+    each `length` m long on the plan's scale."""
     cx, cy = problem.current
-    if cx == 0 and cy == 0:
+    speed = math.hypot(cx, cy)
+    if speed == 0:
         return
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    xs, ys = np.meshgrid(np.linspace(x0, x1, 9)[1:-1], np.linspace(y0, y1, 5)[1:-1])
-    ax.quiver(xs, ys, np.full(xs.shape, cx), np.full(xs.shape, cy), color="#bcbd22", width=0.002, label=f"current ({cx:g}, {cy:g}) m/s")
+    xs, ys = np.meshgrid(np.linspace(x0, x1, 8)[1:-1], np.linspace(y0, y1, 4)[1:-1])
+    ax.quiver(xs, ys, np.full(xs.shape, cx), np.full(xs.shape, cy), angles="xy", scale_units="xy", scale=speed / length,
+              color="#bcbd22", alpha=0.7, width=0.0025, label=f"current ({cx:g}, {cy:g}) m/s")  # fmt: skip
 
 
 def scene_box(points: Sequence[np.ndarray], pad: float = 3.0) -> np.ndarray:
@@ -470,26 +473,26 @@ def fig_online_path(log, problem: Problem, dock: Dock) -> Figure:
     """Fig. 23: one online realisation: every plan flown (each from its update point, a
     circle), the DS each perceived (a triangle: the USBL fix), the SITL path, the true DS
     funnel and the no-fly zones; (a) 3D, (b) plan view to scale."""
-    fig = figure(14, 6.5)
-    grid = fig.add_gridspec(1, 2)
-    scene_3d(fig, grid[0, 0], problem, dock, {"sitl": log.position})
-    ax3 = fig.axes[0]
-    ax = fig.add_subplot(grid[0, 1])
+    fig = figure(13, 8.5)
+    grid = fig.add_gridspec(2, 1, height_ratios=(1.4, 1.0))
+    ax3 = scene_3d(fig, grid[0], problem, dock, {"sitl": log.position})
+    ax = fig.add_subplot(grid[1])
     ax.plot(log.position[:, 0], log.position[:, 1], color=colour("sitl"), label=label("sitl"))
     shades = plan_colours(len(log.plans))
     for i, ((t0, path), c) in enumerate(zip(log.plans, shades, strict=True)):
         k = int(np.searchsorted(log.t, t0))
-        for a, p in ((ax3, path), (ax, path[:, :2])):
-            a.plot(*p.T, color=c, linestyle="--", linewidth=1.0, label=f"plan {i + 1} (t = {t0:.0f} s)" if a is ax else None)
-            a.plot(*log.position[k, : p.shape[1]], "o", color=c)
+        for a, dims in ((ax3, 3), (ax, 2)):
+            a.plot(*path[:, :dims].T, color=c, linestyle="--", linewidth=1.0, label=f"plan {i + 1} (t = {t0:.0f} s)" if a is ax else None)
+            a.plot(*log.position[k, :dims], "o", color=c)
     for _, fix in log.fixes:
-        for a, p in ((ax3, fix), (ax, fix[:2])):
-            a.plot(*p, "^", color="k", markersize=5, markerfacecolor="none")
+        for a, dims in ((ax3, 3), (ax, 2)):
+            a.plot(*fix[:dims], "^", color="k", markersize=5, markerfacecolor="none")
     ax.plot([], [], "^", color="k", markerfacecolor="none", label="perceived DS (USBL fix)")
     draw_obstacles(ax, problem, False)
     draw_dock(ax, dock, False)
     plan_axes(ax)
-    ax.legend(fontsize=7, loc="upper left")
+    draw_current(ax, problem)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 

@@ -341,8 +341,10 @@ CAPTIONS = {  # the paper's figure number -> our caption (the command that regen
         "Eq. (67)'s 0.6 m circle, and the SITL's distance from the plan."
     ),
     20: (
-        "The plan's controls against the SITL vehicle's delivered surge force, heave force and yaw moment (its five thrusters; "
-        "the vehicle's 66 kg heave inertia with added mass is not the plan's 30.5 kg)."
+        "The plan's controls against the SITL vehicle's delivered surge force, heave force and yaw moment (its five thrusters). "
+        "They differ where the 6-DOF vehicle is not the guidance model: in heave it also holds its 3.3 N net buoyancy "
+        "(models/remus100.toml) and meets REMUS-100's own damping and 66 kg heave inertia (the plan's model: 30.5 kg); "
+        "the ripple is the controller's answer to the estimator noise."
     ),
     21: (
         "Box plots per set of the final position and heading errors (Eq. 67's tolerances dashed) and of the first plan's solve "
