@@ -146,6 +146,7 @@ class Context:
     workers: int
     work: Path  # the staging folder (campaign outputs go below it)
     timings: dict = field(default_factory=dict)  # piece -> (wall s, CPU s)
+    _sitl: dict = field(default_factory=dict)
 
     def timed(self, name: str, compute):
         wall, cpu = time.perf_counter(), time.process_time()
@@ -186,15 +187,14 @@ class Context:
             out[("lglps7", n)] = 0.5 * problem.T * (lgl_nodes(n) + 1.0)
         return out
 
-    @cached_property
-    def closed_loop(self) -> dict:
-        """Table 3: the SITL run flying each 50-node reference (RunConfig's defaults, the seed)."""
+    def sitl(self, method: str) -> tuple:
+        """(RunResult, RunLog) of the SITL run flying `method`'s 50-node reference (Table 3;
+        Figs. 19-20 for IDVD): RunConfig's defaults and the seed."""
         from .sim.simulation import RunConfig, run
 
-        def fly():
-            return {m: run(self.offline, RunConfig(method=m, nodes=NODES, seed=self.seed)) for m in BENCHMARKS}
-
-        return self.timed("Table 3 (closed loop)", fly)
+        if method not in self._sitl:
+            self._sitl[method] = self.timed(f"Table 3 ({method} run)", lambda: run(self.offline, RunConfig(method=method, nodes=NODES, seed=self.seed)))
+        return self._sitl[method]
 
     @cached_property
     def campaign_rows(self) -> list[dict]:
@@ -261,6 +261,7 @@ class Writer:
 
     def __init__(self, folder: Path, want: set[int] | None, command: str):
         self.folder, self.want, self.command = folder, want, command
+        self.tables_wanted = want is None  # --figure N draws its figure alone
         self.lines: list[str] = []
         self.tables: dict[str, dict] = {}
         self.figures: list[str] = []
@@ -387,6 +388,17 @@ def section_idvd(ctx: Context, w: Writer) -> None:
     sol, sc = ctx.solutions, ctx.offline
     p = sc.problem
     trajs = [sol[m] for m in BENCHMARKS]
+    if w.tables_wanted:
+        table_j(sol, w)
+    w.figure(11, lambda: F.fig_paths_3d(trajs, p, sc.dock))
+    w.figure(12, lambda: F.fig_velocities(trajs, p))
+    w.figure(13, lambda: F.fig_controls(trajs, p))
+    w.figure(14, lambda: F.fig_accelerations(trajs, p))
+    w.figure(15, lambda: F.fig_speed_factor(sol["idvd"]))
+
+
+def table_j(sol: dict[str, Trajectory], w: Writer) -> None:
+    """J at 50 nodes beside the paper's one figure of it (IDVD about 24% above the 10-state J)."""
     gap10, gap7 = sol["idvd"].J / sol["lglps10"].J - 1.0, sol["idvd"].J / sol["lglps7"].J - 1.0
     w.table(
         "J_50",
@@ -401,11 +413,6 @@ def section_idvd(ctx: Context, w: Writer) -> None:
         "(guidance/idvd.py), where the paper's node-to-node law (Eqs. 62-63) is the likely cause of its 24% gap; our IDVD lies "
         "below the 10-state optimum because it has no control-rate bound (the rate-bounded IDVD is in Table 1).",
     )
-    w.figure(11, lambda: F.fig_paths_3d(trajs, p, sc.dock))
-    w.figure(12, lambda: F.fig_velocities(trajs, p))
-    w.figure(13, lambda: F.fig_controls(trajs, p))
-    w.figure(14, lambda: F.fig_accelerations(trajs, p))
-    w.figure(15, lambda: F.fig_speed_factor(sol["idvd"]))
 
 
 def _cell(rows: list[dict], method: str, n: int) -> dict:
@@ -424,6 +431,15 @@ def section_benchmark(ctx: Context, w: Writer) -> None:
     """Table 1 and Figs. 16-18: time and J of every method at every node count."""
     from . import figures as F
 
+    if w.tables_wanted:
+        table_1(ctx, w)
+    w.figure(16, lambda: F.fig_performance_index(ctx.benchmark))
+    w.figure(17, lambda: F.fig_cpu_time(ctx.benchmark))
+    w.figure(18, lambda: F.fig_node_distribution(ctx.node_times, ctx.offline.problem.T))
+
+
+def table_1(ctx: Context, w: Writer) -> None:
+    """Table 1: every method's solve time and J at every node count, beside the paper's times."""
     rows, sizes = ctx.benchmark, ctx.sizes
     table = []
     for m in METHODS:
@@ -443,13 +459,12 @@ def section_benchmark(ctx: Context, w: Writer) -> None:
         "least-squares in Python. Times are the planners' solve spans on a shared 2-core VM (noisy: compare the ratios, measured "
         "in one run); the paper's table prints no unit (read as ms). idvd-rate (IDVD with the 10-state rate bound) is ours.",
     )
-    w.figure(16, lambda: F.fig_performance_index(rows))
-    w.figure(17, lambda: F.fig_cpu_time(rows))
-    w.figure(18, lambda: F.fig_node_distribution(ctx.node_times, ctx.offline.problem.T))
 
 
 def section_open_loop(ctx: Context, w: Writer) -> None:
     """Table 2: the IDVD controls integrated open loop (RK4, 0.01 s) from the start."""
+    if not w.tables_wanted:
+        return
     table = []
     for n in ctx.sizes.node_counts:
         r = _cell(ctx.benchmark, "idvd", n)
@@ -471,10 +486,19 @@ def section_closed_loop(ctx: Context, w: Writer) -> None:
     """Table 3 and Figs. 19-20: the 50-node references flown in the SITL loop."""
     from . import figures as F
 
-    runs, sc = ctx.closed_loop, ctx.offline
+    sc, plan = ctx.offline, ctx.solutions["idvd"]
+    if w.tables_wanted:
+        table_3(ctx, w)
+    log = ctx.sitl("idvd")[1]
+    w.figure(19, lambda: F.fig_closed_loop_path(plan, propagate(plan, sc.problem)[0], log, sc.problem, sc.dock))
+    w.figure(20, lambda: F.fig_closed_loop_controls(plan, log.t, thruster_wrench(log.thrust), sc.problem))
+
+
+def table_3(ctx: Context, w: Writer) -> None:
+    """Table 3: the SITL arrival errors of the three references, beside the paper's."""
     table = []
     for m in BENCHMARKS:
-        res = runs[m][0]
+        res = ctx.sitl(m)[0]
         pr, pp = PAPER_SITL[m]
         errors = [num(pr, 1), num(res.drho_m, 3), ratio(res.drho_m, pr), num(pp, 1), num(res.dpsi_deg, 2), ratio(res.dpsi_deg, pp)]
         table.append([m, *errors, "yes" if res.docked else "NO", f"{100 * res.saturation_fraction:.2f}%"])
@@ -487,11 +511,6 @@ def section_closed_loop(ctx: Context, w: Writer) -> None:
         "Flinders AUV model is not published), our sliding-mode controller and traveling waypoint, Gauss-Markov estimator noise; "
         "the references are our converged IPOPT solutions and the IDVD of the speed law above.",
     )
-    log = runs["idvd"][1]
-    plan = ctx.solutions["idvd"]
-    history, _ = propagate(plan, sc.problem)
-    w.figure(19, lambda: F.fig_closed_loop_path(plan, history, log, sc.problem, sc.dock))
-    w.figure(20, lambda: F.fig_closed_loop_controls(plan, log.t, thruster_wrench(log.thrust), sc.problem))
 
 
 def _box(rows: list[dict], key: str) -> dict:
@@ -519,6 +538,13 @@ def section_montecarlo(ctx: Context, w: Writer) -> None:
     """Fig. 21: the Monte Carlo campaign, Sec. 5.2's two sets of trials."""
     from . import figures as F
 
+    if w.tables_wanted:
+        table_montecarlo(ctx, w)
+    w.figure(21, lambda: F.fig_campaign_boxplots(ctx.campaign_rows, ("start", "dock"), DOCK_RADIUS_M, DOCK_HEADING_DEG))
+
+
+def table_montecarlo(ctx: Context, w: Writer) -> None:
+    """Sec. 5.2: pass rate and worst errors per set, beside the paper's 200 of 200."""
     rows = ctx.campaign_rows
     table = []
     for s in ("start", "dock"):
@@ -540,15 +566,24 @@ def section_montecarlo(ctx: Context, w: Writer) -> None:
         "the draws are the paper's (x, y, z, psi of the start or of the DS uniform within +-5 m, +-5 m, +-2 m, +-20 deg about Eq. 37; "
         "each hydrodynamic coefficient group within +-10%) on our vehicle and loop (Table 3's note); the paper shows box plots only.",
     )
-    w.figure(21, lambda: F.fig_campaign_boxplots(rows, ("start", "dock"), DOCK_RADIUS_M, DOCK_HEADING_DEG))
 
 
 def section_online(ctx: Context, w: Writer) -> None:
     """Figs. 23-25 and Sec. 5.3: one online realisation and the success rate over seeds."""
     from . import figures as F
 
-    result, log, plans = ctx.online
+    _, log, plans = ctx.online
     sc = load_scenario("online")
+    if w.tables_wanted:
+        table_online(ctx, w)
+    w.figure(23, lambda: F.fig_online_path(log, sc.problem, sc.dock))
+    w.figure(24, lambda: F.fig_online_velocities(plans, sc.problem))
+    w.figure(25, lambda: F.fig_online_controls(plans, sc.problem))
+
+
+def table_online(ctx: Context, w: Writer) -> None:
+    """Sec. 5.3: J per plan and the realisation's figures beside the paper's; the success rate over seeds."""
+    result, _, plans = ctx.online
     rows = ctx.online_rows
     k, n = sum(r["docked"] for r in rows), len(rows)
     names = ["J, first plan", "J, 1st update", "J, 2nd update"]
@@ -573,9 +608,6 @@ def section_online(ctx: Context, w: Writer) -> None:
         "DS (the paper's moved farther each time); a re-plan that cannot be posed or solved leaves the plan in force: "
         + ("; ".join(s for s in result.plan_status if "kept" in s) or "none in this realisation") + ".",
     )
-    w.figure(23, lambda: F.fig_online_path(log, sc.problem, sc.dock))
-    w.figure(24, lambda: F.fig_online_velocities(plans, sc.problem))
-    w.figure(25, lambda: F.fig_online_controls(plans, sc.problem))
 
 
 SECTIONS = (  # (title, section, the paper's figures it draws)
