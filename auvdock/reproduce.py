@@ -230,15 +230,15 @@ def online_realisation(scenario, seed: int) -> tuple:
     return result, log, [(t0, traj) for (t0, _), traj in zip(log.plans, flown, strict=True)]
 
 
-def thruster_wrench(thrust: np.ndarray) -> np.ndarray:
-    """(K, 3): surge force, heave force and yaw moment of the five delivered thrusts (K, 5),
-    each thrust along its axis at its site (the vehicle's geometry, sim/hydrodynamics.py)."""
-    from .sim.vehicle import FINS
-    from .sim.world import World
+def thruster_wrench(scenario, thrust: np.ndarray) -> np.ndarray:
+    """(K, 3): surge force, heave force and yaw moment of the delivered thrusts (K, n), each
+    a force along its axis at its site on the scenario's vehicle (control/allocation.py)."""
+    from .control.allocation import wrench_columns
+    from .sim.simulation import RunConfig, build_world
 
-    frames = World().hydro.model.frames[len(FINS) :]
-    A = np.array([[axis[0], axis[2], arm[2]] for axis, arm in frames])
-    return np.asarray(thrust) @ A
+    g = build_world(scenario, RunConfig()).params.geometry
+    B = wrench_columns(g.thruster_pos, g.thruster_axis)[[0, 2, 5]]  # X, Z, N
+    return np.asarray(thrust) @ B.T
 
 
 # ---------------------------------------------------------------------- the report
@@ -344,7 +344,7 @@ CAPTIONS = {  # the paper's figure number -> our caption (the command that regen
     20: (
         "The plan's controls against the SITL vehicle's delivered surge force, heave force and yaw moment (its five thrusters). "
         "They differ where the 6-DOF vehicle is not the guidance model: in heave it also holds its 3.3 N net buoyancy "
-        "(models/remus100.toml) and meets REMUS-100's own damping and 66 kg heave inertia (the plan's model: 30.5 kg); "
+        "(models/vehicles/remus100/remus100.toml) and meets REMUS-100's own damping and 66 kg heave inertia (the plan's model: 30.5 kg); "
         "the ripple is the controller's answer to the estimator noise."
     ),
     21: (
@@ -491,7 +491,7 @@ def section_closed_loop(ctx: Context, w: Writer) -> None:
         table_3(ctx, w)
     log = ctx.sitl("idvd")[1]
     w.figure(19, lambda: F.fig_closed_loop_path(plan, propagate(plan, sc.problem)[0], log, sc.problem, sc.dock))
-    w.figure(20, lambda: F.fig_closed_loop_controls(plan, log.t, thruster_wrench(log.thrust), sc.problem))
+    w.figure(20, lambda: F.fig_closed_loop_controls(plan, log.t, thruster_wrench(sc, log.thrust), sc.problem))
 
 
 def table_3(ctx: Context, w: Writer) -> None:
