@@ -385,11 +385,11 @@ def fig_performance_index(rows: Sequence[dict]) -> Figure:
 
 
 def fig_cpu_time(rows: Sequence[dict]) -> Figure:
-    """Fig. 17: median solve time against N (log scale), every method."""
+    """Fig. 17: median CPU time of the solve against N (log scale), every method."""
     fig, axes = new_figure(1, 1, height=4.0, width=7.0)
     for m, (n, t) in _by_method(rows, "cpu_time_s").items():
         axes[0].semilogy(n, 1e3 * np.asarray(t), color=colour(m), marker="o", label=label(m))
-    axes[0].set_ylabel("solve time, ms (median)")
+    axes[0].set_ylabel("CPU time of the solve, ms (median)")
     finish(axes, xlabel="number of nodes N")
     return fig
 
@@ -452,7 +452,7 @@ def fig_campaign_boxplots(rows: Sequence[dict], sets: Sequence[str], tol_m: floa
     """Fig. 21: box plots per trial set of (a) Delta-rho, (b) Delta-psi with Eq. (67)'s
     tolerances, (c) the first plan's solve time."""
     fig, axes = new_figure(1, 3, height=4.2, width=13.0)
-    cols = (("drho_m", "Delta rho, m", tol_m), ("dpsi_deg", "Delta psi, deg", tol_deg), ("plan_cpu_first_s", "first plan solve time, ms", None))
+    cols = (("drho_m", "Delta rho, m", tol_m), ("dpsi_deg", "Delta psi, deg", tol_deg), ("plan_cpu_first_s", "first plan CPU time, ms", None))
     for ax, (key, name, tol) in zip(axes, cols, strict=True):
         data = [[(1e3 if key.endswith("_s") else 1.0) * r[key] for r in rows if r["set"] == s and r[key] is not None] for s in sets]
         ax.boxplot(data, tick_labels=[f"{s}\n({len(d)} trials)" for s, d in zip(sets, data, strict=True)], whis=1.5)

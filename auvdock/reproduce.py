@@ -16,8 +16,8 @@ trial per set: a check that the pipeline works, not a reproduction; the report s
 Numbers are deterministic for a seed; timings are not. Everything is written to a
 staging folder first and moved into DIR at the end, so a failure leaves DIR untouched.
 
-Decision: the planners' `cpu_time_s` is the solve's time.perf_counter span (a wall time
-of one thread); the report calls it solve time. The paper's Table 1 prints no unit; we
+The solve times are the planners' `cpu_time_s` (time.process_time of the solve alone, set-up
+apart), as the paper's Table 1 is CPU time. Decision: that table prints no unit; we
 read it as milliseconds (its Requirement 7: a fraction of a second) and compare ratios.
 """
 
@@ -332,7 +332,7 @@ CAPTIONS = {  # the paper's figure number -> our caption (the command that regen
     14: "Second derivatives of the coordinates by Eq. (9) at the nodes: IDVD departs and arrives smoothly (Eqs. 9-10).",
     15: "IDVD's speed factor lambda = dtau/dt over the virtual arc, its derivative, and the mapping t(tau) between the domains.",
     16: "J (Eq. 16, on each method's PCHIP controls at 2001 even times, so methods compare alike) against the number of nodes.",
-    17: "Median solve time (of the repeats Table 1 states) against the number of nodes, log scale.",
+    17: "Median CPU time of the solve (of the repeats Table 1 states) against the number of nodes, log scale.",
     18: (
         "Where the nodes fall in time: the LGL nodes of both LGLPS formulations (Eq. 32) and IDVD's (even in the virtual arc, Eq."
         " 60)."
@@ -451,12 +451,12 @@ def table_1(ctx: Context, w: Writer) -> None:
             table.append([m, n, *times, f"{r['J']:.4f}", f"{r['J_dense']:.4f}", r["status"]])
     w.table(
         "table1",
-        f"Table 1: solve time (median of {sizes.repeat}) and J per method and node count",
+        f"Table 1: CPU time of the solve (median of {sizes.repeat}) and J per method and node count",
         TABLE1_HEADER,
         table,
         "the faster IPOPT benchmark: our LGLPS is IPOPT through CasADi with exact sparse derivatives, far faster than the paper's "
         "MATLAB fmincon, so its time relative to IDVD is lower at small N (the growth with N remains); our IDVD is scipy "
-        "least-squares in Python. Times are the planners' solve spans on a shared 2-core VM (noisy: compare the ratios, measured "
+        "least-squares in Python. Times are the planners' CPU times of the solve on a shared 2-core VM (noisy: compare the ratios, measured "
         "in one run); the paper's table prints no unit (read as ms). idvd-rate (IDVD with the 10-state rate bound) is ours.",
     )
 
@@ -556,7 +556,7 @@ def table_montecarlo(ctx: Context, w: Writer) -> None:
             [s, "docked (Eq. 67)", f"{PAPER_TRIALS} of {PAPER_TRIALS} (100%)", f"{k} of {n} ({pct:.1f}%)", f"{pct - 100:+.1f} pp"],
             [s, "Delta rho, m: worst (median)", f"<= {DOCK_RADIUS_M:g} (all docked)", _worst(rho, 3), _margin(rho["max"], DOCK_RADIUS_M, "m")],
             [s, "Delta psi, deg: worst (median)", f"<= {DOCK_HEADING_DEG:g} (all docked)", _worst(psi, 2), _margin(psi["max"], DOCK_HEADING_DEG, "deg")],
-            [s, "first plan solve time, ms: largest (median)", "— (Fig. 21c, box plot only)", f"{num(_ms(cpu['max']), 1)} ({num(_ms(cpu['median']), 1)})", "—"],
+            [s, "first plan CPU time, ms: largest (median)", "— (Fig. 21c, box plot only)", f"{num(_ms(cpu['max']), 1)} ({num(_ms(cpu['median']), 1)})", "—"],
         ]
     w.table(
         "montecarlo",
