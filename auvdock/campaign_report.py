@@ -236,7 +236,6 @@ def campaign_rrd(path: Path, campaign, rows: list[dict], paths: dict, summary: d
     import rerun as rr
     import rerun.blueprint as rrb
 
-    from .recording import _funnel_strips
     from .sim.dock import Dock
 
     rec = rr.RecordingStream("auvdock_campaign", recording_id=uuid.uuid4())
@@ -246,7 +245,7 @@ def campaign_rrd(path: Path, campaign, rows: list[dict], paths: dict, summary: d
         rec.log("world", rr.ViewCoordinates.FRD, static=True)  # NED: x north, y east, z down
         docks = dict.fromkeys((r["dock_x"], r["dock_y"], r["dock_z"], r["dock_psi_deg"]) for r in rows)
         for i, (x, y, z, psi) in enumerate(docks):
-            rec.log(f"world/docks/{i}", rr.LineStrips3D(_funnel_strips(Dock((x, y, z), math.radians(psi))), colors=[[160, 160, 170]], radii=0.01), static=True)
+            rec.log(f"world/docks/{i}", rr.LineStrips3D(Dock((x, y, z), math.radians(psi)).funnel_strips(), colors=[[160, 160, 170]], radii=0.01), static=True)
         obstacles = tomllib.loads(campaign.text).get("obstacles", [])
         if obstacles:
             zones = rr.Ellipsoids3D(centers=[[o["x"], o["y"], o["z"]] for o in obstacles], half_sizes=[[o["radius"]] * 3 for o in obstacles], colors=[RED])

@@ -447,23 +447,6 @@ def fig_closed_loop_controls(plan: Trajectory, t: np.ndarray, wrench: np.ndarray
     return fig
 
 
-# ---------------------------------------------------------------------- Fig. 21: Monte Carlo
-def fig_campaign_boxplots(rows: Sequence[dict], sets: Sequence[str], tol_m: float, tol_deg: float) -> Figure:
-    """Fig. 21: box plots per trial set of (a) Delta-rho, (b) Delta-psi with Eq. (67)'s
-    tolerances, (c) the first plan's solve time."""
-    fig, axes = new_figure(1, 3, height=4.2, width=13.0)
-    cols = (("drho_m", "Delta rho, m", tol_m), ("dpsi_deg", "Delta psi, deg", tol_deg), ("plan_cpu_first_s", "first plan CPU time, ms", None))
-    for ax, (key, name, tol) in zip(axes, cols, strict=True):
-        data = [[(1e3 if key.endswith("_s") else 1.0) * r[key] for r in rows if r["set"] == s and r[key] is not None] for s in sets]
-        ax.boxplot(data, tick_labels=[f"{s}\n({len(d)} trials)" for s, d in zip(sets, data, strict=True)], whis=1.5)
-        if tol is not None:
-            ax.axhline(tol, **BOUND, label=f"Eq. (67): {tol:g}")
-            ax.legend(fontsize=7)
-        ax.set_ylabel(name)
-        ax.grid(alpha=0.3, axis="y")
-    return fig
-
-
 # ---------------------------------------------------------------------- Figs. 23-25: online
 def plan_colours(n: int) -> list:
     return [colormaps["viridis"](v) for v in np.linspace(0.0, 0.85, max(n, 1))]

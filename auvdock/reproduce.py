@@ -14,7 +14,12 @@ Sizes: the full run (the paper's 200 + 200 trials), `--quick` (one solve per Tab
 cell, a few trials; the same figures) and a test-only `--tiny` (two node counts, one
 trial per set: a check that the pipeline works, not a reproduction; the report says so).
 Numbers are deterministic for a seed; timings are not. Everything is written to a
-staging folder first and moved into DIR at the end, so a failure leaves DIR untouched.
+staging folder first and moved into DIR at the end, so a failure leaves them as they were;
+the campaigns are `auvdock montecarlo`'s, each in its folder DIR/montecarlo-offline/ and
+DIR/montecarlo-online/, written as its trials finish. A folder that holds the same campaign
+(an earlier run of the same command, finished or interrupted) is resumed: its finished
+trials are kept (the report says how many) and only the rest run; one that holds another
+campaign is replaced.
 
 The solve times are the planners' `cpu_time_s` (time.process_time of the solve alone, set-up
 apart), as the paper's Table 1 is CPU time. Decision: that table prints no unit; we
@@ -34,7 +39,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
@@ -88,52 +93,46 @@ TABLE3_HEADER = [
 
 
 # ---------------------------------------------------------------------- campaigns
-CAMPAIGN_COLUMNS = ("trial", "set", "seed", "docked", "drho_m", "dpsi_deg", "plan_cpu_first_s", "plan_cpu_max_s", "replans", "min_clearance_m", "ended")
-_BOX = {"x": 5.0, "y": 5.0, "z": 2.0, "psi_deg": 20.0}  # Sec. 5.2's hypercube about Eq. (37)
+@dataclass(frozen=True)
+class CampaignResult:
+    """A Monte Carlo campaign as `auvdock montecarlo` leaves it in `out`: its rows
+    (trials.jsonl), its summary (summary.json) and its Fig. 21 box plots."""
+
+    out: Path
+    rows: list
+    summary: dict
+    reused: int = 0  # trials kept from an earlier run of the same campaign in `out`
+
+    @property
+    def boxplots(self) -> Path:
+        from .campaign_report import FIGURES
+
+        return self.out / FIGURES[0]
 
 
-def campaign(scenario: str, sets: tuple[str, ...], trials: int, seed: int, workers: int, out: Path) -> list[dict]:
-    """The Monte Carlo campaign's result rows (one dict per trial, at least CAMPAIGN_COLUMNS):
-    `trials` trials of each set ("start", "dock": Sec. 5.2's draws with 10% hydrodynamics;
-    "seeds": the run's seed only) of a scenario, from the campaign seed.
+def campaign(scenario: str, set_name: str, trials: int, seed: int, workers: int, out: Path) -> CampaignResult:
+    """`auvdock montecarlo SCENARIO --set SET --trials N --seed S --workers W --out OUT [--resume]`,
+    run through that command's own parser and entry point: resumed when OUT holds the same
+    campaign, started afresh (OUT replaced) when it holds another. Every trial is in the
+    result, or this raises (Ctrl-C: KeyboardInterrupt; a campaign that stopped early: RunError)."""
+    from . import montecarlo
 
-    Stand-in until `auvdock montecarlo` lands: a direct loop of SITL runs in this process
-    (`workers` and `out` unused); each trial's draws come from (seed, set, trial) alone."""
-    rows = []
-    for s in sets:
-        for i in range(trials):
-            rows.append(_trial(load_scenario(scenario), s, i, seed))
-    return rows
-
-
-def _trial(scenario, set_name: str, i: int, seed: int) -> dict:
-    from .sim.dock import Dock
-    from .sim.simulation import RunConfig, run
-    from .sim.vehicle import GROUPS
-
-    rng = np.random.default_rng([seed, ("start", "dock", "seeds").index(set_name), i])
-    cfg = RunConfig(seed=seed + i)
-    if set_name in ("start", "dock"):
-        d = rng.uniform(-1.0, 1.0, 4) * [_BOX["x"], _BOX["y"], _BOX["z"], math.radians(_BOX["psi_deg"])]
-        p = scenario.problem
-        key = "x0" if set_name == "start" else "xf"
-        state = list(getattr(p, key))
-        state[:4] = [v + dv for v, dv in zip(state[:4], d, strict=True)]
-        scenario = replace(scenario, problem=replace(p, **{key: tuple(state)}))
-        if set_name == "dock":
-            scenario = replace(scenario, dock=Dock(tuple(state[:3]), state[3]))
-        cfg = replace(cfg, uncertainty={g: float(rng.uniform(0.9, 1.1)) for g in GROUPS})
+    parser = argparse.ArgumentParser(prog="auvdock")
+    montecarlo.add_parser(parser.add_subparsers())
+    argv = ["montecarlo", scenario, "--set", set_name, "--trials", str(trials), "--seed", str(seed), "--workers", str(workers), "--out", str(out)]
+    reused = len(montecarlo.read_jsonl(out / "trials.jsonl"))
     try:
-        result, _ = run(scenario, cfg)
-    except RunError as err:
-        return {"trial": i, "set": set_name, "seed": cfg.seed, "docked": False, "drho_m": None, "dpsi_deg": None,
-                "plan_cpu_first_s": None, "plan_cpu_max_s": None, "replans": 0, "min_clearance_m": None, "ended": str(err)}  # fmt: skip
-    times = result.plan_cpu_time_s
-    return {
-        "trial": i, "set": set_name, "seed": cfg.seed, "docked": result.docked, "drho_m": result.drho_m,
-        "dpsi_deg": result.dpsi_deg, "plan_cpu_first_s": times[0], "plan_cpu_max_s": max(times),
-        "replans": result.replans, "min_clearance_m": result.min_clearance_m, "ended": result.ended,
-    }  # fmt: skip
+        status = montecarlo.cmd_montecarlo(parser.parse_args([*argv, "--resume"]))
+    except OptionError:  # no campaign there, or another one: start afresh
+        shutil.rmtree(out, ignore_errors=True)
+        reused = 0
+        status = montecarlo.cmd_montecarlo(parser.parse_args(argv))
+    if status == 130:
+        raise KeyboardInterrupt
+    rows = montecarlo.read_jsonl(out / "trials.jsonl")
+    if len(rows) != trials * (2 if set_name == "both" else 1):
+        raise RunError(f"the {scenario} campaign stopped with {len(rows)} trials done (see {out})")
+    return CampaignResult(out, rows, json.loads((out / "summary.json").read_text()), reused)
 
 
 # ---------------------------------------------------------------------- the evaluation's data
@@ -144,7 +143,7 @@ class Context:
     sizes: Sizes
     seed: int
     workers: int
-    work: Path  # the staging folder (campaign outputs go below it)
+    out: Path  # DIR: the campaigns write their folders there as their trials finish
     timings: dict = field(default_factory=dict)  # piece -> (wall s, CPU s)
     _sitl: dict = field(default_factory=dict)
 
@@ -197,16 +196,16 @@ class Context:
         return self._sitl[method]
 
     @cached_property
-    def campaign_rows(self) -> list[dict]:
-        """Fig. 21: both trial sets of the offline scenario, 10% hydrodynamic variation."""
-        out = self.work / "montecarlo-offline"
-        return self.timed("Fig. 21 (Monte Carlo)", lambda: campaign("offline", ("start", "dock"), self.sizes.trials, self.seed, self.workers, out))
+    def montecarlo(self) -> CampaignResult:
+        """Fig. 21: both trial sets of the offline scenario, the paper's 10% hydrodynamic variation."""
+        out = self.out / "montecarlo-offline"
+        return self.timed("Fig. 21 (Monte Carlo)", lambda: campaign("offline", "both", self.sizes.trials, self.seed, self.workers, out))
 
     @cached_property
-    def online_rows(self) -> list[dict]:
-        """The online scenario over seeds seed .. seed + n - 1 (its success rate)."""
-        out = self.work / "montecarlo-online"
-        return self.timed("online campaign", lambda: campaign("online", ("seeds",), self.sizes.online_seeds, self.seed, self.workers, out))
+    def online_campaign(self) -> CampaignResult:
+        """The online scenario over the seeds seed .. seed + n - 1 (its success rate)."""
+        out = self.out / "montecarlo-online"
+        return self.timed("online campaign", lambda: campaign("online", "seeds", self.sizes.online_seeds, self.seed, self.workers, out))
 
     @cached_property
     def online(self) -> tuple:
@@ -270,13 +269,17 @@ class Writer:
         self.lines += [*lines, ""]
 
     def figure(self, number: int, build) -> None:
-        """Fig. `number` (the paper's numbering): build() -> Figure, only when wanted."""
+        """Fig. `number` (the paper's numbering): build() -> a Figure or the path of a PNG, only when wanted."""
         if self.want is not None and number not in self.want:
             return
         from . import figures
 
         name = f"fig{number:02d}.png"
-        figures.save(build(), self.folder / name)
+        made = build()
+        if isinstance(made, Path):  # a figure another command drew (the campaign's Fig. 21)
+            shutil.copyfile(made, self.folder / name)
+        else:
+            figures.save(made, self.folder / name)
         self.figures.append(name)
         again = f"{self.command} --figure {number}"
         self.text(f"![Fig. {number}]({name})", "", f"*Fig. {number} (the paper's Fig. {number}).* {CAPTIONS[number]} Regenerate alone: `{again}`")
@@ -513,50 +516,48 @@ def table_3(ctx: Context, w: Writer) -> None:
     )
 
 
-def _box(rows: list[dict], key: str) -> dict:
-    v = np.array([r[key] for r in rows if r[key] is not None], dtype=float)
-    if v.size == 0:
-        return {"median": None, "max": None}
-    return {"median": float(np.median(v)), "max": float(np.max(v))}
-
-
 def _margin(worst, tol: float, unit: str) -> str:
     if worst is None:
         return "—"
     return f"{tol - worst:.2f} {unit} inside the tolerance" if worst <= tol else f"{worst - tol:.2f} {unit} OUTSIDE"
 
 
-def _worst(box: dict, digits: int) -> str:
-    return f"{num(box['max'], digits)} ({num(box['median'], digits)})"
+def _worst(metric: dict, digits: int) -> str:
+    """A campaign summary metric (auvdock/campaign_report.py) as 'worst (median)'."""
+    return f"{num(metric.get('max'), digits)} ({num(metric.get('median'), digits)})"
 
 
-def _ms(seconds):
-    return None if seconds is None else 1e3 * seconds
+def _reused(c: CampaignResult) -> str:
+    return f" ({c.reused} of its trials kept from an earlier run of the same campaign there)" if c.reused else ""
+
+
+def _rerun(metric: dict) -> str:
+    worst = metric.get("worst")
+    return f"trial {worst['trial']}: `{worst['command']}`" if worst else "—"
 
 
 def section_montecarlo(ctx: Context, w: Writer) -> None:
-    """Fig. 21: the Monte Carlo campaign, Sec. 5.2's two sets of trials."""
-    from . import figures as F
-
+    """Fig. 21: the Monte Carlo campaign, Sec. 5.2's two sets of trials (`auvdock montecarlo`)."""
     if w.tables_wanted:
         table_montecarlo(ctx, w)
-    w.figure(21, lambda: F.fig_campaign_boxplots(ctx.campaign_rows, ("start", "dock"), DOCK_RADIUS_M, DOCK_HEADING_DEG))
+    w.figure(21, lambda: ctx.montecarlo.boxplots)
 
 
 def table_montecarlo(ctx: Context, w: Writer) -> None:
     """Sec. 5.2: pass rate and worst errors per set, beside the paper's 200 of 200."""
-    rows = ctx.campaign_rows
+    mc = ctx.montecarlo
     table = []
     for s in ("start", "dock"):
-        mine = [r for r in rows if r["set"] == s]
-        k, n = sum(r["docked"] for r in mine), len(mine)
-        rho, psi, cpu = _box(mine, "drho_m"), _box(mine, "dpsi_deg"), _box(mine, "plan_cpu_first_s")
+        st = mc.summary["sets"][s]
+        k, n, m = st["docked"], st["done"], st["metrics"]
         pct = 100 * k / max(n, 1)
+        rho, psi, cpu = m["drho_m"], m["dpsi_deg"], m["plan_cpu_max_s"]
         table += [
             [s, "docked (Eq. 67)", f"{PAPER_TRIALS} of {PAPER_TRIALS} (100%)", f"{k} of {n} ({pct:.1f}%)", f"{pct - 100:+.1f} pp"],
-            [s, "Delta rho, m: worst (median)", f"<= {DOCK_RADIUS_M:g} (all docked)", _worst(rho, 3), _margin(rho["max"], DOCK_RADIUS_M, "m")],
-            [s, "Delta psi, deg: worst (median)", f"<= {DOCK_HEADING_DEG:g} (all docked)", _worst(psi, 2), _margin(psi["max"], DOCK_HEADING_DEG, "deg")],
-            [s, "first plan CPU time, ms: largest (median)", "— (Fig. 21c, box plot only)", f"{num(_ms(cpu['max']), 1)} ({num(_ms(cpu['median']), 1)})", "—"],
+            [s, "Delta rho, m: worst (median)", f"<= {DOCK_RADIUS_M:g} (all docked)", _worst(rho, 3), _margin(rho.get("max"), DOCK_RADIUS_M, "m")],
+            [s, "Delta psi, deg: worst (median)", f"<= {DOCK_HEADING_DEG:g} (all docked)", _worst(psi, 2), _margin(psi.get("max"), DOCK_HEADING_DEG, "deg")],
+            [s, "plan CPU time, ms: largest (median)", "— (Fig. 21c, box plot only)", _worst(cpu, 1), "—"],
+            [s, "the worst Delta rho, re-run alone", "—", _rerun(rho), "—"],
         ]
     w.table(
         "montecarlo",
@@ -564,7 +565,8 @@ def table_montecarlo(ctx: Context, w: Writer) -> None:
         ["set", "quantity", "paper", "ours", "difference"],
         table,
         "the draws are the paper's (x, y, z, psi of the start or of the DS uniform within +-5 m, +-5 m, +-2 m, +-20 deg about Eq. 37; "
-        "each hydrodynamic coefficient group within +-10%) on our vehicle and loop (Table 3's note); the paper shows box plots only.",
+        "each hydrodynamic coefficient group within +-10%) on our vehicle and loop (Table 3's note); the paper shows box plots only. "
+        f"The campaign's own report (summary.json, trials.jsonl and .parquet, figures, campaign.rrd) is in `{mc.out.name}/`{_reused(mc)}.",
     )
 
 
@@ -584,8 +586,8 @@ def section_online(ctx: Context, w: Writer) -> None:
 def table_online(ctx: Context, w: Writer) -> None:
     """Sec. 5.3: J per plan and the realisation's figures beside the paper's; the success rate over seeds."""
     result, _, plans = ctx.online
-    rows = ctx.online_rows
-    k, n = sum(r["docked"] for r in rows), len(rows)
+    seeds = ctx.online_campaign.summary
+    k, n = seeds["docked"], seeds["done"]
     names = ["J, first plan", "J, 1st update", "J, 2nd update"]
     table = []
     for i, (_, tr) in enumerate(plans):
@@ -597,6 +599,7 @@ def table_online(ctx: Context, w: Writer) -> None:
         ["Delta rho, m / Delta psi, deg", "— (within Eq. 67)", f"{result.drho_m:.3f} / {result.dpsi_deg:.2f}", "—"],
         ["smallest no-fly-zone clearance, m", "— (none entered)", num(result.min_clearance_m), "—"],
         [f"docked over seeds {ctx.seed}-{ctx.seed + n - 1}", "— (one realisation shown)", f"{k} of {n} ({100 * k / max(n, 1):.0f}%)", "—"],
+        ["the worst Delta rho over the seeds, re-run alone", "—", _rerun(seeds["sets"]["seeds"]["metrics"]["drho_m"]), "—"],
     ]
     w.table(
         "online",
@@ -606,7 +609,8 @@ def table_online(ctx: Context, w: Writer) -> None:
         "the scenario: the paper lists neither its no-fly zones nor its fix period (ours: six zones placed by us about the route, "
         "a fix every 20 s, so five or six plans where the paper shows three), and J per update depends on where each fix puts the "
         "DS (the paper's moved farther each time); a re-plan that cannot be posed or solved leaves the plan in force: "
-        + ("; ".join(s for s in result.plan_status if "kept" in s) or "none in this realisation") + ".",
+        + ("; ".join(s for s in result.plan_status if "kept" in s) or "none in this realisation")
+        + f". The seeds' campaign is in `{ctx.online_campaign.out.name}/`{_reused(ctx.online_campaign)}.",
     )
 
 
@@ -657,7 +661,7 @@ def provenance() -> list[str]:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """`auvdock reproduce`'s options (registered by auvdock/cli.py)."""
-    p.add_argument("--out", default="report", help="folder for report.md, report.json and the figures (default report/)")
+    p.add_argument("--out", default="report", help="folder for report.md, report.json, the figures and the campaigns' folders (default report/)")
     p.add_argument("--quick", action="store_true", help="one solve per Table 1 cell and a few trials per campaign (about two minutes)")
     p.add_argument("--tiny", action="store_true", help=argparse.SUPPRESS)  # the test's sizes: not a reproduction
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="campaign worker processes (default: the number of cores)")
@@ -750,7 +754,7 @@ def cmd_reproduce(args) -> int:
     staging = Path(tempfile.mkdtemp(prefix=".auvdock-reproduce-", dir=_anchor(out.resolve())))
     try:
         wall0, cpu0 = time.perf_counter(), time.process_time()
-        ctx = Context(sizes, args.seed, args.workers, staging)
+        ctx = Context(sizes, args.seed, args.workers, out)
         writer = Writer(staging, None if args.figure is None else {args.figure}, command_line(args))
         for title, section, figs in SECTIONS:
             if args.figure is not None and args.figure not in figs:

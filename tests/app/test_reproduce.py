@@ -3,6 +3,7 @@ has the paper's column beside ours, and bad options are refused before anything 
 
 import json
 import re
+from pathlib import Path
 
 import pytest
 
@@ -42,6 +43,18 @@ def test_every_table_has_the_papers_column(report):
     # Table 3's rows are the paper's three methods, each flown to the dock (Eq. 67)
     assert [row[0] for row in tables["table3"]["rows"]] == ["idvd", "lglps7", "lglps10"]
     assert all(row[7] == "yes" for row in tables["table3"]["rows"])
+
+
+def test_the_campaigns_are_auvdock_montecarlos_and_their_worst_trials_rerun(report):
+    tables = json.loads((report / "report.json").read_text())["tables"]
+    for folder in ("montecarlo-offline", "montecarlo-online"):
+        summary = json.loads((report / folder / "summary.json").read_text())
+        assert summary["done"] == summary["trials"] >= 1
+    commands = [re.search(r"`(auvdock run [^`]+)`", row[3]) for row in tables["montecarlo"]["rows"] if "re-run alone" in row[1]]
+    assert len(commands) == 2
+    for match in commands:
+        scenario_file = match.group(1).split()[2]
+        assert Path(scenario_file).is_file()  # the trial's own scenario, beside the campaign's rows
 
 
 def test_report_records_provenance_and_sizes(report):
