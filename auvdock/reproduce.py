@@ -34,6 +34,7 @@ import json
 import math
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -413,8 +414,12 @@ def table_j(sol: dict[str, Trajectory], w: Writer) -> None:
             *[[f"J, {m}", "— (Fig. 16 only)", f"{sol[m].J:.4f}", "—"] for m in BENCHMARKS],
         ],
         "the speed law: our IDVD parameterises dt/dtau with terms that vanish at both ends and solves the arrival time exactly "
-        "(guidance/idvd.py), where the paper's node-to-node law (Eqs. 62-63) is the likely cause of its 24% gap; our IDVD lies "
-        "below the 10-state optimum because it has no control-rate bound (the rate-bounded IDVD is in Table 1).",
+        "(guidance/idvd.py), where the paper's node-to-node law (Eqs. 62-63) is the likely cause of its 24% gap. "
+        + (
+            "Our IDVD lies below the 10-state J because it has no control-rate bound (Eq. 25; the rate-bounded IDVD is in Table 1)."
+            if gap10 < 0
+            else f"Our IDVD lies {100 * gap10:.1f}% above the 10-state J."
+        ),
     )
 
 
@@ -441,6 +446,16 @@ def section_benchmark(ctx: Context, w: Writer) -> None:
     w.figure(18, lambda: F.fig_node_distribution(ctx.node_times, ctx.offline.problem.T))
 
 
+def _ratio_line(rows: list[dict], node_counts) -> str:
+    """Both LGLPS times over IDVD's at 50 nodes (or the largest N run), beside the paper's."""
+    n = NODES if NODES in node_counts else max(node_counts)
+    ours = [_cell(rows, m, n)["ratio_to_idvd"] for m in ("lglps7", "lglps10")]
+    paper = [_paper_cpu(m, n)[1] for m in ("lglps7", "lglps10")]
+    said = ", ".join(f"{o:.1f}x" for o in ours)
+    theirs = f" (the paper: {paper[0]:.1f}x, {paper[1]:.1f}x)." if None not in paper else "."
+    return f"At {n} nodes the 7- and 10-state LGLPS take {said} IDVD's time{theirs}"
+
+
 def table_1(ctx: Context, w: Writer) -> None:
     """Table 1: every method's solve time and J at every node count, beside the paper's times."""
     rows, sizes = ctx.benchmark, ctx.sizes
@@ -457,11 +472,22 @@ def table_1(ctx: Context, w: Writer) -> None:
         f"Table 1: CPU time of the solve (median of {sizes.repeat}) and J per method and node count",
         TABLE1_HEADER,
         table,
-        "the faster IPOPT benchmark: our LGLPS is IPOPT through CasADi with exact sparse derivatives, far faster than the paper's "
-        "MATLAB fmincon, so its time relative to IDVD is lower at small N (the growth with N remains); our IDVD is scipy "
-        "least-squares in Python. Times are the planners' CPU times of the solve on a shared 2-core VM (noisy: compare the ratios, measured "
-        "in one run); the paper's table prints no unit (read as ms). idvd-rate (IDVD with the 10-state rate bound) is ours.",
+        "the faster IPOPT benchmark and a faster IDVD: our LGLPS is IPOPT through CasADi with exact sparse derivatives where the "
+        "paper's was MATLAB's fmincon, and our IDVD is scipy's least-squares with a batched Jacobian, so the ratios compare another "
+        f"pair of implementations. {_ratio_line(rows, sizes.node_counts)} Times are the planners' CPU times of the solve on a shared "
+        "2-core VM (noisy: compare the ratios, measured in one run); the paper's table prints no unit (read as ms). idvd-rate (IDVD "
+        "with the 10-state rate bound) is ours.",
     )
+
+
+def _smaller(rows: list[list]) -> str:
+    """Where Table 2's errors are below the paper's and where above (from its ratio columns)."""
+    parts = []
+    for col, what in ((3, "Delta rho"), (6, "Delta psi")):
+        below = [str(r[0]) for r in rows if r[col] != "—" and float(r[col]) < 1.0]
+        above = [str(r[0]) for r in rows if r[col] != "—" and float(r[col]) >= 1.0]
+        parts.append(f"{what}: ours below the paper's at N = {', '.join(below) or 'none'}, above at N = {', '.join(above) or 'none'}")
+    return "; ".join(parts) + "."
 
 
 def section_open_loop(ctx: Context, w: Writer) -> None:
@@ -479,9 +505,8 @@ def section_open_loop(ctx: Context, w: Writer) -> None:
         ["N", "paper Delta rho, m", "ours, m", "ours / paper", "paper Delta psi, deg", "ours, deg", "ours / paper"],
         table,
         "the speed law and the errata: our IDVD's states and controls come from analytic chain-rule derivatives (not finite "
-        "differences) and its nodes are even in a virtual arc whose speed factor is smooth, so at 50 and 75 nodes the PCHIP "
-        "controls reproduce the plan one to two orders of magnitude more closely; through 15 or 25 uneven nodes PCHIP is "
-        "coarse for open-loop flight (ours is worse at 15 nodes, and in heading at 25).",
+        "differences) and its nodes are even in a virtual arc whose speed factor is smooth, so with enough nodes the PCHIP "
+        f"controls reproduce the plan more closely; through few uneven nodes PCHIP is coarse for open-loop flight. {_smaller(table)}",
     )
 
 
@@ -583,6 +608,16 @@ def section_online(ctx: Context, w: Writer) -> None:
     w.figure(25, lambda: F.fig_online_controls(plans, sc.problem))
 
 
+def _errors(summary: dict) -> str:
+    """The kinds of error of a campaign's failed trials, counted (indices and penalties dropped)."""
+    kinds: dict[str, int] = {}
+    for r in summary["not_docked"]:
+        if r["status"] == "failed":
+            key = re.sub(r"\s*\[\d+\]|\s*\(penalty [^)]*\)", "", r["error"].split(";")[0]).strip()
+            kinds[key] = kinds.get(key, 0) + 1
+    return "; ".join(f"{v} x {k}" for k, v in sorted(kinds.items(), key=lambda kv: -kv[1])) or "none failed to start"
+
+
 def table_online(ctx: Context, w: Writer) -> None:
     """Sec. 5.3: J per plan and the realisation's figures beside the paper's; the success rate over seeds."""
     result, _, plans = ctx.online
@@ -599,6 +634,7 @@ def table_online(ctx: Context, w: Writer) -> None:
         ["Delta rho, m / Delta psi, deg", "— (within Eq. 67)", f"{result.drho_m:.3f} / {result.dpsi_deg:.2f}", "—"],
         ["smallest no-fly-zone clearance, m", "— (none entered)", num(result.min_clearance_m), "—"],
         [f"docked over seeds {ctx.seed}-{ctx.seed + n - 1}", "— (one realisation shown)", f"{k} of {n} ({100 * k / max(n, 1):.0f}%)", "—"],
+        ["of those not docked: no plan to fly (the run could not start)", "—", f"{seeds['failed']} of {n - k}", "—"],
         ["the worst Delta rho over the seeds, re-run alone", "—", _rerun(seeds["sets"]["seeds"]["metrics"]["drho_m"]), "—"],
     ]
     w.table(
@@ -610,7 +646,8 @@ def table_online(ctx: Context, w: Writer) -> None:
         "a fix every 20 s, so five or six plans where the paper shows three), and J per update depends on where each fix puts the "
         "DS (the paper's moved farther each time); a re-plan that cannot be posed or solved leaves the plan in force: "
         + ("; ".join(s for s in result.plan_status if "kept" in s) or "none in this realisation")
-        + f". The seeds' campaign is in `{ctx.online_campaign.out.name}/`{_reused(ctx.online_campaign)}.",
+        + f". The seeds' campaign is in `{ctx.online_campaign.out.name}/`{_reused(ctx.online_campaign)}"
+        + (f"; its summary.json lists each trial not docked with its error ({_errors(seeds)})." if n > k else "."),
     )
 
 
@@ -715,7 +752,7 @@ def _header(args, ctx: Context, wall: float, cpu: float) -> list[str]:
             f"{', '.join(map(str, s.node_counts))}; {s.trials} Monte Carlo trials per set; {s.online_seeds} online seeds"
         ),
         *provenance(),
-        f"- run time: {wall:.0f} s wall ({wall / 60:.1f} min), {cpu:.0f} s CPU in this process; by piece (wall): {pieces}",
+        f"- run time: {wall:.0f} s wall ({wall / 60:.1f} min), {cpu:.0f} s CPU in this process (the campaigns' workers apart); by piece (wall): {pieces}",
         "- timings aside (solve times, run time), the same command writes the same numbers.",
         "",
         "## Errata and decisions",
