@@ -104,11 +104,11 @@ def axes_3d(fig: Figure, pos, box: np.ndarray):
     ax.set_ylim(*box[1])
     ax.set_zlim(box[2, 1], box[2, 0])  # depth down
     dx, dy, dz = np.ptp(box, axis=1)
-    ax.set_box_aspect((dx, dy, dz * DEPTH_EXAGGERATION), zoom=1.2)
+    ax.set_box_aspect((dx, dy, dz * DEPTH_EXAGGERATION), zoom=1.35)
     ax.set_xlabel("x (north), m")
     ax.set_ylabel("y (east), m")
     ax.set_zlabel(f"depth z, m (x{DEPTH_EXAGGERATION:g})")
-    ax.view_init(elev=30, azim=-120)
+    ax.view_init(elev=25, azim=-115)
     return ax
 
 
@@ -302,9 +302,9 @@ def fig_lglps10_histories(traj: Trajectory, problem: Problem) -> Figure:
 # ---------------------------------------------------------------------- Sec. 4, 5.1: IDVD offline
 def fig_paths_3d(trajs: Sequence[Trajectory], problem: Problem, dock: Dock) -> Figure:
     """Fig. 11: the 3D paths of IDVD and both LGLPS solutions, start to DS, and the plan view."""
-    fig = figure(12, 9)
-    grid = fig.add_gridspec(2, 1, height_ratios=(1.6, 1.0))
-    paths = {tr.method: tr.states[:, :3] for tr in trajs}
+    fig = figure(12, 8.5)
+    grid = fig.add_gridspec(2, 1, height_ratios=(1.3, 1.0))
+    paths = {tr.method: tr.states[:, :3] for tr in sorted(trajs, key=lambda tr: tr.method == "idvd")}  # IDVD drawn on top
     scene_3d(fig, grid[0], problem, dock, paths)
     scene_plan(fig.add_subplot(grid[1]), problem, dock, paths)
     return fig
