@@ -696,13 +696,19 @@ def provenance() -> list[str]:
     ]
 
 
+DESCRIPTION = (
+    "Run the paper's evaluation end to end and write DIR/report.md: every table beside the paper's (its figure, ours, "
+    "their ratio or difference, what differs and why) and the figures as PNG, each with the command that regenerates it alone."
+)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """`auvdock reproduce`'s options (registered by auvdock/cli.py)."""
     p.add_argument("--out", default="report", help="folder for report.md, report.json, the figures and the campaigns' folders (default report/)")
     p.add_argument("--quick", action="store_true", help="one solve per Table 1 cell and a few trials per campaign (about two minutes)")
     p.add_argument("--tiny", action="store_true", help=argparse.SUPPRESS)  # the test's sizes: not a reproduction
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="campaign worker processes (default: the number of cores)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise, the USBL fixes and the campaigns' draws")
+    p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise, the USBL fixes and the campaigns' draws (default 0)")
     p.add_argument("--figure", type=int, help="regenerate this one figure (the paper's number) into --out, nothing else")
     p.set_defaults(func=cmd_reproduce)
 
@@ -710,6 +716,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _check(args) -> Sizes:
     if args.quick and args.tiny:
         raise OptionError("--tiny", "is the test's sizing; give --quick or --tiny, not both")
+    from .cli import SEED_LIMIT
+
+    if not 0 <= args.seed < SEED_LIMIT:
+        raise OptionError("--seed", f"must lie in [0, 2**128), got {args.seed}")
     if args.workers < 1:
         raise OptionError("--workers", f"must be >= 1, got {args.workers}")
     if args.figure is not None and args.figure not in FIGURES:
