@@ -551,7 +551,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_compare)
     _add_run(sub, methods)
     montecarlo.add_parser(sub)
-    reproduce.add_arguments(sub.add_parser("reproduce", help="the paper's tables and figures, ours beside them: DIR/report.md", description=reproduce.DESCRIPTION))
+    help_text = "the paper's tables and figures, ours beside them: DIR/report.md"
+    reproduce.add_arguments(sub.add_parser("reproduce", help=help_text, description=reproduce.DESCRIPTION))
     p = sub.add_parser(
         "replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer."
     )

@@ -519,6 +519,7 @@ def campaign_from_args(args) -> Campaign:
     if not 0.0 <= hydro < 1.0:
         raise OptionError("--hydro", f"must lie in [0, 1), got {hydro}")
     out = Path(args.out) if args.out else Path("montecarlo") / f"{scenario.name}_{set_name}_n{args.trials}_s{args.seed}"
+    assert scenario.path is not None  # load_scenario always names its file
     return Campaign(
         scenario=args.scenario,
         name=scenario.name,

@@ -94,7 +94,11 @@ def log_static_scene(rec, scenario, log) -> None:
     depth = scenario.seabed_depth if math.isfinite(scenario.seabed_depth) else hi[2] + 5.0
     rec.log(
         "world/seabed",
-        rr.Boxes3D(centers=[[(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, depth + 0.05]], half_sizes=[[(hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, 0.05]], colors=[[140, 125, 100]]),
+        rr.Boxes3D(
+            centers=[[(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, depth + 0.05]],
+            half_sizes=[[(hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, 0.05]],
+            colors=[[140, 125, 100]],
+        ),
         static=True,
     )
     rec.log("world/dock", rr.LineStrips3D(scenario.dock.funnel_strips(), colors=[[160, 160, 170]], radii=0.01), static=True)

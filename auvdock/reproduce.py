@@ -237,6 +237,7 @@ def thruster_wrench(scenario, thrust: np.ndarray) -> np.ndarray:
     from .sim.simulation import RunConfig, build_world
 
     g = build_world(scenario, RunConfig()).params.geometry
+    assert g is not None  # a World reads its vehicle's geometry from the MJCF
     B = wrench_columns(g.thruster_pos, g.thruster_axis)[[0, 2, 5]]  # X, Z, N
     return np.asarray(thrust) @ B.T
 
@@ -315,15 +316,9 @@ CAPTIONS = {  # the paper's figure number -> our caption (the command that regen
         "The 7-state solution: 3D path with the current, u and w, yaw and yaw rate (bound r_max dashed), the controls (bound "
         "dashed): they jump at both ends (Eqs. 11-12 are not enforced)."
     ),
-    5: (
-        "Co-states of the 7-state solution: lambda_x, lambda_y, lambda_z should be constant (Eq. 18); lambda_r near 0 on the "
-        "singular arc (Eq. 23)."
-    ),
+    5: ("Co-states of the 7-state solution: lambda_x, lambda_y, lambda_z should be constant (Eq. 18); lambda_r near 0 on the singular arc (Eq. 23)."),
     6: "Hamiltonian (17) of the 7-state solution (constant if optimal; dashed: its median).",
-    7: (
-        "Bird's view: the 10-state against the 7-state solution and the IDVD initial guess of both; right: the arrival, funnel to"
-        " scale."
-    ),
+    7: ("Bird's view: the 10-state against the 7-state solution and the IDVD initial guess of both; right: the arrival, funnel to scale."),
     8: (
         "The 10-state solution: u and w, yaw, yaw rate; the control states T_u, T_w, T_r with the bounds (14) and BCs (11)-(12) "
         "met; the new controls v = dT/dt with the bounds (25), bang-singular-bang (Eq. 28)."
@@ -337,10 +332,7 @@ CAPTIONS = {  # the paper's figure number -> our caption (the command that regen
     15: "IDVD's speed factor lambda = dtau/dt over the virtual arc, its derivative, and the mapping t(tau) between the domains.",
     16: "J (Eq. 16, on each method's PCHIP controls at 2001 even times, so methods compare alike) against the number of nodes.",
     17: "Median CPU time of the solve (of the repeats Table 1 states) against the number of nodes, log scale.",
-    18: (
-        "Where the nodes fall in time: the LGL nodes of both LGLPS formulations (Eq. 32) and IDVD's (even in the virtual arc, Eq."
-        " 60)."
-    ),
+    18: ("Where the nodes fall in time: the LGL nodes of both LGLPS formulations (Eq. 32) and IDVD's (even in the virtual arc, Eq. 60)."),
     19: (
         "The IDVD plan, its controls integrated open loop, and the SITL run on the 6-DOF vehicle: 3D, the arrival to scale with "
         "Eq. (67)'s 0.6 m circle, and the SITL's distance from the plan."
@@ -351,10 +343,7 @@ CAPTIONS = {  # the paper's figure number -> our caption (the command that regen
         "(models/vehicles/remus100/remus100.toml) and meets REMUS-100's own damping and 66 kg heave inertia (the plan's model: 30.5 kg); "
         "the ripple is the controller's answer to the estimator noise."
     ),
-    21: (
-        "Box plots per set of the final position and heading errors (Eq. 67's tolerances dashed) and of the first plan's solve "
-        "time."
-    ),
+    21: ("Box plots per set of the final position and heading errors (Eq. 67's tolerances dashed) and of the first plan's solve time."),
     23: (
         "One online realisation: each plan flown from its update point (circles) towards the DS its USBL fix showed (triangles), "
         "the SITL path, the true DS and the no-fly zones (dashed: the planner's margin)."

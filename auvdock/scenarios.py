@@ -345,7 +345,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         head, _, rest = err.key.partition(".")
         key = _KEY_NAMES.get(head, head) + ("." + rest if rest else "")
         raise ScenarioError(file, key, err.why) from None
-    dock = Dock(problem.xf[:3], problem.xf[3])
+    dock = Dock((problem.xf[0], problem.xf[1], problem.xf[2]), problem.xf[3])
     for i, ob in enumerate(problem.obstacles):
         if dock.distance_to_structure(ob.center) < ob.radius + problem.vehicle_radius:
             raise ScenarioError(file, f"obstacles[{i}]", "this no-fly zone overlaps the docking station's funnel")

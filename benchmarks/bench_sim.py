@@ -8,6 +8,7 @@ import argparse
 import time
 
 import _onecore  # noqa: F401  (must precede numpy)
+
 from auvdock.sim.world import World
 
 

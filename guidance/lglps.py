@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import io
 import time
+from collections.abc import Callable
 
 import numpy as np
 from numpy.polynomial import legendre
@@ -282,11 +283,20 @@ class _Benchmark:
 # 200 nodes about 40 s (7 states) and 70 s (10) of CPU and 0.4-0.5 GB; at 400, 5 min, 1 GB.
 LGLPS_MIN_NODES = {7: 6, 10: 8}
 LGLPS_MAX_NODES = 200
+
+
+def _builder(states: int) -> Callable[[int, Problem | None, bool], _Benchmark]:
+    def build(nodes: int, problem: Problem | None, cold: bool) -> _Benchmark:
+        return _Benchmark(nodes, states, problem, cold)
+
+    return build
+
+
 for _states in (7, 10):
     register(
         PlannerSpec(
             f"lglps{_states}",
-            lambda nodes, problem, cold, states=_states: _Benchmark(nodes, states, problem, cold),
+            _builder(_states),
             LGLPS_MIN_NODES[_states],
             f"the {_states}-state LGL pseudospectral benchmark (Sec. 3; CasADi + IPOPT)",
             guess="idvd",

@@ -159,7 +159,7 @@ class Problem:
         u = self.xf[4]
         return np.array(self.model.controls(u, 0.0, 0.0, 0.0, 0.0, 0.0), dtype=float)
 
-    def with_start(self, x0, T0=None) -> "Problem":
+    def with_start(self, x0, T0=None) -> Problem:
         """The same problem re-posed from a new initial state and controls (Eq. 69)."""
         from dataclasses import replace
 

@@ -72,10 +72,10 @@ def rk4_open_loop(problem: Problem, controls_at, t0: float, t1: float, dt: float
     for k in range(steps):
         c0, c1, c2 = Ul[2 * k], Ul[2 * k + 1], Ul[2 * k + 2]
         k1 = f(s, c0)
-        k2 = f(tuple(a + 0.5 * h * b for a, b in zip(s, k1)), c1)
-        k3 = f(tuple(a + 0.5 * h * b for a, b in zip(s, k2)), c1)
-        k4 = f(tuple(a + h * b for a, b in zip(s, k3)), c2)
-        s = tuple(a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
+        k2 = f(tuple(a + 0.5 * h * b for a, b in zip(s, k1, strict=True)), c1)
+        k3 = f(tuple(a + 0.5 * h * b for a, b in zip(s, k2, strict=True)), c1)
+        k4 = f(tuple(a + h * b for a, b in zip(s, k3, strict=True)), c2)
+        s = tuple(a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4, strict=True))
         out[k + 1] = s
     return out
 

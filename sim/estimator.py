@@ -70,14 +70,9 @@ class Estimator:
         self._qpos, self._qvel, self._xipos = d.qpos, d.qvel, d.xipos[self.body]
         self.exact = noise == EstimatorNoise.none()
         # one-sigma per channel: position (3), euler (3), nu (6), ground velocity (3)
-        self.sigma = np.array(
-            [n.position, n.position, n.depth, n.attitude, n.attitude, n.heading]
-            + [n.velocity] * 3
-            + [n.rate] * 3
-            + [n.velocity] * 3
-        )
+        self.sigma = np.array([n.position, n.position, n.depth, n.attitude, n.attitude, n.heading] + [n.velocity] * 3 + [n.rate] * 3 + [n.velocity] * 3)
         self.offset = np.concatenate([self.bias_p, [0.0, 0.0, self.bias_psi], np.zeros(9)])
-        self._block: list[list[float]] = []  # noise drawn a block of steps at a time
+        self._block: list[tuple[float, ...]] = []  # noise drawn a block of steps at a time
         self._next = 0  # the block's next row
         self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start

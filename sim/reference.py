@@ -75,9 +75,7 @@ class ReferenceVehicle:
         dpos = R @ v
         w_, x_, y_, z_ = q
         p, qq, r = om
-        dq = 0.5 * np.array(
-            [-x_ * p - y_ * qq - z_ * r, w_ * p + y_ * r - z_ * qq, w_ * qq + z_ * p - x_ * r, w_ * r + x_ * qq - y_ * p]
-        )
+        dq = 0.5 * np.array([-x_ * p - y_ * qq - z_ * r, w_ * p + y_ * r - z_ * qq, w_ * qq + z_ * p - x_ * r, w_ * r + x_ * qq - y_ * p])
         cmd = np.clip(ctrl_at(t), -self.limits, self.limits)
         dact = (cmd - act) / self.taus
         return np.concatenate([dpos, dq, dnu, dact])
@@ -88,9 +86,7 @@ class ReferenceVehicle:
         R = _rot(q)
         v = np.asarray(nu[:3], dtype=float) + R.T @ self.current
         x0 = np.concatenate([position, q, v, nu[3:6], np.zeros(9)])
-        return solve_ivp(
-            lambda t, x: self.rhs(t, x, ctrl_at), (0.0, t_end), x0, rtol=rtol, atol=atol, t_eval=t_eval, method="RK45"
-        )
+        return solve_ivp(lambda t, x: self.rhs(t, x, ctrl_at), (0.0, t_end), x0, rtol=rtol, atol=atol, t_eval=t_eval, method="RK45")
 
 
 def reference_for(world) -> ReferenceVehicle:

@@ -77,6 +77,7 @@ def control_model(world: World) -> ControlModel:
     P = world.params if world.params.source is None else load_vehicle(world.params.source).with_geometry(world.model)
     c = P.coef
     g = P.geometry
+    assert g is not None, "the vehicle's geometry is read from its MJCF (VehicleParams.with_geometry)"
     k_fin = 0.5 * c["Yuudr"]
     # the fins' pitch moment per u w: lift -k u w n_z along each fin's axis n at its point
     fin_Muw = sum(k_fin * n[2] * (r[0] * n[2] - r[2] * n[0]) for r, n in zip(g.fin_pos, g.fin_axis, strict=True))
@@ -189,6 +190,7 @@ class Simulation:
         self._log.append(t, truth.position, quat, truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), fins)
 
     def _finish(self) -> None:
+        assert self.ended is not None
         if self.ended[0] != "diverged":
             self._truth = self.estimator.true_state()
             self._record(self.t, self._truth, self.plans.current.ref.states[-1, :3], self.commander.last)
@@ -200,20 +202,23 @@ class Simulation:
 
     def result(self) -> RunResult:
         """The run's figures (the run must have ended)."""
-        if not self.done:
+        if self.ended is None:
             raise RuntimeError("the run has not ended: step() it to the end first")
         ended, message = self.ended
         log, problem, c = self.log(), self.scenario.problem, self.commander
         finite = ended != "diverged"
-        err = arrival_error(self._truth.position, float(self._truth.euler[2]), problem) if finite else None
+        drho, dpsi, within = math.inf, math.inf, False
+        if finite:
+            err = arrival_error(self._truth.position, float(self._truth.euler[2]), problem)
+            drho, dpsi, within = err.drho_m, err.dpsi_deg, err.docked
         steps = max(1, len(log.t) - 1)
         nt = self._n_thrusters
         return RunResult(
             scenario=self.scenario.name,
             method=self.config.method,
-            docked=bool(ended == "arrival time" and err.docked),
-            drho_m=err.drho_m if finite else math.inf,
-            dpsi_deg=err.dpsi_deg if finite else math.inf,
+            docked=bool(ended == "arrival time" and within),
+            drho_m=drho,
+            dpsi_deg=dpsi,
             t_final_s=self.t,
             ended=ended,
             message=message,

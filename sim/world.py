@@ -186,9 +186,7 @@ class World:
         self.thrust_mode = thrust_mode
         self.current = tuple(current)
         self.warnings: list[str] = []  # MuJoCo's, collected while stepping in physics()
-        self.vehicle_geoms = {
-            i for i in range(self.model.ngeom) if self.model.geom_bodyid[i] == self.model.body("auv").id
-        }
+        self.vehicle_geoms = {i for i in range(self.model.ngeom) if self.model.geom_bodyid[i] == self.model.body("auv").id}
         self._physics = _Physics(self)  # one context, entered every control tick
 
     def set_state(self, position, euler=(0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)):

@@ -1,6 +1,7 @@
 """Shared fixtures: scenarios and solved IDVD trajectories (solved once per session)."""
 
 import pytest
+
 from auvdock.guidance.idvd import IDVD
 from auvdock.scenarios import load_scenario
 

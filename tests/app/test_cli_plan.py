@@ -3,9 +3,10 @@
 import json
 
 import numpy as np
-from auvdock.guidance.problem import performance_index
+
 from auvdock.cli import main
 from auvdock.guidance import planners
+from auvdock.guidance.problem import performance_index
 from auvdock.scenarios import load_scenario
 
 KEYS = ["t", "x", "y", "z", "psi", "u", "w", "r", "Tu", "Tw", "Tr"]

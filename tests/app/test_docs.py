@@ -5,6 +5,7 @@ import re
 from pathlib import Path
 
 import pytest
+
 from auvdock.scenarios import REQUIRED, _schema, builtin_scenarios, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -16,7 +17,7 @@ def accepted_keys() -> set[str]:
         if spec is REQUIRED:
             keys.add(table)
         else:
-            for key in (spec[0] if isinstance(spec, list) else spec):
+            for key in spec[0] if isinstance(spec, list) else spec:
                 keys.add(f"{table}.{key}")
     return keys
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun.chunk
+
 from auvdock.cli import main
 
 

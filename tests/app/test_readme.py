@@ -18,3 +18,42 @@ def test_the_python_example_runs_as_written(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "docked True" in proc.stdout and "J = 0.207" in proc.stdout
     assert (tmp_path / "runs" / "api_example.rrd").stat().st_size > 10_000
+
+
+def readme_commands() -> list[str]:
+    """Every concrete `auvdock ...` command the README quotes (in code blocks, after the
+    first block's `&&`, or in backticks); synopses with placeholders are left out."""
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"^```[^\n]*\n(.*?)^```", text, flags=re.M | re.S)
+    prose = re.sub(r"^```.*?^```", "", text, flags=re.M | re.S)
+    found = re.findall(r"`(auvdock [^`\n]+)`", prose)
+    for block in blocks:
+        for line in block.splitlines():
+            line = line.split("#")[0].strip()
+            if "auvdock " in line:
+                found.append(line[line.index("auvdock ") :])
+    concrete = [c.strip() for c in found if not re.search(r"\.\.\.|\[|\$|\b[A-Z]{2,}\b|^auvdock \w+$", c)]
+    return sorted(set(concrete))
+
+
+# Runs as written; the others (minutes of work each: Table 1 at 15 repeats, 400-trial
+# campaigns, the full report, a re-run of a campaign's trial) are parsed and their
+# scenario loaded here, and run in reduced form by their own tests.
+RUN_AS_WRITTEN = ("auvdock run offline", "auvdock replay")
+
+
+def test_readme_commands_parse_and_the_quick_ones_run(tmp_path):
+    from auvdock.cli import build_parser
+    from auvdock.scenarios import builtin_scenarios, load_scenario
+
+    commands = readme_commands()
+    assert len(commands) >= 8, commands
+    run = sorted((c for c in commands if c.startswith(RUN_AS_WRITTEN)), key=lambda c: c.startswith("auvdock replay"))
+    for command in commands:
+        args = build_parser().parse_args(command.split()[1:])
+        if getattr(args, "scenario", None) in builtin_scenarios():
+            load_scenario(args.scenario)
+    for command in run:
+        proc = subprocess.run([sys.executable, "-m", "auvdock.cli", *command.split()[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        expected = (1,) if command.startswith("auvdock replay") else (0,)  # no display here: replay says how
+        assert proc.returncode in expected and "Traceback" not in proc.stderr, (command, proc.stderr)

@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import pytest
+
 from auvdock.cli import main
 from auvdock.models import models_dir
 from auvdock.scenarios import load_scenario

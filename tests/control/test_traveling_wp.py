@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+
 from auvdock.control.traveling_wp import TravelingWaypoint, extend_path
 
 

@@ -219,5 +219,5 @@ def test_cpu_deadline_returns_the_best_iterate_so_far(offline):
     check_bcs(now, problem)
     soon = gen.solve(problem, deadline_s=2e-3)
     assert soon.extras["deadline_hit"] and "deadline" in soon.status
-    assert soon.extras["evaluations"] < cold.extras["evaluations"]
-    assert soon.cpu_time_s < 5 * 2e-3  # the deadline plus at most about one evaluation
+    assert soon.extras["evaluations"] < cold.extras["evaluations"]  # stopped early (how early is timing: benchmarks/)
+    check_bcs(soon, problem)

@@ -9,10 +9,10 @@ import pytest
 
 pytest.importorskip("casadi")  # the test extra installs it; without it these tests cannot run
 
-from auvdock.guidance.idvd import IDVD  # noqa: E402
-from auvdock.guidance.lglps import LGLPS, lgl_differentiation, lgl_nodes, lgl_weights  # noqa: E402
-from auvdock.guidance.problem import Obstacle, wrap_angle  # noqa: E402
-from auvdock.guidance.propagate import propagate  # noqa: E402
+from auvdock.guidance.idvd import IDVD
+from auvdock.guidance.lglps import LGLPS, lgl_differentiation, lgl_nodes, lgl_weights
+from auvdock.guidance.problem import Obstacle, wrap_angle
+from auvdock.guidance.propagate import propagate
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +57,7 @@ def test_cost_converges_with_n_and_10_state_costs_more(solutions):
         assert abs(solutions[(50, ns)].J - solutions[(75, ns)].J) / solutions[(75, ns)].J < 0.01
     for n in (15, 25, 50, 75):
         assert solutions[(n, 10)].J > solutions[(n, 7)].J  # Fig. 16: more constraints, higher J
-    assert solutions[(50, 7)].J == pytest.approx(0.206, abs=0.002)
+    assert pytest.approx(0.206, abs=0.002) == solutions[(50, 7)].J
 
 
 def test_7_state_singular_arc(solutions, offline):

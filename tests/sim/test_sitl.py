@@ -9,13 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun.chunk
-from auvdock.guidance.planners import make_planner
-from auvdock.sim.simulation import RunConfig, Simulation, build_world, run
+
 from auvdock.cli import main
-from auvdock.sim.estimator import EstimatorNoise
+from auvdock.guidance.planners import make_planner
 from auvdock.guidance.problem import Obstacle
 from auvdock.recording import ENTITIES, write_recording
 from auvdock.scenarios import load_scenario
+from auvdock.sim.estimator import EstimatorNoise
+from auvdock.sim.simulation import RunConfig, Simulation, build_world, run
 from auvdock.sim.vehicle import GROUPS
 
 

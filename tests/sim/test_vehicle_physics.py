@@ -6,11 +6,12 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 import pytest
+from scipy.optimize import brentq
+
 from auvdock.sim.hydrodynamics import HydroModel
 from auvdock.sim.reference import reference_for
 from auvdock.sim.vehicle import load_vehicle
 from auvdock.sim.world import World
-from scipy.optimize import brentq
 
 D5, D8 = math.radians(5), math.radians(8)
 # prop, lateral fore/aft, vertical fore/aft, fins top/bottom/port/starboard
@@ -114,7 +115,7 @@ def test_munk_moment_is_destabilising():
     u, w = 0.5, 0.05
     X, Y, Z, K, M, N = h.wrench(u, 0, w, 0, 0, 0, [0] * 9)
     assert M > 0
-    assert M == pytest.approx((P.coef["Xudot"] - P.coef["Zwdot"]) * u * w)
+    assert pytest.approx((P.coef["Xudot"] - P.coef["Zwdot"]) * u * w) == M
     # and in yaw: N = (Yvdot - Xudot) u v < 0 turns the nose further into the sideslip
     _, _, _, _, _, N = h.wrench(u, 0.05, 0, 0, 0, 0, [0] * 9)
     assert N < 0
