@@ -273,7 +273,7 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
         ),
         (
             "open loop (RK4)",
-            f"drho {err.drho_m:.3f} m   dpsi {err.dpsi_deg:.3f} deg   ({'within' if err.docked else 'outside'} Eq. 67's 0.6 m / 9 deg)",
+            f"drho {err.drho_m:.3f} m   dpsi {err.dpsi_deg:.3f} deg   ({'within' if err.docked else 'outside'} Eq. 67's {_tolerance()})",
         ),
         ("status", traj.status),
     ]
@@ -324,12 +324,19 @@ def cmd_compare(args) -> int:
 
 
 # ---------------------------------------------------------------- run
+def _tolerance(unit: str = "") -> str:
+    """Eq. (67)'s tolerances as printed (models/docking_station.toml holds them)."""
+    from .guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M
+
+    return {"m": f"{DOCK_RADIUS_M:g} m", "deg": f"{DOCK_HEADING_DEG:g} deg"}.get(unit, f"{DOCK_RADIUS_M:g} m / {DOCK_HEADING_DEG:g} deg")
+
+
 def run_report(result, notes=()) -> str:
     rows = [
         ("scenario", f"{result.scenario}   method {result.method}"),
         ("docked (Eq. 67)", "yes" if result.docked else "NO"),
-        ("delta rho", f"{result.drho_m:.3f} m   (tolerance 0.6 m)"),
-        ("delta psi", f"{result.dpsi_deg:.2f} deg   (tolerance 9 deg)"),
+        ("delta rho", f"{result.drho_m:.3f} m   (tolerance {_tolerance('m')})"),
+        ("delta psi", f"{result.dpsi_deg:.2f} deg   (tolerance {_tolerance('deg')})"),
         ("ended", f"{result.ended} at t = {result.t_final_s:.2f} s: {result.message}"),
         ("min clearance", "no no-fly zones" if math.isinf(result.min_clearance_m) else f"{result.min_clearance_m:.2f} m"),
         ("max |thrust|", f"{result.max_abs_thrust:.2f} N   (saturated {100 * result.saturation_fraction:.2f}% of the run)"),
@@ -432,7 +439,7 @@ def cmd_run(args) -> int:
         what = (
             result.message
             if result.ended != "arrival time"
-            else f"delta rho {result.drho_m:.2f} m, delta psi {result.dpsi_deg:.1f} deg at T (Eq. 67: 0.6 m, 9 deg)"
+            else f"delta rho {result.drho_m:.2f} m, delta psi {result.dpsi_deg:.1f} deg at T (Eq. 67: {_tolerance()})"
         )
         raise RunError(f"{scenario.name}: not docked: {what}" + (f"; {lost}" if lost else ""))
     if lost:

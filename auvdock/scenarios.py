@@ -30,6 +30,7 @@ from .sim.usbl import USBL_ERRORS, UsblModel
 from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
 
 REQUIRED = object()
+_USBL = UsblModel()
 
 MAX_FILE_BYTES = 1 << 20  # the built-in scenarios are under 2 kB; 100 no-fly zones are 6 kB
 MAX_OBSTACLES = 100
@@ -99,7 +100,13 @@ SCHEMA: dict[str, Any] = {
     "vehicle": {"tracking_allowance": TRACKING_ALLOWANCE, "model": DEFAULT_VEHICLE},
     "seabed": {"depth": math.inf},
     # error: Eq. (68)'s one delta for all three coordinates ("scalar") or one per axis
-    "usbl": {"period_s": 20.0, "sigma_coeff": 4.1e-6, "min_remaining_s": 15.0, "error": "scalar", "replan_budget_s": 0.15},
+    "usbl": {  # the defaults are sim/usbl.py's UsblModel's
+        "period_s": _USBL.period,
+        "sigma_coeff": _USBL.sigma_coeff,
+        "min_remaining_s": _USBL.min_remaining,
+        "error": _USBL.error,
+        "replan_budget_s": _USBL.replan_budget,
+    },
     # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
     "estimator": {
         k: None
