@@ -26,21 +26,7 @@ from auvdock.models import models_dir
 CORPUS = Path(__file__).resolve().parents[1] / "data" / "bad_scenarios"
 EXPECTED = [line.split("\t") for line in (CORPUS / "expected.tsv").read_text().splitlines() if not line.startswith("#")]
 OFFLINE = (models_dir() / "scenarios" / "offline.toml").read_text()
-SHORT = """# 12 m in 30 s: a run of a few seconds
-T = 30.0
-[start]
-x = 0.0
-y = 0.0
-z = 5.0
-psi_deg = 0.0
-u = 0.4
-[dock]
-x = 12.0
-y = 2.0
-z = 5.5
-psi_deg = 10.0
-u = 0.4
-"""
+SHORT = (Path(__file__).resolve().parents[1] / "data" / "short.toml").read_text()  # 12 m in 30 s
 ROOT = os.geteuid() == 0 if hasattr(os, "geteuid") else False
 
 

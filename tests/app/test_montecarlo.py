@@ -27,32 +27,7 @@ from auvdock import montecarlo as mc
 from auvdock.cli import main
 from auvdock.sim.vehicle import GROUPS
 
-SHORT = """\
-T = 30.0
-
-[start]
-x = 0.0
-y = 0.0
-z = 5.0
-psi_deg = 0.0
-u = 0.4
-
-[dock]
-x = 12.0
-y = 2.0
-z = 5.5
-psi_deg = 10.0
-u = 0.4
-
-[seabed]
-depth = 30.0
-
-[montecarlo]
-x = 1.0
-y = 1.0
-z = 0.5
-psi_deg = 5.0
-"""
+SHORT = (Path(__file__).resolve().parents[1] / "data" / "short.toml").read_text()  # 12 m in 30 s
 TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s")
 BIN = Path(sys.executable).parent
 
