@@ -269,7 +269,8 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
         ),
         (
             "BC residuals",
-            f"states {max(res['state0'], res['statef']):.2e}   controls {max(res['controls0'], res['controlsf']):.2e} N   arrival {res['arrival_time']:.2e} s",
+            f"states {max(res['state0'], res['statef']):.2e}   controls {max(res['controls0'], res['controlsf']):.2e} N   arrival {res['arrival_time']:.2e} s"
+            + (f"   ({traj.extras['control_bcs']})" if "control_bcs" in traj.extras else ""),
         ),
         (
             "open loop (RK4)",
@@ -505,7 +506,7 @@ def _add_run(sub, methods: str) -> None:
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
     p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
     p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the estimator noise, 0 <= S < 2**128")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the estimator noise (and the USBL fixes), 0 <= S < 2**128 (default: 0)")
     p.add_argument(
         "--noise", choices=("default", "none"), default="default", help="estimator noise: the scenario's [estimator] table (or the defaults), or none"
     )

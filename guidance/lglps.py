@@ -252,6 +252,7 @@ class LGLPS:
                 "hamiltonian": ham.tolist(),
                 "rates": U.tolist() if ns == 10 else None,
                 "iterations": int(self.solver.stats()["iter_count"]),
+                **({"control_bcs": "the 7-state form does not impose the control BCs (11)-(12)"} if ns == 7 else {}),
             },
         )
 
