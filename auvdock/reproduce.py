@@ -607,33 +607,46 @@ def _errors(summary: dict) -> str:
     return "; ".join(f"{v} x {k}" for k, v in sorted(kinds.items(), key=lambda kv: -kv[1])) or "none failed to start"
 
 
-def table_online(ctx: Context, w: Writer) -> None:
-    """Sec. 5.3: J per plan and the realisation's figures beside the paper's; the success rate over seeds."""
-    result, _, plans = ctx.online
-    seeds = ctx.online_campaign.summary
-    k, n = seeds["docked"], seeds["done"]
-    names = ["J, first plan", "J, 1st update", "J, 2nd update"]
-    table = []
-    for i, (_, tr) in enumerate(plans):
-        paper = PAPER_ONLINE_J[i] if i < len(PAPER_ONLINE_J) else None
-        table.append([names[i] if i < len(names) else f"J, plan {i + 1}", num(paper), num(tr.J, 3), diff(tr.J, paper)])
-    table += [
+def _online_rows(result, plans: list) -> list[list]:
+    """J of the first plan and of the first two updates beside the paper's, then the rest's range."""
+    names = ("J, first plan", "J, 1st update", "J, 2nd update")
+    rows = [[name, num(paper), num(tr.J, 3), diff(tr.J, paper)] for name, paper, (_, tr) in zip(names, PAPER_ONLINE_J, plans, strict=False)]
+    later = [tr.J for _, tr in plans[len(names) :]]
+    if later:
+        rows.append([f"J, plans {len(names) + 1}-{len(plans)}", "—", f"{min(later):.3f} to {max(later):.3f}", "—"])
+    stages = [p["relaxation"] for p in result.plans if p.get("flown") and p.get("relaxation", "none") != "none"]
+    rows += [
         ["plans flown", "3", str(len(plans)), f"{len(plans) - 3:+d}"],
+        ["plans flown on a relaxed problem (guidance/relaxation.py)", "—", ", ".join(stages) or "none", "—"],
         ["this realisation docked (Eq. 67)", "yes", "yes" if result.docked else "NO", "—"],
         ["Delta rho, m / Delta psi, deg", "— (within Eq. 67)", f"{result.drho_m:.3f} / {result.dpsi_deg:.2f}", "—"],
         ["smallest no-fly-zone clearance, m", "— (none entered)", num(result.min_clearance_m), "—"],
+    ]
+    return rows
+
+
+def table_online(ctx: Context, w: Writer) -> None:
+    """Sec. 5.3: J per plan and the realisation's figures beside the paper's; the success rate over seeds."""
+    result, _, plans = ctx.online
+    sc = load_scenario("online")
+    seeds = ctx.online_campaign.summary
+    k, n = seeds["docked"], seeds["done"]
+    table = [
+        *_online_rows(result, plans),
         [f"docked over seeds {ctx.seed}-{ctx.seed + n - 1}", "— (one realisation shown)", f"{k} of {n} ({100 * k / max(n, 1):.0f}%)", "—"],
         ["of those not docked: no plan to fly (the run could not start)", "—", f"{seeds['failed']} of {n - k}", "—"],
         ["the worst Delta rho over the seeds, re-run alone", "—", _rerun(seeds["sets"]["seeds"]["metrics"]["drho_m"]), "—"],
     ]
+    zones, period = len(sc.problem.obstacles), sc.usbl.period
     w.table(
         "online",
-        f"Sec. 5.3: the online scenario (USBL fixes every 20 s, six no-fly zones), realisation seed {ctx.seed}",
+        f"Sec. 5.3: the online scenario (USBL fixes every {period:g} s, {zones} no-fly zones), realisation seed {ctx.seed}",
         ["quantity", "paper", "ours", "difference"],
         table,
-        "the scenario: the paper lists neither its no-fly zones nor its fix period (ours: six zones placed by us about the route, "
-        "a fix every 20 s, so five or six plans where the paper shows three), and J per update depends on where each fix puts the "
-        "DS (the paper's moved farther each time); a re-plan that cannot be posed or solved leaves the plan in force: "
+        f"the scenario: the paper lists neither its no-fly zones nor its fix period (ours: {zones} zones placed by us about the route, "
+        f"a fix every {period:g} s, so {len(plans)} plans in this realisation where the paper shows three), and J per update depends "
+        "on where each fix puts the DS (the paper's moved farther each time); a re-plan that cannot be posed or solved leaves the "
+        "plan in force: "
         + ("; ".join(s for s in result.plan_status if "kept" in s) or "none in this realisation")
         + f". The seeds' campaign is in `{ctx.online_campaign.out.name}/`{_reused(ctx.online_campaign)}"
         + (f"; its summary.json lists each trial not docked with its error ({_errors(seeds)})." if n > k else "."),
