@@ -637,6 +637,8 @@ def table_online(ctx: Context, w: Writer) -> None:
         ["of those not docked: no plan to fly (the run could not start)", "—", f"{seeds['failed']} of {n - k}", "—"],
         ["the worst Delta rho over the seeds, re-run alone", "—", _rerun(seeds["sets"]["seeds"]["metrics"]["drho_m"]), "—"],
     ]
+    if sc.usbl is None:
+        raise RunError(f"{sc.path}: the online scenario has no [usbl] table")
     zones, period = len(sc.problem.obstacles), sc.usbl.period
     w.table(
         "online",
