@@ -41,7 +41,9 @@ import warnings
 from pathlib import Path
 
 from .errors import AuvdockError, InputError, OptionError, PlanError, RunError
-from .files import check_writable, reserve, write_json_atomic
+from .files import check_writable, not_the_scenario, reserve, write_json_atomic
+
+OUTPUTS = (("--out", "out"), ("--json", "json"), ("--rrd", "rrd"))  # the output options a command may have
 
 __all__ = ["build_parser", "check_writable", "main", "write_json_atomic"]
 
@@ -287,6 +289,7 @@ def cmd_plan(args) -> int:
 
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
+    not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
     planner, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
     traj = planner.solve(scenario.problem)
     print(plan_report(scenario.name, traj, scenario.problem, setup_s))
@@ -308,6 +311,7 @@ def cmd_compare(args) -> int:
 
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
+    not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
     for m in args.methods:
         for n in args.nodes:
             guess = planners.check_nodes(m, n, "--methods").guess
@@ -406,6 +410,7 @@ def cmd_run(args) -> int:
     planners.check_nodes(args.method, args.nodes)
     check_writable("--json", args.json)
     scenario = load_scenario(args.scenario)
+    not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
     if args.pace is not None and args.connect is None:
         raise OptionError("--pace", "paces the live stream: give --connect too")
     if args.connect is not None:

@@ -19,8 +19,14 @@ class InputError(AuvdockError, ValueError):
     """Bad input: the message is `where: key: why` on one line."""
 
     def __init__(self, where: str, key: str, why: str):
+        where, key, why = (_printable(p) for p in (where, key, why))
         super().__init__(": ".join(p for p in (where, key, why) if p))
         self.where, self.key, self.why = where, key, why
+
+
+def _printable(text: str) -> str:
+    """One line a terminal shows as it is: control and format characters escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
 
 
 class ScenarioError(InputError):

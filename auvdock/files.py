@@ -67,6 +67,13 @@ def check_writable(option: str, path: str | Path | None) -> None:
         raise OptionError(option, f"cannot write {path}: {err.strerror or err} in {parent}") from None
 
 
+def not_the_scenario(scenario, *outputs: tuple[str, str | Path | None]) -> None:
+    """Refuse an output option that names the scenario file being read (it would be lost)."""
+    for option, path in outputs:
+        if path is not None and scenario is not None and Path(path).resolve() == Path(scenario).resolve():
+            raise OptionError(option, f"{path} is the scenario file itself: writing there would destroy it")
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """A temporary path beside `path`, renamed onto it when the block succeeds."""

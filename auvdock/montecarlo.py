@@ -65,11 +65,13 @@ import numpy as np
 
 from . import campaign_report
 from .errors import OptionError, RunError, ScenarioError
+from .files import check_writable
 from .scenarios import load_scenario
 from .sim.vehicle import GROUPS
 
 SETS = ("start", "dock", "both", "seeds")
 _SET_CODE = {"start": 1, "dock": 2, "seeds": 3}
+MAX_WORKERS = 4 * (os.cpu_count() or 1)
 MAX_TRIALS = 100_000  # per set (each ~1 s of CPU and ~2 kB of results): split anything larger
 PAPER_HYDRO = 0.1  # Sec. 5.2: "a 10% variation (uncertainty) applied to hydrodynamic coefficients"
 BC_KEYS = ("x", "y", "z", "psi_deg")
@@ -398,16 +400,18 @@ class Store:
         meta = self.out / "campaign.json"
         if self.out.exists() and not self.out.is_dir():
             raise OptionError("--out", f"{self.out} is not a directory")
-        parent = next(p for p in (self.out, *self.out.parents) if p.exists())
-        if not os.access(parent, os.W_OK):
-            raise OptionError("--out", f"cannot write {self.out}")
+        check_writable("--out", self.out / "campaign.json")
         if not resume:
             if meta.exists() or self.rows_file.exists():
                 raise OptionError("--out", f"{self.out} already holds a campaign: --resume finishes it, or choose another --out")
             return
         if not meta.exists():
             raise OptionError("--resume", f"{self.out} holds no campaign to resume (no campaign.json)")
-        old, new = json.loads(meta.read_text()), self.c.identity()
+        try:
+            old = json.loads(meta.read_text())
+        except (ValueError, OSError) as err:
+            raise OptionError("--resume", f"{meta} is not a campaign's record ({type(err).__name__}); start again with another --out") from None
+        new = self.c.identity()
         for key, value in new.items():
             if old.get(key) != value:
                 raise OptionError("--resume", f"{self.out} holds another campaign ({key} {old.get(key)!r}, not {value!r})")
@@ -511,8 +515,10 @@ def campaign_from_args(args) -> Campaign:
         raise OptionError("--trials", f"must lie in [1, {MAX_TRIALS}] per set, got {args.trials}")
     if args.seed < 0:
         raise OptionError("--seed", f"must be >= 0, got {args.seed}")
-    if args.workers is not None and args.workers < 1:
-        raise OptionError("--workers", f"must be >= 1, got {args.workers}")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise OptionError("--workers", f"must lie in [1, {MAX_WORKERS}] (4 worker processes per core), got {args.workers}")
+    if args.seed + 2 * args.trials >= 2**63:
+        raise OptionError("--seed", f"must be below 2**63 - 2 x trials (trial k runs with seed S + k, a 64-bit integer), got {args.seed}")
     scenario = load_scenario(args.scenario)
     set_name = args.set or ("seeds" if scenario.usbl is not None else "both")
     hydro = args.hydro if args.hydro is not None else (0.0 if set_name == "seeds" else PAPER_HYDRO)

@@ -48,6 +48,7 @@ import numpy as np
 
 from .compare import compare
 from .errors import OptionError, RunError
+from .files import check_writable
 from .guidance import idvd as idvd_module
 from .guidance.lglps import lgl_nodes
 from .guidance.planners import make_planner
@@ -731,11 +732,7 @@ def _check(args) -> Sizes:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise OptionError("--out", f"{out} exists and is not a folder")
-    parent = out if out.exists() else out.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not os.access(parent, os.W_OK):
-        raise OptionError("--out", f"cannot write in {parent}")
+    check_writable("--out", out / "report.md")
     return SIZES["tiny" if args.tiny else "quick" if args.quick else "full"]
 
 

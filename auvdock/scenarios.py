@@ -248,16 +248,17 @@ def _problem(d: dict) -> Problem:
 _KEY_NAMES = {"x0": "start", "xf": "dock"}
 
 
-def _check_montecarlo(file: str, data: dict) -> None:
-    """[montecarlo] half-widths: >= 0, headings within a half turn, and a depth range that
-    keeps every drawn start and dock above the seabed."""
+def _check_montecarlo(file: str, data: dict, given: bool) -> None:
+    """[montecarlo] half-widths: >= 0, headings within a half turn, and, when the file gives
+    the table, a depth range that keeps every drawn start and dock above the seabed (the
+    defaults are never refused: each draw is checked when a campaign makes it)."""
     mc = data["montecarlo"]
     for key, value in mc.items():
         if value < 0:
             raise ScenarioError(file, f"montecarlo.{key}", f"must be >= 0, got {value}")
     if mc["psi_deg"] > 180.0:
         raise ScenarioError(file, "montecarlo.psi_deg", f"must be <= 180, got {mc['psi_deg']}")
-    for end in ("start", "dock"):
+    for end in ("start", "dock") if given else ():
         if not data[end]["z"] + mc["z"] < data["seabed"]["depth"]:
             deepest = f"{end} z = {data[end]['z']} m + {mc['z']} m"
             raise ScenarioError(file, "montecarlo.z", f"draws reach the seabed: {deepest} >= seabed.depth = {data['seabed']['depth']} m")
@@ -362,7 +363,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     for key, value in data["estimator"].items():
         if value is not None and value < 0:
             raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
-    _check_montecarlo(file, data)
+    _check_montecarlo(file, data, "montecarlo" in raw)
     usbl = None
     if "usbl" in raw:
         u = data["usbl"]

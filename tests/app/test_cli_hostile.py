@@ -26,6 +26,7 @@ from auvdock.models import models_dir
 CORPUS = Path(__file__).resolve().parents[1] / "data" / "bad_scenarios"
 EXPECTED = [line.split("\t") for line in (CORPUS / "expected.tsv").read_text().splitlines() if not line.startswith("#")]
 OFFLINE = (models_dir() / "scenarios" / "offline.toml").read_text()
+OFFLINE_PATH = str(models_dir() / "scenarios" / "offline.toml")
 SHORT = (Path(__file__).resolve().parents[1] / "data" / "short.toml").read_text()  # 12 m in 30 s
 ROOT = os.geteuid() == 0 if hasattr(os, "geteuid") else False
 
@@ -72,6 +73,12 @@ def usual_mode() -> int:
 # (id, arguments, what the one line must say); {corpus}, {dir} (a folder), {file} (a file)
 # The table and the cases of the older tests, as a user runs them:
 REFUSED = [
+    ("plan --out is the scenario", ["plan", OFFLINE_PATH, "--out", OFFLINE_PATH], "is the scenario file itself"),
+    ("run --json is the scenario", ["run", OFFLINE_PATH, "--no-record", "--json", OFFLINE_PATH], "is the scenario file itself"),
+    ("montecarlo --workers huge", ["montecarlo", "offline", "--trials", "1", "--workers", "100000"], "--workers: must lie in"),
+    ("montecarlo --seed past int64", ["montecarlo", "offline", "--trials", "1", "--seed", str(2**63)], "--seed: must be below 2**63"),
+    ("montecarlo --out unwritable", ["montecarlo", "offline", "--trials", "1", "--out", "/proc/auvdock-x"], "--out: cannot write"),
+    ("reproduce --out unwritable", ["reproduce", "--quick", "--out", "/proc/auvdock-x"], "--out: cannot write"),
     ("binary scenario", ["plan", "{corpus}/binary_png.toml"], "not UTF-8 text"),
     ("folder as scenario", ["run", "{corpus}/a_folder.toml"], "is a folder"),
     ("T = 1e6", ["plan", "{corpus}/range_T_1e6.toml"], "would need 150 GB"),
