@@ -160,24 +160,23 @@ def _short(text: str, limit: int = 40) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"needs a non-negative integer, got {_short(text)!r}") from None
-    if not 0 <= value < SEED_LIMIT:
-        raise argparse.ArgumentTypeError(f"must lie in [0, 2**128), got {_short(text)}")
-    return value
+def _integer_in(lo: int, end: int, shown: str):
+    """An argparse type: an integer in [lo, end), `shown` being that range as printed."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"needs an integer in {shown}, got {_short(text)!r}") from None
+        if not lo <= value < end:
+            raise argparse.ArgumentTypeError(f"must lie in {shown}, got {_short(text)}")
+        return value
+
+    return parse
 
 
-def _repeat(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"needs an integer, got {_short(text)!r}") from None
-    if not 1 <= value <= MAX_REPEAT:
-        raise argparse.ArgumentTypeError(f"must lie in [1, {MAX_REPEAT}], got {value}")
-    return value
+_seed = _integer_in(0, SEED_LIMIT, "[0, 2**128)")
+_repeat = _integer_in(1, MAX_REPEAT + 1, f"[1, {MAX_REPEAT}]")
 
 
 def _pace(text: str) -> float:
