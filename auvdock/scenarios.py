@@ -19,11 +19,14 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import ScenarioError
 from .guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
 from .guidance.propagate import DOCK_RADIUS_M
 from .models import models_dir, table
-from .sim.dock import Dock
+from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, TUBE_LENGTH, Dock
+from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
 from .sim.hull import TRACKING_ALLOWANCE, planner_margin
 from .sim.scenario import Scenario
 from .sim.usbl import USBL_ERRORS, UsblModel
@@ -46,6 +49,7 @@ a run (0.14 GB at 120 s), 0.3 GB for a plan; its recording would be about 120 MB
 paper's approaches last 120 s."""
 RUN_BYTES_PER_S = 50 * 3_000  # a run's log memory per second of T (see T_MAX_S)
 
+_HAZARD_SIZES = ("radius", "length", "width", "height", "thickness")
 _POSITION = (-1e5, 1e5, "m", "100 km: beyond any USBL's range and an hour's approach")
 _DAMPING = (-1e6, 0.0, "", "a drag coefficient opposes the motion (Eqs. 3-4)")
 RANGES: dict[str, tuple] = {
@@ -74,6 +78,9 @@ RANGES: dict[str, tuple] = {
     "estimator.rate_deg": (0.0, 360.0, "deg/s", ""),
     "estimator.correlation_time_s": (0.0, T_MAX_S, "s", ""),
     "obstacles.radius": (0.0, 1e4, "m", ""),
+    **{f"hazards.{k}": _POSITION for k in ("x", "y", "z")},
+    **{f"hazards.{k}": (0.0, 1e3, "m", "a hazard larger than a kilometre is charted") for k in _HAZARD_SIZES},
+    **{f"hazards.{k}": (-360.0, 360.0, "deg", "") for k in ("yaw_deg", "pitch_deg")},
     **{f"montecarlo.{k}": (0.0, 1e5, "m", "") for k in ("x", "y", "z")},
     "montecarlo.psi_deg": (0.0, 180.0, "deg", ""),
 }
@@ -123,6 +130,8 @@ SCHEMA: dict[str, Any] = {
         )
     },
     "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
+    # uncharted hazards (sim/hazards.py): shape one of SHAPES, the size keys of its shape
+    "hazards": [{"shape": "", "x": REQUIRED, "y": REQUIRED, "z": REQUIRED, **dict.fromkeys(_HAZARD_SIZES), "yaw_deg": 0.0, "pitch_deg": None}],
     # `auvdock montecarlo`: half-widths of the uniform draws about the nominal start or dock
     # pose (the paper's Sec. 5.2: +-5 m, +-5 m, +-2 m, +-20 deg)
     "montecarlo": {"x": 5.0, "y": 5.0, "z": 2.0, "psi_deg": 20.0},
@@ -199,9 +208,10 @@ def _validate(file: str, data: dict) -> dict:
         elif isinstance(spec, list):
             items = data.get(key, [])
             if not isinstance(items, list):
-                raise ScenarioError(file, key, "must be an array of tables ([[obstacles]])")
+                raise ScenarioError(file, key, f"must be an array of tables ([[{key}]])")
             if len(items) > MAX_OBSTACLES:
-                raise ScenarioError(file, key, f"at most {MAX_OBSTACLES} no-fly zones, got {len(items)}")
+                what = "no-fly zones" if key == "obstacles" else key
+                raise ScenarioError(file, key, f"at most {MAX_OBSTACLES} {what}, got {len(items)}")
             out[key] = [_table(file, f"{key}[{i}]", spec[0], item) for i, item in enumerate(items)]
         else:
             out[key] = _table(file, key, spec, data.get(key, {}))
@@ -331,6 +341,48 @@ def _check_consistency(file: str, problem: Problem) -> None:
                 raise ScenarioError(file, f"start.{name}", f"|{value:g}| N exceeds limits.{name}_max = {limit:g} N")
 
 
+def _hazard(file: str, name: str, h: dict) -> Hazard:
+    """One [[hazards]] table: a known shape, exactly its size keys (each > 0)."""
+    shape = h["shape"]
+    if shape not in SHAPES:
+        got = "missing" if shape == "" else f"got {_short(shape)!r}"
+        raise ScenarioError(file, f"{name}.shape", f"must be one of {', '.join(SHAPES)}: {got}")
+    keys = size_keys(shape)
+    for key in _HAZARD_SIZES:
+        value = h[key]
+        if key in keys and value is None and not (shape == "sheet" and key == "thickness"):
+            raise ScenarioError(file, f"{name}.{key}", f"missing (a {shape} takes {', '.join(keys)})")
+        if key not in keys and value is not None:
+            raise ScenarioError(file, f"{name}.{key}", f"a {shape} has no {key} (it takes {', '.join(keys)})")
+        if value is not None and not value > 0:
+            raise ScenarioError(file, f"{name}.{key}", f"must be > 0, got {value:g}")
+    if h["pitch_deg"] is not None and shape != "capsule":
+        raise ScenarioError(file, f"{name}.pitch_deg", f"only a capsule takes a pitch (a {shape} is level)")
+    sizes = {k: h[k] for k in keys if h[k] is not None}
+    return make_hazard(shape, (h["x"], h["y"], h["z"]), sizes, math.radians(h["yaw_deg"]), math.radians(h["pitch_deg"] or 0.0))
+
+
+def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazard, ...]:
+    """The [[hazards]], none overlapping the start or the docking station: each keeps the
+    planner's margin (the vehicle's bounding sphere and tracking allowance) from the
+    start's CG, and from the funnel's bounding capsule (mouth radius, mouth to tube end)."""
+    margin = problem.vehicle_radius
+    funnel = dock.to_world(np.outer(np.linspace(0.0, CONE_LENGTH + TUBE_LENGTH, 41), [1.0, 0.0, 0.0]))
+    out = []
+    for i, h in enumerate(data["hazards"]):
+        hazard = _hazard(file, f"hazards[{i}]", h)
+        gap = float(hazard.distance(problem.x0[:3])[0])
+        if gap < margin:
+            raise ScenarioError(
+                file, f"hazards[{i}]", f"overlaps the start: its surface is {gap:.3g} m from the CG, inside the vehicle's margin {margin:.3g} m"
+            )
+        gap = float(hazard.distance(funnel).min()) - MOUTH_RADIUS
+        if gap < margin:
+            raise ScenarioError(file, f"hazards[{i}]", f"overlaps the docking station: {gap:.3g} m from the funnel, within the vehicle's margin {margin:.3g} m")
+        out.append(hazard)
+    return tuple(out)
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Read and validate a scenario: a built-in name (`offline`) or a path to a TOML file."""
     path = Path(name_or_path)
@@ -375,6 +427,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         if u["error"] not in USBL_ERRORS:
             raise ScenarioError(file, "usbl.error", f"must be one of {', '.join(USBL_ERRORS)}, got {u['error']!r}")
         usbl = UsblModel(u["period_s"], u["sigma_coeff"], u["min_remaining_s"], u["error"], u["replan_budget_s"])
+    hazards = _hazards(file, data, problem, dock)
     _check_ranges(file, data if usbl else {k: v for k, v in data.items() if k != "usbl"})
     _check_consistency(file, problem)
-    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl, vehicle=vehicle)
+    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl, vehicle=vehicle, hazards=hazards)

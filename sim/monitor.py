@@ -1,13 +1,15 @@
 """What the SITL loop watches after every physics step: contacts (the funnel guides the
-vehicle in and is counted; a no-fly zone or the seabed ends the run), the clearance to
-every no-fly zone, a diverged physics state, and the control energy (the integral of the
-squared delivered thrusts).
+vehicle in and is counted; a no-fly zone, an uncharted hazard or the seabed ends the
+run), the clearance to every no-fly zone and to each hazard, a diverged physics state,
+and the control energy (the integral of the squared delivered thrusts).
 
 The clearance is the vehicle's own: MuJoCo's signed distance (mj_geomDistance) from each
 of the vehicle's geoms (hull and fins) to each no-fly zone of the world, the smallest
 over the run; negative means the hull is inside a zone. A zone farther from the body
 origin than the vehicle's bounding radius plus the smallest clearance so far cannot
-lower it and is skipped.
+lower it and is skipped. Each hazard's clearance (`hazard_clearance`, one per hazard) is
+the same distance to its geom, skipped likewise against that hazard's own smallest so
+far, with MuJoCo's bounding radius of the geom (`geom_rbound`) in place of the zone's.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ import mujoco
 
 from .hull import bounding_radius
 
+_COLLIDERS = {"nfz": "a no-fly zone", "hazard": "an uncharted hazard", "seabed": "the seabed"}
+
 
 class Monitor:
     def __init__(self, world):
@@ -26,12 +30,14 @@ class Monitor:
         self.kind = {}
         for i in range(m.ngeom):
             name = m.geom(i).name
-            self.kind[i] = "nfz" if name.startswith("nfz_") else ("dock" if name.startswith("dock_") else name)
+            self.kind[i] = next((k for k in ("nfz", "dock", "hazard") if name.startswith(k + "_")), name)
         self.nfz = [(i, m.geom_pos[i].tolist(), float(m.geom_size[i, 0])) for i in range(m.ngeom) if self.kind[i] == "nfz"]
         self.hull = sorted(world.vehicle_geoms)
         self.reach = bounding_radius(world.params.mjcf)
         self.body = m.body("auv").id
+        self.hazards = [(i, m.geom_pos[i].tolist(), float(m.geom_rbound[i])) for i in range(m.ngeom) if self.kind[i] == "hazard"]
         self.min_clearance = math.inf
+        self.hazard_clearance = [math.inf] * len(self.hazards)
         self.dock_contacts = 0
         self.energy = 0.0
         self._bad_qacc = world.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]  # a live view
@@ -50,13 +56,25 @@ class Monitor:
                 other = b if c.geom1 in self.world.vehicle_geoms else a
                 if other == "dock":
                     self.dock_contacts += 1
-                elif other in ("nfz", "seabed"):
+                elif other in _COLLIDERS:
                     hit = other
         if self.nfz:
             self._clearance()
+        if self.hazards:
+            self._hazard_clearance()
         if hit:
-            return "collision", f"collision with {'a no-fly zone' if hit == 'nfz' else 'the seabed'} at t = {t:.2f} s"
+            return "collision", f"collision with {_COLLIDERS[hit]} at t = {t:.2f} s"
         return None
+
+    def _hazard_clearance(self) -> None:
+        m, d = self.world.model, self.world.data
+        origin = d.xpos[self.body].tolist()
+        for k, (geom, center, rbound) in enumerate(self.hazards):
+            low = self.hazard_clearance[k]
+            bound = math.dist(origin, center) - rbound - self.reach
+            if bound < low:
+                cap = min(low, bound + rbound + 2.0 * self.reach)
+                self.hazard_clearance[k] = min([low, *(mujoco.mj_geomDistance(m, d, g, geom, cap, None) for g in self.hull)])
 
     def _clearance(self) -> None:
         m, d = self.world.model, self.world.data

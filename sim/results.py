@@ -55,6 +55,7 @@ class RunResult:
     dock_fixes: list  # [t, x, y, z] of each USBL fix (empty offline)
     final_position: list
     plans: list = field(default_factory=list)  # a PlanRecord (as a dict) per plan made
+    hazard_clearance_m: list = field(default_factory=list)  # per uncharted hazard: the smallest hull distance (MuJoCo)
     wall_s: float = math.nan  # the run's wall time, set-up included
     realtime_factor: float = math.nan  # simulated seconds per wall second
     rrd: str | None = None

@@ -1,5 +1,5 @@
 """What one SITL run is asked to do: the problem, the docking station, the seabed and, in
-the online scenario, the USBL model. Built from a scenario file by auvdock/scenarios.py
+the online scenario, the USBL model; the uncharted hazards the planner is not told of. Built from a scenario file by auvdock/scenarios.py
 (or by hand, through the Python API)."""
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..guidance.problem import Problem
 from .dock import Dock
+from .hazards import Hazard
 from .usbl import UsblModel
 from .vehicle import DEFAULT_VEHICLE
 
@@ -22,4 +23,5 @@ class Scenario:
     seabed_depth: float
     usbl: UsblModel | None = None  # the online scenario: DS position known through USBL fixes
     vehicle: str = DEFAULT_VEHICLE  # a vehicle in models/vehicles/ (sim/vehicle.py)
+    hazards: tuple[Hazard, ...] = ()  # uncharted: in the world, not in the problem (sim/hazards.py)
     data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)

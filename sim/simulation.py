@@ -58,11 +58,12 @@ class RunConfig:
 
 def build_world(scenario: Scenario, config: RunConfig, **kw) -> World:
     """The MuJoCo scene of a scenario: its vehicle (the coefficients scaled by the config's
-    uncertainty), the funnel, the no-fly zones, the seabed and the current."""
+    uncertainty), the funnel, the no-fly zones, the uncharted hazards, the seabed and the current."""
     params = load_vehicle(scenario.vehicle)
     return World(
         dock=scenario.dock,
         obstacles=[(o.center, o.radius) for o in scenario.problem.obstacles],
+        hazards=scenario.hazards,
         seabed_depth=scenario.seabed_depth if math.isfinite(scenario.seabed_depth) else None,
         current=scenario.problem.current,
         params=params.scaled(config.uncertainty) if config.uncertainty else params,
@@ -236,6 +237,7 @@ class Simulation:
             dock_fixes=[[t, *(float(v) for v in p)] for t, p in self.plans.fixes],
             final_position=[float(v) for v in self._truth.position] if finite else [math.nan] * 3,
             plans=[vars(r).copy() for r in self.plans.records],
+            hazard_clearance_m=list(self.monitor.hazard_clearance),
             wall_s=self._wall,
             realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,
         )

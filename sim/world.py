@@ -3,7 +3,14 @@
 The scene holds the vehicle (mass properties, actuator lags and ranges from its
 coefficient table; its geometry and timestep from its MJCF), the funnel docking station
 of sim/dock.py as rods (cone and tube, its axis along the DS heading), spherical no-fly
-zones and a seabed plane. World frame NED, gravity +z.
+zones, the uncharted hazards of sim/hazards.py and a seabed plane. World frame NED,
+gravity +z.
+
+Geom groups: the vehicle's hull is group 1 and its appendages group 2 (its MJCF); the
+dock, the seabed and the hazards are group 0, what a sensor can see (`SENSED_GROUP`: the
+sonar's ray mask, sim/sonar.py); a no-fly zone is a keep-out volume, not a thing in the
+water, and is group `ZONE_GROUP`, which no sensor sees. Every geom added here names its
+group: the vehicle MJCF's default class (group 1) would otherwise apply.
 
 Compile every model before installing the hydrodynamics callback (see
 sim/hydrodynamics.py): `World.physics()` is the context to step in. Inside it MuJoCo's
@@ -19,8 +26,12 @@ import mujoco
 import numpy as np
 
 from .dock import Dock, funnel_rods
+from .hazards import Hazard
 from .hydrodynamics import Hydrodynamics
 from .vehicle import VehicleError, VehicleParams, load_vehicle
+
+SENSED_GROUP = 0  # the geom group of what is in the water: dock, seabed, hazards
+ZONE_GROUP = 5  # charted no-fly zones: volumes to keep out of, seen by no sensor
 
 
 def euler_to_quat(phi: float, theta: float, psi: float) -> np.ndarray:
@@ -62,6 +73,7 @@ def _add_dock(spec, dock: Dock):
                 rgba=rgba,
                 contype=0,
                 conaffinity=1,
+                group=SENSED_GROUP,
             )
     body.add_site(name="dock_mouth", pos=[0, 0, 0], size=[0.02, 0, 0])
     return body
@@ -90,6 +102,13 @@ def _vehicle_spec(params: VehicleParams, thrust_mode: str, timestep: float | Non
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.ctrlrange = [-limit, limit]
     return spec
+
+
+def _add_hazard(spec, i: int, hazard: Hazard) -> None:
+    """Hazard i as geom `hazard_<i>`: solid (contact with the vehicle is a collision), seen by the sonar."""
+    kw = hazard.geom()
+    kind = {"sphere": mujoco.mjtGeom.mjGEOM_SPHERE, "box": mujoco.mjtGeom.mjGEOM_BOX, "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE}[kw.pop("type")]
+    spec.worldbody.add_geom(name=f"hazard_{i}", type=kind, rgba=[0.45, 0.3, 0.55, 1.0], contype=0, conaffinity=1, group=SENSED_GROUP, **kw)
 
 
 class MujocoWarnings:
@@ -144,6 +163,7 @@ class World:
         self,
         dock: Dock | None = None,
         obstacles=(),
+        hazards: tuple[Hazard, ...] = (),
         seabed_depth: float | None = None,
         current=(0.0, 0.0),
         params: VehicleParams | None = None,
@@ -165,7 +185,10 @@ class World:
                 rgba=[0.9, 0.2, 0.2, 0.35],
                 contype=0,
                 conaffinity=1,
+                group=ZONE_GROUP,
             )
+        for i, hazard in enumerate(hazards):
+            _add_hazard(spec, i, hazard)
         if seabed_depth is not None:
             # a plane's normal is its local +z: flip it to point up (-z, world NED)
             spec.worldbody.add_geom(
@@ -177,6 +200,7 @@ class World:
                 rgba=[0.55, 0.5, 0.4, 1],
                 contype=0,
                 conaffinity=1,
+                group=SENSED_GROUP,
             )
         self.model = spec.compile()
         self.params = params.with_geometry(self.model)
