@@ -42,6 +42,7 @@ from pathlib import Path
 
 from .errors import AuvdockError, InputError, OptionError, PlanError, RunError
 from .files import check_writable, not_the_scenario, reserve, write_json_atomic
+from .seeds import SEED_LIMIT, SEED_RANGE
 
 OUTPUTS = (("--out", "out"), ("--json", "json"), ("--rrd", "rrd"))  # the output options a command may have
 
@@ -52,7 +53,6 @@ FACTOR_RANGE = (0.5, 2.0)
 past it a scaled coefficient set describes another vehicle, for which the sliding-mode
 gains were not tuned. Measured on the offline scenario: every group flies to T at 0.5
 and at 2 (all dock but linear_damping at both ends); nor do added mass at 10 or the dampings at 5 diverge."""
-SEED_LIMIT = 2**128  # numpy's SeedSequence pools 128 bits: larger seeds add nothing
 MAX_REPEAT = 100  # compare: solves per cell
 MAX_NODE_COUNTS = 20  # compare: node counts in one table
 
@@ -175,7 +175,7 @@ def _integer_in(lo: int, end: int, shown: str):
     return parse
 
 
-_seed = _integer_in(0, SEED_LIMIT, "[0, 2**128)")
+_seed = _integer_in(0, SEED_LIMIT, SEED_RANGE)  # auvdock/seeds.py: the one rule
 _repeat = _integer_in(1, MAX_REPEAT + 1, f"[1, {MAX_REPEAT}]")
 
 
@@ -419,10 +419,10 @@ def cmd_run(args) -> int:
     target = _recording_target(args, scenario)
     placeholder = target if target is not None and not args.rrd else None
     try:
-        from .sim.estimator import EstimatorNoise
+        from .sim.noise import EstimatorNoise
         from .sim.simulation import RunConfig
 
-        noise = EstimatorNoise.none() if args.noise == "none" else EstimatorNoise.from_table(scenario.data["estimator"])
+        noise = EstimatorNoise.none() if args.noise == "none" else scenario.estimator
         cfg = RunConfig(method=args.method, nodes=args.nodes, seed=args.seed, noise=noise, uncertainty=args.uncertainty, thrust_mode=args.thrust_mode)
         observers = []
         if args.connect is not None:
@@ -510,7 +510,7 @@ def _add_run(sub, methods: str) -> None:
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
     p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
     p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the estimator noise (and the USBL fixes), 0 <= S < 2**128 (default: 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the estimator noise (and the USBL fixes), 0 <= S < 2**63 (default: 0)")
     p.add_argument(
         "--noise", choices=("default", "none"), default="default", help="estimator noise: the scenario's [estimator] table (or the defaults), or none"
     )
@@ -562,9 +562,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write the comparison JSON here")
     p.set_defaults(func=cmd_compare)
     _add_run(sub, methods)
-    montecarlo.add_parser(sub)
+    montecarlo.add_parser(sub, _seed)
     help_text = "the paper's tables and figures, ours beside them: DIR/report.md"
-    reproduce.add_arguments(sub.add_parser("reproduce", help=help_text, description=reproduce.DESCRIPTION))
+    reproduce.add_arguments(sub.add_parser("reproduce", help=help_text, description=reproduce.DESCRIPTION), _seed)
     p = sub.add_parser(
         "replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer."
     )

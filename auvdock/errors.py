@@ -2,6 +2,8 @@
 
 - `InputError` and its kinds: bad input. `str(err)` is one line naming the file or the
   option, the key and why; the command line exits 2 and writes nothing.
+- `FieldError`: a bad value handed to the Python API (a campaign's `trials`, ...), named
+  by its field; the command line maps the field to its flag.
 - `PlanError`: a valid problem that no planner solved (exit 1).
 - `RunError`: a run that cannot start or go on (no plan to fly, a state that cannot be
   posed); exit 1.
@@ -9,6 +11,9 @@ A diverged run is not an exception: it ends with `ended = "diverged"` in its res
 """
 
 from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator, Mapping
 
 
 class AuvdockError(Exception):
@@ -44,9 +49,32 @@ class OptionError(InputError):
         super().__init__(option, "", why)
 
 
+class FieldError(InputError):
+    """A bad value of an API object's field: `what: field: why` (the Python API's
+    vocabulary). The command line names its own flag instead (`cli.as_option`)."""
+
+    def __init__(self, what: str, field: str, why: str):
+        super().__init__(what, field, why)
+
+    @property
+    def field(self) -> str:
+        return self.key
+
+
 class PlanError(AuvdockError):
     """A plan that could not be made."""
 
 
 class RunError(AuvdockError):
     """The run cannot start or go on (no plan at all): one line, exit status 1."""
+
+
+@contextlib.contextmanager
+def fields_as_options(options: Mapping[str, str] | None = None) -> Iterator[None]:
+    """A command line's view of the API's errors: a FieldError raised in the block becomes
+    an OptionError naming the flag (`options[field]`, default `--field` with `_` as `-`)."""
+    try:
+        yield
+    except FieldError as err:
+        flag = (options or {}).get(err.field, "--" + err.field.replace("_", "-"))
+        raise OptionError(flag, err.why) from None

@@ -13,13 +13,15 @@ Figs. 23-25 (one online realisation and the online campaign's success rate).
 Sizes: the full run (the paper's 200 + 200 trials), `--quick` (one solve per Table 1
 cell, a few trials; the same figures) and a test-only `--tiny` (two node counts, one
 trial per set: a check that the pipeline works, not a reproduction; the report says so).
-Numbers are deterministic for a seed; timings are not. Everything is written to a
-staging folder first and moved into DIR at the end, so a failure leaves them as they were;
-the campaigns are `auvdock montecarlo`'s, each in its folder DIR/montecarlo-offline/ and
+Numbers are deterministic for a seed; timings are not. The report's files are written to
+a staging folder first and moved into DIR at the end, so a failure leaves them as they
+were; the campaigns run through the campaign API (`auvdock.campaign.run_campaign`, what
+`auvdock montecarlo` runs), each in its folder DIR/montecarlo-offline/ and
 DIR/montecarlo-online/, written as its trials finish. A folder that holds the same campaign
 (an earlier run of the same command, finished or interrupted) is resumed: its finished
-trials are kept (the report says how many) and only the rest run; one that holds another
-campaign is replaced.
+trials are kept (the report says how many) and only the rest run; one that holds anything
+else of a campaign's (another seed or size) is refused before any work: this command
+never removes or replaces what it did not make.
 
 The solve times are the planners' `cpu_time_s` (time.process_time of the solve alone, set-up
 apart), as the paper's Table 1 is CPU time. Decision: that table prints no unit; we
@@ -46,8 +48,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .campaign import Campaign, CampaignResult, Existing, run_campaign
+from .campaign.executor import check_workers, scheduler_address
+from .campaign.store import Store
 from .compare import compare
-from .errors import OptionError, RunError
+from .errors import OptionError, RunError, fields_as_options
 from .files import check_writable
 from .guidance import idvd as idvd_module
 from .guidance.lglps import lgl_nodes
@@ -95,46 +100,31 @@ TABLE3_HEADER = [
 
 
 # ---------------------------------------------------------------------- campaigns
-@dataclass(frozen=True)
-class CampaignResult:
-    """A Monte Carlo campaign as `auvdock montecarlo` leaves it in `out`: its rows
-    (trials.jsonl), its summary (summary.json) and its Fig. 21 box plots."""
-
-    out: Path
-    rows: list
-    summary: dict
-    reused: int = 0  # trials kept from an earlier run of the same campaign in `out`
-
-    @property
-    def boxplots(self) -> Path:
-        from .campaign_report import FIGURES
-
-        return self.out / FIGURES[0]
+def campaigns(sizes: Sizes, seed: int, out: Path) -> dict[str, Campaign]:
+    """The report's two campaigns (validated: the seed rule, the scenarios), each in its own
+    folder of `out`: Fig. 21's (offline, both sets) and the online seeds'."""
+    return {
+        "offline": Campaign.create("offline", "both", sizes.trials, seed, out=out / "montecarlo-offline"),
+        "online": Campaign.create("online", "seeds", sizes.online_seeds, seed, out=out / "montecarlo-online"),
+    }
 
 
-def campaign(scenario: str, set_name: str, trials: int, seed: int, workers: int, out: Path) -> CampaignResult:
-    """`auvdock montecarlo SCENARIO --set SET --trials N --seed S --workers W --out OUT [--resume]`,
-    run through that command's own parser and entry point: resumed when OUT holds the same
-    campaign, started afresh (OUT replaced) when it holds another. Every trial is in the
-    result, or this raises (Ctrl-C: KeyboardInterrupt; a campaign that stopped early: RunError)."""
-    from . import montecarlo
+def check_campaign_folders(campaigns: dict[str, Campaign]) -> None:
+    """Refuse, before any work, a campaign folder that holds another campaign (reproduce
+    resumes its own campaigns and never replaces anything else)."""
+    for c in campaigns.values():
+        Store(c, Existing.RESUME_OR_START)
 
-    parser = argparse.ArgumentParser(prog="auvdock")
-    montecarlo.add_parser(parser.add_subparsers())
-    argv = ["montecarlo", scenario, "--set", set_name, "--trials", str(trials), "--seed", str(seed), "--workers", str(workers), "--out", str(out)]
-    reused = len(montecarlo.read_jsonl(out / "trials.jsonl"))
-    try:
-        status = montecarlo.cmd_montecarlo(parser.parse_args([*argv, "--resume"]))
-    except OptionError:  # no campaign there, or another one: start afresh
-        shutil.rmtree(out, ignore_errors=True)
-        reused = 0
-        status = montecarlo.cmd_montecarlo(parser.parse_args(argv))
-    if status == 130:
+
+def campaign(c: Campaign, workers: int | None) -> CampaignResult:
+    """Run (or resume) one of the report's campaigns through the campaign API; every trial
+    is in the result, or this raises (Ctrl-C: KeyboardInterrupt; stopped early: RunError)."""
+    result = run_campaign(c, workers=workers, existing=Existing.RESUME_OR_START)
+    if result.stopped == "interrupted":
         raise KeyboardInterrupt
-    rows = montecarlo.read_jsonl(out / "trials.jsonl")
-    if len(rows) != trials * (2 if set_name == "both" else 1):
-        raise RunError(f"the {scenario} campaign stopped with {len(rows)} trials done (see {out})")
-    return CampaignResult(out, rows, json.loads((out / "summary.json").read_text()), reused)
+    if not result.complete or result.summary is None:
+        raise RunError(f"the {c.scenario} campaign stopped with {len(result.rows)} of {result.trials} trials done (see {c.out}): {result.stopped}")
+    return result
 
 
 # ---------------------------------------------------------------------- the evaluation's data
@@ -144,8 +134,8 @@ class Context:
 
     sizes: Sizes
     seed: int
-    workers: int
-    out: Path  # DIR: the campaigns write their folders there as their trials finish
+    workers: int | None  # None: the number of cores, or the cluster at DASK_SCHEDULER_ADDRESS
+    campaigns: dict[str, Campaign]  # the campaigns write their folders in DIR as their trials finish
     timings: dict = field(default_factory=dict)  # piece -> (wall s, CPU s)
     _sitl: dict = field(default_factory=dict)
 
@@ -200,14 +190,12 @@ class Context:
     @cached_property
     def montecarlo(self) -> CampaignResult:
         """Fig. 21: both trial sets of the offline scenario, the paper's 10% hydrodynamic variation."""
-        out = self.out / "montecarlo-offline"
-        return self.timed("Fig. 21 (Monte Carlo)", lambda: campaign("offline", "both", self.sizes.trials, self.seed, self.workers, out))
+        return self.timed("Fig. 21 (Monte Carlo)", lambda: campaign(self.campaigns["offline"], self.workers))
 
     @cached_property
     def online_campaign(self) -> CampaignResult:
         """The online scenario over the seeds seed .. seed + n - 1 (its success rate)."""
-        out = self.out / "montecarlo-online"
-        return self.timed("online campaign", lambda: campaign("online", "seeds", self.sizes.online_seeds, self.seed, self.workers, out))
+        return self.timed("online campaign", lambda: campaign(self.campaigns["online"], self.workers))
 
     @cached_property
     def online(self) -> tuple:
@@ -538,7 +526,7 @@ def _margin(worst, tol: float, unit: str) -> str:
 
 
 def _worst(metric: dict, digits: int) -> str:
-    """A campaign summary metric (auvdock/campaign_report.py) as 'worst (median)'."""
+    """A campaign summary metric (auvdock/campaign/report.py) as 'worst (median)'."""
     return f"{num(metric.get('max'), digits)} ({num(metric.get('median'), digits)})"
 
 
@@ -707,33 +695,36 @@ DESCRIPTION = (
 )
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
+def add_arguments(p: argparse.ArgumentParser, seed_type) -> None:
     """`auvdock reproduce`'s options (registered by auvdock/cli.py)."""
     p.add_argument("--out", default="report", help="folder for report.md, report.json, the figures and the campaigns' folders (default report/)")
     p.add_argument("--quick", action="store_true", help="one solve per Table 1 cell and a few trials per campaign (about two minutes)")
     p.add_argument("--tiny", action="store_true", help=argparse.SUPPRESS)  # the test's sizes: not a reproduction
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="campaign worker processes (default: the number of cores)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the estimator noise, the USBL fixes and the campaigns' draws (default 0)")
+    p.add_argument(
+        "--workers", type=int, help="campaign worker processes (default: the number of cores, or the cluster at DASK_SCHEDULER_ADDRESS when it is set)"
+    )
+    p.add_argument("--seed", type=seed_type, default=0, help="seed of the estimator noise, the USBL fixes and the campaigns' draws, 0 <= S < 2**63 (default 0)")
     p.add_argument("--figure", type=int, help="regenerate this one figure (the paper's number) into --out, nothing else")
     p.set_defaults(func=cmd_reproduce)
 
 
-def _check(args) -> Sizes:
+def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
+    """Every option, the campaigns and their folders, before any work."""
     if args.quick and args.tiny:
         raise OptionError("--tiny", "is the test's sizing; give --quick or --tiny, not both")
-    from .cli import SEED_LIMIT
-
-    if not 0 <= args.seed < SEED_LIMIT:
-        raise OptionError("--seed", f"must lie in [0, 2**128), got {args.seed}")
-    if args.workers < 1:
-        raise OptionError("--workers", f"must be >= 1, got {args.workers}")
     if args.figure is not None and args.figure not in FIGURES:
         raise OptionError("--figure", f"the report draws the paper's Figs. {', '.join(map(str, FIGURES))}; got {args.figure}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise OptionError("--out", f"{out} exists and is not a folder")
     check_writable("--out", out / "report.md")
-    return SIZES["tiny" if args.tiny else "quick" if args.quick else "full"]
+    sizes = SIZES["tiny" if args.tiny else "quick" if args.quick else "full"]
+    with fields_as_options():
+        check_workers(args.workers)
+        scheduler_address(None, args.workers)  # --workers with DASK_SCHEDULER_ADDRESS set: refused now, not after minutes of work
+        found = campaigns(sizes, args.seed, out)
+        check_campaign_folders(found)
+    return sizes, found
 
 
 def command_line(args) -> str:
@@ -776,14 +767,12 @@ def _header(args, ctx: Context, wall: float, cpu: float) -> list[str]:
 
 
 def _publish(staging: Path, out: Path) -> list[str]:
-    """Move every file of the staging folder into `out` (replacing same-named ones)."""
+    """Move every file of the staging folder (report.md, report.json, the figures: the
+    files this command names as its output) into `out`, each replacing its namesake."""
     out.mkdir(parents=True, exist_ok=True)
     moved = []
     for item in sorted(staging.iterdir()):
-        target = out / item.name
-        if target.is_dir() and item.is_dir():
-            shutil.rmtree(target)
-        os.replace(item, target)
+        os.replace(item, out / item.name)
         moved.append(item.name)
     return moved
 
@@ -797,12 +786,12 @@ def _anchor(out: Path) -> Path:
 
 
 def cmd_reproduce(args) -> int:
-    sizes = _check(args)
+    sizes, found = _check(args)
     out = Path(args.out)
     staging = Path(tempfile.mkdtemp(prefix=".auvdock-reproduce-", dir=_anchor(out.resolve())))
     try:
         wall0, cpu0 = time.perf_counter(), time.process_time()
-        ctx = Context(sizes, args.seed, args.workers, out)
+        ctx = Context(sizes, args.seed, args.workers, found)
         writer = Writer(staging, None if args.figure is None else {args.figure}, command_line(args))
         for title, section, figs in SECTIONS:
             if args.figure is not None and args.figure not in figs:

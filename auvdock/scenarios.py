@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from .models import models_dir, table
 from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, TUBE_LENGTH, Dock
 from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
 from .sim.hull import TRACKING_ALLOWANCE, planner_margin
+from .sim.noise import EstimatorNoise
 from .sim.scenario import Scenario
 from .sim.usbl import USBL_ERRORS, UsblModel
 from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
@@ -274,8 +276,8 @@ def _check_montecarlo(file: str, data: dict, given: bool) -> None:
             raise ScenarioError(file, "montecarlo.z", f"draws reach the seabed: {deepest} >= seabed.depth = {data['seabed']['depth']} m")
 
 
-def _read(file: str, path: Path) -> dict:
-    """The TOML tables of a regular UTF-8 file of at most MAX_FILE_BYTES."""
+def _read(file: str, path: Path) -> str:
+    """The text of a regular UTF-8 file of at most MAX_FILE_BYTES."""
     try:
         if path.is_dir():
             raise ScenarioError(file, "scenario", "is a folder, not a scenario file")
@@ -290,9 +292,12 @@ def _read(file: str, path: Path) -> dict:
     if len(data) > MAX_FILE_BYTES:
         raise ScenarioError(file, "scenario", f"larger than {MAX_FILE_BYTES >> 20} MiB: not a scenario file")
     try:
-        text = data.decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as err:
         raise ScenarioError(file, "scenario", f"not UTF-8 text (byte {err.start}): a binary file?") from None
+
+
+def _parse(file: str, text: str) -> dict:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -383,15 +388,36 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
     return tuple(out)
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Read and validate a scenario: a built-in name (`offline`) or a path to a TOML file."""
+def scenario_path(name_or_path: str | Path) -> Path:
+    """The file of a built-in name (`offline`) or a path, as given."""
     path = Path(name_or_path)
     if not path.suffix and not path.exists():
         path = models_dir() / "scenarios" / f"{name_or_path}.toml"
         if not path.exists():
             raise ScenarioError(str(name_or_path), "scenario", f"no such built-in (have: {', '.join(builtin_scenarios())})")
-    file = str(path)
-    raw = _read(file, path)
+    return path
+
+
+def read_tables(name_or_path: str | Path) -> tuple[Path, str, dict]:
+    """A scenario file's path, text and TOML tables (not yet validated), read under the bounds."""
+    path = scenario_path(name_or_path)
+    text = _read(str(path), path)
+    return path, text, _parse(str(path), text)
+
+
+def load_scenario(source: str | Path | Mapping[str, Any], name: str | None = None) -> Scenario:
+    """Read and validate a scenario: a built-in name (`offline`), a path to a TOML file, or
+    the tables themselves (a dict as `tomllib` gives it; `name` names it in errors and
+    results, default "scenario"). Tables are validated exactly as a file's are."""
+    if isinstance(source, Mapping):
+        path, file, raw = None, name or "scenario", dict(source)
+    else:
+        path, _, raw = read_tables(source)
+        file = str(path)
+    return _scenario(file, path, name or (path.stem if path else file), raw)
+
+
+def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
     data = _validate(file, raw)
     for end in ("start", "dock"):
         if not data["seabed"]["depth"] > data[end]["z"]:
@@ -430,4 +456,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     hazards = _hazards(file, data, problem, dock)
     _check_ranges(file, data if usbl else {k: v for k, v in data.items() if k != "usbl"})
     _check_consistency(file, problem)
-    return Scenario(name=path.stem, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl, vehicle=vehicle, hazards=hazards)
+    estimator = EstimatorNoise.from_table(data["estimator"])
+    return Scenario(
+        name=name, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl, vehicle=vehicle, hazards=hazards, estimator=estimator
+    )

@@ -38,21 +38,21 @@ from pathlib import Path
 
 from distributed import get_task_stream
 
-from auvdock import montecarlo as mc
+from auvdock.campaign import Campaign
+from auvdock.campaign.draws import trial_list
+from auvdock.campaign.executor import dask_client, execute
 
 
-def campaign(trials: int, out: Path) -> mc.Campaign:
-    flags = {"set": "start", "trials": trials, "hydro": None, "seed": 0, "workers": None, "scheduler": None, "resume": False, "record": False}
-    args = argparse.Namespace(scenario="offline", out=str(out), **flags)
-    return mc.campaign_from_args(args)
+def campaign(trials: int, out: Path) -> Campaign:
+    return Campaign.create("offline", "start", trials, seed=0, out=out)
 
 
 def timed_campaign(workers: int, trials: list) -> tuple[float, list[dict], list[dict]]:
     rows: list[dict] = []
-    with mc.dask_client(workers, None) as client:
+    with dask_client(workers, None) as client:
         with get_task_stream(client) as stream:
             t0 = time.perf_counter()
-            mc.execute(client, trials, lambda t, row, extras: rows.append(row))
+            execute(client, trials, lambda t, row, extras: rows.append(row))
             wall = time.perf_counter() - t0
         tasks = stream.data
     return wall, rows, tasks
@@ -80,7 +80,7 @@ def engine_overhead(rows: list[dict], tasks: list[dict]) -> tuple[float, float, 
 
 def speedup(trials_n: int, repeat: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        trials = mc.trial_list(campaign(trials_n, Path(tmp) / "c"))
+        trials = trial_list(campaign(trials_n, Path(tmp) / "c"))
     walls: dict[int, list[float]] = {1: [], 2: []}
     overheads, efficiencies, around, gaps = [], [], [], []
     for _ in range(repeat):

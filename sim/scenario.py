@@ -10,6 +10,7 @@ from pathlib import Path
 from ..guidance.problem import Problem
 from .dock import Dock
 from .hazards import Hazard
+from .noise import EstimatorNoise
 from .usbl import UsblModel
 from .vehicle import DEFAULT_VEHICLE
 
@@ -24,4 +25,5 @@ class Scenario:
     usbl: UsblModel | None = None  # the online scenario: DS position known through USBL fixes
     vehicle: str = DEFAULT_VEHICLE  # a vehicle in models/vehicles/ (sim/vehicle.py)
     hazards: tuple[Hazard, ...] = ()  # uncharted: in the world, not in the problem (sim/hazards.py)
+    estimator: EstimatorNoise = field(default_factory=EstimatorNoise)  # the [estimator] table: the noise a run flies with
     data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)

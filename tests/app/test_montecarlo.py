@@ -7,7 +7,6 @@ The campaigns are small (a few trials of a 30 s scenario with the dock 12 m ahea
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -23,7 +22,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvdock import montecarlo as mc
+from auvdock.campaign import Campaign
+from auvdock.campaign.draws import BC_KEYS, trial_list
+from auvdock.campaign.trial import run_trial
 from auvdock.cli import main
 from auvdock.sim.vehicle import GROUPS
 
@@ -62,31 +63,29 @@ def two_workers(short, tmp_path_factory) -> Path:
     return out
 
 
-def _args(scenario, **kw) -> argparse.Namespace:
-    base = {"scenario": str(scenario), "set": None, "trials": 3, "hydro": None, "seed": 7, "workers": None, "scheduler": None}
-    base |= {"out": "/nonexistent/mc", "resume": False, "record": False}
-    return argparse.Namespace(**{**base, **kw})
+def _campaign(scenario, **kw) -> Campaign:
+    return Campaign.create(str(scenario), **{"trials": 3, "seed": 7, "out": "/nonexistent/mc", **kw})
 
 
 def test_draws_are_per_trial_and_within_the_ranges(short):
-    both = mc.trial_list(mc.campaign_from_args(_args(short, set="both")))
-    start = mc.trial_list(mc.campaign_from_args(_args(short, set="start")))
-    dock = mc.trial_list(mc.campaign_from_args(_args(short, set="dock")))
+    both = trial_list(_campaign(short, set="both"))
+    start = trial_list(_campaign(short, set="start"))
+    dock = trial_list(_campaign(short, set="dock"))
 
     def key(t):
-        return (t.set, t.index, t.seed, t.factors, t.bcs)
+        return (t.set, t.index, t.seed, t.factors, t.columns_drawn)
 
     assert [key(t) for t in both] == [key(t) for t in start + dock]  # `both` is `start` plus `dock`
     assert [t.trial for t in both] == list(range(6)) and [t.seed for t in both] == [7, 8, 9] * 2
     for t in both:
         moved, fixed = (t.set, "dock" if t.set == "start" else "start")
         nominal = {"start": (0.0, 0.0, 5.0, 0.0), "dock": (12.0, 2.0, 5.5, 10.0)}
-        for k, half, x in zip(mc.BC_KEYS, (1.0, 1.0, 0.5, 5.0), nominal[moved], strict=True):
-            assert abs(t.bcs[f"{moved}_{k}"] - x) <= half and t.bcs[f"{moved}_{k}"] != x
-        assert [t.bcs[f"{fixed}_{k}"] for k in mc.BC_KEYS] == list(nominal[fixed])
+        for k, half, x in zip(BC_KEYS, (1.0, 1.0, 0.5, 5.0), nominal[moved], strict=True):
+            assert abs(t.columns_drawn[f"{moved}_{k}"] - x) <= half and t.columns_drawn[f"{moved}_{k}"] != x
+        assert [t.columns_drawn[f"{fixed}_{k}"] for k in BC_KEYS] == list(nominal[fixed])
         assert set(t.factors) == set(GROUPS) and all(0.9 <= f <= 1.1 for f in t.factors.values())
-    assert len({t.bcs["start_x"] for t in start}) == 3  # each trial its own draw
-    seeds = mc.trial_list(mc.campaign_from_args(_args(short, set="seeds")))
+    assert len({t.columns_drawn["start_x"] for t in start}) == 3  # each trial its own draw
+    seeds = trial_list(_campaign(short, set="seeds"))
     assert [t.command for t in seeds] == [f"auvdock run {short} --seed {s}" for s in (7, 8, 9)]  # hydro off in `seeds`
 
 
@@ -95,17 +94,17 @@ def test_a_trial_that_raises_is_a_failed_row(tmp_path):
     surface): the run raises; the row says so and names the command."""
     path = tmp_path / "unposable.toml"
     path.write_text(SHORT + "\n[usbl]\nsigma_coeff = 1.0\n")
-    trial = mc.trial_list(mc.campaign_from_args(_args(path, set="seeds", trials=1)))[0]
-    row, extras = mc.run_trial(trial)
+    trial = trial_list(_campaign(path, set="seeds", trials=1))[0]
+    row, extras = run_trial(trial)
     assert row["status"] == "failed" and row["docked"] is False and extras == {}
     assert row["error"].startswith("RunError: the first USBL fix") and row["drho_m"] is None
     assert row["command"] == f"auvdock run {path} --seed 7"
 
 
 def test_default_set_is_seeds_online_and_both_offline():
-    assert mc.campaign_from_args(_args("online")).set == "seeds"
-    assert mc.campaign_from_args(_args("offline")).set == "both"
-    assert mc.campaign_from_args(_args("offline")).hydro == 0.1
+    assert _campaign("online").set == "seeds"
+    assert _campaign("offline").set == "both"
+    assert _campaign("offline").hydro == 0.1
 
 
 def test_one_and_two_workers_give_the_same_rows(short, two_workers, tmp_path):
@@ -290,7 +289,7 @@ def test_bad_flags_exit_2_before_any_trial(short, tmp_path, capsys, extra, key):
     out = tmp_path / "out"
     assert main(["montecarlo", str(short), "--trials", "2", "--out", str(out), *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith(f"auvdock: {key}:")
+    assert len(err) == 1 and (err[0].startswith(f"auvdock: {key}:") or err[0].startswith(f"auvdock: montecarlo: argument {key}:")), err
     assert not out.exists()
 
 

@@ -1,4 +1,4 @@
-"""The report of a Monte Carlo campaign (auvdock/montecarlo.py), written from its rows:
+"""The report of a Monte Carlo campaign (auvdock/campaign/), written from its rows:
 
 - the summary: the pass rate per Eq. (67) (Delta-rho <= 0.6 m and Delta-psi <= 9 deg at T,
   the tolerances of models/docking_station.toml), and per set the box-plot figures of
@@ -19,18 +19,15 @@ file is written to a temporary name and renamed when whole.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
-import os
-import tomllib
 import uuid
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from .guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M
+from ..files import atomic_path
+from ..guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M
 
 METRICS = (  # column, label, unit, scale
     ("drho_m", "delta rho", "m", 1.0),
@@ -39,18 +36,6 @@ METRICS = (  # column, label, unit, scale
 )
 FIGURES = ("fig21_boxplots.png", "drho_dpsi.png", "paths_plan.png")
 GREEN, RED = (60, 200, 90), (230, 50, 50)
-
-
-@contextlib.contextmanager
-def atomic_path(path: Path) -> Iterator[Path]:
-    """A temporary name beside `path`, renamed to `path` when the block ends without error."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def box_stats(values) -> dict:
@@ -221,7 +206,7 @@ def paths_plan(path: Path, campaign, rows: list[dict], paths: dict) -> None:
             ax.plot(xyz[:, 1], xyz[:, 0], lw=0.6, alpha=0.6, color="tab:green" if r["docked"] else "tab:red")
     ax.scatter([r["start_y"] for r in rows], [r["start_x"] for r in rows], s=8, color="k", marker="o", label="starts")
     ax.scatter([r["dock_y"] for r in rows], [r["dock_x"] for r in rows], s=14, color="tab:blue", marker="v", label="docks")
-    for ob in tomllib.loads(campaign.text).get("obstacles", []):
+    for ob in campaign.tables.get("obstacles", []):
         ax.add_patch(Circle((ob["y"], ob["x"]), ob["radius"], color="tab:red", alpha=0.3))
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("y, east (m)")
@@ -236,7 +221,7 @@ def campaign_rrd(path: Path, campaign, rows: list[dict], paths: dict, summary: d
     import rerun as rr
     import rerun.blueprint as rrb
 
-    from .sim.dock import Dock
+    from ..sim.dock import Dock
 
     rec = rr.RecordingStream("auvdock_campaign", recording_id=uuid.uuid4())
     with atomic_path(path) as tmp:
@@ -246,7 +231,7 @@ def campaign_rrd(path: Path, campaign, rows: list[dict], paths: dict, summary: d
         docks = dict.fromkeys((r["dock_x"], r["dock_y"], r["dock_z"], r["dock_psi_deg"]) for r in rows)
         for i, (x, y, z, psi) in enumerate(docks):
             rec.log(f"world/docks/{i}", rr.LineStrips3D(Dock((x, y, z), math.radians(psi)).funnel_strips(), colors=[[160, 160, 170]], radii=0.01), static=True)
-        obstacles = tomllib.loads(campaign.text).get("obstacles", [])
+        obstacles = campaign.tables.get("obstacles", [])
         if obstacles:
             zones = rr.Ellipsoids3D(centers=[[o["x"], o["y"], o["z"]] for o in obstacles], half_sizes=[[o["radius"]] * 3 for o in obstacles], colors=[RED])
             rec.log("world/no_fly_zones", zones, static=True)

@@ -1,0 +1,269 @@
+"""What a campaign is (`Campaign`), its trials (`Trial`) and the draw sets that make them.
+
+Sets of trials (N trials each; `both` is 2 x N):
+- `start`: the initial x, y, z, psi drawn uniformly from x0 +- 5 m, y0 +- 5 m, z0 +- 2 m,
+  psi0 +- 20 deg about the scenario's start (Eq. 37 in `offline`), the paper's Sec. 5.2;
+- `dock`: the final x, y, z, psi drawn the same way about the scenario's dock;
+- `both`: N `start` trials (trials 0..N-1), then N `dock` trials (N..2N-1);
+- `seeds`: the scenario as it is; only the run's seed varies (estimator noise, USBL fixes).
+The half-widths are the scenario's [montecarlo] table (x, y, z in m, psi_deg).
+
+Decisions where the paper is vague:
+- "A 10% variation of the hydrodynamic coefficients": each coefficient group of the 6-DOF
+  simulator (sim.vehicle.GROUPS, the groups `auvdock run --uncertainty` scales) gets one
+  factor drawn from U(1 - F, 1 + F), F = `hydro`. F defaults to the set's `hydro`
+  (0.1 in `start` and `dock`, 0 in `seeds`, so that `seeds` is exactly `auvdock run --seed S`
+  for S = seed .. seed + N - 1).
+- Trial k of a set runs with seed = campaign seed + k and draws from
+  numpy.random.default_rng([campaign seed, set code, k]): the GROUPS factors in order, then
+  whatever the set draws (start and dock: the x, y, z, psi offsets). A trial is
+  reproducible alone from the campaign seed and its index, and `both` is exactly `start`
+  plus `dock`.
+
+Adding a set of trials (the extension point): write its draw, a function
+`(rng, tables, campaign) -> tables` that returns the trial's scenario tables (a changed
+copy of `tables`, the TOML tables of the campaign's scenario; never change `tables`
+itself), and register it:
+
+    register(DrawSet("currents", code=4, summary="...", draw=draw_current, drawn="[current] x, y",
+                     columns=("current.x", "current.y")))
+
+Its trials are validated by the scenario loader before any trial runs (a draw the loader
+refuses is bad input), each gets its own scenario file (DIR/scenarios/trial_NNNN.toml,
+which its row's `auvdock run` command names) and the row carries the `columns` it names
+(`current.x` as `current_x`). A set whose `draw` is None flies the scenario as it is.
+The code enters every trial's generator: give each set its own, and never reuse one.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import shlex
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FieldError, ScenarioError
+from ..scenarios import load_scenario, read_tables
+from ..seeds import check_seeds
+from ..sim.vehicle import GROUPS
+
+MAX_TRIALS = 100_000  # per set (each ~1 s of CPU and ~2 kB of results): split anything larger
+PAPER_HYDRO = 0.1  # Sec. 5.2: "a 10% variation (uncertainty) applied to hydrodynamic coefficients"
+BC_KEYS = ("x", "y", "z", "psi_deg")
+
+
+@dataclass(frozen=True)
+class DrawSet:
+    """A set of trials: how trial k's scenario differs from the campaign's (module docstring)."""
+
+    name: str
+    code: int  # enters every trial's generator: unique, never reused
+    summary: str  # one line for the command's help and the docs
+    draw: Callable[[np.random.Generator, dict, Campaign], dict] | None = None  # None: the scenario as it is
+    drawn: str = ""  # what the trial's scenario file says was drawn, e.g. "[start] x, y, z, psi_deg"
+    hydro: float = PAPER_HYDRO  # the default half-width of the coefficient factors
+    columns: tuple[str, ...] = ()  # dotted keys of the trial's tables copied into its row
+
+
+SETS: dict[str, DrawSet] = {}
+COMBINED = {"both": ("start", "dock")}  # a name that runs several sets, one after the other
+
+
+def register(spec: DrawSet) -> DrawSet:
+    """Add a set of trials (see the module docstring)."""
+    if spec.name in SETS or spec.name in COMBINED:
+        raise ValueError(f"a set named {spec.name!r} exists")
+    if any(s.code == spec.code for s in SETS.values()):
+        raise ValueError(f"set code {spec.code} is taken")
+    SETS[spec.name] = spec
+    return spec
+
+
+def set_names() -> tuple[str, ...]:
+    return (*SETS, *COMBINED)
+
+
+def _bc_draw(end: str) -> Callable[[np.random.Generator, dict, Campaign], dict]:
+    """The paper's draw of one end's pose: x, y, z, psi uniform within the [montecarlo] half-widths."""
+
+    def draw(rng: np.random.Generator, tables: dict, c: Campaign) -> dict:
+        u = rng.uniform(-1.0, 1.0, len(BC_KEYS))
+        nominal = tables[end]
+        moved = {k: float(nominal[k]) + c.ranges[k] * float(v) for k, v in zip(BC_KEYS, u, strict=True)}
+        return {**tables, end: {**nominal, **moved}}
+
+    return draw
+
+
+register(DrawSet("start", 1, "the start's x, y, z, psi drawn about the scenario's (the paper's first set)", _bc_draw("start"), "[start] x, y, z, psi_deg"))
+register(DrawSet("dock", 2, "the dock's x, y, z, psi drawn about the scenario's (the paper's second set)", _bc_draw("dock"), "[dock] x, y, z, psi_deg"))
+register(DrawSet("seeds", 3, "the scenario as it is; only the run's seed varies", hydro=0.0))
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """What a campaign is asked to do (everything that fixes its trials). Build it with
+    `Campaign.create`, which validates every field before anything runs."""
+
+    scenario: str  # as given: a built-in name or a path
+    name: str  # the scenario's name
+    text: str  # the scenario file's text (its sha256 names the campaign)
+    tables: dict = field(repr=False)  # the scenario file's TOML tables
+    ranges: dict = field(repr=False)  # [montecarlo] half-widths
+    set: str = "both"
+    trials: int = 200  # per set
+    seed: int = 0
+    hydro: float = PAPER_HYDRO
+    out: Path = Path("montecarlo")
+    record: bool = False
+
+    @staticmethod
+    def create(
+        scenario: str | Path,
+        set: str | None = None,
+        trials: int = 200,
+        seed: int = 0,
+        hydro: float | None = None,
+        out: str | Path | None = None,
+        record: bool = False,
+    ) -> Campaign:
+        """A validated campaign (FieldError naming the field, ScenarioError for the scenario).
+        `set` defaults to `seeds` for a scenario with [usbl], else `both`; `hydro` to the
+        set's default; `out` to montecarlo/<scenario>_<set>_n<N>_s<seed>."""
+        if not (isinstance(trials, int) and 1 <= trials <= MAX_TRIALS):
+            raise FieldError("campaign", "trials", f"must lie in [1, {MAX_TRIALS}] per set, got {trials}")
+        if set is not None and set not in set_names():
+            raise FieldError("campaign", "set", f"must be one of {', '.join(set_names())}, got {set!r}")
+        sc = load_scenario(scenario)
+        set_name = set or ("seeds" if sc.usbl is not None else "both")
+        sets = COMBINED.get(set_name, (set_name,))
+        check_seeds(seed, len(sets) * trials, "campaign")
+        hydro = SETS[sets[0]].hydro if hydro is None else hydro
+        if not 0.0 <= hydro < 1.0:
+            raise FieldError("campaign", "hydro", f"must lie in [0, 1), got {hydro}")
+        assert sc.path is not None  # a scenario loaded from a name or path names its file
+        _, text, tables = read_tables(sc.path)
+        out = Path(out) if out else Path("montecarlo") / f"{sc.name}_{set_name}_n{trials}_s{seed}"
+        return Campaign(str(scenario), sc.name, text, tables, dict(sc.data["montecarlo"]), set_name, trials, seed, float(hydro), out, record)
+
+    def sets(self) -> tuple[str, ...]:
+        return COMBINED.get(self.set, (self.set,))
+
+    def identity(self) -> dict:
+        """The keys a resumed campaign must share (campaign.json)."""
+        return {
+            "scenario": self.scenario,
+            "scenario_sha256": hashlib.sha256(self.text.encode()).hexdigest(),
+            "set": self.set,
+            "trials": self.trials,
+            "seed": self.seed,
+            "hydro": self.hydro,
+            "ranges": self.ranges,
+        }
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One trial: its scenario's tables, a seed and the coefficient factors."""
+
+    trial: int
+    set: str
+    index: int  # within its set
+    seed: int
+    factors: dict  # coefficient group -> factor (empty: nominal vehicle)
+    columns_drawn: dict  # start_x .. dock_psi_deg and the set's own columns
+    scenario_name: str
+    tables: dict = field(repr=False)  # the trial's scenario (validated by the scenario loader)
+    scenario_arg: str = ""  # what the command names: the trial's file or the campaign's scenario
+    header: str = ""  # the first line of the trial's scenario file (empty: it has none)
+    record: bool = False
+
+    @property
+    def changes_scenario(self) -> bool:
+        return bool(self.header)
+
+    @property
+    def file(self) -> str:
+        return f"trial_{self.trial:04d}"
+
+    @property
+    def command(self) -> str:
+        """The `auvdock run` command line that re-runs this trial (floats as repr: exact)."""
+        cmd = ["auvdock", "run", self.scenario_arg, "--seed", str(self.seed)]
+        if self.factors:
+            cmd += ["--uncertainty", ",".join(f"{g}={f!r}" for g, f in self.factors.items())]
+        return shlex.join(cmd)
+
+    def scenario_text(self) -> str:
+        """The trial's scenario file: the header, then its tables as TOML."""
+        return f"{self.header}\n{toml_text(self.tables)}"
+
+    def columns(self) -> dict:
+        factors = {f"f_{g}": self.factors.get(g, 1.0) for g in GROUPS}
+        return {"trial": self.trial, "set": self.set, "index": self.index, "seed": self.seed, **self.columns_drawn, **factors, "command": self.command}
+
+
+def toml_text(raw: dict) -> str:
+    """A scenario's tables as TOML, every float as its repr (it reads back bit for bit)."""
+
+    def value(v) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (int, float)):
+            return repr(v)
+        return json.dumps(v)
+
+    def body(table: dict) -> list[str]:
+        return [f"{k} = {value(v)}" for k, v in table.items()]
+
+    lines = body({k: v for k, v in raw.items() if not isinstance(v, (dict, list))})
+    for key, v in raw.items():
+        if isinstance(v, dict):
+            lines += ["", f"[{key}]", *body(v)]
+        elif isinstance(v, list):
+            for item in v:
+                lines += ["", f"[[{key}]]", *body(item)]
+    return "\n".join(lines) + "\n"
+
+
+def _row_columns(tables: dict, keys: tuple[str, ...]) -> dict:
+    bcs = {f"{end}_{k}": float(tables[end][k]) for end in ("start", "dock") for k in BC_KEYS}
+    own = {}
+    for key in keys:
+        table, _, name = key.partition(".")
+        own[f"{table}_{name}"] = tables.get(table, {}).get(name)
+    return {**bcs, **own}
+
+
+def draw_trial(c: Campaign, set_name: str, index: int, trial: int) -> Trial:
+    """Trial `index` of `set_name`: its seed, factors and scenario (see the module docstring)."""
+    spec = SETS[set_name]
+    rng = np.random.default_rng([c.seed, spec.code, index])
+    u_groups = rng.uniform(-1.0, 1.0, len(GROUPS))
+    factors = {g: float(1.0 + c.hydro * u) for g, u in zip(GROUPS, u_groups, strict=True)} if c.hydro > 0 else {}
+    tables, name, arg, header = c.tables, c.name, c.scenario, ""
+    if spec.draw is not None:
+        tables = spec.draw(rng, copy.deepcopy(c.tables), c)
+        name = f"trial_{trial:04d}"
+        header = f"# trial {trial} of `auvdock montecarlo {c.scenario} --set {c.set} --seed {c.seed}`: {spec.drawn} drawn"
+        arg = str(c.out / "scenarios" / f"{name}.toml")
+    return Trial(trial, set_name, index, c.seed + index, factors, _row_columns(tables, spec.columns), name, tables, arg, header, c.record)
+
+
+def trial_list(c: Campaign) -> list[Trial]:
+    """Every trial of the campaign, each drawn scenario validated here (from its tables) so
+    that a draw outside what a scenario allows is refused before any trial runs."""
+    trials = [draw_trial(c, s, i, k * c.trials + i) for k, s in enumerate(c.sets()) for i in range(c.trials)]
+    for t in trials:
+        if not t.changes_scenario:
+            continue
+        try:
+            load_scenario(t.tables, t.scenario_name)
+        except ScenarioError as err:
+            raise ScenarioError(c.scenario, "montecarlo", f"trial {t.trial}'s draw is not a valid scenario ({err.key}: {err.why})") from None
+    return trials

@@ -1,0 +1,126 @@
+"""Trials on Dask distributed: a LocalCluster of `workers` processes (one thread each), or
+the cluster at a scheduler's address. A trial whose worker dies is rescheduled by the Dask
+scheduler on another worker (up to its `distributed.scheduler.allowed-failures`, 3 by
+default, then recorded as failed); a trial that raises is recorded as failed with its
+error (auvdock/campaign/trial.py). Trials carry their scenario's tables, so workers on
+other hosts need auvdock installed but no shared files.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import signal
+import uuid
+from collections.abc import Callable, Iterator
+
+from ..errors import FieldError, RunError
+from .draws import Trial
+from .trial import failed_row, import_sim, one_line, run_trial
+
+MAX_WORKERS = 4 * (os.cpu_count() or 1)
+
+
+def _quiet_dask() -> None:
+    """Dask's logging off the terminal: workers joining, a worker restarted, a heartbeat
+    that meets a scheduler already closed at shutdown. What matters to a campaign, a
+    trial that failed and why, is in its row."""
+    for name in ("distributed", "tornado", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def check_workers(workers: int | None) -> int:
+    """The local cluster's size: `workers`, default the number of cores."""
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise FieldError("campaign", "workers", f"must lie in [1, {MAX_WORKERS}] (4 worker processes per core), got {workers}")
+    return workers
+
+
+def scheduler_address(scheduler: str | None, workers: int | None) -> str | None:
+    """`scheduler`, else DASK_SCHEDULER_ADDRESS, else None (a local cluster); an address Dask
+    can dial, tcp://HOST:PORT or tls://HOST:PORT (checked before a Client is made: a Client
+    that fails on a malformed address hangs at exit)."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
+    if address is None:
+        return None
+    if workers is not None:
+        via = "" if scheduler else " (DASK_SCHEDULER_ADDRESS is set)"
+        raise FieldError("campaign", "workers", f"sizes a local cluster; with a scheduler{via} the cluster's own workers run the trials")
+    try:
+        scheme, location = parse_address(address)
+        if scheme not in ("tcp", "tls"):
+            raise ValueError(f"the protocol {scheme!r}")
+        parse_host_port(location)
+    except ValueError as err:
+        raise FieldError("campaign", "scheduler", f"needs tcp://HOST:PORT, got {address!r} ({err})") from None
+    return address
+
+
+def _worker_plugin():
+    """A worker plugin that makes the local workers ignore SIGINT: Ctrl-C on a terminal
+    reaches the whole process group, and the campaign (not each worker) decides what stops."""
+    from distributed import WorkerPlugin
+
+    class IgnoreInterrupt(WorkerPlugin):
+        def setup(self, worker) -> None:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreInterrupt()
+
+
+@contextlib.contextmanager
+def dask_client(workers: int, scheduler: str | None) -> Iterator:
+    """A Client of the cluster at `scheduler`, or of a new LocalCluster of `workers`
+    processes with one thread each (its dashboard, if bokeh is installed, on a free port).
+    The workers there import the simulator before any trial's clock starts."""
+    from distributed import Client, LocalCluster
+
+    _quiet_dask()
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="10s", set_as_default=False)
+        except (OSError, TimeoutError, ValueError, TypeError) as err:
+            raise FieldError("campaign", "scheduler", f"cannot reach {scheduler}: {one_line(err)}") from None
+        with client:
+            client.run(import_sim)
+            yield client
+        return
+    with (
+        LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL) as cluster,
+        Client(cluster, set_as_default=False) as client,
+    ):
+        client.register_plugin(_worker_plugin(), name="auvdock-ignore-sigint")
+        client.run(import_sim)
+        yield client
+
+
+def execute(client, trials: list[Trial], on_done: Callable[[Trial, dict, dict], None]) -> None:
+    """Submit every trial and hand each finished one to `on_done` as it completes. A
+    future the engine itself failed (KilledWorker after the scheduler's retries, a
+    worker that cannot unpickle the task) is the trial's failure; a lost scheduler is a
+    RunError (the finished trials are kept; resuming finishes)."""
+    from concurrent.futures import CancelledError
+
+    from distributed import as_completed
+
+    token = uuid.uuid4().hex[:8]
+    futures = client.map(run_trial, trials, key=[f"auvdock-trial-{token}-{t.trial}" for t in trials], pure=False)
+    by_key = {f.key: t for f, t in zip(futures, trials, strict=True)}
+    try:
+        for fut in as_completed(futures, loop=client.loop):
+            trial = by_key[fut.key]
+            try:
+                row, extras = fut.result()
+            except CancelledError:
+                raise RunError("the Dask scheduler cancelled the campaign's trials (lost connection?); resuming finishes it") from None
+            except Exception as err:  # the engine failed this trial (KilledWorker, unpicklable task)
+                row, extras = failed_row(trial, err), {}
+            on_done(trial, row, extras)
+            fut.release()
+    finally:
+        client.cancel([f for f in futures if not f.done()])

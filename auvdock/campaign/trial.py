@@ -1,0 +1,82 @@
+"""One trial, as a worker runs it: the trial's scenario loaded from its tables (no file),
+the `auvdock run` configuration, the row of results and the extras (the path kept for
+the plan view and campaign.rrd, the recording's bytes with `record`).
+
+The controller and planner are those of `auvdock run` (IDVD, N = 50, the scenario's
+estimator noise); the uncertainty is in the simulated vehicle only. Any exception is the
+trial's failure, recorded in its row: the campaign goes on.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..scenarios import load_scenario
+from .draws import Trial
+
+PATH_STEP_S = 0.5  # the trial paths kept for the plan view and campaign.rrd
+RESULT_COLUMNS = (
+    "status", "error", "docked", "drho_m", "dpsi_deg", "ended", "message", "t_final_s", "plans",
+    "plan_cpu_first_s", "plan_cpu_max_s", "replans", "min_clearance_m", "max_abs_thrust",
+    "saturation_fraction", "fin_saturation_fraction", "control_energy", "dock_contacts",
+)  # fmt: skip
+
+
+def one_line(err: BaseException) -> str:
+    text = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {text[0] if text else ''}"
+
+
+def failed_row(trial: Trial, err: BaseException) -> dict:
+    """The row of a trial that did not run (it raised, or the engine lost it)."""
+    return {**trial.columns(), **dict.fromkeys(RESULT_COLUMNS), "status": "failed", "error": one_line(err), "docked": False}
+
+
+def import_sim() -> None:
+    """Run on each worker before any trial's clock starts."""
+    import auvdock.sim.simulation  # noqa: F401
+
+
+def run_trial(trial: Trial) -> tuple[dict, dict]:
+    """Run one trial: (its row, extras: the path every PATH_STEP_S and the recording's bytes)."""
+    from ..sim.simulation import RunConfig, run
+
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    row = {**trial.columns(), **dict.fromkeys(RESULT_COLUMNS)}
+    extras: dict = {}
+    try:
+        scenario = load_scenario(trial.tables, trial.scenario_name)
+        result, log = run(scenario, RunConfig(seed=trial.seed, noise=scenario.estimator, uncertainty=dict(trial.factors)))
+        row.update(_result_columns(result))
+        stride = max(1, round(PATH_STEP_S / float(log.t[1] - log.t[0]))) if len(log.t) > 1 else 1
+        extras["path"] = np.round(np.vstack([log.position[::stride], log.position[-1:]]), 3).tolist()
+        if trial.record:
+            from ..recording import write_recording
+
+            with tempfile.TemporaryDirectory(prefix="auvdock-trial-") as tmp:
+                extras["rrd"] = write_recording(Path(tmp) / "trial.rrd", scenario, result, log).read_bytes()
+    except Exception as err:  # a trial that raises is recorded as failed; the campaign goes on
+        row.update(status="failed", error=one_line(err), docked=False)
+    row.update(wall_time_s=time.perf_counter() - wall0, cpu_time_s=time.process_time() - cpu0, worker=_worker_name())
+    return row, extras
+
+
+def _result_columns(result) -> dict:
+    j = result.to_json()
+    cpu = result.plan_cpu_time_s
+    out = {k: j[k] for k in RESULT_COLUMNS if k in j}
+    return {**out, "status": "ok", "plans": len(cpu), "plan_cpu_first_s": cpu[0], "plan_cpu_max_s": max(cpu)}
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"pid {os.getpid()}"
