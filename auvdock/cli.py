@@ -40,7 +40,7 @@ import traceback
 import warnings
 from pathlib import Path
 
-from .errors import AuvdockError, InputError, OptionError, PlanError, RunError
+from .errors import AuvdockError, InputError, OptionError, PlanError, RunError, fields_as_options
 from .files import check_writable, not_the_scenario, reserve, write_json_atomic
 from .seeds import SEED_LIMIT, SEED_RANGE
 
@@ -289,7 +289,8 @@ def cmd_plan(args) -> int:
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
     not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
-    planner, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
+    with fields_as_options():  # method -> --method, nodes -> --nodes, cold -> --cold
+        planner, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
     traj = planner.solve(scenario.problem)
     print(plan_report(scenario.name, traj, scenario.problem, setup_s))
     if args.out:
@@ -311,11 +312,12 @@ def cmd_compare(args) -> int:
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
     not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
-    for m in args.methods:
-        for n in args.nodes:
-            guess = planners.check_nodes(m, n, "--methods").guess
-            if guess:
-                planners.check_nodes(guess, n)
+    with fields_as_options({"method": "--methods"}):
+        for m in args.methods:
+            for n in args.nodes:
+                guess = planners.check_nodes(m, n).guess
+                if guess:
+                    planners.check_nodes(guess, n)
     rows = compare(scenario.problem, args.nodes, args.methods, args.repeat, progress=lambda line: print(f"compare: {line}", file=sys.stderr, flush=True))
     print(compare_table(rows, args.nodes, args.methods))
     if args.out:
@@ -406,7 +408,8 @@ def cmd_run(args) -> int:
     from .guidance import planners
     from .scenarios import load_scenario
 
-    planners.check_nodes(args.method, args.nodes)
+    with fields_as_options():
+        planners.check_nodes(args.method, args.nodes)
     check_writable("--json", args.json)
     scenario = load_scenario(args.scenario)
     not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))

@@ -1,4 +1,6 @@
-"""The project's exceptions, in one place (a leaf module: it imports nothing of ours).
+"""The project's exceptions, in one place: the core's (guidance/errors.py, a leaf module
+that guidance, control and sim import) and the application's own, which name files and
+flags. This module imports nothing of ours but guidance/errors.py.
 
 - `InputError` and its kinds: bad input. `str(err)` is one line naming the file or the
   option, the key and why; the command line exits 2 and writes nothing.
@@ -15,23 +17,9 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator, Mapping
 
+from .guidance.errors import AuvdockError, FieldError, InputError, PlanError, ProblemError, RunError
 
-class AuvdockError(Exception):
-    """Every error the project raises on purpose."""
-
-
-class InputError(AuvdockError, ValueError):
-    """Bad input: the message is `where: key: why` on one line."""
-
-    def __init__(self, where: str, key: str, why: str):
-        where, key, why = (_printable(p) for p in (where, key, why))
-        super().__init__(": ".join(p for p in (where, key, why) if p))
-        self.where, self.key, self.why = where, key, why
-
-
-def _printable(text: str) -> str:
-    """One line a terminal shows as it is: control and format characters escaped."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+__all__ = ["AuvdockError", "FieldError", "InputError", "OptionError", "PlanError", "ProblemError", "RunError", "ScenarioError", "fields_as_options"]
 
 
 class ScenarioError(InputError):
@@ -43,30 +31,10 @@ class ScenarioError(InputError):
 
 
 class OptionError(InputError):
-    """A bad command-line option or API argument: `--option: why` (key may be empty)."""
+    """A bad command-line option: `--option: why` (key may be empty)."""
 
     def __init__(self, option: str, why: str):
         super().__init__(option, "", why)
-
-
-class FieldError(InputError):
-    """A bad value of an API object's field: `what: field: why` (the Python API's
-    vocabulary). The command line names its own flag instead (`cli.as_option`)."""
-
-    def __init__(self, what: str, field: str, why: str):
-        super().__init__(what, field, why)
-
-    @property
-    def field(self) -> str:
-        return self.key
-
-
-class PlanError(AuvdockError):
-    """A plan that could not be made."""
-
-
-class RunError(AuvdockError):
-    """The run cannot start or go on (no plan at all): one line, exit status 1."""
 
 
 @contextlib.contextmanager

@@ -29,8 +29,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.polynomial import legendre
 
-from auvdock.errors import OptionError
-
+from .errors import FieldError
 from .idvd import IDVD
 from .interpolate import pchip
 from .planners import PlannerSpec, register
@@ -265,7 +264,7 @@ class _Benchmark:
         try:
             self.gen = LGLPS(nodes, states, n_obstacles=len(problem.obstacles) if problem else 0)
         except MissingExtra as err:
-            raise OptionError("--method", str(err)) from None
+            raise FieldError("planner", "method", str(err)) from None
         self.name, self.nodes = self.gen.method, nodes
         self.guess = None if cold else IDVD(nodes)
 

@@ -20,8 +20,7 @@ from importlib.metadata import entry_points
 from numbers import Integral
 from typing import Protocol
 
-from auvdock.errors import OptionError
-
+from .errors import FieldError
 from .problem import Problem
 from .trajectory import Trajectory
 
@@ -85,28 +84,29 @@ def names() -> tuple[str, ...]:
     return tuple(_REGISTRY)
 
 
-def spec(name: str, option: str = "--method") -> PlannerSpec:
+def spec(name: str) -> PlannerSpec:
+    """The registered planner `name` (else FieldError naming the field `method`)."""
     _load()
     if name not in _REGISTRY:
-        raise OptionError(option, f"unknown method {name!r} (have: {', '.join(_REGISTRY)})")
+        raise FieldError("planner", "method", f"unknown method {name!r} (have: {', '.join(_REGISTRY)})")
     return _REGISTRY[name]
 
 
-def check_nodes(name: str, nodes: int, option: str = "--method") -> PlannerSpec:
-    """The planner's spec, if `nodes` is a count it takes (else OptionError naming --nodes)."""
-    s = spec(name, option)
+def check_nodes(name: str, nodes: int) -> PlannerSpec:
+    """The planner's spec, if `nodes` is a count it takes (else FieldError naming `nodes`)."""
+    s = spec(name)
     if isinstance(nodes, bool) or not isinstance(nodes, Integral) or not s.min_nodes <= nodes <= s.max_nodes:
-        raise OptionError("--nodes", f"method {name} needs {s.min_nodes} to {s.max_nodes} nodes, got {nodes}")
+        raise FieldError("planner", "nodes", f"method {name} needs {s.min_nodes} to {s.max_nodes} nodes, got {nodes}")
     return s
 
 
-def make_planner(name: str, nodes: int, problem: Problem | None = None, cold: bool = False, option: str = "--method") -> tuple[Planner, float]:
+def make_planner(name: str, nodes: int, problem: Problem | None = None, cold: bool = False) -> tuple[Planner, float]:
     """Build a registered planner for `nodes` nodes; returns (planner, set-up CPU seconds).
 
     `problem` tells the set-up what it must size for (LGLPS: the number of no-fly zones)."""
-    s = check_nodes(name, nodes, option)
+    s = check_nodes(name, nodes)
     if cold and s.guess is None:
-        raise OptionError("--cold", f"method {name!r} takes no initial guess, so --cold has no meaning for it")
+        raise FieldError("planner", "cold", f"method {name!r} takes no initial guess, so a cold start has no meaning for it")
     start = time.process_time()
     planner = s.build(nodes, problem, cold)
     return planner, time.process_time() - start

@@ -14,17 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auvdock.errors import InputError
+from .errors import ProblemError
 
 STATE_NAMES = ("x", "y", "z", "psi", "u", "w", "r")
 CONTROL_NAMES = ("Tu", "Tw", "Tr")
-
-
-class ProblemError(InputError):
-    """A value that makes the TPBVP ill-posed; `key` names the offending field."""
-
-    def __init__(self, key: str, why: str):
-        super().__init__("", key, why)
 
 
 @dataclass(frozen=True)
