@@ -22,6 +22,9 @@ from typing import Any
 
 import numpy as np
 
+from .current_table import KEYS as CURRENT_KEYS
+from .current_table import RANGES as CURRENT_RANGES
+from .current_table import check_speed, current_spec, current_table
 from .errors import ScenarioError
 from .guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
 from .guidance.propagate import DOCK_RADIUS_M
@@ -85,6 +88,7 @@ RANGES: dict[str, tuple] = {
     **{f"hazards.{k}": (-360.0, 360.0, "deg", "") for k in ("yaw_deg", "pitch_deg")},
     **{f"montecarlo.{k}": (0.0, 1e5, "m", "") for k in ("x", "y", "z")},
     "montecarlo.psi_deg": (0.0, 180.0, "deg", ""),
+    **CURRENT_RANGES,
 }
 
 
@@ -94,7 +98,7 @@ SCHEMA: dict[str, Any] = {
     "T": REQUIRED,
     "start": {**_STATE, "w": 0.0, "r_deg": 0.0, "Tu": None, "Tw": None, "Tr": None},
     "dock": dict(_STATE),
-    "current": {"x": 0.0, "y": 0.0},
+    "current": CURRENT_KEYS,  # auvdock/current_table.py reads the table (a model and its keys)
     "limits": {
         "Tu_max": 20.0,
         "Tw_max": 20.0,
@@ -215,13 +219,22 @@ def _validate(file: str, data: dict) -> dict:
                 what = "no-fly zones" if key == "obstacles" else key
                 raise ScenarioError(file, key, f"at most {MAX_OBSTACLES} {what}, got {len(items)}")
             out[key] = [_table(file, f"{key}[{i}]", spec[0], item) for i, item in enumerate(items)]
+        elif key == "current":
+            out[key] = current_table(file, data.get(key, {}))
         else:
             out[key] = _table(file, key, spec, data.get(key, {}))
     return out
 
 
-def _problem(d: dict) -> Problem:
+def _problem(d: dict, current: tuple[float, float]) -> Problem:
+    """The TPBVP of the validated tables, posed with `current` (the current's nominal value
+    at the start; the paper's Sec. 2.2 asks the file's current components to stay below the
+    start and arrival surge speeds)."""
     s, k = d["start"], d["dock"]
+    c = max(abs(d["current"]["x"]), abs(d["current"]["y"]))
+    for key, u in (("x0.u", s["u"]), ("xf.u", k["u"])):
+        if u <= c:
+            raise ProblemError(key, f"surge speed u = {u} m/s must exceed each current component ({c} m/s)")
     rad = math.radians
     controls = (s["Tu"], s["Tw"], s["Tr"])
     if any(c is None for c in controls) and any(c is not None for c in controls):
@@ -241,7 +254,7 @@ def _problem(d: dict) -> Problem:
         x0=(s["x"], s["y"], s["z"], rad(s["psi_deg"]), s["u"], s["w"], rad(s["r_deg"])),
         xf=(k["x"], k["y"], k["z"], rad(k["psi_deg"]), k["u"], 0.0, 0.0),
         T=d["T"],
-        current=(d["current"]["x"], d["current"]["y"]),
+        current=current,
         model=ReducedModel(**model),
         limits=Limits(
             Tu_max=lim["Tu_max"],
@@ -425,8 +438,9 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
     vehicle = data["vehicle"]["model"]
     if vehicle not in builtin_vehicles():
         raise ScenarioError(file, "vehicle.model", f"no such vehicle (have: {', '.join(builtin_vehicles())})")
+    spec = current_spec(file, path, data)
     try:
-        problem = _problem(data)
+        problem = _problem(data, spec.nominal((data["start"]["x"], data["start"]["y"], data["start"]["z"])))
     except ProblemError as err:
         head, _, rest = err.key.partition(".")
         key = _KEY_NAMES.get(head, head) + ("." + rest if rest else "")
@@ -457,6 +471,17 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
     _check_ranges(file, data if usbl else {k: v for k, v in data.items() if k != "usbl"})
     _check_consistency(file, problem)
     estimator = EstimatorNoise.from_table(data["estimator"])
+    check_speed(file, spec, problem.max_speed)
     return Scenario(
-        name=name, path=path, problem=problem, data=data, dock=dock, seabed_depth=seabed, usbl=usbl, vehicle=vehicle, hazards=hazards, estimator=estimator
+        name=name,
+        path=path,
+        problem=problem,
+        data=data,
+        dock=dock,
+        seabed_depth=seabed,
+        usbl=usbl,
+        vehicle=vehicle,
+        hazards=hazards,
+        estimator=estimator,
+        current=spec,
     )

@@ -123,11 +123,17 @@ class Problem:
         if self.xf[5] != 0.0 or self.xf[6] != 0.0:
             raise ProblemError("xf", "arrival w and r must be 0 (Eq. 6)")
         # Sec. 2.2 asks |c_x| < u and |c_y| < u (component-wise: the paper's own case has
-        # u0 = 0.3 m/s below the current's magnitude 0.354 m/s).
-        c = max(abs(self.current[0]), abs(self.current[1]))
+        # u0 = 0.3 m/s below the current's magnitude 0.354 m/s). That is the scenario
+        # file's assumption (auvdock/scenarios.py checks it on the file's current); a
+        # problem re-posed with an estimated current that a gust has carried past u0 is
+        # still well posed (IDVD solves it), so the problem itself asks only what posing
+        # needs: a current slower than the vehicle's top speed through the water.
+        c = math.hypot(*self.current)
+        if not c < self.max_speed:
+            raise ProblemError("current", f"speed {c:.3g} m/s is not below the vehicle's {self.max_speed:.3g} m/s through the water")
         for key, s in (("x0", self.x0), ("xf", self.xf)):
-            if s[4] <= c:
-                raise ProblemError(f"{key}.u", f"surge speed u = {s[4]} m/s must exceed each current component ({c} m/s)")
+            if s[4] <= 0.0:
+                raise ProblemError(f"{key}.u", f"surge speed u = {s[4]} m/s must be > 0")
             if not (0 < s[2] <= self.limits.z_max):
                 raise ProblemError(f"{key}.z", f"depth z = {s[2]} m must lie in (0, z_max = {self.limits.z_max}]")
         for i, ob in enumerate(self.obstacles):
@@ -138,6 +144,13 @@ class Problem:
                     raise ProblemError(f"obstacles[{i}]", f"{what} lies inside this no-fly zone")
         if self.T0 is not None and len(self.T0) != 3:
             raise ProblemError("T0", "needs 3 values (Tu, Tw, Tr)")
+
+    @property
+    def max_speed(self) -> float:
+        """The steady surge speed through the water at full thrust: Tu_max = -(Xu + Xuu u) u
+        (Eq. 3 with u' = 0)."""
+        a, b, T = -self.model.Xuu, -self.model.Xu, self.limits.Tu_max
+        return T / b if a <= 0 else (-b + math.sqrt(b * b + 4.0 * a * T)) / (2.0 * a)
 
     # --- boundary controls, Eqs. (11)-(12)
     @property

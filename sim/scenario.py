@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..guidance.problem import Problem
+from .current import CurrentSpec
 from .dock import Dock
 from .hazards import Hazard
 from .noise import EstimatorNoise
@@ -27,3 +28,4 @@ class Scenario:
     hazards: tuple[Hazard, ...] = ()  # uncharted: in the world, not in the problem (sim/hazards.py)
     estimator: EstimatorNoise = field(default_factory=EstimatorNoise)  # the [estimator] table: the noise a run flies with
     data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)
+    current: CurrentSpec = field(default_factory=CurrentSpec)  # the water (sim/current.py); problem.current is its nominal value at the start
