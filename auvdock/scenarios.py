@@ -77,6 +77,8 @@ RANGES: dict[str, tuple] = {
     "usbl.period_s": (1.0, T_MAX_S, "s", "each fix re-plans"),
     "usbl.sigma_coeff": (0.0, 1.0, "1/m^2", ""),
     "usbl.replan_budget_s": (0.0, 60.0, "s", "CPU time a re-plan may take"),
+    "usbl.range_sigma": (0.0, 1.0, "", "a share of the slant range"),
+    "usbl.bearing_sigma_deg": (0.0, 90.0, "deg", ""),
     **{f"estimator.{k}": (0.0, 100.0, "m", "") for k in ("position", "depth", "position_bias")},
     "estimator.velocity": (0.0, 10.0, "m/s", ""),
     **{f"estimator.{k}": (0.0, 180.0, "deg", "") for k in ("attitude_deg", "heading_deg", "heading_bias_deg")},
@@ -119,6 +121,9 @@ SCHEMA: dict[str, Any] = {
         "min_remaining_s": _USBL.min_remaining,
         "error": _USBL.error,
         "replan_budget_s": _USBL.replan_budget,
+        # the sensor (sim/usbl.py) and the DS filter (guidance/ds_filter.py); docs/scenarios.md
+        "range_sigma": _USBL.range_sigma,
+        "bearing_sigma_deg": math.degrees(_USBL.bearing_sigma),
     },
     # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
     "estimator": {
@@ -179,6 +184,10 @@ def _table(file: str, prefix: str, spec: dict, data) -> dict:
             if default is REQUIRED:
                 raise ScenarioError(file, name, "missing")
             out[key] = default
+        elif isinstance(default, bool):
+            if not isinstance(data[key], bool):
+                raise ScenarioError(file, name, f"must be true or false, got {type(data[key]).__name__} {_short(data[key])}")
+            out[key] = data[key]
         elif isinstance(default, str):
             if not isinstance(data[key], str):
                 raise ScenarioError(file, name, f"must be a string, got {type(data[key]).__name__} {_short(data[key])}")
@@ -401,6 +410,15 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
     return tuple(out)
 
 
+def _usbl_model(file: str, u: dict) -> UsblModel:
+    """The [usbl] table (its numbers range-checked after) into the sensor's model."""
+    rad = math.radians
+    return UsblModel(
+        u["period_s"], u["sigma_coeff"], u["min_remaining_s"], u["error"], u["replan_budget_s"],
+        range_sigma=u["range_sigma"], bearing_sigma=rad(u["bearing_sigma_deg"]),
+    )  # fmt: skip
+
+
 def scenario_path(name_or_path: str | Path) -> Path:
     """The file of a built-in name (`offline`) or a path, as given."""
     path = Path(name_or_path)
@@ -466,7 +484,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
             raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
         if u["error"] not in USBL_ERRORS:
             raise ScenarioError(file, "usbl.error", f"must be one of {', '.join(USBL_ERRORS)}, got {u['error']!r}")
-        usbl = UsblModel(u["period_s"], u["sigma_coeff"], u["min_remaining_s"], u["error"], u["replan_budget_s"])
+        usbl = _usbl_model(file, u)
     hazards = _hazards(file, data, problem, dock)
     _check_ranges(file, data if usbl else {k: v for k, v in data.items() if k != "usbl"})
     _check_consistency(file, problem)

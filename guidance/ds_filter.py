@@ -1,0 +1,121 @@
+"""A recursive filter of the docking station's (DS) position from USBL fixes: the DS
+estimate the online guidance aims at and judges its plans against (numpy only).
+
+State: the DS position x (3, in the vehicle's navigation frame: world NED as the vehicle
+believes it) and its covariance P. The DS is fixed in the world, but the navigation frame
+drifts with the vehicle's dead-reckoning error (sim/estimator.py), so between fixes
+`predict(q)` adds the navigation variance q gained meanwhile to P's horizontal axes: a
+random walk, the estimator's own drift model (zero while the DVL holds bottom lock).
+
+Each fix z (3) comes with its covariance R (the USBL's error model at the fix's range,
+sim/usbl.py's `UsblModel.covariance`, plus the navigation's own variance at the ping).
+The measurement is the state itself (H = I), so the update is the Kalman filter's:
+    nu = z - x,  S = P + R,  d2 = nu^T S^-1 nu,
+    K = P S^-1,  x <- x + K nu,  P <- (I - K) P (I - K)^T + K R K^T  (Joseph form).
+
+Decisions:
+- The first fix starts the filter: x = z, P = R (the vehicle knows nothing of the DS
+  before it; the paper's first plan aims at its first fix).
+- An innovation gate: a fix with d2 > `gate` (the chi-square quantile of 3 degrees of
+  freedom; 16.27 is 99.9%, so one good fix in 1000 is refused) is rejected, and the
+  estimate does not move at all: an outlier never moves it.
+- Re-initialisation: a filter started from an outlier (or past a navigation jump) would
+  refuse every good fix after it. So when the latest two rejected fixes (with no fix
+  accepted between them) agree with each other (d2 of their difference under R1 + R2
+  within the gate), the filter restarts from their fused value ("reset"): two outliers
+  that agree with each other are far rarer than one.
+
+Consistency (tests/guidance/test_ds_filter.py, 1000 draws of an approach from 131 m to
+11 m, a fix every 10 s): the average normalised estimation error squared lies inside the
+chi-square 99% bounds at every fix with the range-bearing model; with Eq. (68)'s errors
+(7% at 131 m) the filter is over-confident at the first fixes (average NEES up to 4.4
+against 3: sigma(D) = k D^2 is evaluated at the first fix's own range, and a fix that
+came out short claims too small a sigma) and consistent from about 60 m in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CHI2_3DOF_999 = 16.27  # the chi-square quantile of 3 degrees of freedom at 0.999
+
+
+@dataclass(frozen=True)
+class FilterStep:
+    """What one fix did: `outcome` is "init", "accepted", "rejected" or "reset"."""
+
+    outcome: str
+    d2: float  # the fix's squared Mahalanobis distance from the estimate (0 at init)
+    moved: float  # m the estimate moved
+
+
+class DsFilter:
+    """The DS estimate from gated USBL fixes; `x` and `P` are readable (None before the first fix)."""
+
+    def __init__(self, gate: float = CHI2_3DOF_999):
+        if not gate > 0:
+            raise ValueError(f"the gate must be > 0, got {gate}")
+        self.gate = gate
+        self.x: np.ndarray | None = None
+        self.P: np.ndarray | None = None
+        self._rejected: list[tuple[np.ndarray, np.ndarray]] = []  # since the last accepted fix
+        self.steps: list[FilterStep] = []
+
+    @property
+    def sigma(self) -> float:
+        """m: the square root of P's largest eigenvalue (the worst one-sigma), inf before a fix."""
+        return float(np.sqrt(np.linalg.eigvalsh(self.P)[-1])) if self.P is not None else float("inf")
+
+    def predict(self, q_horizontal: float) -> None:
+        """The navigation frame drifted by a variance q (m^2, per horizontal axis) since the last fix."""
+        if self.P is not None and q_horizontal > 0:
+            self.P = self.P + np.diag([q_horizontal, q_horizontal, 0.0])
+
+    def d2(self, z, R) -> float:
+        """The squared Mahalanobis distance of fix z (covariance R) from the estimate."""
+        assert self.x is not None and self.P is not None
+        nu = np.asarray(z, dtype=float) - self.x
+        return float(nu @ np.linalg.solve(self.P + R, nu))
+
+    def update(self, z, R) -> FilterStep:
+        """Take one fix z (3) with covariance R (3 x 3)."""
+        z, R = np.asarray(z, dtype=float), np.asarray(R, dtype=float)
+        if self.x is None:
+            self.x, self.P = z.copy(), R.copy()
+            return self._step("init", 0.0, 0.0)
+        d2 = self.d2(z, R)
+        if d2 > self.gate:
+            return self._reject(z, R, d2)
+        x_old = self.x
+        self._fuse(z, R)
+        self._rejected.clear()
+        return self._step("accepted", d2, float(np.linalg.norm(self.x - x_old)))
+
+    def _fuse(self, z: np.ndarray, R: np.ndarray) -> None:
+        assert self.x is not None and self.P is not None
+        S = self.P + R
+        K = np.linalg.solve(S.T, self.P.T).T  # P S^-1 (S symmetric)
+        I_K = np.eye(3) - K
+        self.x = self.x + K @ (z - self.x)
+        P = I_K @ self.P @ I_K.T + K @ R @ K.T
+        self.P = 0.5 * (P + P.T)
+
+    def _reject(self, z: np.ndarray, R: np.ndarray, d2: float) -> FilterStep:
+        self._rejected.append((z, R))
+        if len(self._rejected) >= 2:
+            (z1, R1), (z2, R2) = self._rejected[-2:]
+            diff = z2 - z1
+            if float(diff @ np.linalg.solve(R1 + R2, diff)) <= self.gate:
+                x_old = self.x
+                self.x, self.P = z1.copy(), R1.copy()
+                self._fuse(z2, R2)
+                self._rejected.clear()
+                return self._step("reset", d2, float(np.linalg.norm(self.x - x_old)))
+        return self._step("rejected", d2, 0.0)
+
+    def _step(self, outcome: str, d2: float, moved: float) -> FilterStep:
+        step = FilterStep(outcome, d2, moved)
+        self.steps.append(step)
+        return step

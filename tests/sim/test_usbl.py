@@ -1,0 +1,141 @@
+"""The USBL sensor against geometry computed by hand: a fix's delay is the two-way travel
+time plus processing, it refers to the geometry at its ping, lines of sight through a
+no-fly zone or the dock's own rods are lost (MuJoCo ray casting) and clear ones are not,
+loss and outlier rates, the range-bearing error model's spread."""
+
+import math
+
+import numpy as np
+import pytest
+
+from auvdock.sim.dock import CONE_LENGTH, THROAT_RADIUS, Dock
+from auvdock.sim.usbl import Usbl, UsblModel, UsblSensor
+from auvdock.sim.world import World
+
+DS = np.array([100.0, 0.0, 10.0])
+EXACT = dict(error="range_bearing", range_sigma=0.0, bearing_sigma=0.0)
+
+
+def fly_past(sensor, start, velocity, t_end, dt=0.02):
+    """Tick the sensor along a straight line; (arrival tick time, fix) of every fix."""
+    got = []
+    for k in range(int(round(t_end / dt)) + 1):
+        t = k * dt
+        for fix in sensor.tick(t, start + velocity * t):
+            got.append((t, fix))
+    return got
+
+
+def test_a_fix_arrives_after_the_two_way_travel_time_plus_processing_and_refers_to_its_ping():
+    """Pings every 10 s from a vehicle at 1 m/s towards the DS from 150 m: the fix of the ping
+    at t = 10 s (140 m out) arrives 2 x 140 / 1500 + 0.5 = 0.6867 s later, at the first
+    control tick after (10.70 s), and measures the DS from where the vehicle was at 10 s."""
+    model = UsblModel(period=10.0, **EXACT, processing_delay=0.5, sound_speed=1500.0)
+    start, v = DS - np.array([150.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
+    got = fly_past(UsblSensor(model, DS, seed=1), start, v, 35.0)
+    assert [round(f.t_ping, 9) for _, f in got] == [10.0, 20.0, 30.0]
+    for t_tick, fix in got:
+        D = 150.0 - fix.t_ping
+        assert fix.t_arrival - fix.t_ping == pytest.approx(2.0 * D / 1500.0 + 0.5, abs=1e-12)
+        assert fix.t_arrival <= t_tick < fix.t_arrival + 0.02
+        assert fix.relative == pytest.approx([D, 0.0, 0.0], abs=1e-9)  # the geometry at the ping, not at arrival
+    no_latency = fly_past(UsblSensor(UsblModel(period=10.0, **EXACT, latency=False), DS, seed=1), start, v, 35.0)
+    assert [(round(t, 9), round(f.t_ping, 9)) for t, f in no_latency] == [(10.0, 10.0), (20.0, 20.0), (30.0, 30.0)]
+
+
+def test_jittered_pings_stay_within_their_window_and_keep_the_schedule():
+    model = UsblModel(period=10.0, jitter=2.0, **EXACT)
+    sensor = UsblSensor(model, DS, seed=4)
+    fly_past(sensor, DS - np.array([150.0, 0, 0]), np.array([1.0, 0, 0]), 119.0)
+    times = np.array([f.t_ping for f in sensor.pings])
+    n = np.arange(1, len(times) + 1)
+    assert len(times) == 11 and np.all(np.abs(times - 10.0 * n) <= 2.0 + 0.02)
+    assert np.std(times - 10.0 * n) > 0.5  # jittered, not on the grid
+
+
+def test_the_paper_sensor_gives_eq_68_draws_at_every_ping():
+    """No latency, no loss, no outliers: each ping's fix is the Eq. (68) draw of the same
+    generator, in order (today's behaviour)."""
+    model = UsblModel(period=10.0, latency=False)
+    p = DS - np.array([60.0, 10.0, 2.0])
+    sensor, reference = UsblSensor(model, DS, seed=9), Usbl(model, DS, np.random.default_rng(9))
+    fixes = [f for _, f in fly_past(sensor, p, np.zeros(3), 60.0)]
+    assert len(fixes) == 6
+    for fix in fixes:
+        assert p + fix.relative == pytest.approx(reference.fix(p), abs=1e-12)
+
+
+def scene(zone_center, zone_radius, dock=None):
+    world = World(dock=dock, obstacles=[(zone_center, zone_radius)], seabed_depth=30.0)
+    return world
+
+
+def test_a_line_of_sight_through_a_no_fly_zone_is_lost_and_one_past_it_is_not():
+    """A zone of radius 2 m at (50, 0, 10). From (0, y0, 10) the line to the DS at
+    (100, 0, 10) passes the zone's centre at distance 50 y0 / sqrt(100^2 + y0^2) (by hand):
+    blocked for y0 = 3.9 (1.95 m), clear for 4.2 (2.10 m). The seabed plane at 30 m lies
+    below both ends: never in the way."""
+    world = scene((50.0, 0.0, 10.0), 2.0)
+    model = UsblModel(line_of_sight=True, **EXACT)
+    sensor = UsblSensor(model, DS, seed=0, world=world)
+    for y0, blocked in ((0.0, True), (3.9, True), (4.2, False), (-4.2, False), (-3.9, True)):
+        assert 50 * abs(y0) / math.hypot(100.0, y0) < 2.0 if blocked else 50 * abs(y0) / math.hypot(100.0, y0) > 2.0
+        p = np.array([0.0, y0, 10.0])
+        world.set_state(p)  # the vehicle's own hull is about the transducer: excluded from the ray
+        fix = sensor.ping(0.0, p)
+        assert (fix.lost == "zone") == blocked and (fix.relative is None) == blocked
+    assert sensor.lost["zone"] == 3 and sensor.lost["seabed"] == 0
+    off = UsblSensor(UsblModel(line_of_sight=False, **EXACT), DS, seed=0, world=world)
+    assert off.ping(0.0, np.array([0.0, 0.0, 10.0])).lost is None  # the rule off: the oracle
+
+
+def test_the_docks_own_rods_block_a_line_of_sight_from_behind():
+    """From behind the funnel, on the line from the mouth's centre through a rod's throat
+    point (DS frame (CONE_LENGTH, THROAT_RADIUS, 0), by hand): the rod is in the way. Along
+    the axis from in front the mouth is open."""
+    dock = Dock(tuple(DS), 0.0)
+    world = World(dock=dock, obstacles=[], seabed_depth=30.0)
+    sensor = UsblSensor(UsblModel(line_of_sight=True, **EXACT), DS, seed=0, world=world)
+    behind = dock.to_world([[6.0 * CONE_LENGTH, 6.0 * THROAT_RADIUS, 0.0]])[0]
+    world.set_state(behind)
+    assert sensor.ping(0.0, behind).lost == "dock"
+    front = DS - np.array([20.0, 0.0, 0.0])
+    world.set_state(front)
+    assert sensor.ping(0.0, front).lost is None
+
+
+def test_range_limit_dropout_and_outlier_rates():
+    """Beyond max_range nothing comes back; dropouts and outliers at their probabilities
+    (within 4 binomial sigma over 4000 pings); every outlier is off the truth by its
+    documented distribution (range errors up to 30 m longer, bearings within 30 deg)."""
+    far = UsblSensor(UsblModel(max_range=100.0, **EXACT), DS, seed=0)
+    assert far.ping(0.0, DS - np.array([100.5, 0.0, 0.0])).lost == "range"
+    assert far.ping(0.0, DS - np.array([99.5, 0.0, 0.0])).lost is None
+    sensor = UsblSensor(UsblModel(dropout=0.2, outlier=0.05, **EXACT), DS, seed=2)
+    p = DS - np.array([80.0, 0.0, 0.0])
+    pings = [sensor.ping(0.0, p) for _ in range(4000)]
+    lost = sum(f.lost == "dropout" for f in pings)
+    assert abs(lost - 800) < 4 * math.sqrt(4000 * 0.2 * 0.8) and sensor.lost["dropout"] == lost
+    kept = [f for f in pings if f.lost is None]
+    outliers = [f for f in kept if f.outlier]
+    assert abs(len(outliers) - 0.05 * len(kept)) < 4 * math.sqrt(len(kept) * 0.05 * 0.95)
+    assert all(f.error == 0.0 for f in kept if not f.outlier)
+    for f in outliers:
+        r = np.linalg.norm(f.relative)
+        angle = math.degrees(math.acos(np.clip(f.relative @ f.true_relative / (r * 80.0), -1, 1)))
+        assert (80.0 - 1e-9 <= r <= 110.0 and angle < 1e-6) or (abs(r - 80.0) < 1e-9 and angle <= 30.0)
+    assert max(f.error for f in outliers) > 20.0
+    assert sensor.summary()["outliers"] == len(outliers)
+
+
+def test_range_bearing_errors_have_the_stated_spread():
+    """0.5% of range along the line of sight, 0.2 deg x range across (one sigma), unbiased."""
+    model = UsblModel(error="range_bearing")
+    p = DS - np.array([60.0, 80.0, 0.0])  # 100 m out
+    usbl = Usbl(model, DS, np.random.default_rng(0))
+    rel = np.array([usbl.fix(p) - p for _ in range(6000)])
+    u = (DS - p) / 100.0
+    along = rel @ u - 100.0
+    across = rel - np.outer(rel @ u, u)
+    assert np.std(along) == pytest.approx(0.5, rel=0.05) and abs(np.mean(along)) < 0.05
+    assert np.sqrt(np.mean(np.sum(across**2, axis=1)) / 2) == pytest.approx(100.0 * math.radians(0.2), rel=0.05)
