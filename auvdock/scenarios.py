@@ -32,6 +32,7 @@ from .models import models_dir, table
 from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, TUBE_LENGTH, Dock
 from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
 from .sim.hull import TRACKING_ALLOWANCE, planner_margin
+from .sim.navigation import NavigationDrift
 from .sim.noise import EstimatorNoise
 from .sim.scenario import Scenario
 from .sim.usbl import USBL_ERRORS, UsblModel
@@ -85,6 +86,9 @@ RANGES: dict[str, tuple] = {
     "estimator.rate_deg": (0.0, 360.0, "deg/s", ""),
     "estimator.correlation_time_s": (0.0, T_MAX_S, "s", ""),
     "obstacles.radius": (0.0, 1e4, "m", ""),
+    "navigation.drift": (0.0, 10.0, "m/sqrt(m)", "0.05 is 0.5% of 100 m"),
+    "navigation.dvl_max_altitude": (0.0, math.inf, "m", ""),
+    **{f"dvl_outages.{k}": (0.0, T_MAX_S, "s", "") for k in ("start_s", "end_s")},
     **{f"hazards.{k}": _POSITION for k in ("x", "y", "z")},
     **{f"hazards.{k}": (0.0, 1e3, "m", "a hazard larger than a kilometre is charted") for k in _HAZARD_SIZES},
     **{f"hazards.{k}": (-360.0, 360.0, "deg", "") for k in ("yaw_deg", "pitch_deg")},
@@ -125,6 +129,9 @@ SCHEMA: dict[str, Any] = {
         "range_sigma": _USBL.range_sigma,
         "bearing_sigma_deg": math.degrees(_USBL.bearing_sigma),
     },
+    # the DVL's bottom lock and the dead reckoning without it (sim/navigation.py)
+    "navigation": {"dvl_max_altitude": math.inf, "drift": NavigationDrift.drift},
+    "dvl_outages": [{"start_s": REQUIRED, "end_s": REQUIRED}],
     # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
     "estimator": {
         k: None
@@ -194,7 +201,7 @@ def _table(file: str, prefix: str, spec: dict, data) -> dict:
             out[key] = data[key]
         else:
             out[key] = _number(file, name, data[key])
-            if not math.isfinite(out[key]) and not (key in ("z_max", "depth") and out[key] == math.inf):
+            if not math.isfinite(out[key]) and not (key in ("z_max", "depth", "dvl_max_altitude") and out[key] == math.inf):
                 raise ScenarioError(file, name, f"must be finite, got {out[key]}")
     return out
 
@@ -419,6 +426,17 @@ def _usbl_model(file: str, u: dict) -> UsblModel:
     )  # fmt: skip
 
 
+def _navigation(file: str, data: dict, T: float) -> NavigationDrift:
+    """[navigation] and [[dvl_outages]]: each outage inside [0, T], its start before its end."""
+    outages = []
+    for i, o in enumerate(data["dvl_outages"]):
+        if not 0.0 <= o["start_s"] < o["end_s"] <= T:
+            raise ScenarioError(file, f"dvl_outages[{i}]", f"must have 0 <= start_s < end_s <= T = {T:g} s, got {o['start_s']:g} and {o['end_s']:g}")
+        outages.append((o["start_s"], o["end_s"]))
+    nav = data["navigation"]
+    return NavigationDrift(nav["dvl_max_altitude"], nav["drift"], tuple(outages))
+
+
 def scenario_path(name_or_path: str | Path) -> Path:
     """The file of a built-in name (`offline`) or a path, as given."""
     path = Path(name_or_path)
@@ -489,6 +507,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
     _check_ranges(file, data if usbl else {k: v for k, v in data.items() if k != "usbl"})
     _check_consistency(file, problem)
     estimator = EstimatorNoise.from_table(data["estimator"])
+    navigation = _navigation(file, data, problem.T)
     check_speed(file, spec, problem.max_speed)
     return Scenario(
         name=name,
@@ -502,4 +521,5 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         hazards=hazards,
         estimator=estimator,
         current=spec,
+        navigation=navigation,
     )

@@ -5,7 +5,11 @@ drawn from a seeded generator. `EstimatorNoise.none()` gives the truth.
 Decision: the noise is first-order Gauss-Markov (exponentially correlated, correlation
 time 1 s by default, 0 for white) with the stated one-sigma: a navigation filter's output
 errors are correlated, and white noise at the 50 Hz control rate would be an unrealistic
-high-frequency excitation that the sliding-mode gains turn into thruster chatter."""
+high-frequency excitation that the sliding-mode gains turn into thruster chatter.
+
+Without bottom lock (sim/navigation.py) the horizontal position also dead-reckons: a
+random walk in the distance travelled, added to the estimate and kept after lock returns.
+`position_variance` is what the vehicle knows of its own horizontal error (per axis)."""
 
 from __future__ import annotations
 
@@ -19,15 +23,28 @@ from ..control.smc import Estimate
 from ..control.traveling_wp import float_rows
 from .hydrodynamics import quat_to_matrix_jit
 from .jit import compiled
+from .navigation import DeadReckoning, NavigationDrift
 from .noise import EstimatorNoise
 
 
 class Estimator:
     """Reads the true state from a World and corrupts it."""
 
-    def __init__(self, world, noise: EstimatorNoise = EstimatorNoise(), seed: int = 0, dt: float = 0.02):
+    def __init__(
+        self,
+        world,
+        noise: EstimatorNoise = EstimatorNoise(),
+        seed: int = 0,
+        dt: float = 0.02,
+        drift: NavigationDrift | None = None,
+        seabed_depth: float = math.inf,
+    ):
+        """`drift`: the dead reckoning without bottom lock (sim/navigation.py), over a seabed at `seabed_depth`."""
         self.world = world
         self.noise = noise
+        self.dt = dt
+        self.k = 0  # estimates made (one per control tick)
+        self.dead_reckoning = DeadReckoning(drift, seabed_depth, np.random.default_rng([seed, 2])) if drift is not None and drift.active else None
         self.rng = np.random.default_rng(seed)
         n = noise
         self.bias_p = self.rng.normal(0.0, 1.0, 3) * np.array([n.position_bias, n.position_bias, 0.0])
@@ -47,6 +64,12 @@ class Estimator:
         self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
 
+    @property
+    def position_variance(self) -> float:
+        """m^2 per horizontal axis: the noise and bias of the aided INS plus the dead reckoning's so far."""
+        n = self.noise
+        return n.position**2 + n.position_bias**2 + (self.dead_reckoning.variance if self.dead_reckoning is not None else 0.0)
+
     def _truth(self) -> tuple[float, ...]:
         return true_state_row(self._qpos, self._qvel, self._xipos, self._frame)
 
@@ -57,8 +80,12 @@ class Estimator:
         """(truth, estimate) for this instant."""
         row = self._truth()
         truth = _estimate(row)
+        if self.dead_reckoning is not None:
+            ex, ey = self.dead_reckoning.step(self.k * self.dt, row)
+            row = (row[0] + ex, row[1] + ey, *row[2:])
+        self.k += 1
         if self.exact:
-            return truth, truth
+            return truth, _estimate(row) if self.dead_reckoning is not None else truth
         if self._next == len(self._block):
             w = self.rng.normal(0.0, 1.0, (1000, 15))
             if self._a:  # e_k = a e_{k-1} + sqrt(1 - a^2) w_k: unit variance, correlated

@@ -11,6 +11,7 @@ from ..guidance.problem import Problem
 from .current import CurrentSpec
 from .dock import Dock
 from .hazards import Hazard
+from .navigation import NavigationDrift
 from .noise import EstimatorNoise
 from .usbl import UsblModel
 from .vehicle import DEFAULT_VEHICLE
@@ -29,3 +30,4 @@ class Scenario:
     estimator: EstimatorNoise = field(default_factory=EstimatorNoise)  # the [estimator] table: the noise a run flies with
     data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)
     current: CurrentSpec = field(default_factory=CurrentSpec)  # the water (sim/current.py); problem.current is its nominal value at the start
+    navigation: NavigationDrift = field(default_factory=NavigationDrift)  # the DVL's bottom lock and dead reckoning (sim/navigation.py)

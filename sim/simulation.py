@@ -126,7 +126,9 @@ class Simulation:
         self.K = int(math.ceil(self.n_phys / self.n_sub))
         planner = planner if planner is not None else make_planner(config.method, config.nodes, problem)[0]
         self.plans = PlanManager(scenario, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead)
-        self.estimator = estimator if estimator is not None else Estimator(self.world, config.noise, config.seed, self.dt_c)
+        if estimator is None:
+            estimator = Estimator(self.world, config.noise, config.seed, self.dt_c, scenario.navigation, scenario.seabed_depth)
+        self.estimator = estimator
         self.controller = controller if controller is not None else SlidingModeController(control_model(self.world), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
         self.monitor = Monitor(self.world)
