@@ -300,6 +300,12 @@ def constant_field(current=(0.0, 0.0, 0.0)) -> CurrentField:
     return CurrentField("constant", _spec(c), _EMPTY2, _EMPTY3, _EMPTY_GRID)
 
 
+def series_field(samples, step: float, model: str = "series") -> CurrentField:
+    """A current uniform in space whose (north, east) samples, `step` s apart from t = 0,
+    are joined linearly (a recorded current; the tests' ramps)."""
+    return CurrentField(model, _spec(step=step), np.asarray(samples, dtype=float).reshape(-1, 2), _EMPTY3, _EMPTY_GRID)
+
+
 def read_grid(path) -> tuple[tuple, tuple, np.ndarray]:
     """A grid file: CSV with a header naming the columns x, y, z, vn, ve, vd (any order),
     one row per sample of a regular grid (each axis's values evenly spaced, every

@@ -21,6 +21,7 @@ from scipy.signal import lfilter
 
 from ..control.smc import Estimate
 from ..control.traveling_wp import float_rows
+from .current import current_at
 from .hydrodynamics import quat_to_matrix_jit
 from .jit import compiled
 from .navigation import DeadReckoning, NavigationDrift
@@ -49,12 +50,15 @@ class Estimator:
         n = noise
         self.bias_p = self.rng.normal(0.0, 1.0, 3) * np.array([n.position_bias, n.position_bias, 0.0])
         self.bias_psi = float(self.rng.normal(0.0, 1.0)) * n.heading_bias
-        self.current = tuple(world.current)[:2]
         self.rg = tuple(world.params.rg)
-        self._frame = np.array([*self.rg, *self.current])
         self.body = world.model.body("auv").id
         d = world.data  # views into the MjData, read every tick
-        self._qpos, self._qvel, self._xipos = d.qpos, d.qvel, d.xipos[self.body]
+        self._data, self._qpos, self._qvel, self._xipos = d, d.qpos, d.qvel, d.xipos[self.body]
+        # the true water at the CB, for the true velocity through it (re-sampled every tick
+        # when the current varies)
+        self._field = None if world.field.uniform else world.field.arrays()
+        self._water = world.field.sample(0.0, d.qpos[:3])
+        self._frame = np.array([*self.rg, *self._water[:3]])
         self.exact = noise == EstimatorNoise.none()
         # one-sigma per channel: position (3), euler (3), nu (6), ground velocity (3)
         self.sigma = np.array([n.position, n.position, n.depth, n.attitude, n.attitude, n.heading] + [n.velocity] * 3 + [n.rate] * 3 + [n.velocity] * 3)
@@ -71,7 +75,16 @@ class Estimator:
         return n.position**2 + n.position_bias**2 + (self.dead_reckoning.variance if self.dead_reckoning is not None else 0.0)
 
     def _truth(self) -> tuple[float, ...]:
+        if self._field is not None:
+            q = self._qpos
+            current_at(*self._field, q[0], q[1], q[2], self._data.time, self._water)
+            self._frame[3:] = self._water[:3]
         return true_state_row(self._qpos, self._qvel, self._xipos, self._frame)
+
+    @property
+    def true_current(self) -> tuple[float, float, float]:
+        """The water's velocity at the CB as of the last state read (world, m/s)."""
+        return float(self._frame[3]), float(self._frame[4]), float(self._frame[5])
 
     def true_state(self) -> Estimate:
         return _estimate(self._truth())
@@ -105,13 +118,13 @@ def _estimate(row: tuple[float, ...]) -> Estimate:
 @compiled
 def true_state_row(qpos, qvel, xipos, frame) -> tuple:
     """The true state as 15 floats: CG position, Euler angles, nu, ground velocity, from the
-    MjData's qpos, qvel and the vehicle's xipos; `frame`: the CG offset r_g (3) and the current (2)."""
+    MjData's qpos, qvel and the vehicle's xipos; `frame`: the CG offset r_g (3) and the current at the CB (3)."""
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix_jit(qpos[3], qpos[4], qpos[5], qpos[6])
     vx, vy, vz, p, q, r = qvel[0], qvel[1], qvel[2], qvel[3], qvel[4], qvel[5]
-    gx, gy, gz, cx, cy = frame
+    gx, gy, gz, cx, cy, cz = frame
     # ground velocity of the CG: v + R (omega x r_g); body velocity through the water at the CB
     ox, oy, oz = q * gz - r * gy, r * gx - p * gz, p * gy - q * gx
-    wx, wy, wz = vx - cx, vy - cy, vz
+    wx, wy, wz = vx - cx, vy - cy, vz - cz
     # ZYX Euler angles from R (the same numbers as world.quat_to_euler)
     phi, theta, psi = math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
     u, v, w = r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz

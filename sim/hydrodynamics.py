@@ -1,12 +1,35 @@
 """6-DOF hydrodynamic forces (Fossen's form) and their application through MuJoCo's
-passive callback.
+passive callback, in a current that varies in time and space (sim/current.py).
 
-    M_RB nu' + C_RB(nu) nu + M_A nu_r' + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau
+    M_RB nu' + C_RB(nu) nu + M_A nu_r' + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau + tau_FK
 
-with nu_r = nu - nu_c for a constant, irrotational current. MuJoCo integrates M_RB,
-C_RB and the weight; `body_wrench` gives everything velocity-dependent (C_A with the
-Munk moment, linear and quadratic damping, body lift, fin lift, thrust);
-`passive_force` adds buoyancy and the added-mass inertia.
+MuJoCo integrates M_RB, C_RB and the weight; `body_wrench` gives everything
+velocity-dependent (C_A with the Munk moment, linear and quadratic damping, body lift,
+fin lift, thrust); `passive_force` adds buoyancy, the added-mass inertia and the
+Froude-Krylov force.
+
+The water (derivation). The current c(p, t) (world NED) is sampled at the centre of
+buoyancy o, the body frame's origin, with its local rate dc/dt and gradient J = dc/dp
+(`current_at`); over the vehicle's 1.3 m it is taken as uniform plus a rotation. With
+R the body-to-world rotation, v_o the origin's world velocity and omega the body's rate:
+- the velocity through the water is nu_r = [R^T (v_o - c); omega - R^T Omega_c], Omega_c =
+  curl(c) / 2 the water's own rotation rate (a shear U(z) rotates the water at U'(z)/2);
+  every velocity-dependent term (damping, lift, Munk, fins, thrust) sees nu_r;
+- the added-mass force is Fossen's -M_A nu_r', nu_r' the rate of nu_r's body-frame
+  components: d/dt (R^T c) = R^T c_dot - omega x R^T c, with c_dot = dc/dt + J v_o the
+  water's rate along the vehicle's path (local plus advective), so the linear part is
+  nu_r' = nu' - R^T c_dot + omega x R^T c;
+- the pressure gradient that accelerates the water pushes the displaced volume alike
+  (Froude-Krylov): tau_FK = m_f [R^T Dc/Dt; 0] at the CB, m_f = rho V = B / g and Dc/Dt =
+  dc/dt + J c the water's own (material) acceleration.
+A neutrally buoyant body (m = m_f) at rest in a uniformly accelerating flow then has
+(m + A)(v' - c_dot) = (m_f - m) c_dot = 0: it follows the water exactly, whatever its
+added mass and drag. Decisions: the rate of the water's rotation (second derivatives of
+c) is left out of nu_r'; the added mass acts on the rate along the path, as Fossen's
+nu_r', where Auton, Hunt & Prud'homme (1988) put the material derivative for a sphere:
+the two differ by A J (v_o - c), below 0.2 N for the 0.01 1/s shear of the `shear`
+scenario at 0.5 m/s; a body long against the flow's scale (the vehicle in a jet) would
+need the flow along its length (strip theory), which is not modelled.
 
 Added mass (DESIGN.md, the classic trap): REMUS's Yvdot = Zwdot = -35.5 kg exceed
 m = 30.5 kg, so an explicit force -M_A a_prev diverges (loop gain > 1). We put the
@@ -16,8 +39,13 @@ entries (isotropic, hence frame-invariant), and apply only the residual M_A - ar
 explicitly with the previous step's acceleration (surge: -34.6 kg against 66 kg, loop
 gain 0.52), together with the terms the armature gets wrong: the armature acts on the
 world-frame acceleration, i.e. on a = nu' + omega x v in the body frame, where M_A needs
-nu_r' = nu' + omega x v_c = a - omega x v_r. So the explicit force is
--(M_A - armature) a + M_A (omega x v_r, 0), a the previous step's acceleration.
+nu_r' = a - omega x v_r - R^T c_dot. So the explicit force is
+-(M_A - armature) a + M_A (omega x v_r + R^T c_dot, 0), a the previous step's
+acceleration; the water's rate c_dot is this step's (a forcing, not a feedback).
+
+Thrust in `speed` mode (T = kT n|n| - kTa |n| u_a): a propeller's thrust falls with its
+advance speed u_a through the water along its axis (a K_T(J) falling linearly with the
+advance ratio J; the vehicle table's `J0`, `diameter`, `wake_fraction`, sim/vehicle.py).
 
 Callbacks are process-wide and break later model compiles: install them only inside
 `Hydrodynamics.installed()` (after compiling), which dispatches on the MjData in hand.
@@ -31,8 +59,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from .current import OUT, CurrentField, constant_field, current_at
 from .jit import compiled
-from .vehicle import VehicleParams
+from .vehicle import G, VehicleParams
 
 # the order of the coefficient vector `HydroModel.coef` (diagonal added mass, the two
 # coupling terms, damping, body lift; then one fin's lift factor and its stall angle)
@@ -64,7 +93,8 @@ def body_wrench(u, v, w, p, q, r, act, coef, fins, columns, k_thrust):
     `coef` as COEFFICIENTS; `fins` (n_fins, 8): per fin the lever (y, z) of the flow along
     x at the fin, its lift axis n and the moment arm r x n; `columns` (6, n_fins +
     n_thrusters): the wrench per newton of each fin's and thruster's force; `k_thrust`:
-    empty when the thrusters' commands are forces, else kT per thruster (thrust kT n|n|)."""
+    (0, 2) when the thrusters' commands are forces, else (kT, kTa) per thruster (thrust
+    kT n|n| - kTa |n| u_a, u_a the advance speed through the water along its axis)."""
     (au, av, aw, ap, aq, ar, a_vr, a_wq, Xu, Yv, Zw, Kp, Mq, Nr,
      Xuu, Yvv, Yrr, Zww, Zqq, Kpp, Mww, Mqq, Nvv, Nrr, Yuv, Zuw, Muw, Nuv, k, stall) = coef  # fmt: skip
     # -C_A(nu_r) nu_r = [a1 x omega ; a1 x v + a2 x omega]  (Munk moment included)
@@ -92,7 +122,11 @@ def body_wrench(u, v, w, p, q, r, act, coef, fins, columns, k_thrust):
             force = k * uf * uf * alpha
         else:  # a thruster's force along its axis at its site, with its reaction torque
             a = act[j - n_fins]
-            force = a if len(k_thrust) == 0 else k_thrust[j - n_fins] * a * abs(a)
+            if len(k_thrust) == 0:
+                force = a
+            else:
+                ua = columns[0, j] * u + columns[1, j] * v + columns[2, j] * w
+                force = k_thrust[j - n_fins, 0] * a * abs(a) - k_thrust[j - n_fins, 1] * abs(a) * ua
         X += columns[0, j] * force
         Y += columns[1, j] * force
         Z += columns[2, j] * force
@@ -103,32 +137,47 @@ def body_wrench(u, v, w, p, q, r, act, coef, fins, columns, k_thrust):
 
 
 @compiled
-def passive_force(qpos, qvel, qacc, act, qfrc, inertia, coef, fins, columns, k_thrust):
+def passive_force(qpos, qvel, qacc, act, qfrc, inertia, coef, fins, columns, k_thrust, spec, series, profile, grid, t, water) -> None:
     """Add the vehicle's passive force to qfrc (its free joint is the first): the body
-    wrench, the added-mass inertia the armature does not carry, and buoyancy. `inertia`:
-    the residual M_A - armature (6), M_A's diagonal (3) and coupling terms (a_vr, a_wq),
-    the current (3, world) and the buoyancy B."""
-    r0, r1, r2, r3, r4, r5, a0, a1, a2, a_vr, a_wq, cx, cy, cz, B = inertia
+    wrench, the added-mass inertia the armature does not carry, the Froude-Krylov force
+    and buoyancy. `inertia`: the residual M_A - armature (6), M_A's diagonal (3) and
+    coupling terms (a_vr, a_wq), the buoyancy B and the displaced mass m_f; `spec`,
+    `series`, `profile`, `grid`: the current (sim/current.py) at time t; `water` (15)
+    receives current_at's sample at the CB."""
+    r0, r1, r2, r3, r4, r5, a0, a1, a2, a_vr, a_wq, B, m_f = inertia
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_matrix_jit(qpos[3], qpos[4], qpos[5], qpos[6])
+    current_at(spec, series, profile, grid, qpos[0], qpos[1], qpos[2], t, water)
+    cx, cy, cz = water[0], water[1], water[2]
+    J00, J01, J02, J10, J11, J12, J20, J21, J22 = water[6], water[7], water[8], water[9], water[10], water[11], water[12], water[13], water[14]
+    vx, vy, vz = qvel[0], qvel[1], qvel[2]
+    # the water's rate along the path (c_dot) and its own acceleration (Dc/Dt), world frame
+    dx, dy, dz = water[3] + J00 * vx + J01 * vy + J02 * vz, water[4] + J10 * vx + J11 * vy + J12 * vz, water[5] + J20 * vx + J21 * vy + J22 * vz
+    mx, my, mz = water[3] + J00 * cx + J01 * cy + J02 * cz, water[4] + J10 * cx + J11 * cy + J12 * cz, water[5] + J20 * cx + J21 * cy + J22 * cz
+    # the water's rotation rate curl(c) / 2, world frame
+    wrx, wry, wrz = 0.5 * (J21 - J12), 0.5 * (J02 - J20), 0.5 * (J10 - J01)
     # body frame (x_b = R^T x_w): velocity through the water, previous step's acceleration
-    vx, vy, vz, p, q, r = qvel[0] - cx, qvel[1] - cy, qvel[2] - cz, qvel[3], qvel[4], qvel[5]
-    u = r00 * vx + r10 * vy + r20 * vz
-    v = r01 * vx + r11 * vy + r21 * vz
-    w = r02 * vx + r12 * vy + r22 * vz
+    ex, ey, ez, p, q, r = vx - cx, vy - cy, vz - cz, qvel[3], qvel[4], qvel[5]
+    u = r00 * ex + r10 * ey + r20 * ez
+    v = r01 * ex + r11 * ey + r21 * ez
+    w = r02 * ex + r12 * ey + r22 * ez
     wx, wy, wz, dp, dq, dr = qacc[0], qacc[1], qacc[2], qacc[3], qacc[4], qacc[5]
     ax, ay, az = r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz
-    X, Y, Z, K, M, N = body_wrench(u, v, w, p, q, r, act, coef, fins, columns, k_thrust)
-    # added-mass inertia the armature does not carry: -(M_A - armature) a + M_A (omega x v_r, 0)
-    ox, oy, oz = q * w - r * v, r * u - p * w, p * v - q * u
+    bx, by, bz = r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz, r02 * dx + r12 * dy + r22 * dz
+    pr = p - (r00 * wrx + r10 * wry + r20 * wrz)
+    qr = q - (r01 * wrx + r11 * wry + r21 * wrz)
+    rr = r - (r02 * wrx + r12 * wry + r22 * wrz)
+    X, Y, Z, K, M, N = body_wrench(u, v, w, pr, qr, rr, act, coef, fins, columns, k_thrust)
+    # added-mass inertia the armature does not carry: -(M_A - armature) a + M_A (omega x v_r + R^T c_dot, 0)
+    ox, oy, oz = q * w - r * v + bx, r * u - p * w + by, p * v - q * u + bz
     X += a0 * ox - r0 * ax
     Y += a1 * oy - r1 * ay - a_vr * dr
     Z += a2 * oz - r2 * az - a_wq * dq
     K -= r3 * dp
     M -= r4 * dq + a_wq * (az - oz)
     N -= r5 * dr + a_vr * (ay - oy)
-    qfrc[0] += r00 * X + r01 * Y + r02 * Z
-    qfrc[1] += r10 * X + r11 * Y + r12 * Z
-    qfrc[2] += r20 * X + r21 * Y + r22 * Z - B  # buoyancy at the CB, world up
+    qfrc[0] += r00 * X + r01 * Y + r02 * Z + m_f * mx  # Froude-Krylov at the CB
+    qfrc[1] += r10 * X + r11 * Y + r12 * Z + m_f * my
+    qfrc[2] += r20 * X + r21 * Y + r22 * Z + m_f * mz - B  # buoyancy at the CB, world up
     qfrc[3] += K
     qfrc[4] += M
     qfrc[5] += N
@@ -168,11 +217,12 @@ class HydroModel:
         ]
         self.columns = np.array(columns, dtype=float).reshape(-1, 6).T.copy()
         self.n_thrusters = len(params.thrusters)
-        self.k_thrust = np.array([th.kT for th in params.thrusters] if thrust_mode == "speed" else [], dtype=float)
-        self._k = self.k_thrust.tolist()
+        self.k_thrust = np.array([(th.kT, th.kTa) for th in params.thrusters] if thrust_mode == "speed" else [], dtype=float).reshape(-1, 2)
+        self._k = [th.kT for th in params.thrusters]
 
     def thrusts(self, act: list[float]) -> list[float]:
-        """Thrust (N) of each thruster from its lagged command (force, or speed in rad/s)."""
+        """Thrust (N) of each thruster from its lagged command (force, or speed in rad/s, at no
+        advance speed: the static thrust)."""
         n = self.n_thrusters
         if self.thrust_mode == "force":
             return act[:n]
@@ -195,7 +245,7 @@ _HANDLERS: dict[int, tuple] = {}
 def _dispatch(m, d):
     args = _HANDLERS.get(d._address)
     if args is not None:
-        passive_force(*args)
+        passive_force(*args[0], d.time, args[1])
 
 
 class Hydrodynamics:
@@ -206,29 +256,30 @@ class Hydrodynamics:
     previous acceleration and no armature (the diverging scheme, kept for the test).
     """
 
-    def __init__(self, params: VehicleParams, current=(0.0, 0.0, 0.0), thrust_mode="force", naive=False):
+    def __init__(self, params: VehicleParams, current: CurrentField | tuple = (0.0, 0.0, 0.0), thrust_mode="force", naive=False):
         self.model = HydroModel(params, thrust_mode)
         self.params = params
-        self.current = tuple(float(c) for c in current) + (0.0,) * (3 - len(current))
+        self.field = current if isinstance(current, CurrentField) else constant_field(current)
         self.naive = naive
         a = self.model.a
         self.a_iso = 0.0 if naive else max(a[0], a[1], a[2])
         self.a_rot = (0.0, 0.0, 0.0) if naive else (a[3], a[4], a[5])
         res = (a[0] - self.a_iso, a[1] - self.a_iso, a[2] - self.a_iso, a[3] - self.a_rot[0], a[4] - self.a_rot[1], a[5] - self.a_rot[2])
         self.B = params.B
-        self.inertia = np.array((*res, *a[:3], self.model.a_vr, self.model.a_wq, *self.current, self.B))
+        self.inertia = np.array((*res, *a[:3], self.model.a_vr, self.model.a_wq, self.B, self.B / G))
+        self.water = np.zeros(OUT)  # the current at the CB, as the last physics step saw it
 
     def armature(self) -> list[float]:
         return [self.a_iso] * 3 + list(self.a_rot)
 
     def arguments(self, d) -> tuple:
-        """`passive_force`'s arguments for the MjData d (views of its arrays)."""
+        """`passive_force`'s arguments for the MjData d but the time (views of its arrays)."""
         h = self.model
-        return (d.qpos, d.qvel, d.qacc, d.act, d.qfrc_passive, self.inertia, h.coef, h.fins, h.columns, h.k_thrust)
+        return (d.qpos, d.qvel, d.qacc, d.act, d.qfrc_passive, self.inertia, h.coef, h.fins, h.columns, h.k_thrust, *self.field.arrays())
 
     def apply(self, d) -> None:
         """Add the passive force to d.qfrc_passive (the vehicle's free joint is the first)."""
-        passive_force(*self.arguments(d))
+        passive_force(*self.arguments(d), d.time, self.water)
 
     def installed(self, data) -> _Installed:
         """A context in which this model's forces apply to `data`; compile no model meanwhile."""
@@ -243,7 +294,7 @@ class _Installed:
 
     def __init__(self, hydro: Hydrodynamics, data):
         self.hydro, self.key = hydro, data._address
-        self.args = hydro.arguments(data)
+        self.args = (hydro.arguments(data), hydro.water)
 
     def __enter__(self) -> Hydrodynamics:
         if self.key in _HANDLERS:

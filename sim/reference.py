@@ -1,9 +1,12 @@
 """Independent reference for the MuJoCo vehicle: the same equations as an ODE with the
 full M = M_RB + M_A inverted directly, integrated by scipy's solve_ivp.
 
-    (M_RB + M_A) nu' = tau_h(nu_r, act) + g(eta) - c_RB(nu) - M_A [omega x v_c; 0]
+    (M_RB + M_A) nu' = tau_h(nu_r, act) + g(eta) - c_RB(nu) - M_A [omega x v_c - R^T c_dot; 0] + m_f [R^T Dc/Dt; 0]
 
-Fossen's form with a constant irrotational current (nu_r' = nu' + [omega x v_c; 0]).
+Fossen's form in a current that varies (sim/hydrodynamics.py derives it): v_c = R^T c
+the current at the CB in the body frame, nu_r = [v - v_c; omega - R^T curl(c) / 2],
+c_dot = dc/dt + J v_o the water's rate along the path, Dc/Dt = dc/dt + J c its own
+acceleration (Froude-Krylov, m_f = B / g).
 It shares with the simulator only the velocity-dependent force routine
 (`HydroModel.wrench`: C_A, damping, lift, fins, thrust); the rigid-body dynamics, the
 restoring forces, the added-mass inertia and the actuator lags are its own.
@@ -15,8 +18,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .current import CurrentField, constant_field
 from .hydrodynamics import HydroModel
-from .vehicle import VehicleParams
+from .vehicle import G, VehicleParams
 from .world import euler_to_quat
 
 
@@ -38,10 +42,10 @@ def _rot(q):
 class ReferenceVehicle:
     """The 6-DOF vehicle as an ODE. `taus` and `limits` are the actuators' lags and ranges."""
 
-    def __init__(self, params: VehicleParams, current=(0.0, 0.0, 0.0), thrust_mode="force", taus=None, limits=None):
+    def __init__(self, params: VehicleParams, current: CurrentField | tuple = (0.0, 0.0, 0.0), thrust_mode="force", taus=None, limits=None):
         self.params = params
         self.hydro = HydroModel(params, thrust_mode)
-        self.current = np.array(tuple(current) + (0.0,) * (3 - len(current)), dtype=float)
+        self.field = current if isinstance(current, CurrentField) else constant_field(current)
         self.M = params.rigid_body_matrix() + params.added_mass_matrix()
         self.A = params.added_mass_matrix()
         self.Minv = np.linalg.inv(self.M)
@@ -57,8 +61,13 @@ class ReferenceVehicle:
         R = _rot(q)
         v, om = x[7:10], x[10:13]
         act = x[13:22]
-        vcb = R.T @ self.current
-        nu_r = np.concatenate([v - vcb, om])
+        water = self.field.sample(t, x[:3])
+        c, J = water[:3], water[6:].reshape(3, 3)
+        c_dot = water[3:6] + J @ (R @ v)  # along the path
+        Dc = water[3:6] + J @ c  # the water's own acceleration
+        spin = 0.5 * np.array([J[2, 1] - J[1, 2], J[0, 2] - J[2, 0], J[1, 0] - J[0, 1]])
+        vcb = R.T @ c
+        nu_r = np.concatenate([v - vcb, om - R.T @ spin])
         tau = np.array(self.hydro.wrench(*nu_r, act))
         # restoring: weight at the CG, buoyancy at the CB (origin)
         Fw = R.T @ np.array([0.0, 0.0, P.W])
@@ -69,8 +78,9 @@ class ReferenceVehicle:
         m = P.m
         tau[:3] -= m * (np.cross(om, v) + np.cross(om, np.cross(om, self.rg)))
         tau[3:] -= np.cross(om, self.I_o @ om) + m * np.cross(self.rg, np.cross(om, v))
-        # M_A nu_r' = M_A nu' + M_A [omega x v_c; 0]
-        tau -= self.A @ np.concatenate([np.cross(om, vcb), np.zeros(3)])
+        # M_A nu_r' = M_A nu' + M_A [omega x v_c - R^T c_dot; 0]; Froude-Krylov at the CB
+        tau -= self.A @ np.concatenate([np.cross(om, vcb) - R.T @ c_dot, np.zeros(3)])
+        tau[:3] += P.B / G * (R.T @ Dc)
         dnu = self.Minv @ tau
         dpos = R @ v
         w_, x_, y_, z_ = q
@@ -84,7 +94,7 @@ class ReferenceVehicle:
         """Integrate from a state (nu relative to the water); returns scipy's solution."""
         q = euler_to_quat(*euler)
         R = _rot(q)
-        v = np.asarray(nu[:3], dtype=float) + R.T @ self.current
+        v = np.asarray(nu[:3], dtype=float) + R.T @ self.field.velocity(0.0, position)
         x0 = np.concatenate([position, q, v, nu[3:6], np.zeros(9)])
         return solve_ivp(lambda t, x: self.rhs(t, x, ctrl_at), (0.0, t_end), x0, rtol=rtol, atol=atol, t_eval=t_eval, method="RK45")
 
@@ -95,4 +105,4 @@ def reference_for(world) -> ReferenceVehicle:
     names = world.params.actuator_names
     taus = [m.actuator(n).dynprm[0] for n in names]
     limits = [m.actuator(n).ctrlrange[1] for n in names]
-    return ReferenceVehicle(world.params, (*world.current, 0.0), world.thrust_mode, taus, limits)
+    return ReferenceVehicle(world.params, world.field, world.thrust_mode, taus, limits)

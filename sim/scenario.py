@@ -29,5 +29,10 @@ class Scenario:
     hazards: tuple[Hazard, ...] = ()  # uncharted: in the world, not in the problem (sim/hazards.py)
     estimator: EstimatorNoise = field(default_factory=EstimatorNoise)  # the [estimator] table: the noise a run flies with
     data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)
-    current: CurrentSpec = field(default_factory=CurrentSpec)  # the water (sim/current.py); problem.current is its nominal value at the start
     navigation: NavigationDrift = field(default_factory=NavigationDrift)  # the DVL's bottom lock and dead reckoning (sim/navigation.py)
+    current: CurrentSpec | None = None  # the water (sim/current.py); None: constant at problem.current
+
+    @property
+    def water(self) -> CurrentSpec:
+        """The current flown in: the file's [current], or the problem's constant current."""
+        return self.current if self.current is not None else CurrentSpec(mean=(float(self.problem.current[0]), float(self.problem.current[1])))

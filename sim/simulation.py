@@ -65,7 +65,7 @@ def build_world(scenario: Scenario, config: RunConfig, **kw) -> World:
         obstacles=[(o.center, o.radius) for o in scenario.problem.obstacles],
         hazards=scenario.hazards,
         seabed_depth=scenario.seabed_depth if math.isfinite(scenario.seabed_depth) else None,
-        current=scenario.problem.current,
+        current=scenario.water.field(config.seed, scenario.problem.T),
         params=params.scaled(config.uncertainty) if config.uncertainty else params,
         thrust_mode=config.thrust_mode,
         **kw,

@@ -52,6 +52,7 @@ class Thruster:
     rate: float  # N/s
     kT: float  # N s^2: thrust kT n|n|, n the shaft speed (rad/s)
     kQ: float = 0.0  # N m s^2: reaction torque kQ n|n| about the thruster's axis
+    kTa: float = 0.0  # N s^2/m: thrust lost per advance speed, T = kT n|n| - kTa |n| u_a (0: none)
 
 
 @dataclass(frozen=True)
@@ -284,10 +285,23 @@ def _thrusters(tab: _Table) -> tuple[Thruster, ...]:
             raise VehicleError(f"{tab.file}: {where}: must be a table of identical thrusters")
         data = {k: tab.positive(sec, k, where) for k in ("max", "tau", "rate", "kT")}
         kQ = tab.num(sec, "kQ", where, default=0.0)
-        out += [Thruster(name, kQ=kQ, **data) for name in tab.names(sec, where)]
+        out += [Thruster(name, kQ=kQ, kTa=_advance(tab, sec, where, data["kT"]), **data) for name in tab.names(sec, where)]
     if not out:
         raise VehicleError(f"{tab.file}: thrusters: no thruster groups")
     return tuple(out)
+
+
+def _advance(tab: _Table, sec: dict, where: str, kT: float) -> float:
+    """kTa of T = kT n|n| - kTa |n| u_a from a K_T(J) falling linearly to zero at J0, with
+    J = 2 pi (1 - w) u_a / (|n| D) (n in rad/s, D the diameter, w the wake fraction):
+    kTa = kT 2 pi (1 - w) / (J0 D). A group without J0 has no advance-speed loss."""
+    if "J0" not in sec:
+        return 0.0
+    J0, D = tab.positive(sec, "J0", where), tab.positive(sec, "diameter", where)
+    wake = tab.num(sec, "wake_fraction", where, default=0.0)
+    if not 0.0 <= wake < 1.0:
+        raise VehicleError(f"{tab.file}: {where}.wake_fraction: must lie in [0, 1), got {wake}")
+    return kT * 2.0 * math.pi * (1.0 - wake) / (J0 * D)
 
 
 def load_vehicle(vehicle: str | Path = DEFAULT_VEHICLE, linear_damping: bool | None = None) -> VehicleParams:

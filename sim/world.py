@@ -25,6 +25,7 @@ import math
 import mujoco
 import numpy as np
 
+from .current import CurrentField, constant_field
 from .dock import Dock, funnel_rods
 from .hazards import Hazard
 from .hydrodynamics import Hydrodynamics
@@ -165,13 +166,14 @@ class World:
         obstacles=(),
         hazards: tuple[Hazard, ...] = (),
         seabed_depth: float | None = None,
-        current=(0.0, 0.0),
+        current: CurrentField | tuple = (0.0, 0.0),
         params: VehicleParams | None = None,
         thrust_mode: str = "force",
         timestep: float | None = None,
         naive_added_mass: bool = False,
     ):
-        """`timestep` None keeps the vehicle MJCF's."""
+        """`timestep` None keeps the vehicle MJCF's; `current` a field (sim/current.py) or a
+        constant (north, east[, down])."""
         params = params if params is not None else load_vehicle()
         spec = _vehicle_spec(params, thrust_mode, timestep)
         if dock is not None:
@@ -204,17 +206,18 @@ class World:
             )
         self.model = spec.compile()
         self.params = params.with_geometry(self.model)
-        self.hydro = Hydrodynamics(self.params, (*current, 0.0), thrust_mode, naive=naive_added_mass)
+        self.field = current if isinstance(current, CurrentField) else constant_field(current)
+        self.hydro = Hydrodynamics(self.params, self.field, thrust_mode, naive=naive_added_mass)
         self.model.dof_armature[:6] = self.hydro.armature()
         self.data = mujoco.MjData(self.model)
         self.thrust_mode = thrust_mode
-        self.current = tuple(current)
         self.warnings: list[str] = []  # MuJoCo's, collected while stepping in physics()
         self.vehicle_geoms = {i for i in range(self.model.ngeom) if self.model.geom_bodyid[i] == self.model.body("auv").id}
         self._physics = _Physics(self)  # one context, entered every control tick
 
     def set_state(self, position, euler=(0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)):
-        """Place the vehicle: world position, ZYX Euler angles, body velocities relative to the water."""
+        """Place the vehicle at t = 0: world position (of the CB, the body's origin), ZYX Euler
+        angles, body velocities relative to the water there."""
         d = self.data
         mujoco.mj_resetData(self.model, d)
         q = euler_to_quat(*euler)
@@ -223,7 +226,7 @@ class World:
         R = np.zeros(9)
         mujoco.mju_quat2Mat(R, q)
         R = R.reshape(3, 3)
-        d.qvel[:3] = R @ np.asarray(nu[:3]) + np.array([*self.current, 0.0])
+        d.qvel[:3] = R @ np.asarray(nu[:3]) + self.field.velocity(0.0, position)
         d.qvel[3:6] = nu[3:6]
         mujoco.mj_kinematics(self.model, d)  # poses only: qacc stays zero for the added-mass residual
 
@@ -233,8 +236,13 @@ class World:
         R = np.zeros(9)
         mujoco.mju_quat2Mat(R, d.qpos[3:7])
         R = R.reshape(3, 3)
-        vrel = R.T @ (d.qvel[:3] - np.array([*self.current, 0.0]))
+        vrel = R.T @ (d.qvel[:3] - self.current_here())
         return d.qpos[:3].copy(), np.array(quat_to_euler(d.qpos[3:7])), np.concatenate([vrel, d.qvel[3:6]])
+
+    def current_here(self) -> np.ndarray:
+        """The water's velocity (world) at the vehicle's CB now: the truth, for the recording
+        and the estimator's reference (the guidance never reads it unless told it is known)."""
+        return self.field.velocity(self.data.time, self.data.qpos[:3])
 
     def physics(self):
         """The context in which to step: hydrodynamics applied to this world's data, MuJoCo's

@@ -116,6 +116,6 @@ def test_scenario_files_ask_for_each_model(tmp_path):
         path = tmp_path / f"{model}.toml"
         path.write_text(head + "[current]\n" + table + "\n" + tail)
         s = load_scenario(path)
-        assert s.current.model == model and not s.current.known
-        assert np.allclose(s.problem.current, s.current.nominal(s.problem.x0[:3]))
-    assert load_scenario("offline").current.known
+        assert s.water.model == model and not s.water.known
+        assert np.allclose(s.problem.current, s.water.nominal(s.problem.x0[:3]))
+    assert load_scenario("offline").water.known

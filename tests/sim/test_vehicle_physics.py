@@ -163,12 +163,14 @@ def test_no_model_compiles_break_after_the_context():
 
 
 def test_propeller_speed_mode_matches_force_mode():
-    """Thrust as propeller speed with T = k n|n| gives the same motion as commanding the force."""
+    """Thrust as propeller speed with T = k n|n| (no advance-speed loss) gives the same motion
+    as commanding the force."""
     from auvdock.sim.actuators import ActuatorCommander
 
+    static = replace(load_vehicle(), thrusters=tuple(replace(t, kTa=0.0) for t in load_vehicle().thrusters))
     out = []
     for mode in ("force", "speed"):
-        world = World(thrust_mode=mode)
+        world = World(thrust_mode=mode, params=static)
         world.set_state((0, 0, 5), nu=(0.4, 0, 0, 0, 0, 0))
         cmd = ActuatorCommander(world, 0.05)
         for _ in range(10):  # the slew limits reach the command within a few control steps
@@ -231,28 +233,33 @@ def test_compiled_force_routines_equal_their_source_interpreted(mode, monkeypatc
     """numba's body wrench and passive force against the same functions run by Python, on
     random states: fins in and beyond stall, flow from astern, thrusts of both signs."""
     from auvdock.sim import hydrodynamics as H
+    from auvdock.sim.current import CurrentSpec
 
-    world = World(current=(0.25, -0.1), thrust_mode=mode)
+    # a shear with a Gauss-Markov perturbation: the current's rate, gradient and rotation in play
+    water = CurrentSpec("stratified", profile=((0.0, 0.4, 0.1), (30.0, 0.1, -0.1)), sigma=0.05).field(1, 10.0)
+    world = World(current=water, thrust_mode=mode)
     h, args = world.hydro, world.hydro.arguments(world.data)
     rng = np.random.default_rng(7)
     compiled = []
     for _ in range(200):
+        world.data.qpos[:3] = rng.normal(0.0, 5.0, 3) + np.array([0.0, 0.0, 15.0])
         q = rng.normal(size=4)
         world.data.qpos[3:7] = q / np.linalg.norm(q)
         world.data.qvel[:6] = rng.normal(0.0, [0.6, 0.3, 0.3, 0.3, 0.3, 0.3])  # u < 0 now and then
         world.data.qacc[:6] = rng.normal(0.0, 0.5, 6)
         world.data.act[:] = np.concatenate([rng.normal(0.0, 8.0, 5), rng.normal(0.0, 0.5, 4)])  # beyond stall at times
         world.data.qfrc_passive[:] = 0.0
-        H.passive_force(*args)
+        H.passive_force(*args, 3.0, h.water)
         d = world.data
         state = (d.qpos.copy(), d.qvel.copy(), d.qacc.copy(), d.act.copy())
         compiled.append((d.qfrc_passive[:6].copy(), np.array(h.model.wrench(*d.qvel[:6], d.act)), state))
     monkeypatch.setattr(H, "body_wrench", H.body_wrench.py_func)
     monkeypatch.setattr(H, "quat_to_matrix_jit", H.quat_to_matrix)
+    monkeypatch.setattr(H, "current_at", H.current_at.py_func)
     for force, wrench, (qpos, qvel, qacc, act) in compiled:
         world.data.qpos[:], world.data.qvel[:], world.data.qacc[:], world.data.act[:] = qpos, qvel, qacc, act
         world.data.qfrc_passive[:] = 0.0
-        H.passive_force.py_func(*args)
+        H.passive_force.py_func(*args, 3.0, h.water)
         assert np.allclose(world.data.qfrc_passive[:6], force, rtol=1e-12, atol=1e-12)
         assert np.allclose(h.model.wrench(*qvel[:6], act), wrench, rtol=1e-12, atol=1e-12)
 
