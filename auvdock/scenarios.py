@@ -35,11 +35,14 @@ from .sim.hull import TRACKING_ALLOWANCE, planner_margin
 from .sim.navigation import NavigationDrift
 from .sim.noise import EstimatorNoise
 from .sim.scenario import Scenario
+from .sim.sonar_model import SonarModel
 from .sim.usbl import USBL_ERRORS, UsblModel
 from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
 
 REQUIRED = object()
 _USBL = UsblModel()
+_SONAR = SonarModel()
+MAX_RAYS = 16_384  # a ping's rays: 1024 by default; mj_multiRay takes about 0.09 us a ray, per ping
 
 MAX_FILE_BYTES = 1 << 20  # the built-in scenarios are under 2 kB; 100 no-fly zones are 6 kB
 MAX_OBSTACLES = 100
@@ -75,6 +78,10 @@ RANGES: dict[str, tuple] = {
     "model.Iz": (1e-3, 1e6, "kg m^2", ""),
     **{f"model.{k}": _DAMPING for k in ("Xu", "Xuu", "Zw", "Zww", "Nr", "Nrr")},
     "vehicle.tracking_allowance": (0.0, 10.0, "m", ""),
+    "sonar.rate_hz": (0.0, 50.0, "Hz", "one ping per control tick at most"),
+    "sonar.range": (0.0, 500.0, "m", "the longest-range imaging sonars reach a few hundred metres"),
+    "sonar.range_sigma": (0.0, 10.0, "m", ""),
+    **{f"sonar.{k}": (1.0, 1024.0, "", f"at most {MAX_RAYS} rays a ping") for k in ("beams_h", "beams_v")},
     "usbl.period_s": (1.0, T_MAX_S, "s", "each fix re-plans"),
     "usbl.sigma_coeff": (0.0, 1.0, "1/m^2", ""),
     "usbl.replan_budget_s": (0.0, 60.0, "s", "CPU time a re-plan may take"),
@@ -132,6 +139,17 @@ SCHEMA: dict[str, Any] = {
     # the DVL's bottom lock and the dead reckoning without it (sim/navigation.py)
     "navigation": {"dvl_max_altitude": math.inf, "drift": NavigationDrift.drift},
     "dvl_outages": [{"start_s": REQUIRED, "end_s": REQUIRED}],
+    # the forward-looking sonar (sim/sonar.py); the table's presence fits one
+    "sonar": {
+        "rate_hz": _SONAR.rate,
+        "range": _SONAR.range,
+        "hfov_deg": math.degrees(_SONAR.hfov),
+        "vfov_deg": math.degrees(_SONAR.vfov),
+        "beams_h": float(_SONAR.beams_h),
+        "beams_v": float(_SONAR.beams_v),
+        "range_sigma": _SONAR.range_sigma,
+        "p_detect": _SONAR.p_detect,
+    },
     # one-sigma estimator noise and biases; absent keys keep sim/estimator.py's defaults
     "estimator": {
         k: None
@@ -375,6 +393,29 @@ def _check_consistency(file: str, problem: Problem) -> None:
                 raise ScenarioError(file, f"start.{name}", f"|{value:g}| N exceeds limits.{name}_max = {limit:g} N")
 
 
+def _sonar(file: str, raw: dict, data: dict) -> SonarModel | None:
+    """[sonar], when the file gives it: a field of view in (0, 360] deg horizontally and
+    (0, 180] vertically, whole beam counts, a detection probability in (0, 1]."""
+    if "sonar" not in raw:
+        return None
+    s = data["sonar"]
+    for key, top in (("hfov_deg", 360.0), ("vfov_deg", 180.0)):
+        if not 0 < s[key] <= top:
+            raise ScenarioError(file, f"sonar.{key}", f"must lie in (0, {top:g}] deg, got {s[key]:g}")
+    for key in ("rate_hz", "range"):
+        if not s[key] > 0:
+            raise ScenarioError(file, f"sonar.{key}", f"must be > 0, got {s[key]:g}")
+    if not 0 < s["p_detect"] <= 1:
+        raise ScenarioError(file, "sonar.p_detect", f"must lie in (0, 1], got {s['p_detect']:g}")
+    for key in ("beams_h", "beams_v"):
+        if s[key] != int(s[key]) or s[key] < 1:
+            raise ScenarioError(file, f"sonar.{key}", f"must be a whole number >= 1, got {s[key]:g}")
+    if s["beams_h"] * s["beams_v"] > MAX_RAYS:
+        raise ScenarioError(file, "sonar.beams_v", f"beams_h x beams_v = {s['beams_h'] * s['beams_v']:g} rays, more than {MAX_RAYS}")
+    rad = math.radians
+    return SonarModel(s["rate_hz"], s["range"], rad(s["hfov_deg"]), rad(s["vfov_deg"]), int(s["beams_h"]), int(s["beams_v"]), s["range_sigma"], s["p_detect"])
+
+
 def _hazard(file: str, name: str, h: dict) -> Hazard:
     """One [[hazards]] table: a known shape, exactly its size keys (each > 0)."""
     shape = h["shape"]
@@ -504,7 +545,8 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
             raise ScenarioError(file, "usbl.error", f"must be one of {', '.join(USBL_ERRORS)}, got {u['error']!r}")
         usbl = _usbl_model(file, u)
     hazards = _hazards(file, data, problem, dock)
-    _check_ranges(file, data if usbl else {k: v for k, v in data.items() if k != "usbl"})
+    sonar = _sonar(file, raw, data)
+    _check_ranges(file, {k: v for k, v in data.items() if k in raw or k not in ("usbl", "sonar")})
     _check_consistency(file, problem)
     estimator = EstimatorNoise.from_table(data["estimator"])
     navigation = _navigation(file, data, problem.T)
@@ -519,6 +561,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         usbl=usbl,
         vehicle=vehicle,
         hazards=hazards,
+        sonar=sonar,
         estimator=estimator,
         current=spec,
         navigation=navigation,

@@ -56,6 +56,9 @@ class RunResult:
     final_position: list
     plans: list = field(default_factory=list)  # a PlanRecord (as a dict) per plan made
     hazard_clearance_m: list = field(default_factory=list)  # per uncharted hazard: the smallest hull distance (MuJoCo)
+    hazards_detected: list = field(default_factory=list)  # per hazard the sonar saw: the time and range of its first return
+    zones_made: list = field(default_factory=list)  # keep-out zones made from sonar returns (sim/hazard_map.py)
+    pings: int = 0  # sonar pings
     wall_s: float = math.nan  # the run's wall time, set-up included
     realtime_factor: float = math.nan  # simulated seconds per wall second
     rrd: str | None = None

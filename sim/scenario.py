@@ -13,6 +13,7 @@ from .dock import Dock
 from .hazards import Hazard
 from .navigation import NavigationDrift
 from .noise import EstimatorNoise
+from .sonar_model import SonarModel
 from .usbl import UsblModel
 from .vehicle import DEFAULT_VEHICLE
 
@@ -28,6 +29,7 @@ class Scenario:
     vehicle: str = DEFAULT_VEHICLE  # a vehicle in models/vehicles/ (sim/vehicle.py)
     hazards: tuple[Hazard, ...] = ()  # uncharted: in the world, not in the problem (sim/hazards.py)
     estimator: EstimatorNoise = field(default_factory=EstimatorNoise)  # the [estimator] table: the noise a run flies with
+    sonar: SonarModel | None = None  # the forward-looking sonar that finds them (sim/sonar.py)
     data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)
     navigation: NavigationDrift = field(default_factory=NavigationDrift)  # the DVL's bottom lock and dead reckoning (sim/navigation.py)
     current: CurrentSpec | None = None  # the water (sim/current.py); None: constant at problem.current

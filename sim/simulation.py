@@ -35,6 +35,7 @@ from ..guidance.planners import make_planner
 from ..guidance.propagate import arrival_error
 from .actuators import ActuatorCommander
 from .estimator import Estimator, EstimatorNoise
+from .lookout import Lookout
 from .monitor import Monitor
 from .plan_manager import PlanManager
 from .results import LogBuilder, RunLog, RunResult
@@ -132,6 +133,7 @@ class Simulation:
         self.controller = controller if controller is not None else SlidingModeController(control_model(self.world), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
         self.monitor = Monitor(self.world)
+        self.lookout = Lookout(self.world, scenario, config.seed, self.dt_c) if scenario.sonar is not None else None
         self.observers = list(observers)
         self._n_thrusters = len(self.world.params.thrusters)
         self._quat, self._fin_angles = self.world.data.qpos[3:7], self.world.data.act[self._n_thrusters :]  # views, logged every tick
@@ -162,6 +164,8 @@ class Simulation:
             return False
         k = self.k
         truth, est = self.estimator.estimate()
+        if self.lookout is not None and self.lookout.due(k):
+            self._look(k, est)
         self.plans.on_tick(k, truth, est)
         sp, ref_pos = self.plans.current.setpoint(k, est)
         self._wp = sp.wp
@@ -181,6 +185,11 @@ class Simulation:
         for observer in self.observers:
             observer(self)
         return not self.done
+
+    def _look(self, k: int, est) -> None:
+        """A sonar ping: its returns into the zones (sim/lookout.py)."""
+        assert self.lookout is not None
+        self.lookout.ping(k * self.dt_c, est, self.plans.ds)
 
     def run(self) -> RunResult:
         """Step to the end; the result."""
@@ -240,6 +249,7 @@ class Simulation:
             final_position=[float(v) for v in self._truth.position] if finite else [math.nan] * 3,
             plans=[vars(r).copy() for r in self.plans.records],
             hazard_clearance_m=list(self.monitor.hazard_clearance),
+            **(self.lookout.report() if self.lookout is not None else {}),
             wall_s=self._wall,
             realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,
         )

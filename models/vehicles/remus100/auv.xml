@@ -7,6 +7,8 @@
      whose z axis is the direction of positive thrust or of positive lift. The mass,
      inertia and CG, the added-mass armature and the actuators' time constants and
      ranges come from remus100.toml (set by sim/world.py); the timestep is this file's.
+     The site "sonar" at the nose tip is where the forward-looking sonar's rays start
+     (sim/sonar.py; its frame's x is the fan's axis).
      Actuators are first-order filters with zero gain: their activation is the lagged
      command (force, propeller speed or fin angle), turned into forces by
      sim/hydrodynamics.py. -->
@@ -39,6 +41,7 @@
       <geom name="fin_port_geom" group="2" type="box" size="0.04 0.05 0.003" pos="-0.60 -0.08 0" material="dark"/>
       <geom name="fin_stbd_geom" group="2" type="box" size="0.04 0.05 0.003" pos="-0.60 0.08 0" material="dark"/>
       <site name="cb" pos="0 0 0"/>
+      <site name="sonar" pos="0.67 0 0"/>
       <site name="prop" pos="-0.66 0 0" euler="0 90 0"/>
       <site name="lat_fore" pos="0.35 0 0" euler="-90 0 0"/>
       <site name="lat_aft" pos="-0.40 0 0" euler="-90 0 0"/>
