@@ -54,7 +54,7 @@ from .campaign.store import Store
 from .compare import compare
 from .errors import OptionError, RunError, fields_as_options
 from .files import check_writable
-from .guidance import idvd as idvd_module
+from .guidance.errata import IDVD_DECISIONS
 from .guidance.lglps import lgl_nodes
 from .guidance.planners import make_planner
 from .guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M, propagate
@@ -285,18 +285,8 @@ class Writer:
 
 
 def errata() -> list[str]:
-    """The decisions and errata of guidance/idvd.py's docstring, as markdown bullets."""
-    doc = idvd_module.__doc__ or ""
-    body = doc.split("Decisions", 1)[-1].split("\n", 1)[-1]
-    items, cur = [], ""
-    for line in body.splitlines():
-        if line.startswith("- "):
-            if cur:
-                items.append(cur)
-            cur = line.strip()
-        elif line.strip():
-            cur += ("" if cur.endswith("-") else " ") + line.strip()
-    return items + ([cur] if cur else [])
+    """The paper's errata and our decisions for IDVD (guidance/errata.py), as markdown bullets."""
+    return [d.markdown() for d in IDVD_DECISIONS]
 
 
 # ---------------------------------------------------------------------- sections
@@ -759,7 +749,7 @@ def _header(args, ctx: Context, wall: float, cpu: float) -> list[str]:
         "",
         "## Errata and decisions",
         "",
-        "The paper's equations as we read them; where it is wrong or vague we decided (from `guidance/idvd.py`):",
+        "The paper's equations as we read them; where it is wrong or vague we decided (from `guidance/errata.py`):",
         "",
         *errata(),
         "",

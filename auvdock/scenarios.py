@@ -34,7 +34,7 @@ from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
 from .sim.hull import TRACKING_ALLOWANCE, planner_margin
 from .sim.navigation import NavigationDrift
 from .sim.noise import EstimatorNoise
-from .sim.scenario import Scenario
+from .sim.scenario import MonteCarloRanges, Scenario
 from .sim.sonar_model import SonarModel
 from .sim.usbl import USBL_ERRORS, UsblModel
 from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
@@ -170,7 +170,7 @@ SCHEMA: dict[str, Any] = {
     "hazards": [{"shape": "", "x": REQUIRED, "y": REQUIRED, "z": REQUIRED, **dict.fromkeys(_HAZARD_SIZES), "yaw_deg": 0.0, "pitch_deg": None}],
     # `auvdock montecarlo`: half-widths of the uniform draws about the nominal start or dock
     # pose (the paper's Sec. 5.2: +-5 m, +-5 m, +-2 m, +-20 deg)
-    "montecarlo": {"x": 5.0, "y": 5.0, "z": 2.0, "psi_deg": 20.0},
+    "montecarlo": MonteCarloRanges().as_dict(),
 }
 
 
@@ -565,4 +565,5 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         estimator=estimator,
         current=spec,
         navigation=navigation,
+        montecarlo=MonteCarloRanges(**data["montecarlo"]),
     )

@@ -58,6 +58,37 @@ class ControlModel:
     thrusters: ThrustAllocator  # rows X, Y, Z, M, N
     fins: FinAllocator  # rows K, M, per u^2
 
+    @staticmethod
+    def from_vehicle(P) -> ControlModel:
+        """From a vehicle's parameters (sim.vehicle.VehicleParams, read here by its fields:
+        mass properties, coefficients, actuator limits, the geometry from its MJCF): the
+        surge, heave and yaw inertias with added mass, the drag terms, the pitch moment per
+        u w, and the allocation from the thrusters' and fins' positions and axes. Which
+        parameters the controller is given (the nominal table, not the simulated vehicle's
+        scaled one) is the caller's choice."""
+        c = P.coef
+        g = P.geometry
+        if g is None:
+            raise ValueError("the vehicle's geometry is read from its MJCF (VehicleParams.with_geometry)")
+        k_fin = 0.5 * c["Yuudr"]
+        # the fins' pitch moment per u w: lift -k u w n_z along each fin's axis n at its point
+        fin_Muw = sum(k_fin * n[2] * (r[0] * n[2] - r[2] * n[0]) for r, n in zip(g.fin_pos, g.fin_axis, strict=True))
+        return ControlModel(
+            m_u=P.m - c["Xudot"],
+            m_w=P.m - c["Zwdot"],
+            I_r=P.I_cg[2] - c["Nrdot"],
+            Xu=c["Xu"],
+            Xuu=c["Xuu"],
+            Zw=c["Zw"],
+            Zww=c["Zww"],
+            Nr=c["Nr"],
+            Nrr=c["Nrr"],
+            B_minus_W=P.B_minus_W,
+            Muw=(c["Xudot"] - c["Zwdot"]) + c["Muwl"] + fin_Muw,
+            thrusters=ThrustAllocator(g.thruster_pos, g.thruster_axis, [t.max for t in P.thrusters]),
+            fins=FinAllocator(g.fin_pos, g.fin_axis, k_fin, P.fins.max),
+        )
+
 
 @dataclass(frozen=True, slots=True)
 class SMCGains:

@@ -1,6 +1,6 @@
 """A planned reference trajectory: N nodes (unevenly spaced in time) of states and controls.
 
-Every generator (IDVD, LGLPS) returns one; its JSON form is DESIGN.md's trajectory format.
+Every generator (IDVD, LGLPS) returns one; its JSON form (`to_json`) is what `auvdock plan --out` writes.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ class Trajectory:
         }
 
     def to_json(self, scenario: str) -> dict:
-        """DESIGN.md's plan output: method, nodes, J, cpu_time_s, scenario and the arrays."""
+        """The plan output (`auvdock plan --out`): method, nodes, J, cpu_time_s, scenario and the arrays."""
         out = {
             "method": self.method,
             "nodes": self.nodes,

@@ -31,7 +31,7 @@ the two differ by A J (v_o - c), below 0.2 N for the 0.01 1/s shear of the `shea
 scenario at 0.5 m/s; a body long against the flow's scale (the vehicle in a jet) would
 need the flow along its length (strip theory), which is not modelled.
 
-Added mass (DESIGN.md, the classic trap): REMUS's Yvdot = Zwdot = -35.5 kg exceed
+Added mass (the classic trap of MuJoCo AUV models): REMUS's Yvdot = Zwdot = -35.5 kg exceed
 m = 30.5 kg, so an explicit force -M_A a_prev diverges (loop gain > 1). We put the
 rotational added inertia into the free joint's body-frame rotational armature and the
 largest translational added mass into its three (world-frame) translational armature

@@ -19,6 +19,23 @@ from .vehicle import DEFAULT_VEHICLE
 
 
 @dataclass(frozen=True)
+class MonteCarloRanges:
+    """A scenario's [montecarlo] table: the half-widths of a campaign's uniform draws about
+    the nominal start or dock pose (the paper's Sec. 5.2: +-5 m, +-5 m, +-2 m, +-20 deg).
+    Decision: the heading's half-width stays in degrees (psi_deg), as the draws are made on
+    the scenario file's own tables, in the file's units, so that a drawn trial's file holds
+    exactly the numbers drawn."""
+
+    x: float = 5.0  # m
+    y: float = 5.0  # m
+    z: float = 2.0  # m
+    psi_deg: float = 20.0  # deg
+
+    def as_dict(self) -> dict[str, float]:
+        return {"x": self.x, "y": self.y, "z": self.z, "psi_deg": self.psi_deg}
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     path: Path | None
@@ -30,9 +47,10 @@ class Scenario:
     hazards: tuple[Hazard, ...] = ()  # uncharted: in the world, not in the problem (sim/hazards.py)
     estimator: EstimatorNoise = field(default_factory=EstimatorNoise)  # the [estimator] table: the noise a run flies with
     sonar: SonarModel | None = None  # the forward-looking sonar that finds them (sim/sonar.py)
-    data: dict = field(default_factory=dict, repr=False)  # the validated tables (the estimator's among them)
     navigation: NavigationDrift = field(default_factory=NavigationDrift)  # the DVL's bottom lock and dead reckoning (sim/navigation.py)
     current: CurrentSpec | None = None  # the water (sim/current.py); None: constant at problem.current
+    montecarlo: MonteCarloRanges = field(default_factory=MonteCarloRanges)  # the [montecarlo] table (auvdock.campaign's draws)
+    data: dict = field(default_factory=dict, repr=False)  # the validated tables, as read (typed above where a part of the code uses them)
 
     @property
     def water(self) -> CurrentSpec:

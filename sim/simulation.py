@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.allocation import FinAllocator, ThrustAllocator
 from ..control.smc import ControlModel, SlidingModeController, SMCGains
 from ..guidance.planners import make_planner
 from ..guidance.propagate import arrival_error
@@ -73,33 +72,6 @@ def build_world(scenario: Scenario, config: RunConfig, **kw) -> World:
     )
 
 
-def control_model(world: World) -> ControlModel:
-    """What the controller knows of the vehicle: its nominal (unscaled) table and its geometry;
-    the allocation derived from the thrusters' and fins' positions and axes."""
-    P = world.params if world.params.source is None else load_vehicle(world.params.source).with_geometry(world.model)
-    c = P.coef
-    g = P.geometry
-    assert g is not None, "the vehicle's geometry is read from its MJCF (VehicleParams.with_geometry)"
-    k_fin = 0.5 * c["Yuudr"]
-    # the fins' pitch moment per u w: lift -k u w n_z along each fin's axis n at its point
-    fin_Muw = sum(k_fin * n[2] * (r[0] * n[2] - r[2] * n[0]) for r, n in zip(g.fin_pos, g.fin_axis, strict=True))
-    return ControlModel(
-        m_u=P.m - c["Xudot"],
-        m_w=P.m - c["Zwdot"],
-        I_r=P.I_cg[2] - c["Nrdot"],
-        Xu=c["Xu"],
-        Xuu=c["Xuu"],
-        Zw=c["Zw"],
-        Zww=c["Zww"],
-        Nr=c["Nr"],
-        Nrr=c["Nrr"],
-        B_minus_W=P.B_minus_W,
-        Muw=(c["Xudot"] - c["Zwdot"]) + c["Muwl"] + fin_Muw,
-        thrusters=ThrustAllocator(g.thruster_pos, g.thruster_axis, [t.max for t in P.thrusters]),
-        fins=FinAllocator(g.fin_pos, g.fin_axis, k_fin, P.fins.max),
-    )
-
-
 class Simulation:
     """One SITL run, stepped one control tick at a time."""
 
@@ -130,7 +102,7 @@ class Simulation:
         if estimator is None:
             estimator = Estimator(self.world, config.noise, config.seed, self.dt_c, scenario.navigation, scenario.seabed_depth)
         self.estimator = estimator
-        self.controller = controller if controller is not None else SlidingModeController(control_model(self.world), config.gains)
+        self.controller = controller if controller is not None else SlidingModeController(ControlModel.from_vehicle(self.world.params.nominal()), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
         self.monitor = Monitor(self.world)
         self.lookout = Lookout(self.world, scenario, config.seed, self.dt_c) if scenario.sonar is not None else None

@@ -96,6 +96,12 @@ class VehicleParams:
     thrusters: tuple[Thruster, ...] = field(repr=False)
     source: Path | None = field(default=None, repr=False)  # the table read (its nominal values)
     geometry: Geometry | None = field(default=None, repr=False)
+    nominal_coef: dict | None = field(default=None, repr=False)  # the table's coefficients, when these are scaled
+
+    def nominal(self) -> VehicleParams:
+        """These parameters with the table's own (unscaled) coefficients: what a controller
+        designed for this vehicle knows of it."""
+        return self if self.nominal_coef is None else replace(self, coef=dict(self.nominal_coef), nominal_coef=None)
 
     @property
     def W(self) -> float:
@@ -140,7 +146,7 @@ class VehicleParams:
                 raise ValueError(f"unknown coefficient group {group!r} (have: {', '.join(GROUPS)})")
             for name in GROUPS[group]:
                 coef[name] *= k
-        return replace(self, coef=coef)
+        return replace(self, coef=coef, nominal_coef=self.coef if self.nominal_coef is None else self.nominal_coef)
 
     def with_geometry(self, model) -> VehicleParams:
         """The thrusters and fins in the compiled MjModel's actuator order, with their sites'

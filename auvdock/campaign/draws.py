@@ -149,7 +149,7 @@ class Campaign:
         assert sc.path is not None  # a scenario loaded from a name or path names its file
         _, text, tables = read_tables(sc.path)
         out = Path(out) if out else Path("montecarlo") / f"{sc.name}_{set_name}_n{trials}_s{seed}"
-        return Campaign(str(scenario), sc.name, text, tables, dict(sc.data["montecarlo"]), set_name, trials, seed, float(hydro), out, record)
+        return Campaign(str(scenario), sc.name, text, tables, sc.montecarlo.as_dict(), set_name, trials, seed, float(hydro), out, record)
 
     def sets(self) -> tuple[str, ...]:
         return COMBINED.get(self.set, (self.set,))

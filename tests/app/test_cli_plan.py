@@ -1,4 +1,4 @@
-"""`auvdock plan`: the printed figures and the trajectory JSON of DESIGN.md."""
+"""`auvdock plan`: the printed figures and the trajectory JSON it writes."""
 
 import json
 

@@ -1,7 +1,9 @@
 """The project's docs stand alone and match the code: every scenario key documented,
 every built-in scenario loads, no doc points outside the repository."""
 
+import math
 import re
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -30,8 +32,27 @@ def test_every_scenario_key_is_documented():
 
 
 @pytest.mark.parametrize("name", builtin_scenarios())
-def test_every_builtin_scenario_loads(name):
-    assert load_scenario(name).problem.T > 0
+def test_every_builtin_scenario_loads_as_its_file_says(name):
+    """The problem carries the file's own numbers (read here with tomllib, degrees converted here)."""
+    path = ROOT / "models" / "scenarios" / f"{name}.toml"
+    raw = tomllib.loads(path.read_text())
+    p = load_scenario(name).problem
+    start, dock = raw["start"], raw["dock"]
+    assert raw["T"] == p.T
+    assert p.x0[:5] == (start["x"], start["y"], start["z"], math.radians(start["psi_deg"]), start["u"])
+    assert p.xf == (dock["x"], dock["y"], dock["z"], math.radians(dock["psi_deg"]), dock["u"], 0.0, 0.0)
+    assert p.current == (raw.get("current", {}).get("x", 0.0), raw.get("current", {}).get("y", 0.0))
+    assert [(o.center, o.radius) for o in p.obstacles] == [((o["x"], o["y"], o["z"]), o["radius"]) for o in raw.get("obstacles", [])]
+
+
+def test_the_code_stands_alone():
+    """No module or test points at a document outside the repository."""
+    for folder in ("auvdock", "guidance", "control", "sim", "models", "tests", "benchmarks"):
+        for path in (ROOT / folder).rglob("*.py"):
+            if path == Path(__file__).resolve():
+                continue
+            text = path.read_text()
+            assert "DESIGN.md" not in text and "/work/shared" not in text, f"{path.relative_to(ROOT)} points outside the repository"
 
 
 def test_docs_stand_alone():

@@ -85,7 +85,7 @@ def test_estimator_noise_from_the_scenario(tmp_path):
 
     path = tmp_path / "noisy.toml"
     path.write_text(OFFLINE + "\n[estimator]\nposition = 0.5\nheading_deg = 2.0\n")
-    noise = EstimatorNoise.from_table(load_scenario(path).data["estimator"])
+    noise = load_scenario(path).estimator
     assert noise.position == 0.5 and noise.heading == pytest.approx(math.radians(2.0))
     assert noise.depth == EstimatorNoise().depth  # absent keys keep the defaults
     path.write_text(OFFLINE + "\n[estimator]\nposition = -1.0\n")

@@ -58,7 +58,7 @@ def test_stable_for_1000_seconds_of_every_input():
 
 
 def test_naive_explicit_added_mass_diverges_at_the_same_step():
-    """The trap of DESIGN.md: -M_A a_prev with Zwdot > m has loop gain > 1."""
+    """The added-mass trap (sim/hydrodynamics.py): -M_A a_prev with Zwdot > m has loop gain > 1."""
     world = World(naive_added_mass=True)
     world.set_state((0, 0, 5), nu=(0.4, 0, 0, 0, 0, 0))
     world.data.ctrl[:] = HISTORIES["dive"]
