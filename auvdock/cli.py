@@ -245,7 +245,7 @@ def _uncertainty(text: str) -> dict[str, float]:
 
 
 # ---------------------------------------------------------------- plan
-def plan_report(name: str, traj, problem, setup_s: float) -> str:
+def plan_report(name: str, traj, problem, setup_s: float, tolerance) -> str:
     """The human-readable summary `auvdock plan` prints."""
     import numpy as np
 
@@ -275,7 +275,7 @@ def plan_report(name: str, traj, problem, setup_s: float) -> str:
         ),
         (
             "open loop (RK4)",
-            f"drho {err.drho_m:.3f} m   dpsi {err.dpsi_deg:.3f} deg   ({'within' if err.docked else 'outside'} Eq. 67's {_tolerance()})",
+            f"drho {err.drho_m:.3f} m   dpsi {err.dpsi_deg:.3f} deg   ({'within' if err.within(tolerance) else 'outside'} Eq. 67's {tolerance})",
         ),
         ("status", traj.status),
     ]
@@ -292,7 +292,7 @@ def cmd_plan(args) -> int:
     with fields_as_options():  # method -> --method, nodes -> --nodes, cold -> --cold
         planner, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
     traj = planner.solve(scenario.problem)
-    print(plan_report(scenario.name, traj, scenario.problem, setup_s))
+    print(plan_report(scenario.name, traj, scenario.problem, setup_s, scenario.dock.tolerance))
     if args.out:
         out = traj.to_json(scenario.name)
         out["setup_cpu_time_s"] = setup_s
@@ -330,19 +330,15 @@ def cmd_compare(args) -> int:
 
 
 # ---------------------------------------------------------------- run
-def _tolerance(unit: str = "") -> str:
-    """Eq. (67)'s tolerances as printed (models/docking_station.toml holds them)."""
-    from .guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M
-
-    return {"m": f"{DOCK_RADIUS_M:g} m", "deg": f"{DOCK_HEADING_DEG:g} deg"}.get(unit, f"{DOCK_RADIUS_M:g} m / {DOCK_HEADING_DEG:g} deg")
-
-
-def run_report(result, notes=()) -> str:
+def run_report(result, notes=(), tolerance=None) -> str:
+    """The table `auvdock run` prints; `tolerance`: Eq. (67)'s, the scenario's Dock's (default: the built-in DS's)."""
+    if tolerance is None:
+        from .sim.dock import TOLERANCE as tolerance
     rows = [
         ("scenario", f"{result.scenario}   method {result.method}"),
         ("docked (Eq. 67)", "yes" if result.docked else "NO"),
-        ("delta rho", f"{result.drho_m:.3f} m   (tolerance {_tolerance('m')})"),
-        ("delta psi", f"{result.dpsi_deg:.2f} deg   (tolerance {_tolerance('deg')})"),
+        ("delta rho", f"{result.drho_m:.3f} m   (tolerance {tolerance.position_m:g} m)"),
+        ("delta psi", f"{result.dpsi_deg:.2f} deg   (tolerance {tolerance.heading_deg:g} deg)"),
         ("ended", f"{result.ended} at t = {result.t_final_s:.2f} s: {result.message}"),
         ("min clearance", "no no-fly zones" if math.isinf(result.min_clearance_m) else f"{result.min_clearance_m:.2f} m"),
         ("max |thrust|", f"{result.max_abs_thrust:.2f} N   (saturated {100 * result.saturation_fraction:.2f}% of the run)"),
@@ -433,7 +429,7 @@ def cmd_run(args) -> int:
 
             observers.append(LiveStream(url, scenario, args.pace))
         result, log, notes = _fly(scenario, cfg, observers)
-        print(run_report(result, notes))
+        print(run_report(result, notes, scenario.dock.tolerance))
         if args.json:
             write_json_atomic(args.json, {**result.to_json(), "warnings": notes})
         lost = _record(target, scenario, result, log, args.json, notes) if target else None
@@ -447,7 +443,7 @@ def cmd_run(args) -> int:
         what = (
             result.message
             if result.ended != "arrival time"
-            else f"delta rho {result.drho_m:.2f} m, delta psi {result.dpsi_deg:.1f} deg at T (Eq. 67: {_tolerance()})"
+            else f"delta rho {result.drho_m:.2f} m, delta psi {result.dpsi_deg:.1f} deg at T (Eq. 67: {scenario.dock.tolerance})"
         )
         raise RunError(f"{scenario.name}: not docked: {what}" + (f"; {lost}" if lost else ""))
     if lost:

@@ -25,9 +25,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .guidance.problem import Problem
-from .guidance.propagate import DOCK_RADIUS_M
 from .guidance.trajectory import Trajectory
-from .sim.dock import Dock
+from .sim.dock import TOLERANCE, Dock
 
 STYLE = {  # method -> (label, colour), the same in every figure
     "idvd": ("IDVD", "#1f77b4"),
@@ -421,7 +420,12 @@ def fig_closed_loop_path(plan: Trajectory, propagated: np.ndarray, log, problem:
         ax.plot(p[:, 0], p[:, 1], color=colour(key), label=label(key), marker="." if key == plan.method else None)
     draw_dock(ax, dock, False)
     th = np.linspace(0, 2 * math.pi, 90)
-    ax.plot(problem.xf[0] + DOCK_RADIUS_M * np.cos(th), problem.xf[1] + DOCK_RADIUS_M * np.sin(th), **BOUND, label=f"Eq. (67): {DOCK_RADIUS_M:g} m")
+    ax.plot(
+        problem.xf[0] + TOLERANCE.position_m * np.cos(th),
+        problem.xf[1] + TOLERANCE.position_m * np.sin(th),
+        **BOUND,
+        label=f"Eq. (67): {TOLERANCE.position_m:g} m",
+    )
     xf = problem.xf
     ax.set_xlim(xf[0] - 4, xf[0] + 3)
     ax.set_ylim(xf[1] - 4, xf[1] + 3)

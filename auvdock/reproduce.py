@@ -57,9 +57,10 @@ from .files import check_writable
 from .guidance.errata import IDVD_DECISIONS
 from .guidance.lglps import lgl_nodes
 from .guidance.planners import make_planner
-from .guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M, propagate
+from .guidance.propagate import propagate
 from .guidance.trajectory import Trajectory
 from .scenarios import load_scenario
+from .sim.dock import TOLERANCE
 
 NODES = 50  # the paper's Figs. 4-15, 19-20 and Table 3
 METHODS = ("idvd", "idvd-rate", "lglps7", "lglps10")  # Table 1's (and the rate-bounded IDVD)
@@ -545,10 +546,11 @@ def table_montecarlo(ctx: Context, w: Writer) -> None:
         k, n, m = st["docked"], st["done"], st["metrics"]
         pct = 100 * k / max(n, 1)
         rho, psi, cpu = m["drho_m"], m["dpsi_deg"], m["plan_cpu_max_s"]
+        tol_m, tol_deg = TOLERANCE.position_m, TOLERANCE.heading_deg
         table += [
             [s, "docked (Eq. 67)", f"{PAPER_TRIALS} of {PAPER_TRIALS} (100%)", f"{k} of {n} ({pct:.1f}%)", f"{pct - 100:+.1f} pp"],
-            [s, "Delta rho, m: worst (median)", f"<= {DOCK_RADIUS_M:g} (all docked)", _worst(rho, 3), _margin(rho.get("max"), DOCK_RADIUS_M, "m")],
-            [s, "Delta psi, deg: worst (median)", f"<= {DOCK_HEADING_DEG:g} (all docked)", _worst(psi, 2), _margin(psi.get("max"), DOCK_HEADING_DEG, "deg")],
+            [s, "Delta rho, m: worst (median)", f"<= {tol_m:g} (all docked)", _worst(rho, 3), _margin(rho.get("max"), tol_m, "m")],
+            [s, "Delta psi, deg: worst (median)", f"<= {tol_deg:g} (all docked)", _worst(psi, 2), _margin(psi.get("max"), tol_deg, "deg")],
             [s, "plan CPU time, ms: largest (median)", "— (Fig. 21c, box plot only)", _worst(cpu, 1), "—"],
             [s, "the worst Delta rho, re-run alone", "—", _rerun(rho), "—"],
         ]

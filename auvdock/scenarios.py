@@ -27,9 +27,8 @@ from .current_table import RANGES as CURRENT_RANGES
 from .current_table import check_speed, current_spec, current_table
 from .errors import ScenarioError
 from .guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
-from .guidance.propagate import DOCK_RADIUS_M
 from .models import models_dir, table
-from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, TUBE_LENGTH, Dock
+from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, TOLERANCE, TUBE_LENGTH, Dock
 from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
 from .sim.hull import TRACKING_ALLOWANCE, planner_margin
 from .sim.navigation import NavigationDrift
@@ -385,8 +384,8 @@ def _check_ranges(file: str, data: dict) -> None:
 def _check_consistency(file: str, problem: Problem) -> None:
     """Values that are each in range but contradict each other."""
     gap = math.dist(problem.x0[:3], problem.xf[:3])
-    if gap <= DOCK_RADIUS_M:
-        raise ScenarioError(file, "dock", f"lies {gap:.3g} m from the start, within Eq. (67)'s {DOCK_RADIUS_M:g} m: nothing to plan")
+    if gap <= TOLERANCE.position_m:
+        raise ScenarioError(file, "dock", f"lies {gap:.3g} m from the start, within Eq. (67)'s {TOLERANCE.position_m:g} m: nothing to plan")
     if problem.T0 is not None:
         for name, value, limit in zip(("Tu", "Tw", "Tr"), problem.T0, problem.limits.T_max, strict=True):
             if abs(value) > limit:

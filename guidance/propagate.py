@@ -9,27 +9,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auvdock.models import table
-
 from .interpolate import pchip
 from .problem import Problem, wrap_angle
 from .trajectory import Trajectory
 
-_TOL = table("docking_station.toml")["tolerance"]
-DOCK_RADIUS_M = float(_TOL["position_m"])  # Eq. (67): sphere with the DS cone's outer cross-section
-DOCK_HEADING_DEG = float(_TOL["heading_deg"])  # Eq. (67): the cone's entrance angle
-
 
 @dataclass(frozen=True)
 class ArrivalError:
-    """Eq. (67): CG distance from the DS position and heading error at t_f."""
+    """Eq. (67)'s errors: CG distance from the DS position and heading error at t_f. Whether
+    they dock is the docking station's to say (sim.dock.Tolerance, on the scenario's Dock):
+    `err.within(dock.tolerance)`."""
 
     drho_m: float
     dpsi_deg: float
 
-    @property
-    def docked(self) -> bool:
-        return self.drho_m <= DOCK_RADIUS_M and self.dpsi_deg <= DOCK_HEADING_DEG
+    def within(self, tolerance) -> bool:
+        """Within Eq. (67)'s `tolerance` (anything with position_m and heading_deg)."""
+        return self.drho_m <= tolerance.position_m and self.dpsi_deg <= tolerance.heading_deg
 
 
 def arrival_error(position, psi: float, problem: Problem) -> ArrivalError:

@@ -1,4 +1,4 @@
-"""The funnel docking station's geometry (paper Fig. 2, Eq. 67), from
+"""The funnel docking station's geometry and Eq. (67)'s docking tolerances (paper Fig. 2), from
 models/docking_station.toml: a cone opening against the approach, its outer end (the
 mouth) centred on the DS position, narrowing to the throat along the DS heading, then a
 tube. The vehicle enters travelling along the heading.
@@ -19,6 +19,26 @@ THROAT_RADIUS = float(_DS["throat_radius"])
 CONE_LENGTH = float(_DS["cone_length"])
 TUBE_LENGTH = float(_DS["tube_length"])
 RODS = int(_DS["rods"])
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Eq. (67): docked when, at the arrival time, the CG lies within `position_m` of the DS
+    position (the sphere whose cross-section is the funnel's mouth) and the heading within
+    `heading_deg` of the DS heading (the cone's entrance angle). The heading bound is kept
+    in degrees beside Eq. (67)'s errors, which are reported in degrees (`dpsi_deg`)."""
+
+    position_m: float
+    heading_deg: float
+
+    def admits(self, drho_m: float, dpsi_deg: float) -> bool:
+        return drho_m <= self.position_m and dpsi_deg <= self.heading_deg
+
+    def __str__(self) -> str:
+        return f"{self.position_m:g} m / {self.heading_deg:g} deg"
+
+
+TOLERANCE = Tolerance(float(_DS["tolerance"]["position_m"]), float(_DS["tolerance"]["heading_deg"]))  # models/docking_station.toml
 
 
 def funnel_rods() -> list[np.ndarray]:
@@ -45,6 +65,7 @@ def funnel_rods() -> list[np.ndarray]:
 class Dock:
     position: tuple[float, float, float]
     heading: float  # rad: the direction the vehicle travels when entering
+    tolerance: Tolerance = TOLERANCE  # Eq. (67)
 
     def to_world(self, points) -> np.ndarray:
         """Points (n, 3) in the DS frame to the world frame."""

@@ -194,7 +194,7 @@ class Simulation:
         drho, dpsi, within = math.inf, math.inf, False
         if finite:
             err = arrival_error(self._truth.position, float(self._truth.euler[2]), problem)
-            drho, dpsi, within = err.drho_m, err.dpsi_deg, err.docked
+            drho, dpsi, within = err.drho_m, err.dpsi_deg, err.within(self.scenario.dock.tolerance)
         steps = max(1, len(log.t) - 1)
         nt = self._n_thrusters
         return RunResult(

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..files import atomic_path
-from ..guidance.propagate import DOCK_HEADING_DEG, DOCK_RADIUS_M
+from ..sim.dock import TOLERANCE
 
 METRICS = (  # column, label, unit, scale
     ("drho_m", "delta rho", "m", 1.0),
@@ -87,7 +87,7 @@ def summarize(campaign, total: int, rows: list[dict], wall_s: float) -> dict:
         "docked": docked,
         "failed": sum(r["status"] == "failed" for r in rows),
         "pass_rate": docked / len(rows) if rows else None,
-        "tolerance": {"drho_m": DOCK_RADIUS_M, "dpsi_deg": DOCK_HEADING_DEG},
+        "tolerance": {"drho_m": TOLERANCE.position_m, "dpsi_deg": TOLERANCE.heading_deg},
         "sets": sets,
         "not_docked": [{k: r[k] for k in ("trial", "set", "index", "status", "error", "ended", "message", "drho_m", "dpsi_deg", "command")} for r in misses],
         "wall_time_s": wall_s,
@@ -161,7 +161,7 @@ def fig21_boxplots(path: Path, summary: dict, rows: list[dict]) -> None:
     fig = Figure(figsize=(12, 4.2), layout="constrained")
     sets = list(summary["sets"])
     titles = ("(a) final position error", "(b) final heading error", "(c) computational effectiveness")
-    for ax, (key, label, unit, scale), title, tol in zip(fig.subplots(1, 3), METRICS, titles, (DOCK_RADIUS_M, DOCK_HEADING_DEG, None), strict=True):
+    for ax, (key, label, unit, scale), title, tol in zip(fig.subplots(1, 3), METRICS, titles, (TOLERANCE.position_m, TOLERANCE.heading_deg, None), strict=True):
         data = [[r[key] * scale for r in rows if r["set"] == s and r[key] is not None] or [math.nan] for s in sets]
         ax.boxplot(data, tick_labels=sets)
         if tol is not None:
@@ -184,9 +184,9 @@ def scatter_drho_dpsi(path: Path, summary: dict, rows: list[dict]) -> None:
     for s in summary["sets"]:
         mine = [r for r in ok if r["set"] == s]
         ax.scatter([r["drho_m"] for r in mine], [r["dpsi_deg"] for r in mine], s=12, alpha=0.7, label=f"{s} ({len(mine)})")
-    ax.add_patch(Rectangle((0, 0), DOCK_RADIUS_M, DOCK_HEADING_DEG, fill=False, ls="--", color="tab:red", label="Eq. (67)"))
-    ax.set_xlim(0, max([DOCK_RADIUS_M * 1.1] + [r["drho_m"] * 1.05 for r in ok]))
-    ax.set_ylim(0, max([DOCK_HEADING_DEG * 1.1] + [r["dpsi_deg"] * 1.05 for r in ok]))
+    ax.add_patch(Rectangle((0, 0), TOLERANCE.position_m, TOLERANCE.heading_deg, fill=False, ls="--", color="tab:red", label="Eq. (67)"))
+    ax.set_xlim(0, max([TOLERANCE.position_m * 1.1] + [r["drho_m"] * 1.05 for r in ok]))
+    ax.set_ylim(0, max([TOLERANCE.heading_deg * 1.1] + [r["dpsi_deg"] * 1.05 for r in ok]))
     ax.set_xlabel("delta rho (m)")
     ax.set_ylabel("delta psi (deg)")
     ax.legend(fontsize=8)

@@ -10,6 +10,7 @@ from auvdock.guidance.idvd import IDVD, _basis, boundary_matrix
 from auvdock.guidance.problem import Obstacle, wrap_angle
 from auvdock.guidance.propagate import propagate
 from auvdock.scenarios import load_scenario
+from auvdock.sim.dock import TOLERANCE
 
 
 def check_bcs(traj, problem):
@@ -107,7 +108,7 @@ def test_second_scenario_other_bcs_and_current():
     check_bcs(traj, problem)
     check_bounds(traj, problem)
     _, err = propagate(traj, problem)
-    assert err.docked
+    assert err.within(TOLERANCE)
 
 
 def test_warm_start_from_an_earlier_solution(idvd_offline, offline):

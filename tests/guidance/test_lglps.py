@@ -13,6 +13,7 @@ from auvdock.guidance.idvd import IDVD
 from auvdock.guidance.lglps import LGLPS, lgl_differentiation, lgl_nodes, lgl_weights
 from auvdock.guidance.problem import Obstacle, wrap_angle
 from auvdock.guidance.propagate import propagate
+from auvdock.sim.dock import TOLERANCE
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +90,7 @@ def test_10_state_bang_singular_bang_rates(solutions, offline):
 @pytest.mark.parametrize("n", [50, 75])
 def test_10_state_open_loop_meets_eq_67(solutions, offline, n):
     _, err = propagate(solutions[(n, 10)], offline)
-    assert err.docked
+    assert err.within(TOLERANCE)
 
 
 def test_idvd_close_to_the_benchmarks(solutions, offline, idvd_offline):
