@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import math
 import os
 import shutil
@@ -134,13 +135,35 @@ def _quiet_stdout() -> None:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
+def _planner_names() -> str:
+    from .guidance import planners
+
+    return ", ".join(planners.names())
+
+
+def _set_names() -> str:
+    from .campaign.draws import set_names
+
+    return ", ".join(set_names())
+
+
+LATER = {"{methods}": _planner_names, "{sets}": _set_names}
+"""Placeholders of a help text filled in when that help is shown: the parser itself
+imports no planner and no campaign (`auvdock --help` and a refused flag stay fast)."""
+
+
 class _Help(argparse.ArgumentDefaultsHelpFormatter):
-    """Shows an option's default unless it is empty (None, False, "") or the help says it."""
+    """Shows an option's default unless it is empty (None, False, "") or the help says it;
+    fills in the LATER placeholders."""
 
     def _get_help_string(self, action):
-        if action.default in (None, False, "") or "default" in (action.help or ""):
-            return action.help
-        return super()._get_help_string(action)
+        text = action.help or ""
+        for key, fill in LATER.items():
+            if key in text:
+                text = text.replace(key, fill())
+        if action.default in (None, False, "") or "default" in text:
+            return text
+        return super()._get_help_string(argparse.Action(action.option_strings, action.dest, default=action.default, help=text))
 
 
 class _Parser(argparse.ArgumentParser):
@@ -312,6 +335,7 @@ def cmd_compare(args) -> int:
     check_writable("--out", args.out)
     scenario = load_scenario(args.scenario)
     not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
+    args.methods = args.methods or list(planners.names())
     with fields_as_options({"method": "--methods"}):
         for m in args.methods:
             for n in args.nodes:
@@ -500,14 +524,14 @@ def cmd_replay(args) -> int:
 
 
 # ---------------------------------------------------------------- the parser
-def _add_run(sub, methods: str) -> None:
+def _add_run(sub) -> None:
     p = sub.add_parser(
         "run",
         help="closed-loop docking run on the 6-DOF vehicle, recorded to Rerun",
         description="Fly one closed-loop docking run; the result table (and JSON) comes before the recording.",
     )
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
+    p.add_argument("--method", default="idvd", help="trajectory generator ({methods})")
     p.add_argument("--nodes", type=int, default=50, help="number of plan nodes N")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the estimator noise (and the USBL fixes), 0 <= S < 2**63 (default: 0)")
     p.add_argument(
@@ -532,19 +556,19 @@ def _add_run(sub, methods: str) -> None:
     p.set_defaults(func=cmd_run)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from . import montecarlo, reproduce
-    from .guidance import planners
+def _command(module: str, name: str):
+    """A subcommand's function, imported when the subcommand runs (not when the parser is built)."""
 
-    methods = ", ".join(planners.names())
-    parser = _Parser(
-        prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted."
-    )
-    parser.add_argument("--debug", action="store_true", help="show tracebacks (accepted anywhere on the command line)")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,reproduce,replay}")
+    def run(args) -> int:
+        return getattr(importlib.import_module(module, __package__), name)(args)
+
+    return run
+
+
+def _add_plan_and_compare(sub) -> None:
     p = sub.add_parser("plan", help="plan a reference trajectory for a scenario", description="Plan one reference trajectory and print its figures.")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
-    p.add_argument("--method", default="idvd", help=f"trajectory generator ({methods})")
+    p.add_argument("--method", default="idvd", help="trajectory generator ({methods})")
     p.add_argument("--nodes", type=int, default=50, help="number of nodes N (each method's range: docs/cli.md)")
     p.add_argument("--cold", action="store_true", help="LGLPS: straight-line initial guess instead of IDVD's solution")
     p.add_argument("--out", help="write the trajectory JSON here")
@@ -556,14 +580,59 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
     p.add_argument("--nodes", type=_node_counts, default="15,25,50,75", help=f"comma-separated node counts (at most {MAX_NODE_COUNTS})")
-    p.add_argument("--methods", type=_methods, default=",".join(planners.names()), help="comma-separated methods")
+    p.add_argument("--methods", type=_methods, help="comma-separated methods (default: every registered one: {methods})")
     p.add_argument("--repeat", type=_repeat, default=5, help=f"solves per cell, 1 to {MAX_REPEAT} (the median CPU time is reported)")
     p.add_argument("--out", help="write the comparison JSON here")
     p.set_defaults(func=cmd_compare)
-    _add_run(sub, methods)
-    montecarlo.add_parser(sub, _seed)
-    help_text = "the paper's tables and figures, ours beside them: DIR/report.md"
-    reproduce.add_arguments(sub.add_parser("reproduce", help=help_text, description=reproduce.DESCRIPTION), _seed)
+
+
+def _add_montecarlo(sub) -> None:
+    p = sub.add_parser("montecarlo", help="Monte Carlo campaign of SITL runs on Dask (the paper's Sec. 5.2, Fig. 21)")
+    p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
+    sets = (
+        "start / dock: the paper's two sets; both: 2 x N trials; seeds: only the run's seed varies; "
+        "every set: {sets} (default: seeds for a scenario with [usbl], else both)"
+    )
+    p.add_argument("--set", help=sets)
+    p.add_argument("--trials", type=int, default=200, help="trials per set (default 200)")
+    p.add_argument("--hydro", type=float, help="coefficient groups drawn from U(1 - F, 1 + F) (default 0.1; 0 with --set seeds)")
+    p.add_argument("--seed", type=_seed, default=0, help="campaign seed, 0 <= S < 2**63 (default 0); trial k runs with seed S + k")
+    p.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
+    p.add_argument("--scheduler", help="tcp://HOST:PORT of a running `dask scheduler` (or DASK_SCHEDULER_ADDRESS)")
+    p.add_argument("--out", help="results directory (default montecarlo/<scenario>_<set>_n<N>_s<seed>)")
+    p.add_argument("--resume", action="store_true", help="skip the trials already in DIR/trials.jsonl")
+    p.add_argument("--record", action="store_true", help="also write each trial's recording, DIR/rrd/trial_NNNN.rrd")
+    p.set_defaults(func=_command(".montecarlo", "cmd_montecarlo"))
+
+
+def _add_reproduce(sub) -> None:
+    description = (
+        "Run the paper's evaluation end to end and write DIR/report.md: every table beside the paper's (its figure, ours, "
+        "their ratio or difference, what differs and why) and the figures as PNG, each with the command that regenerates it alone."
+    )
+    p = sub.add_parser("reproduce", help="the paper's tables and figures, ours beside them: DIR/report.md", description=description)
+    p.add_argument("--out", default="report", help="folder for report.md, report.json, the figures and the campaigns' folders (default report/)")
+    p.add_argument("--quick", action="store_true", help="one solve per Table 1 cell and a few trials per campaign (about two minutes)")
+    p.add_argument("--tiny", action="store_true", help=argparse.SUPPRESS)  # the test's sizes: not a reproduction
+    workers = "campaign worker processes (default: the number of cores, or the cluster at DASK_SCHEDULER_ADDRESS when it is set)"
+    p.add_argument("--workers", type=int, help=workers)
+    seed = "seed of the estimator noise, the USBL fixes and the campaigns' draws, 0 <= S < 2**63 (default 0)"
+    p.add_argument("--seed", type=_seed, default=0, help=seed)
+    p.add_argument("--figure", type=int, help="regenerate this one figure (the paper's number) into --out, nothing else")
+    p.set_defaults(func=_command(".reproduce", "cmd_reproduce"))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Every subcommand's options; nothing but argparse is imported to build it."""
+    parser = _Parser(
+        prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted."
+    )
+    parser.add_argument("--debug", action="store_true", help="show tracebacks (accepted anywhere on the command line)")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,reproduce,replay}")
+    _add_plan_and_compare(sub)
+    _add_run(sub)
+    _add_montecarlo(sub)
+    _add_reproduce(sub)
     p = sub.add_parser(
         "replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer."
     )

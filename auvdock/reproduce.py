@@ -30,7 +30,6 @@ read it as milliseconds (its Requirement 7: a fraction of a second) and compare 
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import json
 import math
@@ -679,25 +678,6 @@ def provenance() -> list[str]:
         f"- auvdock {ours}, git commit {commit}",
         f"- machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}; Python {platform.python_version()}; {', '.join(libs)}",
     ]
-
-
-DESCRIPTION = (
-    "Run the paper's evaluation end to end and write DIR/report.md: every table beside the paper's (its figure, ours, "
-    "their ratio or difference, what differs and why) and the figures as PNG, each with the command that regenerates it alone."
-)
-
-
-def add_arguments(p: argparse.ArgumentParser, seed_type) -> None:
-    """`auvdock reproduce`'s options (registered by auvdock/cli.py)."""
-    p.add_argument("--out", default="report", help="folder for report.md, report.json, the figures and the campaigns' folders (default report/)")
-    p.add_argument("--quick", action="store_true", help="one solve per Table 1 cell and a few trials per campaign (about two minutes)")
-    p.add_argument("--tiny", action="store_true", help=argparse.SUPPRESS)  # the test's sizes: not a reproduction
-    p.add_argument(
-        "--workers", type=int, help="campaign worker processes (default: the number of cores, or the cluster at DASK_SCHEDULER_ADDRESS when it is set)"
-    )
-    p.add_argument("--seed", type=seed_type, default=0, help="seed of the estimator noise, the USBL fixes and the campaigns' draws, 0 <= S < 2**63 (default 0)")
-    p.add_argument("--figure", type=int, help="regenerate this one figure (the paper's number) into --out, nothing else")
-    p.set_defaults(func=cmd_reproduce)
 
 
 def _check(args) -> tuple[Sizes, dict[str, Campaign]]:

@@ -1,6 +1,9 @@
 """The folders ship as auvdock.guidance/control/sim/models and never shadow other packages."""
 
+import importlib.metadata
+import json
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -13,10 +16,25 @@ import auvdock.sim
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_editable_install_maps_the_top_level_folders():
-    # in a development (editable) install the modules are the repository's own files
+def _editable() -> bool:
+    """Whether auvdock is installed in development mode (pip install -e), from its metadata."""
+    for dist in importlib.metadata.distributions(name="auvdock"):  # a checkout's auvdock.egg-info has no direct_url.json
+        direct = dist.read_text("direct_url.json")
+        if direct:
+            return bool(json.loads(direct).get("dir_info", {}).get("editable"))
+    return False
+
+
+def test_the_install_maps_the_top_level_folders():
+    """An editable install imports the repository's own guidance/, control/, sim/; a regular
+    one the installed auvdock/guidance/, ... beside auvdock/cli.py, none from the checkout."""
+    package = Path(auvdock.__file__).resolve().parent
     for mod, folder in ((auvdock.guidance, "guidance"), (auvdock.control, "control"), (auvdock.sim, "sim")):
-        assert Path(mod.__file__).resolve().parent == ROOT / folder or "site-packages" in mod.__file__
+        here = Path(mod.__file__).resolve().parent
+        if _editable():
+            assert here == ROOT / folder, (mod.__name__, here)
+        else:
+            assert here == package / folder and not here.is_relative_to(ROOT), (mod.__name__, here)
 
 
 def test_no_top_level_control_guidance_or_sim_is_ours():
@@ -30,8 +48,12 @@ def test_no_top_level_control_guidance_or_sim_is_ours():
 
 
 def test_a_built_wheel_imports_and_carries_the_data(tmp_path):
+    # built from a copy of the sources: setuptools leaves build/ and *.egg-info beside them
+    src = tmp_path / "src"
+    skip = shutil.ignore_patterns(".git", ".venv*", "build", "dist", "*.egg-info", "__pycache__", ".*_cache", "runs", "report", "montecarlo")
+    shutil.copytree(ROOT, src, ignore=skip)
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(src)],
         check=True,
         capture_output=True,
     )
@@ -89,3 +111,21 @@ def test_the_physics_compiles_where_no_numba_cache_is_writable(tmp_path):
     )
     env = {**os.environ, "NUMBA_CACHE_DIR": ""}
     subprocess.run([sys.executable, "-c", code], check=True, cwd=str(tmp_path), env=env, capture_output=True)
+
+
+def test_the_parser_and_refused_flags_import_no_numerics():
+    """`auvdock --help` and a flag refused by the parser import nothing but the standard
+    library and the command line (benchmarks/bench_startup.py measures the CPU time)."""
+    code = (
+        "import sys, contextlib, io\n"
+        "from auvdock.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        "    assert main(['--help']) == 0\n"
+        "    assert main(['run', 'offline', '--seed', '-1']) == 2\n"
+        "    assert main(['reproduce', '--help']) == 0 and main(['montecarlo', 'offline', '--seed', 'x']) == 2\n"
+        "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'scipy', 'matplotlib', 'distributed', 'mujoco', 'rerun', 'casadi', 'numba'})\n"
+        "ours = sorted(m for m in sys.modules if m.startswith('auvdock.'))\n"
+        "assert not heavy, heavy\n"
+        "assert ours == ['auvdock.cli', 'auvdock.errors', 'auvdock.files', 'auvdock.guidance', 'auvdock.guidance.errors', 'auvdock.seeds'], ours\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd="/")

@@ -62,3 +62,32 @@ def test_docs_stand_alone():
         for link in re.findall(r"\]\(([^)#]+)\)", text):
             if not link.startswith("http"):
                 assert (path.parent / link).exists(), f"{path.name}: broken link {link}"
+
+
+def _synopsis() -> dict[str, str]:
+    """docs/cli.md's synopsis: each subcommand's lines (continuation lines joined)."""
+    block = (ROOT / "docs" / "cli.md").read_text().split("```\n", 2)[1]
+    out: dict[str, str] = {}
+    command = ""
+    for line in block.splitlines():
+        if line.startswith("auvdock "):
+            command = line.split()[1]
+            out[command] = line
+        elif line.strip() and command:
+            out[command] += " " + line.strip()
+    return out
+
+
+def test_the_cli_synopsis_is_the_parsers():
+    """Every subcommand of the parser is in docs/cli.md's synopsis with every option it takes, and nothing else."""
+    import argparse
+
+    from auvdock.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    synopsis = _synopsis()
+    assert set(synopsis) == set(sub.choices)
+    for name, parser in sub.choices.items():
+        options = {o for a in parser._actions if a.help != argparse.SUPPRESS for o in a.option_strings if o.startswith("--") and o != "--help"}
+        documented = set(re.findall(r"--[a-z][a-z-]*", synopsis[name])) - {"--debug"}
+        assert options == documented, f"{name}: the parser's {sorted(options - documented)}, the doc's {sorted(documented - options)}"
