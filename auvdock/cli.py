@@ -354,6 +354,12 @@ def cmd_compare(args) -> int:
 
 
 # ---------------------------------------------------------------- run
+def _fault_line(f: dict) -> str:
+    value = f" at {f['angle_deg']:g} deg" if "angle_deg" in f else (f" at {f['thrust_n']:g} N" if "thrust_n" in f else "")
+    left = ", ".join(f"{k.removesuffix('_max')} {v:.3g}" for k, v in f["limits_left"].items())
+    return f"{f['actuator']} {f['kind']}{value} from t = {f['declared_t_s']:.2f} s (declared); plan limits left {left}"
+
+
 def run_report(result, notes=(), tolerance=None) -> str:
     """The table `auvdock run` prints; `tolerance`: Eq. (67)'s, the scenario's Dock's (default: the built-in DS's)."""
     if tolerance is None:
@@ -371,6 +377,8 @@ def run_report(result, notes=(), tolerance=None) -> str:
         ("plans", f"{1 + result.replans}, CPU {', '.join(f'{1e3 * t:.1f} ms' for t in result.plan_cpu_time_s)}"),
         *[("plan kept", s) for s in result.plan_status if "previous plan kept" in s],
         *[("plan relaxed", _relaxed(p)) for p in result.plans if p["flown"] and p["relaxation"] != "none"],
+        *[("fault", _fault_line(f)) for f in result.faults],
+        *([("fault verdict", result.fault_verdict)] if result.fault_verdict else []),
         *([("warnings", f"{len(notes)} (in the result JSON), the first: {_short(notes[0], 100)}")] if notes else []),
     ]
     return "\n".join(f"{k:<20}{v}" for k, v in rows)
@@ -424,6 +432,27 @@ def _fly(scenario, cfg, observers) -> tuple:
     return result, log, notes[:50]
 
 
+def _with_faults(scenario, texts: list[str]):
+    """The scenario with `--fault` specifications added to its [[faults]] (sim/faults.py)."""
+    if not texts:
+        return scenario
+    from dataclasses import replace
+
+    from .sim.faults import FaultError, check_fault, parse_fault
+    from .sim.vehicle import load_vehicle
+
+    params = load_vehicle(scenario.vehicle)
+    faults = []
+    for text in texts:
+        try:
+            fault = parse_fault(text, params.fins.names)
+            check_fault(fault, {t.name: t.max for t in params.thrusters}, params.fins.names, params.fins.max, scenario.problem.T)
+        except FaultError as err:
+            raise OptionError("--fault", str(err)) from None
+        faults.append(fault)
+    return replace(scenario, faults=(*scenario.faults, *faults))
+
+
 def cmd_run(args) -> int:
     from .guidance import planners
     from .scenarios import load_scenario
@@ -431,7 +460,7 @@ def cmd_run(args) -> int:
     with fields_as_options():
         planners.check_nodes(args.method, args.nodes)
     check_writable("--json", args.json)
-    scenario = load_scenario(args.scenario)
+    scenario = _with_faults(load_scenario(args.scenario), args.fault)
     not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
     if args.pace is not None and args.connect is None:
         raise OptionError("--pace", "paces the live stream: give --connect too")
@@ -542,6 +571,12 @@ def _add_run(sub) -> None:
         "--uncertainty", type=_uncertainty, default="", help=f"coefficient group scale factors in [{lo:g}, {hi:g}], e.g. quadratic_damping=1.1,added_mass=0.9"
     )
     p.add_argument("--thrust-mode", choices=("force", "speed"), default="force", help="thrusters commanded by force or propeller speed")
+    p.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        help="an actuator fault, ACTUATOR:dead@T or ACTUATOR:stuck=VALUE@T (N, or deg for a fin), e.g. lat_fore:dead@30; repeatable",
+    )
     p.add_argument("--rrd", help="recording path (default: a new runs/<scenario>_<time>_s<seed>.rrd)")
     p.add_argument("--no-record", action="store_true", help="no Rerun recording")
     p.add_argument("--json", help="write the result JSON here")

@@ -130,13 +130,18 @@ def log_plan(rec, i: int, t: float, path) -> None:
 
 
 def log_outcome(rec, result, log) -> None:
-    """What the run ended with: the USBL fixes of the DS, the path flown, the result."""
+    """What the run ended with: the USBL fixes of the DS, the actuator faults where the
+    vehicle was when each was declared, the path flown, the result."""
     if log.fixes:
         rec.log(
             "world/dock_fixes",
             rr.Points3D([p for _, p in log.fixes], radii=0.25, colors=[[255, 80, 200]], labels=[f"fix t={t:.0f} s" for t, _ in log.fixes]),
             static=True,
         )
+    if result.faults and len(log.t):
+        rows = [min(int(np.searchsorted(log.t, f["declared_t_s"])), len(log.t) - 1) for f in result.faults]
+        labels = [f"{f['actuator']} {f['kind']} t={f['declared_t_s']:.1f} s" for f in result.faults]
+        rec.log("world/faults", rr.Points3D(log.position[rows], radii=0.4, colors=[[230, 30, 30]], labels=labels), static=True)
     if len(log.position):
         rec.log("world/actual_path", rr.LineStrips3D([log.position], colors=[[250, 140, 20]], radii=0.03), static=True)
     rec.log("result", rr.TextDocument(json.dumps(result.to_json(), indent=1), media_type="text/plain"), static=True)

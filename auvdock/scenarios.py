@@ -29,6 +29,7 @@ from .errors import ScenarioError
 from .guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
 from .models import models_dir, table
 from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, TOLERANCE, TUBE_LENGTH, Dock
+from .sim.faults import Fault, FaultError, check_fault
 from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
 from .sim.hull import TRACKING_ALLOWANCE, planner_margin
 from .sim.navigation import NavigationDrift
@@ -36,7 +37,7 @@ from .sim.noise import EstimatorNoise
 from .sim.scenario import MonteCarloRanges, Scenario
 from .sim.sonar_model import SonarModel
 from .sim.usbl import USBL_ERRORS, UsblModel
-from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles
+from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles, load_vehicle
 
 REQUIRED = object()
 _USBL = UsblModel()
@@ -95,6 +96,8 @@ RANGES: dict[str, tuple] = {
     "navigation.drift": (0.0, 10.0, "m/sqrt(m)", "0.05 is 0.5% of 100 m"),
     "navigation.dvl_max_altitude": (0.0, math.inf, "m", ""),
     **{f"dvl_outages.{k}": (0.0, T_MAX_S, "s", "") for k in ("start_s", "end_s")},
+    "faults.thrust": (-1e4, 1e4, "N", ""),
+    "faults.angle_deg": (-180.0, 180.0, "deg", ""),
     **{f"hazards.{k}": _POSITION for k in ("x", "y", "z")},
     **{f"hazards.{k}": (0.0, 1e3, "m", "a hazard larger than a kilometre is charted") for k in _HAZARD_SIZES},
     **{f"hazards.{k}": (-360.0, 360.0, "deg", "") for k in ("yaw_deg", "pitch_deg")},
@@ -165,6 +168,8 @@ SCHEMA: dict[str, Any] = {
         )
     },
     "obstacles": [{"x": REQUIRED, "y": REQUIRED, "z": REQUIRED, "radius": REQUIRED}],
+    # actuator faults (sim/faults.py): kind "dead" (a thruster) or "stuck" (at thrust N, or a fin at angle_deg)
+    "faults": [{"actuator": "", "kind": "", "t_s": REQUIRED, "thrust": None, "angle_deg": None}],
     # uncharted hazards (sim/hazards.py): shape one of SHAPES, the size keys of its shape
     "hazards": [{"shape": "", "x": REQUIRED, "y": REQUIRED, "z": REQUIRED, **dict.fromkeys(_HAZARD_SIZES), "yaw_deg": 0.0, "pitch_deg": None}],
     # `auvdock montecarlo`: half-widths of the uniform draws about the nominal start or dock
@@ -457,8 +462,15 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
     return tuple(out)
 
 
-def _usbl_model(file: str, u: dict) -> UsblModel:
+def _usbl_model(file: str, u: dict, T: float) -> UsblModel:
     """The [usbl] table (its numbers range-checked after) into the sensor's model."""
+    for key in ("period_s", "sigma_coeff", "replan_budget_s"):
+        if not u[key] > 0:
+            raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
+    if not 0 <= u["min_remaining_s"] < T:
+        raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
+    if u["error"] not in USBL_ERRORS:
+        raise ScenarioError(file, "usbl.error", f"must be one of {', '.join(USBL_ERRORS)}, got {u['error']!r}")
     rad = math.radians
     return UsblModel(
         u["period_s"], u["sigma_coeff"], u["min_remaining_s"], u["error"], u["replan_budget_s"],
@@ -475,6 +487,32 @@ def _navigation(file: str, data: dict, T: float) -> NavigationDrift:
         outages.append((o["start_s"], o["end_s"]))
     nav = data["navigation"]
     return NavigationDrift(nav["dvl_max_altitude"], nav["drift"], tuple(outages))
+
+
+def _faults(file: str, data: dict, vehicle: str, T: float) -> tuple[Fault, ...]:
+    """The [[faults]]: each names an actuator the vehicle has, a kind that fits it and a time in [0, T]."""
+    params = load_vehicle(vehicle)
+    thrusters = {t.name: t.max for t in params.thrusters}
+    out = []
+    for i, f in enumerate(data["faults"]):
+        name = f"faults[{i}]"
+        for key in ("actuator", "kind"):
+            if f[key] == "":
+                raise ScenarioError(file, f"{name}.{key}", "missing")
+        fin = f["actuator"] in params.fins.names
+        wrong, right = ("thrust", "angle_deg") if fin else ("angle_deg", "thrust")
+        if f[wrong] is not None:
+            raise ScenarioError(file, f"{name}.{wrong}", f"{f['actuator']} is {'a fin' if fin else 'a thruster'}: give {right}")
+        if f["kind"] == "stuck" and f[right] is None:
+            raise ScenarioError(file, f"{name}.{right}", "missing (a stuck actuator is held at it)")
+        value = math.radians(f["angle_deg"]) if fin and f["angle_deg"] is not None else (f["thrust"] or 0.0)
+        fault = Fault(f["actuator"], f["kind"], f["t_s"], value)
+        try:
+            check_fault(fault, thrusters, params.fins.names, params.fins.max, T)
+        except FaultError as err:
+            raise ScenarioError(file, name, str(err)) from None
+        out.append(fault)
+    return tuple(out)
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
@@ -532,23 +570,14 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         if value is not None and value < 0:
             raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
     _check_montecarlo(file, data, "montecarlo" in raw)
-    usbl = None
-    if "usbl" in raw:
-        u = data["usbl"]
-        for key in ("period_s", "sigma_coeff", "replan_budget_s"):
-            if not u[key] > 0:
-                raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
-        if not 0 <= u["min_remaining_s"] < problem.T:
-            raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
-        if u["error"] not in USBL_ERRORS:
-            raise ScenarioError(file, "usbl.error", f"must be one of {', '.join(USBL_ERRORS)}, got {u['error']!r}")
-        usbl = _usbl_model(file, u)
+    usbl = _usbl_model(file, data["usbl"], problem.T) if "usbl" in raw else None
     hazards = _hazards(file, data, problem, dock)
     sonar = _sonar(file, raw, data)
     _check_ranges(file, {k: v for k, v in data.items() if k in raw or k not in ("usbl", "sonar")})
     _check_consistency(file, problem)
     estimator = EstimatorNoise.from_table(data["estimator"])
     navigation = _navigation(file, data, problem.T)
+    faults = _faults(file, data, vehicle, problem.T)
     check_speed(file, spec, problem.max_speed)
     return Scenario(
         name=name,
@@ -565,4 +594,5 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         current=spec,
         navigation=navigation,
         montecarlo=MonteCarloRanges(**data["montecarlo"]),
+        faults=faults,
     )

@@ -33,6 +33,13 @@ import numpy as np
 ROWS = ("X", "Y", "Z", "K", "M", "N")
 THRUSTER_ROWS = (0, 1, 2, 4, 5)  # X, Y, Z, M, N
 FIN_ROWS = (3, 4)  # K, M
+# With a thruster lost, rows the thrusters left cannot all give are traded by least squares
+# weighted per row (X, Y, Z, M, N): pitch and heading first, heave and sway last. A lone
+# vertical thruster that heaved would pitch the hull past what the stern planes and the
+# righting moment hold at 0.4 m/s (offline seed 1000: the vehicle flipped with Z first), so
+# it holds pitch and the controller changes depth by pitching (control/smc.py); a lone
+# lateral thruster turns the vehicle and leaves the cross-track error to the heading.
+DEGRADED_ROW_WEIGHTS = (1.0, 0.1, 1.0, 10.0, 10.0)
 
 
 def wrench_columns(positions: Sequence, axes: Sequence) -> np.ndarray:
@@ -49,27 +56,56 @@ def _sparse_rows(P: np.ndarray) -> tuple[tuple[tuple[int, float], ...], ...]:
 
 
 class ThrustAllocator:
-    """Thrusts (n) for a wrench on `rows`, within +-limits, by the redistributed weighted pseudo-inverse."""
+    """Thrusts (n) for a wrench on `rows`, within +-limits, by the redistributed weighted pseudo-inverse.
 
-    def __init__(self, positions: Sequence, axes: Sequence, limits: Sequence[float], rows: Sequence[int] = THRUSTER_ROWS):
+    `held` (index -> force) are thrusters that no longer follow commands (dead: 0 N, or
+    stuck): their wrench is fed forward and the rest is solved over the others. Where the
+    thrusters left cannot give every row, the pseudo-inverse is a least-squares
+    compromise weighted by `row_weights` (`degraded` uses DEGRADED_ROW_WEIGHTS)."""
+
+    def __init__(
+        self,
+        positions: Sequence,
+        axes: Sequence,
+        limits: Sequence[float],
+        rows: Sequence[int] = THRUSTER_ROWS,
+        held: dict[int, float] | None = None,
+        row_weights: Sequence[float] | None = None,
+    ):
         self.rows = tuple(rows)
+        self._geometry = (positions, axes)
         self.B = wrench_columns(positions, axes)[list(self.rows)]
         self.limits = np.asarray(limits, dtype=float)
-        if self.B.shape[1] != len(self.limits) or not np.all(self.limits > 0):
+        n = len(self.limits)
+        if self.B.shape[1] != n or not np.all(self.limits > 0):
             raise ValueError("one positive limit per thruster")
-        self._P = _sparse_rows(self._pinv(np.arange(len(self.limits))))
+        self.held = dict(held or {})
+        self._w = np.sqrt(np.asarray(row_weights, dtype=float)) if row_weights is not None else np.ones(len(self.rows))
+        self.free = np.array([i for i in range(n) if i not in self.held], dtype=int)
+        self._held_f = np.array([self.held.get(i, 0.0) for i in range(n)])
+        self.offset = (self.B @ self._held_f).tolist()  # the held thrusters' wrench
+        P = np.zeros((n, len(self.rows)))
+        if len(self.free):
+            P[self.free] = self._pinv(self.free)
+        self._P = _sparse_rows(P)
+        self._start = self._held_f.tolist()
         self._lim = self.limits.tolist()
 
+    def degraded(self, held: dict[int, float]) -> ThrustAllocator:
+        """The same thrusters with these held as well (a fault declared)."""
+        return ThrustAllocator(*self._geometry, self.limits.tolist(), self.rows, {**self.held, **held}, DEGRADED_ROW_WEIGHTS)
+
     def _pinv(self, free: np.ndarray) -> np.ndarray:
-        """D (B D)^+ over the thrusters `free`: the weighted pseudo-inverse (len(free) x rows)."""
+        """D (W B D)^+ W over the thrusters `free`: the weighted pseudo-inverse (len(free) x rows)."""
         D = self.limits[free]
-        return D[:, None] * np.linalg.pinv(self.B[:, free] * D)
+        return D[:, None] * np.linalg.pinv(self._w[:, None] * self.B[:, free] * D) * self._w[None, :]
 
     def allocate(self, tau: Sequence[float]) -> list[float]:
         """Thrusts for the wrench `tau` (one value per row), each within its limit."""
+        if self.held:
+            tau = [a - b for a, b in zip(tau, self.offset, strict=True)]
         f = []
-        for row, hi in zip(self._P, self._lim, strict=True):
-            s = 0.0
+        for row, hi, s in zip(self._P, self._lim, self._start, strict=True):
             for j, c in row:
                 s += c * tau[j]
             f.append(s)
@@ -78,9 +114,12 @@ class ThrustAllocator:
         return f
 
     def _redistribute(self, tau: np.ndarray) -> list[float]:
-        """Hold every thruster past its limit at the limit, solve the rest again; repeat."""
-        out = self._pinv(np.arange(len(self.limits))) @ tau
-        free = np.ones(len(out), dtype=bool)
+        """Hold every free thruster past its limit at the limit, solve the rest again; repeat."""
+        out = self._held_f.copy()
+        free = np.zeros(len(out), dtype=bool)
+        free[self.free] = True
+        out[free] = self._pinv(self.free) @ tau
+        fixed = ~free  # thrusters whose force is set: held, or at a limit
         while True:
             over = free & (np.abs(out) > self.limits)
             if not over.any():
@@ -90,8 +129,24 @@ class ThrustAllocator:
             idx = np.flatnonzero(free)
             if not len(idx):
                 return out.tolist()
-            rest = tau - self.B[:, ~free] @ out[~free]
+            saturated = ~free & ~fixed
+            rest = tau - self.B[:, saturated] @ out[saturated]
             out[idx] = self._pinv(idx) @ rest
+
+    def capability(self, row: int) -> float:
+        """The largest force (or moment) on rows[row] alone the thrusters can give, the
+        held thrusters' share on it counted against it: a unit request scaled until a free
+        thruster reaches its limit, times the share of it delivered (least squares)."""
+        if not len(self.free):
+            return 0.0
+        e = np.zeros(len(self.rows))
+        e[row] = 1.0
+        f = self._pinv(self.free) @ e
+        peak = float(np.max(np.abs(f) / self.limits[self.free]))
+        if peak <= 0.0:
+            return 0.0
+        delivered = float(self.B[row, self.free] @ f)
+        return max(0.0, delivered / peak - abs(self.offset[row]))
 
     def wrench(self, f: Sequence[float]) -> np.ndarray:
         """The wrench (on `rows`) the thrusts f give."""
@@ -100,23 +155,43 @@ class ThrustAllocator:
 
 class FinAllocator:
     """Fin angles for moments on `rows` at speed u: one deflection pattern per row, each
-    within half the travel; returns the angles and the moments left for the thrusters."""
+    within half the travel; returns the angles and the moments left for the thrusters.
 
-    def __init__(self, positions: Sequence, axes: Sequence, lift: float, travel: float, rows: Sequence[int] = FIN_ROWS):
+    `held` (index -> angle, rad) are fins stuck at an angle: their moments are fed
+    forward and the patterns come from the fins left; `held_wrench` is what the stuck fins
+    give on the thrusters' rows X, Y, Z, N per u^2 (their M is in the fins' rows)."""
+
+    def __init__(self, positions: Sequence, axes: Sequence, lift: float, travel: float, rows: Sequence[int] = FIN_ROWS, held: dict[int, float] | None = None):
         self.rows = tuple(rows)
-        self.B = lift * wrench_columns(positions, axes)[list(self.rows)]  # per u^2 rad
-        P = np.linalg.pinv(self.B)  # n_fins x rows
+        self._args = (positions, axes, lift, travel)
+        cols = lift * wrench_columns(positions, axes)  # 6 x n, per u^2 rad
+        self.B = cols[list(self.rows)]
+        self.n = self.B.shape[1]
+        self.held = dict(held or {})
+        angles = np.array([self.held.get(i, 0.0) for i in range(self.n)])
+        self._held_moments = (self.B @ angles).tolist()
+        self.held_wrench = (cols[[0, 1, 2, 5]] @ angles).tolist()  # X, Y, Z, N per u^2
+        free = [i for i in range(self.n) if i not in self.held]
+        P = np.zeros((self.n, len(self.rows)))
+        if free:
+            P[free] = np.linalg.pinv(self.B[:, free])  # n_fins x rows
         peak = np.max(np.abs(P), axis=0)
         able = peak > 1e-12 * max(float(np.max(peak)), 1e-300)  # rows the fins cannot move get no pattern
         # pattern j: unit largest deflection; gain: moment per u^2 of one unit of it (0: none)
         self.patterns = _sparse_rows((P / np.where(able, peak, 1.0)).T * able[:, None])
         self.gains = np.where(able, 1.0 / np.where(able, peak, 1.0), 0.0).tolist()
         self.half = 0.5 * travel
-        self.n = self.B.shape[1]
+        self._start = angles.tolist()
+
+    def degraded(self, held: dict[int, float]) -> FinAllocator:
+        """The same fins with these stuck as well (a fault declared)."""
+        return FinAllocator(*self._args, self.rows, {**self.held, **held})
 
     def allocate(self, moments: Sequence[float], u2: float) -> tuple[list[float], list[float]]:
         """(fin angles, moments the fins do not give) for `moments` on `rows` at u^2 = u2."""
-        delta = [0.0] * self.n
+        delta = list(self._start)
+        if self.held:
+            moments = [m - u2 * h for m, h in zip(moments, self._held_moments, strict=True)]
         rest = []
         half = self.half
         for pattern, gain, m in zip(self.patterns, self.gains, moments, strict=True):

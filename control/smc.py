@@ -15,6 +15,8 @@ Per axis, sliding variable sigma and control = model feed-forward - K sat(sigma 
 - sway:   sigma_y = v + lambda_y e_y, e_y the cross-track error along the body's y axis:
   at docking speed the lateral thruster pair corrects the cross-track error directly,
   so the heading need not leave the plan's to do it (the heading at T is judged too).
+With a vertical thruster lost (a fault declared, `declare`), the vehicle changes depth by
+pitching instead: the pitch reference is -asin(w_d / u), at most DEPTH_PITCH_MAX.
 Pitch is held level with the pitch moment of w (Munk moment and lift, M_uw u w) fed
 forward: the stern planes take what half their travel gives at the current speed (their
 lift grows with u^2, little at 0.3-0.5 m/s) and the thrusters the rest. Roll is held by
@@ -27,9 +29,11 @@ propeller takes surge, the vertical pair heave and pitch, the lateral pair sway 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .allocation import FinAllocator, ThrustAllocator
+
+DEPTH_PITCH_MAX = math.radians(15.0)  # with a vertical thruster lost, depth is changed by pitching up to this
 
 
 def sat(x: float) -> float:
@@ -147,6 +151,7 @@ class SlidingModeController:
     def __init__(self, model: ControlModel, gains: SMCGains = SMCGains()):
         self.m = model
         self.g = gains
+        self.pitch_max = 0.0  # sin of the largest pitch taken to change depth (0: pitch held level)
 
     def command(self, est: Estimate, sp: Setpoint) -> tuple[list[float], list[float], dict]:
         m, g = self.m, self.g
@@ -173,13 +178,32 @@ class SlidingModeController:
         # sway: cross-track error with the lateral pair's common mode
         Ty = -g.K_y * sat((v + g.lam_y * sp.cross) / g.phi_y)
         # pitch and roll hold; the pitch moment of w (Munk and lift) is fed forward
-        M_cmd = -m.Muw * u * w - g.k_theta * theta - g.k_q * q
+        theta_d = -math.asin(max(-self.pitch_max, min(self.pitch_max, w_d / max(u, 0.2)))) if self.pitch_max else 0.0
+        M_cmd = -m.Muw * u * w - g.k_theta * (theta - theta_d) - g.k_q * q
         K_cmd = -g.k_phi * phi - g.k_p * p
         # the fins take what half their travel gives at this speed, the thrusters the rest
-        fins, (_, M_rest) = m.fins.allocate((K_cmd, M_cmd), max(u, 0.1) ** 2)
-        thrust = m.thrusters.allocate((Tu, Ty, Tw, M_rest, Tr))
+        u2 = max(u, 0.1) ** 2
+        fins, (_, M_rest) = m.fins.allocate((K_cmd, M_cmd), u2)
+        if m.fins.held:  # stuck fins: their force and yaw moment fed forward to the thrusters
+            hx, hy, hz, hn = m.fins.held_wrench
+            thrust = m.thrusters.allocate((Tu - u2 * hx, Ty - u2 * hy, Tw - u2 * hz, M_rest, Tr - u2 * hn))
+        else:
+            thrust = m.thrusters.allocate((Tu, Ty, Tw, M_rest, Tr))
         info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "tau": (Tu, Tw, Tr, M_cmd)}
         return thrust, fins, info
+
+    def declare(self, thrusters: dict[int, float], fins: dict[int, float]) -> None:
+        """Actuators that no longer follow commands (a fault declared): thrusters held at a
+        force (0 N when dead), fins stuck at an angle, by their index; the allocation
+        redistributes over the rest from the next command on."""
+        m = self.m
+        self.m = replace(
+            m,
+            thrusters=m.thrusters.degraded(thrusters) if thrusters else m.thrusters,
+            fins=m.fins.degraded(fins) if fins else m.fins,
+        )
+        if self.m.thrusters.capability(2) < 0.75 * m.thrusters.capability(2):  # heave lost: dive and climb by pitch
+            self.pitch_max = math.sin(DEPTH_PITCH_MAX)
 
     def trim(self, Tu: float) -> list[float]:
         """Thrusts holding steady level flight: surge thrust Tu, heave against the net

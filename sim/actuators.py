@@ -36,6 +36,7 @@ class ActuatorCommander:
         self._k_speed = self.k if self.speed_mode else np.zeros(0)
         self._last = np.zeros(n + n_fins)
         self._ctrl = world.data.ctrl
+        self.held: dict[int, float] = {}  # faulted actuators: index -> the value they are held at
         self._act = world.data.act
 
     def start_from(self, thrust) -> None:
@@ -49,9 +50,17 @@ class ActuatorCommander:
         self._act[:n] = act
         self._ctrl[:n] = act
 
+    def hold(self, index: int, value: float) -> None:
+        """Actuator `index` no longer follows commands: it is driven to `value` (N or rad) at
+        its own slew limit and stays there (a fault: sim/faults.py)."""
+        self.held[index] = float(value)
+
     def apply(self, thrust, fins) -> list[float]:
         """Rate-limit and saturate, write data.ctrl; returns the limited command (thrusts N, fins rad)."""
-        limit_commands((*thrust, *fins), self._last, self._limits, self.saturated, self._ctrl, self._k_speed)
+        desired = (*thrust, *fins)
+        if self.held:
+            desired = tuple(self.held.get(i, v) for i, v in enumerate(desired))
+        limit_commands(desired, self._last, self._limits, self.saturated, self._ctrl, self._k_speed)
         self.last = self._last.tolist()
         return self.last
 

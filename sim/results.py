@@ -62,6 +62,8 @@ class RunResult:
     wall_s: float = math.nan  # the run's wall time, set-up included
     realtime_factor: float = math.nan  # simulated seconds per wall second
     rrd: str | None = None
+    faults: list = field(default_factory=list)  # each actuator fault declared (sim/faults.py): actuator, kind, t_s, declared_t_s, limits_left
+    fault_verdict: str | None = None  # said before T when no plan within the reduced limits reaches the dock
 
     def to_json(self) -> dict:
         """Plain JSON: infinities (no no-fly zones, a diverged run) become null."""

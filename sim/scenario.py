@@ -10,6 +10,7 @@ from pathlib import Path
 from ..guidance.problem import Problem
 from .current import CurrentSpec
 from .dock import Dock
+from .faults import Fault
 from .hazards import Hazard
 from .navigation import NavigationDrift
 from .noise import EstimatorNoise
@@ -51,6 +52,7 @@ class Scenario:
     current: CurrentSpec | None = None  # the water (sim/current.py); None: constant at problem.current
     montecarlo: MonteCarloRanges = field(default_factory=MonteCarloRanges)  # the [montecarlo] table (auvdock.campaign's draws)
     data: dict = field(default_factory=dict, repr=False)  # the validated tables, as read (typed above where a part of the code uses them)
+    faults: tuple[Fault, ...] = ()  # actuator faults (sim/faults.py)
 
     @property
     def water(self) -> CurrentSpec:

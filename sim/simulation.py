@@ -34,6 +34,7 @@ from ..guidance.planners import make_planner
 from ..guidance.propagate import arrival_error
 from .actuators import ActuatorCommander
 from .estimator import Estimator, EstimatorNoise
+from .faults import GUIDANCE_ROWS, Fault, FaultSchedule, reduced_limits
 from .lookout import Lookout
 from .monitor import Monitor
 from .plan_manager import PlanManager
@@ -104,6 +105,9 @@ class Simulation:
         self.estimator = estimator
         self.controller = controller if controller is not None else SlidingModeController(ControlModel.from_vehicle(self.world.params.nominal()), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
+        self.faults = FaultSchedule(scenario.faults)
+        self.fault_records: list[dict] = []  # each fault declared: when, and the plan limits left
+        self._healthy = self.controller.m.thrusters
         self.monitor = Monitor(self.world)
         self.lookout = Lookout(self.world, scenario, config.seed, self.dt_c) if scenario.sonar is not None else None
         self.observers = list(observers)
@@ -135,6 +139,8 @@ class Simulation:
         if self.done:
             return False
         k = self.k
+        if self.faults.pending:
+            self._declare(self.faults.due(k * self.dt_c))
         truth, est = self.estimator.estimate()
         if self.lookout is not None and self.lookout.due(k):
             self._look(k, est)
@@ -162,6 +168,27 @@ class Simulation:
         """A sonar ping: its returns into the zones (sim/lookout.py)."""
         assert self.lookout is not None
         self.lookout.ping(k * self.dt_c, est, self.plans.ds)
+
+    def _declare(self, faults: list[Fault]) -> None:
+        """Faults whose time has come: the actuators held (sim/faults.py), the controller
+        told, the plan's limits reduced to what the thrusters left can give."""
+        if not faults:
+            return
+        names, nt = self.world.params.actuator_names, self._n_thrusters
+        thrusters, fins = {}, {}
+        for fault in faults:
+            i = names.index(fault.actuator)
+            self.commander.hold(i, fault.value)
+            if i < nt:
+                thrusters[i] = fault.value
+            else:
+                fins[i - nt] = fault.value
+        self.controller.declare(thrusters, fins)
+        limits = reduced_limits(self.scenario.problem.limits, self._healthy, self.controller.m.thrusters)
+        t = self.k * self.dt_c
+        for fault in faults:
+            kept = {name: getattr(limits, name) for name in GUIDANCE_ROWS}
+            self.fault_records.append({**fault.as_dict(self.world.params.fins.names), "declared_t_s": t, "limits_left": kept})
 
     def run(self) -> RunResult:
         """Step to the end; the result."""
@@ -224,6 +251,7 @@ class Simulation:
             **(self.lookout.report() if self.lookout is not None else {}),
             wall_s=self._wall,
             realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,
+            faults=list(self.fault_records),
         )
 
 
