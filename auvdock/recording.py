@@ -78,6 +78,10 @@ def write_recording(path: str | Path, scenario, result, log) -> Path:
                 for i, (t, plan_path) in enumerate(log.plans):
                     log_plan(rec, i, t, plan_path)
             log_time_series(rec, log)
+            if scenario.hazards:
+                log_hazards(rec, scenario.hazards)
+            if log.lookout is not None:
+                log_sonar(rec, log.lookout, result)
             log_outcome(rec, result, log)
             rec.flush()
         finally:
@@ -127,6 +131,54 @@ def log_static_scene(rec, scenario, log) -> None:
 def log_plan(rec, i: int, t: float, path) -> None:
     """Plan number i, flown from time t."""
     rec.log(f"world/plans/{i}_t{t:.0f}s", rr.LineStrips3D([path], colors=[[120, 220, 140]], radii=0.015), static=True)
+
+
+def log_hazards(rec, hazards) -> None:
+    """The uncharted hazards as they are (what the sonar finds): spheres, boxes and sheets,
+    capsules as lines of their radius."""
+    solid = [h for h in hazards if h.shape != "capsule"]
+    if solid:
+        rec.log(
+            "world/hazards/solids",
+            rr.Boxes3D(
+                centers=[h.center for h in solid],
+                half_sizes=[h.half for h in solid],
+                quaternions=[[0.0, 0.0, math.sin(h.yaw / 2), math.cos(h.yaw / 2)] for h in solid],  # x, y, z, w
+                colors=[[115, 75, 140]],
+                fill_mode="solid",
+                labels=[f"hazard {i}: {h.shape}" for i, h in enumerate(hazards) if h.shape != "capsule"],
+            ),
+            static=True,
+        )
+    for i, h in enumerate(hazards):
+        if h.shape == "capsule":
+            a = (h.half[0] - h.radius) * h.axes()[0]
+            ends = [np.asarray(h.center) - a, np.asarray(h.center) + a]
+            rec.log(f"world/hazards/capsule_{i}", rr.LineStrips3D([ends], radii=h.radius, colors=[[115, 75, 140]]), static=True)
+
+
+def log_sonar(rec, lookout, result) -> None:
+    """The sonar on the sim_time timeline: its fan and returns at every ping, the zones made
+    from them as they grow, and each re-plan a hazard asked for."""
+    outline = lookout.model.outline()
+    for p in lookout.pings:
+        rec.set_time("sim_time", duration=p.t)
+        rec.log("world/sonar/fan", rr.LineStrips3D([p.origin + outline @ p.rotation.T], colors=[[90, 200, 230]], radii=0.02))
+        rec.log("world/sonar/returns", rr.Points3D(p.points, colors=[[255, 230, 60]], radii=0.06))
+    zones: dict[int, tuple[list[float], float]] = {}
+    for i, (t, k, center, radius) in enumerate(lookout.zone_log):
+        zones[k] = (center, radius)
+        if i + 1 == len(lookout.zone_log) or lookout.zone_log[i + 1][0] != t:  # the last change of this ping
+            rec.set_time("sim_time", duration=t)
+            rec.log(
+                "world/sonar/zones",
+                rr.Ellipsoids3D(centers=[c for c, _ in zones.values()], half_sizes=[[r] * 3 for _, r in zones.values()], colors=[[255, 120, 40, 90]]),
+            )
+    for plan in result.plans:
+        if "hazard" in str(plan.get("cause", "")).split("+"):
+            rec.set_time("sim_time", duration=plan["t"])
+            rec.log("events/replans", rr.TextLog(f"hazard re-plan: {plan['status']}", level="INFO"))
+    rec.reset_time()
 
 
 def log_outcome(rec, result, log) -> None:

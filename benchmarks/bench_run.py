@@ -5,6 +5,12 @@ or log), so the loop's overhead is a ratio measured in the same process. One cor
 
     python benchmarks/bench_run.py [--repeat 7]
 
+Then the forward-looking sonar's cost at its default rate (sim/sonar.py, 5 Hz): the
+offline run without and with a `[sonar]` (no hazards: the same flight, so the difference
+is the sonar's pings and the zone map's work on the dock's and seabed's returns), and the
+built-in `hazards` run with the CPU of the sonar watch itself (`Lookout.ping`: ray casting,
+noise, the returns to zones, the ping's log) timed inside the same run.
+
 Wall time is wall time (time.perf_counter); CPU time (time.process_time) is printed
 beside it because the host is shared. The repeats are interleaved (run, recording,
 bare physics) so the three see the same load. The once-per-process costs of the compiled
@@ -12,6 +18,7 @@ routines (sim/jit.py) are printed apart: numba's import and the first run's extr
 """
 
 import argparse
+import dataclasses
 import tempfile
 import time
 from pathlib import Path
@@ -26,7 +33,9 @@ _cpu_numba = time.process_time() - _cpu0
 
 from auvdock.recording import write_recording  # noqa: E402
 from auvdock.scenarios import load_scenario  # noqa: E402
+from auvdock.sim import lookout  # noqa: E402
 from auvdock.sim.simulation import RunConfig, Simulation, run  # noqa: E402
+from auvdock.sim.sonar_model import SonarModel  # noqa: E402
 
 
 def bare_physics(scenario, config: RunConfig, commands: np.ndarray) -> tuple[float, float, np.ndarray, int]:
@@ -79,6 +88,43 @@ def main():
     print(
         f"last run: drho {result.drho_m:.3f} m, dpsi {result.dpsi_deg:.2f} deg, docked {result.docked}; "
         f"bare replay ends {1e3 * float(np.linalg.norm(final - log.position[-1])):.3f} mm from the run's final position"
+    )
+    sonar_share(args.repeat)
+
+
+def sonar_share(repeat: int) -> None:
+    """The sonar's share of a run's CPU (the module docstring)."""
+    offline, config = load_scenario("offline"), RunConfig()
+    with_sonar = dataclasses.replace(offline, sonar=SonarModel())
+    spent = [0.0]
+    ping = lookout.Lookout.ping
+
+    def timed_ping(self, *args):
+        cpu = time.process_time()
+        out = ping(self, *args)
+        spent[0] += time.process_time() - cpu
+        return out
+
+    lookout.Lookout.ping = timed_ping  # type: ignore[method-assign]
+    hazards = load_scenario("hazards")
+    rows = {"offline": [], "offline with sonar": [], "hazards": [], "hazards, sonar watch": []}
+    for _ in range(repeat):
+        rows["offline"].append(timed(run, offline, config)[1])
+        rows["offline with sonar"].append(timed(run, with_sonar, config)[1])
+        spent[0] = 0.0
+        _, cpu, (result, _) = timed(run, hazards, config)
+        rows["hazards"].append(cpu)
+        rows["hazards, sonar watch"].append(spent[0])
+    lookout.Lookout.ping = ping  # type: ignore[method-assign]
+    med = {k: float(np.median(v)) for k, v in rows.items()}
+    m = SonarModel()
+    print(f"the sonar ({m.rate:g} Hz, {m.beams_h} x {m.beams_v} rays, {m.range:g} m), median of {repeat}, CPU s:")
+    print(
+        f"  offline {med['offline']:.3f}, with the sonar {med['offline with sonar']:.3f}: the sonar {1 - med['offline'] / med['offline with sonar']:.1%} of the run"
+    )
+    share = float(np.median(np.array(rows["hazards, sonar watch"]) / np.array(rows["hazards"])))
+    print(
+        f"  hazards run {med['hazards']:.3f} ({result.ended}, docked {result.docked}), its sonar watch {med['hazards, sonar watch']:.3f}: {share:.1%} of the run"
     )
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -98,6 +99,7 @@ class RunLog:
     plans: list  # (t, path) of every plan flown
     fixes: list  # (t, perceived DS position) of every USBL fix
     vehicle: VehicleParams  # what flew: actuator names (the columns above), hull dimensions
+    lookout: Any = None  # the sonar watch (sim/lookout.py): pings and zones, when the vehicle has a sonar
 
 
 _WIDTHS = {"t": 1, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "reference": 3}
@@ -121,9 +123,9 @@ class LogBuilder:
         self._rows[self.n] = (t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins)
         self.n += 1
 
-    def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0) -> RunLog:
+    def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0, lookout: Any = None) -> RunLog:
         """The rows from `start` to the last appended (views, not copies)."""
         rows = self._rows[start : self.n]
         fields = {k: rows[:, c] for k, c in self._columns.items()}
         fields["t"] = fields["t"][:, 0]
-        return RunLog(path=path, plans=plans, fixes=fixes, vehicle=self.vehicle, **fields)
+        return RunLog(path=path, plans=plans, fixes=fixes, vehicle=self.vehicle, lookout=lookout, **fields)

@@ -209,7 +209,7 @@ class Simulation:
 
     def log(self, start: int = 0) -> RunLog:
         """Every control tick logged so far (from row `start`), the plans flown and the fixes."""
-        return self._log.build(self.plans.current.path, self.plans.flown, self.plans.fixes, start)
+        return self._log.build(self.plans.current.path, self.plans.flown, self.plans.fixes, start, self.lookout)
 
     def result(self) -> RunResult:
         """The run's figures (the run must have ended)."""
