@@ -119,13 +119,11 @@ def sonar_share(repeat: int) -> None:
     med = {k: float(np.median(v)) for k, v in rows.items()}
     m = SonarModel()
     print(f"the sonar ({m.rate:g} Hz, {m.beams_h} x {m.beams_v} rays, {m.range:g} m), median of {repeat}, CPU s:")
-    print(
-        f"  offline {med['offline']:.3f}, with the sonar {med['offline with sonar']:.3f}: the sonar {1 - med['offline'] / med['offline with sonar']:.1%} of the run"
-    )
+    off, on = med["offline"], med["offline with sonar"]
+    print(f"  offline {off:.3f}, with the sonar {on:.3f}: the sonar {1 - off / on:.1%} of the run")
     share = float(np.median(np.array(rows["hazards, sonar watch"]) / np.array(rows["hazards"])))
-    print(
-        f"  hazards run {med['hazards']:.3f} ({result.ended}, docked {result.docked}), its sonar watch {med['hazards, sonar watch']:.3f}: {share:.1%} of the run"
-    )
+    watch = med["hazards, sonar watch"]
+    print(f"  hazards run {med['hazards']:.3f} ({result.ended}, docked {result.docked}), its sonar watch {watch:.3f}: {share:.1%} of the run")
 
 
 if __name__ == "__main__":

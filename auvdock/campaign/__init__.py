@@ -15,6 +15,7 @@ trial on a worker), executor (Dask), store (the campaign's folder), progress, re
 
 from __future__ import annotations
 
+from . import hazard_draw  # noqa: F401  (registers the hazards set)
 from .draws import Campaign, DrawSet, Trial, register
 from .runner import CampaignResult, run_campaign
 from .store import Existing

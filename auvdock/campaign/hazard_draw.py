@@ -1,0 +1,64 @@
+"""The `hazards` set of trials: one to four uncharted hazards (sim/hazards.py) of random
+shape and size on or beside the nominal route, and the forward-looking sonar that finds
+them (the scenario's `[sonar]`, or the default one when it has none).
+
+Draw of trial k (numpy.random.default_rng([seed, 5, k]), after the coefficient factors):
+the number of hazards, uniform in 1..4; for each, its shape (uniform over sphere, box,
+capsule, sheet), its place and its size:
+- place: a point of the straight segment from the start to the DS, at a fraction
+  U(0.15, 0.8) of the way (15 to 80 m along the offline route: never over the start,
+  never in the last 20 m before the DS, where the vehicle lines up with the funnel), moved
+  across it horizontally by U(-6, 6) m and in depth by U(-2, 2) m: on the route or beside
+  it;
+- size, by what each shape stands for: a mine (sphere, radius U(0.5, 1.5) m), a wreck or
+  debris (box, U(3, 10) x U(2, 4) x U(2, 4) m, any heading), a pipe or mooring (capsule,
+  length U(4, 12) m, radius U(0.1, 0.5) m, lying at any heading or standing upright), a
+  net or kelp line (sheet, U(6, 16) m long, U(4, 10) m tall, across the route within
+  +-30 deg).
+A draw that the scenario loader refuses (a hazard over the start or the funnel) is bad
+input: the campaign says so before any trial runs. The depth is clipped so that every
+hazard's centre stays 1 m below the surface.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .draws import Campaign, DrawSet, register
+
+SHAPES = ("sphere", "box", "capsule", "sheet")
+
+
+def _size(rng: np.random.Generator, shape: str, route_yaw: float) -> dict:
+    if shape == "sphere":
+        return {"radius": rng.uniform(0.5, 1.5)}
+    if shape == "box":
+        return {"length": rng.uniform(3.0, 10.0), "width": rng.uniform(2.0, 4.0), "height": rng.uniform(2.0, 4.0), "yaw_deg": rng.uniform(0.0, 180.0)}
+    if shape == "capsule":
+        upright = bool(rng.random() < 0.5)
+        return {"length": rng.uniform(4.0, 12.0), "radius": rng.uniform(0.1, 0.5), "yaw_deg": rng.uniform(0.0, 180.0), "pitch_deg": 90.0 if upright else 0.0}
+    across = math.degrees(route_yaw) + 90.0 + rng.uniform(-30.0, 30.0)
+    return {"length": rng.uniform(6.0, 16.0), "height": rng.uniform(4.0, 10.0), "yaw_deg": across}
+
+
+def draw_hazards(rng: np.random.Generator, tables: dict, c: Campaign) -> dict:
+    """The trial's tables with 1-4 hazards and a sonar (the module docstring)."""
+    start = np.array([tables["start"][k] for k in ("x", "y", "z")], dtype=float)
+    dock = np.array([tables["dock"][k] for k in ("x", "y", "z")], dtype=float)
+    route = dock - start
+    yaw = math.atan2(route[1], route[0])
+    across = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+    hazards = []
+    for _ in range(int(rng.integers(1, 5))):
+        shape = SHAPES[int(rng.integers(len(SHAPES)))]
+        p = start + rng.uniform(0.15, 0.8) * route + rng.uniform(-6.0, 6.0) * across
+        p[2] = max(1.0, p[2] + rng.uniform(-2.0, 2.0))
+        hazards.append({"shape": shape, "x": float(p[0]), "y": float(p[1]), "z": float(p[2]), **{k: float(v) for k, v in _size(rng, shape, yaw).items()}})
+    return {**tables, "sonar": dict(tables.get("sonar", {})), "hazards": [*tables.get("hazards", []), *hazards]}
+
+
+register(
+    DrawSet("hazards", 5, "1-4 uncharted hazards of random shape and size on or beside the route, found by the sonar", draw_hazards, "[[hazards]], [sonar]")
+)
