@@ -625,7 +625,8 @@ def _add_montecarlo(sub) -> None:
     p = sub.add_parser("montecarlo", help="Monte Carlo campaign of SITL runs on Dask (the paper's Sec. 5.2, Fig. 21)")
     p.add_argument("scenario", help="built-in scenario name (e.g. offline) or path to a TOML file")
     sets = (
-        "start / dock: the paper's two sets; both: 2 x N trials; seeds: only the run's seed varies; "
+        "start / dock: the paper's two sets; both: 2 x N trials; seeds: only the run's seed varies; currents: the current's "
+        "mean speed and direction drawn ([montecarlo] current_speed, current_direction_deg) and the seed; "
         "every set: {sets} (default: seeds for a scenario with [usbl], else both)"
     )
     p.add_argument("--set", help=sets)

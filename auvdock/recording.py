@@ -3,7 +3,8 @@
 Static scene logged once (hull, DS funnel, no-fly zones, seabed, current arrows, the
 reference path); every control step on the `sim_time` timeline, sent in bulk with
 `send_columns`: vehicle pose, traveling WP, plan position, states, commanded and
-delivered thrusts, fin angles, tracking errors; the result as a text document; a
+delivered thrusts, fin angles, tracking errors, the true current at the vehicle and the
+one the guidance saw (arrows at the vehicle, time series); the result as a text document; a
 default blueprint (3D view beside plots). The file is written to a temporary name and
 renamed when complete, so a path either holds a whole recording or nothing.
 
@@ -44,6 +45,10 @@ ENTITIES = (
     "plots/attitude/roll_deg",
     "plots/attitude/pitch_deg",
     "plots/error/tracking_m",
+    "world/vehicle_current/true",
+    "world/vehicle_current/seen",
+    "plots/current/true_north",
+    "plots/current/seen_north",
     "result",
 )
 
@@ -57,6 +62,7 @@ def blueprint() -> rrb.Blueprint:
                 rrb.TimeSeriesView(origin="plots/heading", name="heading (deg), yaw rate (deg/s)"),
                 rrb.TimeSeriesView(origin="plots/thrust", name="thrust (N)"),
                 rrb.TimeSeriesView(origin="plots/error", name="tracking error (m)"),
+                rrb.TimeSeriesView(origin="plots/current", name="current at the vehicle: true and as the guidance saw it (m/s)"),
             ),
             column_shares=[3, 2],
         ),
@@ -225,3 +231,20 @@ def log_time_series(rec, log) -> None:
         scalars(f"plots/fins/{name}_deg", np.degrees(log.fins[:, i]))
     scalars("plots/error/tracking_m", np.linalg.norm(log.position - log.reference, axis=1))
     scalars("plots/error/waypoint_m", np.linalg.norm(log.wp - log.position, axis=1))
+    log_current(rec, times, log, scalars)
+
+
+CURRENT_ARROW_SCALE = 8.0  # metres of arrow per m/s in the 3D scene
+
+
+def log_current(rec, times, log, scalars) -> None:
+    """The true current at the vehicle and the one the guidance saw (its estimate, or the
+    truth when told): arrows at the vehicle in the 3D scene and time series."""
+    zero = np.zeros((len(log.t), 1))
+    for name, cols, color in (("true", slice(0, 2), [80, 160, 255]), ("seen", slice(2, 4), [255, 120, 60])):
+        v = np.hstack([log.water[:, cols], zero]) * CURRENT_ARROW_SCALE
+        arrows = rr.Arrows3D.columns(origins=log.position, vectors=v, colors=np.tile(color, (len(log.t), 1)))
+        rec.send_columns(f"world/vehicle_current/{name}", indexes=times, columns=arrows)
+        scalars(f"plots/current/{name}_north", log.water[:, cols.start])
+        scalars(f"plots/current/{name}_east", log.water[:, cols.start + 1])
+    scalars("plots/current/error", np.hypot(*(log.water[:, 2:4] - log.water[:, 0:2]).T))

@@ -103,6 +103,8 @@ RANGES: dict[str, tuple] = {
     **{f"hazards.{k}": (-360.0, 360.0, "deg", "") for k in ("yaw_deg", "pitch_deg")},
     **{f"montecarlo.{k}": (0.0, 1e5, "m", "") for k in ("x", "y", "z")},
     "montecarlo.psi_deg": (0.0, 180.0, "deg", ""),
+    "montecarlo.current_speed": (0.0, 10.0, "m/s", ""),
+    "montecarlo.current_direction_deg": (0.0, 180.0, "deg", ""),
     **CURRENT_RANGES,
 }
 
@@ -266,10 +268,12 @@ def _validate(file: str, data: dict) -> dict:
 
 def _problem(d: dict, current: tuple[float, float]) -> Problem:
     """The TPBVP of the validated tables, posed with `current` (the current's nominal value
-    at the start; the paper's Sec. 2.2 asks the file's current components to stay below the
-    start and arrival surge speeds)."""
+    at the start; the paper's Sec. 2.2 asks a constant current's components to stay below
+    the start and arrival surge speeds)."""
     s, k = d["start"], d["dock"]
-    c = max(abs(d["current"]["x"]), abs(d["current"]["y"]))
+    # the paper's condition on its constant current; a varying one is posed with what the
+    # guidance sees of it, and only its top speed is bounded (auvdock/current_table.py)
+    c = max(abs(d["current"]["x"]), abs(d["current"]["y"])) if d["current"]["model"] == "constant" else 0.0
     for key, u in (("x0.u", s["u"]), ("xf.u", k["u"])):
         if u <= c:
             raise ProblemError(key, f"surge speed u = {u} m/s must exceed each current component ({c} m/s)")

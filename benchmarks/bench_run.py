@@ -3,6 +3,13 @@ recording, beside the bare physics of the same run: the vehicle stepped with the
 own commands (MuJoCo and the hydrodynamics callback, no controller, estimator, planner
 or log), so the loop's overhead is a ratio measured in the same process. One core.
 
+Beside them, the same run in a `gauss_markov` and in a `grid` current (sim/current.py)
+that flow as the constant one does (a Gauss-Markov process of one-sigma 1e-9 m/s; a grid
+of 16 x 8 x 7 samples all equal to it): the same flight to 1e-8 m, so the difference is
+what the varying current's machinery costs (the field sampled at the vehicle every
+physics step, the truth and the current estimator every control tick, the re-plan
+trigger), not a different flight or its re-plans.
+
     python benchmarks/bench_run.py [--repeat 7]
 
 Then the forward-looking sonar's cost at its default rate (sim/sonar.py, 5 Hz): the
@@ -34,8 +41,21 @@ _cpu_numba = time.process_time() - _cpu0
 from auvdock.recording import write_recording  # noqa: E402
 from auvdock.scenarios import load_scenario  # noqa: E402
 from auvdock.sim import lookout  # noqa: E402
+from auvdock.sim.current import CurrentSpec  # noqa: E402
 from auvdock.sim.simulation import RunConfig, Simulation, run  # noqa: E402
 from auvdock.sim.sonar_model import SonarModel  # noqa: E402
+
+
+def varying_currents(scenario) -> dict:
+    """The scenario in a Gauss-Markov and in a gridded current equal to its constant one."""
+    c = scenario.problem.current
+    axes = [np.arange(30.0, 190.0, 10.0), np.arange(30.0, 110.0, 10.0), np.arange(0.0, 31.0, 5.0)]
+    samples = np.zeros((*(len(a) for a in axes), 3))
+    samples[..., 0], samples[..., 1] = c
+    return {
+        "in a gauss_markov current": dataclasses.replace(scenario, current=CurrentSpec("gauss_markov", c, known=True, sigma=1e-9, direction_sigma=1e-9)),
+        "in a grid current": dataclasses.replace(scenario, current=CurrentSpec("grid", known=True, grid=((30.0, 30.0, 0.0), (10.0, 10.0, 5.0), samples))),
+    }
 
 
 def bare_physics(scenario, config: RunConfig, commands: np.ndarray) -> tuple[float, float, np.ndarray, int]:
@@ -66,10 +86,15 @@ def main():
     scenario = load_scenario("offline")
     config = RunConfig()
     first = timed(run, scenario, config)[1]  # warm caches: numba loads (or compiles) its routines here
-    rows = {"run without recording": [], "run with recording": [], "bare physics": []}
+    currents = varying_currents(scenario)
+    rows = {"run without recording": [], "run with recording": [], "bare physics": [], **{f"run {k}": [] for k in currents}}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
+            for name, varied in currents.items():
+                wall, cpu, (r, _) = timed(run, varied, config)
+                rows[f"run {name}"].append((wall, cpu))
             wall, cpu, (result, log) = timed(run, scenario, config)
+            assert abs(r.drho_m - result.drho_m) < 1e-6, "the varying currents must fly the same run"
             rows["run without recording"].append((wall, cpu))
             w2, c2, _ = timed(write_recording, Path(tmp) / f"r{i}.rrd", scenario, result, log)
             rows["run with recording"].append((wall + w2, cpu + c2))
@@ -79,7 +104,9 @@ def main():
     med = {name: np.median(np.array(v), axis=0) for name, v in rows.items()}
     print(f"120 s offline run, median of {args.repeat}, one core (wall s, CPU s, real-time factor by wall, ratio to the bare physics by CPU)")
     for name, (wall, cpu) in med.items():
-        print(f"  {name:<22} {wall:7.3f} s wall {cpu:7.3f} s CPU {T / wall:6.0f}x real time  {cpu / med['bare physics'][1]:5.2f}x bare")
+        print(f"  {name:<33} {wall:7.3f} s wall {cpu:7.3f} s CPU {T / wall:6.0f}x real time  {cpu / med['bare physics'][1]:5.2f}x bare")
+    for name in currents:
+        print(f"  run {name}: {med[f'run {name}'][1] / med['run without recording'][1]:.3f}x the constant current's CPU")
     print(f"  bare physics per physics step: {1e6 * med['bare physics'][1] / steps:.1f} us CPU ({steps} steps)")
     print(
         f"per process: import numba {_cpu_numba:.2f} s CPU; the first run {first:.2f} s CPU "

@@ -60,6 +60,11 @@ class RunResult:
     hazards_detected: list = field(default_factory=list)  # per hazard the sonar saw: the time and range of its first return
     zones_made: list = field(default_factory=list)  # keep-out zones made from sonar returns (sim/hazard_map.py)
     pings: int = 0  # sonar pings
+    current_model: str = "constant"  # [current] model (sim/current.py)
+    current_known: bool = True  # the guidance was given the true current (else its estimate)
+    current_error_rms_mps: float = math.nan  # the current the guidance saw against the truth at the vehicle, last 60 s
+    current_error_max_mps: float = math.nan  # the same, worst over the run
+    replans_by_cause: dict = field(default_factory=dict)  # re-plans asked for, by cause ("usbl fix", "current", ...)
     wall_s: float = math.nan  # the run's wall time, set-up included
     realtime_factor: float = math.nan  # simulated seconds per wall second
     rrd: str | None = None
@@ -95,6 +100,7 @@ class RunLog:
     command: np.ndarray  # (K, n_actuators): thrusts N, then fins rad
     thrust: np.ndarray  # (K, n_thrusters) delivered
     fins: np.ndarray  # (K, n_fins) delivered
+    water: np.ndarray  # (K, 4): the true current at the CB (north, east), and the current the guidance saw
     path: np.ndarray  # the last plan's extended reference path (P, 3)
     plans: list  # (t, path) of every plan flown
     fixes: list  # (t, perceived DS position) of every USBL fix
@@ -112,15 +118,15 @@ class LogBuilder:
     def __init__(self, rows: int, vehicle: VehicleParams):
         self.vehicle = vehicle
         n_thrusters, n_fins = len(vehicle.thrusters), len(vehicle.fins.names)
-        widths = {**_WIDTHS, "command": n_thrusters + n_fins, "thrust": n_thrusters, "fins": n_fins}
+        widths = {**_WIDTHS, "command": n_thrusters + n_fins, "thrust": n_thrusters, "fins": n_fins, "water": 4}
         edges = np.cumsum([0, *widths.values()]).tolist()
         self._columns = {k: slice(a, b) for k, a, b in zip(widths, edges[:-1], edges[1:], strict=True)}
         self._rows = np.zeros((rows, edges[-1]))
         self.n = 0
 
-    def append(self, t: float, position, quat, euler, nu, wp, reference, command, thrust, fins) -> None:
+    def append(self, t: float, position, quat, euler, nu, wp, reference, command, thrust, fins, water) -> None:
         """One row; every argument but t a sequence of floats (lists or tuples are the fastest)."""
-        self._rows[self.n] = (t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins)
+        self._rows[self.n] = (t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins, *water)
         self.n += 1
 
     def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0, lookout: Any = None) -> RunLog:

@@ -31,9 +31,18 @@ class MonteCarloRanges:
     y: float = 5.0  # m
     z: float = 2.0  # m
     psi_deg: float = 20.0  # deg
+    current_speed: float = 0.1  # m/s, the `currents` set's draw of the current's mean speed
+    current_direction_deg: float = 20.0  # deg, and of its direction
 
     def as_dict(self) -> dict[str, float]:
-        return {"x": self.x, "y": self.y, "z": self.z, "psi_deg": self.psi_deg}
+        return {
+            "x": self.x,
+            "y": self.y,
+            "z": self.z,
+            "psi_deg": self.psi_deg,
+            "current_speed": self.current_speed,
+            "current_direction_deg": self.current_direction_deg,
+        }
 
 
 @dataclass(frozen=True)

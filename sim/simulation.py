@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from ..control.smc import ControlModel, SlidingModeController, SMCGains
 from ..guidance.planners import make_planner
 from ..guidance.propagate import arrival_error
 from .actuators import ActuatorCommander
+from .current_estimator import CurrentEstimatorSettings, CurrentKnowledge
 from .estimator import Estimator, EstimatorNoise
 from .faults import GUIDANCE_ROWS, Fault, FaultSchedule, reduced_limits
 from .lookout import Lookout
@@ -55,6 +56,7 @@ class RunConfig:
     thrust_mode: str = "force"
     extension: float = 6.0  # m of DS centreline appended to the path
     gains: SMCGains = field(default_factory=SMCGains)
+    current_estimator: CurrentEstimatorSettings = field(default_factory=CurrentEstimatorSettings)  # its filter and re-plan trigger
 
 
 def build_world(scenario: Scenario, config: RunConfig, **kw) -> World:
@@ -99,10 +101,17 @@ class Simulation:
         self.n_phys = int(round(problem.T / dt))
         self.K = int(math.ceil(self.n_phys / self.n_sub))
         planner = planner if planner is not None else make_planner(config.method, config.nodes, problem)[0]
-        self.plans = PlanManager(scenario, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead)
         if estimator is None:
             estimator = Estimator(self.world, config.noise, config.seed, self.dt_c, scenario.navigation, scenario.seabed_depth)
         self.estimator = estimator
+        self._place()
+        self.water = CurrentKnowledge(scenario.water.known, self.world.params.rg, self.dt_c, config.current_estimator)
+        self._varying = not (scenario.water.known and scenario.water.model == "constant")  # else the problem's current is the truth
+        if not self._varying:
+            self.water.seen = (float(problem.current[0]), float(problem.current[1]))
+        first = replace(scenario, problem=replace(problem, current=self._see_current_at_start())) if self._varying else scenario
+        self.plans = PlanManager(first, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead)
+        self.water.plan_made(0.0)
         self.controller = controller if controller is not None else SlidingModeController(ControlModel.from_vehicle(self.world.params.nominal()), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
         self.faults = FaultSchedule(scenario.faults)
@@ -119,11 +128,22 @@ class Simulation:
         self._wp = tuple(float(v) for v in problem.x0[:3])
         self._start_motion()
 
-    def _start_motion(self) -> None:
-        """The plan's steady motion at t = 0: CG at x0, level, u0 through the water."""
+    def _place(self) -> None:
+        """The start: CG at x0, level, u0 through the water."""
         x0 = self.scenario.problem.x0
         rg = np.asarray(self.world.params.rg)
         self.world.set_state(np.asarray(x0[:3]) - rg, (0.0, 0.0, x0[3]), (x0[4], 0.0, x0[5], 0.0, 0.0, x0[6]))
+
+    def _see_current_at_start(self) -> tuple[float, float]:
+        """The current the first plan is posed with: the truth at the start if the scenario
+        says it is known, else the current estimator's first measurement (one navigation
+        solution, drawn before the mission clock starts)."""
+        truth = self.estimator.true_state()
+        est = truth if self.water.known else self.estimator.estimate()[1]
+        return self.water.update(self.estimator.true_current[:2], est)
+
+    def _start_motion(self) -> None:
+        """The plan's steady motion at t = 0 (placed by `_place`): its thrusts delivered."""
         self.commander.start_from(self.controller.trim(float(self.plans.current.traj.controls[0, 0])))
 
     @property
@@ -144,6 +164,8 @@ class Simulation:
         truth, est = self.estimator.estimate()
         if self.lookout is not None and self.lookout.due(k):
             self._look(k, est)
+        if self._varying:
+            self.water.update(self.estimator.true_current[:2], est)
         self.plans.on_tick(k, truth, est)
         sp, ref_pos = self.plans.current.setpoint(k, est)
         self._wp = sp.wp
@@ -198,7 +220,8 @@ class Simulation:
 
     def _record(self, t: float, truth, reference, command) -> None:
         quat, fins = self._quat.tolist(), self._fin_angles.tolist()
-        self._log.append(t, truth.position, quat, truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), fins)
+        water = (*self.estimator.true_current[:2], *self.water.seen)
+        self._log.append(t, truth.position, quat, truth.euler, truth.nu, self._wp, reference, command, self.commander.actual_thrusts(), fins, water)
 
     def _finish(self) -> None:
         assert self.ended is not None
@@ -206,6 +229,13 @@ class Simulation:
             self._truth = self.estimator.true_state()
             self._record(self.t, self._truth, self.plans.current.ref.states[-1, :3], self.commander.last)
         self._wall = time.perf_counter() - self._wall0
+
+    def _current_figures(self, log: RunLog) -> dict:
+        causes: dict[str, int] = {}
+        for r in self.plans.records[1:]:
+            cause = getattr(r, "cause", "usbl fix")
+            causes[cause] = causes.get(cause, 0) + 1
+        return {**current_figures(log, self.scenario.water.model, self.water.known), "replans_by_cause": causes}
 
     def log(self, start: int = 0) -> RunLog:
         """Every control tick logged so far (from row `start`), the plans flown and the fixes."""
@@ -249,10 +279,25 @@ class Simulation:
             plans=[vars(r).copy() for r in self.plans.records],
             hazard_clearance_m=list(self.monitor.hazard_clearance),
             **(self.lookout.report() if self.lookout is not None else {}),
+            **self._current_figures(log),
             wall_s=self._wall,
             realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,
             faults=list(self.fault_records),
         )
+
+
+def current_figures(log: RunLog, model: str, known: bool, window: float = 60.0) -> dict:
+    """The run JSON's current figures: the model, whether the guidance was told the truth, and
+    the error of the current it saw (the estimate) against the true current at the vehicle,
+    RMS over the last `window` s and worst over the run (m/s, horizontal)."""
+    err = np.hypot(*(log.water[:, 2:4] - log.water[:, 0:2]).T) if len(log.t) else np.zeros(0)
+    last = err[log.t >= log.t[-1] - window] if len(err) else err
+    return {
+        "current_model": model,
+        "current_known": known,
+        "current_error_rms_mps": float(np.sqrt(np.mean(last**2))) if len(last) else math.nan,
+        "current_error_max_mps": float(np.max(err)) if len(err) else math.nan,
+    }
 
 
 def run(scenario: Scenario, config: RunConfig = RunConfig(), **parts) -> tuple[RunResult, RunLog]:

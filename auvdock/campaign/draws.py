@@ -6,6 +6,9 @@ Sets of trials (N trials each; `both` is 2 x N):
 - `dock`: the final x, y, z, psi drawn the same way about the scenario's dock;
 - `both`: N `start` trials (trials 0..N-1), then N `dock` trials (N..2N-1);
 - `seeds`: the scenario as it is; only the run's seed varies (estimator noise, USBL fixes).
+- `currents`: the current's mean speed and direction drawn uniformly about the scenario's
+  within the [montecarlo] half-widths `current_speed` (m/s) and `current_direction_deg`
+  (a constant, Gauss-Markov or tidal current), and the run's seed varies as in `seeds`.
 The half-widths are the scenario's [montecarlo] table (x, y, z in m, psi_deg).
 
 Decisions where the paper is vague:
@@ -103,6 +106,36 @@ def _bc_draw(end: str) -> Callable[[np.random.Generator, dict, Campaign], dict]:
 register(DrawSet("start", 1, "the start's x, y, z, psi drawn about the scenario's (the paper's first set)", _bc_draw("start"), "[start] x, y, z, psi_deg"))
 register(DrawSet("dock", 2, "the dock's x, y, z, psi drawn about the scenario's (the paper's second set)", _bc_draw("dock"), "[dock] x, y, z, psi_deg"))
 register(DrawSet("seeds", 3, "the scenario as it is; only the run's seed varies", hydro=0.0))
+
+CURRENT_MEAN_MODELS = ("constant", "gauss_markov", "tidal")  # whose [current] x, y is the mean
+
+
+def _current_draw(rng: np.random.Generator, tables: dict, c: Campaign) -> dict:
+    """The current's mean speed and direction drawn uniformly within the [montecarlo]
+    half-widths current_speed and current_direction_deg about the scenario's (its x, y);
+    the seed varies too, so a Gauss-Markov current is a new realisation as well."""
+    current = dict(tables.get("current", {}))
+    model = current.get("model", "constant")
+    if model not in CURRENT_MEAN_MODELS:
+        raise ScenarioError(c.scenario, "current.model", f"the currents set draws the mean of a {', '.join(CURRENT_MEAN_MODELS)} current, not of a {model} one")
+    x, y = float(current.get("x", 0.0)), float(current.get("y", 0.0))
+    du, db = rng.uniform(-1.0, 1.0, 2)
+    speed = max(0.0, float(np.hypot(x, y)) + c.ranges["current_speed"] * float(du))
+    beta = float(np.arctan2(y, x)) + np.radians(c.ranges["current_direction_deg"] * float(db))
+    return {**tables, "current": {**current, "x": speed * float(np.cos(beta)), "y": speed * float(np.sin(beta))}}
+
+
+register(
+    DrawSet(
+        "currents",
+        4,
+        "the current's mean speed and direction drawn about the scenario's (and the run's seed)",
+        _current_draw,
+        "[current] x, y",
+        hydro=0.0,
+        columns=("current.x", "current.y"),
+    )
+)
 
 
 @dataclass(frozen=True)

@@ -61,10 +61,10 @@ def test_a_new_draw_set_is_one_registration(monkeypatch):
         return {**tables, "current": {"x": float(x), "y": float(y)}}
 
     monkeypatch.setattr(draws_module, "SETS", dict(draws_module.SETS))
-    spec = draws_module.register(DrawSet("currents", 9, "the current drawn", draw_current, "[current] x, y", columns=("current.x", "current.y")))
+    spec = draws_module.register(DrawSet("uniform_current", 9, "the current drawn", draw_current, "[current] x, y", columns=("current.x", "current.y")))
     with pytest.raises(ValueError, match="code 9 is taken"):
         draws_module.register(dataclasses.replace(spec, name="other"))
-    c = Campaign.create(str(SHORT), "currents", trials=4, seed=3, out="/nonexistent/mc")
+    c = Campaign.create(str(SHORT), "uniform_current", trials=4, seed=3, out="/nonexistent/mc")
     trials = trial_list(c)
     assert c.hydro == 0.1 and [t.seed for t in trials] == [3, 4, 5, 6]
     for t in trials:

@@ -119,3 +119,21 @@ def test_scenario_files_ask_for_each_model(tmp_path):
         assert s.water.model == model and not s.water.known
         assert np.allclose(s.problem.current, s.water.nominal(s.problem.x0[:3]))
     assert load_scenario("offline").water.known
+
+
+def test_montecarlo_currents_set_draws_the_mean_speed_and_direction(tmp_path):
+    """`--set currents`: each trial's [current] x, y has the scenario's mean speed +- 0.1 m/s
+    and direction +- 20 deg (the [montecarlo] defaults), and the trials differ."""
+    from auvdock.campaign import Campaign
+    from auvdock.campaign.draws import trial_list
+
+    c = Campaign.create("gusty", set="currents", trials=20, out=tmp_path / "mc")
+    speed0, beta0 = math.hypot(0.25, 0.25), math.atan2(0.25, 0.25)
+    drawn = []
+    for t in trial_list(c):
+        x, y = t.tables["current"]["x"], t.tables["current"]["y"]
+        assert abs(math.hypot(x, y) - speed0) <= 0.1 + 1e-12
+        assert abs(math.atan2(y, x) - beta0) <= math.radians(20.0) + 1e-12
+        assert t.tables["current"]["model"] == "gauss_markov" and t.seed == c.seed + t.index
+        drawn.append((x, y))
+    assert len(set(drawn)) == 20
