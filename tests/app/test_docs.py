@@ -6,6 +6,7 @@ import re
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from auvdock.scenarios import REQUIRED, _schema, builtin_scenarios, load_scenario
@@ -41,7 +42,12 @@ def test_every_builtin_scenario_loads_as_its_file_says(name):
     assert raw["T"] == p.T
     assert p.x0[:5] == (start["x"], start["y"], start["z"], math.radians(start["psi_deg"]), start["u"])
     assert p.xf == (dock["x"], dock["y"], dock["z"], math.radians(dock["psi_deg"]), dock["u"], 0.0, 0.0)
-    assert p.current == (raw.get("current", {}).get("x", 0.0), raw.get("current", {}).get("y", 0.0))
+    current = raw.get("current", {})
+    if "profile" in current:  # a stratified current: its profile at the start's depth, interpolated here
+        z, n, e = zip(*current["profile"], strict=True)
+        assert p.current == pytest.approx((np.interp(start["z"], z, n), np.interp(start["z"], z, e)), abs=1e-12)
+    else:
+        assert p.current == (current.get("x", 0.0), current.get("y", 0.0))
     assert [(o.center, o.radius) for o in p.obstacles] == [((o["x"], o["y"], o["z"]), o["radius"]) for o in raw.get("obstacles", [])]
 
 
