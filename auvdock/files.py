@@ -1,25 +1,37 @@
-"""Output files: checked before any work, written whole or not at all, with the usual
-permissions, and (for default names) never over another run's file.
+"""Output files: checked before any work, written whole or not at all, never through a
+symbolic link, with the usual permissions, and (for default names) never over another
+run's file. Every file a command writes goes through this module.
 
 - `check_writable(option, path)` refuses, before any work, a path that cannot be written:
+  a symbolic link (a link is never written through, even one pointing at a regular file),
   a folder, a non-regular file (a device such as /dev/null would be replaced by the
-  rename), a parent that is a file, a name too long for the file system, or a folder
+  rename), a parent that is a file, a name that is not valid UTF-8 (Rerun cannot open
+  it, and a result names its files), a name too long for the file system, or a folder
   where a file cannot be created. The last is tried, not guessed: `os.access` says yes
   to root on a read-only folder, a probe file does not lie.
-- `atomic_path(path)` yields a temporary name beside `path` and renames it onto `path`
-  when the block ends without an error (removing it otherwise): a path holds a whole file
-  or what it held before. The temporary file is created with mode 0666 masked by the
+- `atomic_path(path)` yields a temporary name beside `path` (created exclusively, so never
+  a link) and renames it onto `path` when the block ends without an error (removing it
+  otherwise): a path holds a whole file or what it held before. A link found at `path`
+  is refused (`rename` would replace the link, not write through it, but a link where a
+  result goes is someone else's file). The temporary file has mode 0666 masked by the
   umask (0644 under the usual 022), as `open()` would; `tempfile.mkstemp` gives 0600.
+- `append_line(path, text)` appends one line to a file opened with O_NOFOLLOW (a link is
+  refused, not followed), flushed and fsynced.
+- `subfolder(parent, name)` creates (or finds) a real folder `parent/name`, never a link.
 - `reserve(path)` creates `path` exclusively (or `stem_2.suffix`, `stem_3.suffix`, ...):
   two runs started in the same second get two names; `atomic_path` later replaces the
   empty placeholder with the whole file.
+A write that fails (a full disk, `ulimit -f`) raises an OSError naming the file it was
+writing (not its temporary name), which the command line prints on one line.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
+import stat
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -27,6 +39,9 @@ from pathlib import Path
 from .errors import OptionError
 
 _TMP_EXTRA = len(".") + len(".12345678.tmp")  # what the temporary name adds to a file name
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+_CLOEXEC = getattr(os, "O_CLOEXEC", 0)
+LINK_REFUSED = "is a symbolic link: a result is never written through one"
 
 
 def _existing_ancestor(path: Path) -> Path:
@@ -37,15 +52,29 @@ def _existing_ancestor(path: Path) -> Path:
 
 
 def _create(path: Path) -> None:
-    """Create an empty file exclusively, mode 0666 & ~umask."""
-    os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    """Create an empty file exclusively (so never through a link), mode 0666 & ~umask."""
+    os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW | _CLOEXEC, 0o666))
+
+
+def _not_utf8(path: Path) -> bool:
+    try:
+        str(path).encode("utf-8")
+    except UnicodeEncodeError:
+        return True
+    return False
 
 
 def check_writable(option: str, path: str | Path | None) -> None:
     """Refuse an output that cannot be written (OptionError naming the option), before any work."""
     if path is None:
         return
+    if str(path) == "":
+        raise OptionError(option, "needs a file name, got ''")
     path = Path(path)
+    if _not_utf8(path):
+        raise OptionError(option, f"cannot write {str(os.fsencode(path))[1:]}: the name is not valid UTF-8")
+    if path.is_symlink():
+        raise OptionError(option, f"cannot write {path}: it {LINK_REFUSED}")
     if path.is_dir():
         raise OptionError(option, f"cannot write {path}: it is a folder")
     if os.path.lexists(path) and not path.is_file():
@@ -74,25 +103,85 @@ def not_the_scenario(scenario, *outputs: tuple[str, str | Path | None]) -> None:
             raise OptionError(option, f"{path} is the scenario file itself: writing there would destroy it")
 
 
+def refuse_link(path: str | Path) -> None:
+    """An OSError (ELOOP) naming `path` when it is a symbolic link."""
+    if os.path.islink(path):
+        raise OSError(errno.ELOOP, LINK_REFUSED, str(path))
+
+
+@contextlib.contextmanager
+def naming(path: str | Path, *aliases: str | Path) -> Iterator[None]:
+    """An OSError inside the block that names no file (a write's ENOSPC, EFBIG) or one of
+    `aliases` (a temporary name) is raised again naming `path`."""
+    try:
+        yield
+    except OSError as err:
+        if err.filename is None or str(err.filename) in {str(a) for a in aliases}:
+            raise OSError(err.errno, err.strerror or str(err), str(path)) from err
+        raise
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """A temporary path beside `path`, renamed onto it when the block succeeds."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    refuse_link(path)
     tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    _create(tmp)
+    with naming(path, tmp):
+        _create(tmp)
     try:
-        yield tmp
-        os.replace(tmp, path)
+        with naming(path, tmp):
+            yield tmp
+            refuse_link(path)
+            os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
 
 
-def write_json_atomic(path: str | Path, obj) -> None:
+def write_text_atomic(path: str | Path, text: str | bytes) -> None:
+    """Write text (or bytes) through a temporary file and a rename: never a half-written file."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        f.write(text.encode() if isinstance(text, str) else text)
+
+
+def write_json_atomic(path: str | Path, obj, indent: int | None = None) -> None:
     """Write JSON through a temporary file and a rename: never a half-written file."""
-    with atomic_path(path) as tmp, open(tmp, "w") as f:
-        json.dump(obj, f)
+    write_text_atomic(path, json.dumps(obj, indent=indent))
+
+
+def append_line(path: str | Path, text: str) -> None:
+    """Append `text` and a newline to `path` (created if missing, never through a link),
+    flushed and fsynced before it returns."""
+    with naming(path):
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | _NOFOLLOW | _CLOEXEC, 0o666)
+        except OSError as err:
+            if err.errno == errno.ELOOP:
+                raise OSError(errno.ELOOP, LINK_REFUSED, str(path)) from None
+            raise
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise OSError(errno.EINVAL, "is not a regular file", str(path))
+            data = (text + "\n").encode()
+            while data:
+                data = data[os.write(fd, data) :]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def subfolder(parent: str | Path, name: str) -> Path:
+    """`parent/name`, created if missing; refused (OSError naming it) when it is a link or
+    not a folder, so nothing written in it lands outside `parent`."""
+    path = Path(parent) / name
+    with contextlib.suppress(FileExistsError):
+        os.mkdir(path)
+    refuse_link(path)
+    if not stat.S_ISDIR(os.lstat(path).st_mode):
+        raise OSError(errno.ENOTDIR, "is not a folder", str(path))
+    return path
 
 
 def reserve(path: str | Path, option: str = "--rrd") -> Path:
