@@ -16,6 +16,9 @@ The rule, in one place (`main`), for every subcommand (one added later included)
 - exit 2: bad input, refused before any work: one line naming the file or the option,
   the key and why; nothing written;
 - exit 130: Ctrl-C, one line, whenever it comes (the heavy imports happen inside `main`);
+  SIGTERM 143 and SIGHUP 129 the same way (auvdock/terminal.py);
+- exit 141: stdout closed early (a pipe's reader left); the work ran to its end, every
+  result file is written before anything is printed (a full stdout: exit 1);
 - anything unexpected: one line "auvdock: internal error: ..." and exit 1.
 No traceback reaches the terminal unless `--debug` asks for it. A subcommand returns 0,
 or raises: `InputError` for exit 2, any other `AuvdockError` (or an `OSError` of a write)
@@ -44,6 +47,7 @@ from pathlib import Path
 from .errors import AuvdockError, InputError, OptionError, PlanError, RunError, fields_as_options
 from .files import check_writable, not_the_scenario, reserve, write_json_atomic
 from .seeds import SEED_LIMIT, SEED_RANGE
+from .terminal import Guarded, Signals, standard_streams
 
 OUTPUTS = (("--out", "out"), ("--json", "json"), ("--rrd", "rrd"))  # the output options a command may have
 
@@ -54,6 +58,7 @@ FACTOR_RANGE = (0.5, 2.0)
 past it a scaled coefficient set describes another vehicle, for which the sliding-mode
 gains were not tuned. Measured on the offline scenario: every group flies to T at 0.5
 and at 2 (all dock but linear_damping at both ends); nor do added mass at 10 or the dampings at 5 diverge."""
+_CALLER_ENV = frozenset(os.environ)  # the variables the caller set (main adds RUST_LOG)
 MAX_REPEAT = 100  # compare: solves per cell
 MAX_NODE_COUNTS = 20  # compare: node counts in one table
 
@@ -76,63 +81,69 @@ def _failed(code: int, message: str, debug: bool) -> int:
     return code
 
 
-class _Interrupts:
-    """Ctrl-C as the program's own: seen here even when a C extension turns the
-    KeyboardInterrupt into another exception (pybind11 makes one during a module's
-    initialisation an ImportError) or swallows it."""
-
-    seen = False
-
-    @classmethod
-    def handler(cls, signum, frame):
-        cls.seen = True
-        raise KeyboardInterrupt
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run one subcommand under the rule of the module docstring; returns the exit status."""
-    as_program = argv is None and signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    if as_program:
-        signal.signal(signal.SIGINT, _Interrupts.handler)
+    as_program = argv is None
+    Signals.seen = None
+    handled = Signals.install() if as_program else []
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     argv = [a for a in argv if a != "--debug"]
+    if as_program:
+        standard_streams()
+        if not debug:  # "Exception ignored in ..." (a finaliser a signal cut short) stays off the terminal
+            sys.unraisablehook = lambda unraisable: None
+    if not debug:
+        os.environ.setdefault("RUST_LOG", "off")  # Rerun's own log lines (a viewer that went away) stay off the terminal
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = out, _ = Guarded(sys.stdout, 1), Guarded(sys.stderr, 2)
+    try:
+        status = _run(argv, debug)
+        out.flush()
+        return _output_fault(out.fault, status)
+    finally:
+        sys.stdout, sys.stderr = streams
+        for sig in handled:
+            # the result is out: a signal while the interpreter shuts down (Rerun's and
+            # MuJoCo's clean-up) ends the process (status 128 + N), not in a traceback
+            signal.signal(sig, signal.SIG_DFL)
+
+
+def _output_fault(fault: BaseException | None, status: int) -> int:
+    """A run that succeeded but could not print all of its output: 141 for a reader that
+    left (a closed pipe, as a shell reports SIGPIPE), 1 for another fault (a full device);
+    one line. The work ran to its end and every file it writes is written."""
+    if fault is None or status != 0:
+        return status
+    if isinstance(fault, BrokenPipeError):
+        return _failed(141, "output closed early (broken pipe); the command ran to its end and wrote its files", False)
+    reason = fault.strerror if isinstance(fault, OSError) and fault.strerror else _one_line(fault)
+    return _failed(1, f"cannot write to stdout ({reason}); the command ran to its end and wrote its files", False)
+
+
+def _run(argv: list[str], debug: bool) -> int:
     try:
         with warnings.catch_warnings():
             if not debug:
                 warnings.simplefilter("ignore")
             args = build_parser().parse_args(argv)
             status = args.func(args)
-        return _failed(130, "interrupted", debug) if _Interrupts.seen and status != 130 else status
-    except KeyboardInterrupt:
-        return _failed(130, "interrupted", debug)
+        return _failed(*Signals.stopped(None), debug) if Signals.seen and status != 128 + Signals.seen else status
+    except KeyboardInterrupt as err:
+        return _failed(*Signals.stopped(err), debug)
     except InputError as err:
         return _failed(2, str(err), debug)
     except AuvdockError as err:
         return _failed(1, str(err), debug)
-    except BrokenPipeError:
-        _quiet_stdout()
-        return _failed(1, "output closed early (broken pipe)", debug)
     except OSError as err:
         where = f"{err.filename}: " if err.filename else ""
         return _failed(1, f"{where}{err.strerror or _one_line(err)}", debug)
     except SystemExit as err:  # argparse's --help
         return err.code if isinstance(err.code, int) else 1
     except Exception as err:
-        if _Interrupts.seen:
-            return _failed(130, "interrupted", debug)
+        if Signals.seen:
+            return _failed(*Signals.stopped(err), debug)
         return _failed(1, f"internal error: {type(err).__name__}: {_one_line(err)} (run with --debug for the traceback)", debug)
-    finally:
-        if as_program:
-            # the result is out: a Ctrl-C while the interpreter shuts down (Rerun's and
-            # MuJoCo's clean-up) ends the process (status 130), not in a Python traceback
-            signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def _quiet_stdout() -> None:
-    """After a broken pipe: point stdout at /dev/null so the exit flush is silent."""
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
 def _planner_names() -> str:
@@ -202,13 +213,20 @@ _seed = _integer_in(0, SEED_LIMIT, SEED_RANGE)  # auvdock/seeds.py: the one rule
 _repeat = _integer_in(1, MAX_REPEAT + 1, f"[1, {MAX_REPEAT}]")
 
 
+PACE_RANGE = (0.1, 100.0)
+"""--pace: simulated seconds per wall second. A decision: from a tenth of real time (the
+120 s offline approach in 20 minutes of slow motion) to a hundred times faster (a run
+seldom goes faster than that on one core); beyond, a run would take hours or not be paced."""
+
+
 def _pace(text: str) -> float:
+    lo, hi = PACE_RANGE
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"needs a number, got {_short(text)!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite factor > 0, got {_short(text)}")
+        raise argparse.ArgumentTypeError(f"needs a number in [{lo:g}, {hi:g}], got {_short(text)!r}") from None
+    if not lo <= value <= hi:  # NaN fails too
+        raise argparse.ArgumentTypeError(f"must lie in [{lo:g}, {hi:g}] (simulated seconds per wall second), got {_short(text)}")
     return value
 
 
@@ -268,16 +286,51 @@ def _uncertainty(text: str) -> dict[str, float]:
 
 
 # ---------------------------------------------------------------- plan
-def plan_report(name: str, traj, problem, setup_s: float, tolerance) -> str:
-    """The human-readable summary `auvdock plan` prints."""
-    import numpy as np
-
+def open_loop(traj, problem):
+    """Table 2's open-loop check of a plan (guidance/propagate.py), or None when its
+    integration breaks down (a math domain error, an overflow: the plan is not finite)."""
     from .guidance.propagate import propagate
 
+    try:
+        with np_errors():
+            return propagate(traj, problem)[1]
+    except (ValueError, OverflowError):  # math.cos(inf), a float overflow: a diverged integration
+        return None
+
+
+@contextlib.contextmanager
+def np_errors():
+    import numpy as np
+
+    with np.errstate(all="ignore"):
+        yield
+
+
+def nonfinite(traj, err) -> list[str]:
+    """The figures of a plan that are not finite numbers (any one makes it infeasible)."""
+    import numpy as np
+
+    arrays = {"t": traj.t, "states": traj.states, "controls": traj.controls, "J": traj.J}
+    bad = [name for name, value in arrays.items() if not np.all(np.isfinite(np.asarray(value, dtype=float)))]
+    if err is None:
+        return [*bad, "open loop (diverged)"]
+    return bad + [name for name in ("drho_m", "dpsi_deg") if not math.isfinite(getattr(err, name))]
+
+
+def plan_report(name: str, traj, problem, setup_s: float, tolerance, err=None) -> str:
+    """The human-readable summary `auvdock plan` prints (`err`: its open-loop check, made
+    here when not given)."""
+    import numpy as np
+
+    err = open_loop(traj, problem) if err is None else err
     res = traj.bc_residuals(problem)
-    _, err = propagate(traj, problem)
     lim = problem.limits
     peak = np.max(np.abs(traj.controls), axis=0)
+    open_loop_line = (
+        "diverged"
+        if err is None
+        else f"drho {err.drho_m:.3f} m   dpsi {err.dpsi_deg:.3f} deg   ({'within' if err.within(tolerance) else 'outside'} Eq. 67's {tolerance})"
+    )
     rows = [
         ("scenario", f"{name}   method {traj.method}   nodes {traj.nodes}"),
         ("J (Eq. 16)", f"{traj.J:.5f}"),
@@ -296,16 +349,15 @@ def plan_report(name: str, traj, problem, setup_s: float, tolerance) -> str:
             f"states {max(res['state0'], res['statef']):.2e}   controls {max(res['controls0'], res['controlsf']):.2e} N   arrival {res['arrival_time']:.2e} s"
             + (f"   ({traj.extras['control_bcs']})" if "control_bcs" in traj.extras else ""),
         ),
-        (
-            "open loop (RK4)",
-            f"drho {err.drho_m:.3f} m   dpsi {err.dpsi_deg:.3f} deg   ({'within' if err.within(tolerance) else 'outside'} Eq. 67's {tolerance})",
-        ),
+        ("open loop (RK4)", open_loop_line),
         ("status", traj.status),
     ]
     return "\n".join(f"{k:<20}{v}" for k, v in rows)
 
 
 def cmd_plan(args) -> int:
+    import dataclasses
+
     from .guidance.planners import make_planner
     from .scenarios import load_scenario
 
@@ -314,12 +366,18 @@ def cmd_plan(args) -> int:
     not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
     with fields_as_options():  # method -> --method, nodes -> --nodes, cold -> --cold
         planner, setup_s = make_planner(args.method, args.nodes, scenario.problem, cold=args.cold)
-    traj = planner.solve(scenario.problem)
-    print(plan_report(scenario.name, traj, scenario.problem, setup_s, scenario.dock.tolerance))
+    with np_errors():
+        traj = planner.solve(scenario.problem)
+    err = open_loop(traj, scenario.problem)
+    bad = nonfinite(traj, err)
+    if bad:
+        traj = dataclasses.replace(traj, success=False, status=f"infeasible: not finite: {', '.join(bad)} ({traj.status})")
     if args.out:
         out = traj.to_json(scenario.name)
         out["setup_cpu_time_s"] = setup_s
-        write_json_atomic(args.out, out)
+        write_json_atomic(args.out, out)  # the result first, before any output
+    print(plan_report(scenario.name, traj, scenario.problem, setup_s, scenario.dock.tolerance, err))
+    if args.out:
         print(f"{'written':<20}{args.out}")
     if not traj.success:
         raise PlanError(f"{scenario.name}: {traj.method} at {traj.nodes} nodes found no feasible plan: {_short(traj.status, 120)}")
@@ -343,9 +401,10 @@ def cmd_compare(args) -> int:
                 if guess:
                     planners.check_nodes(guess, n)
     rows = compare(scenario.problem, args.nodes, args.methods, args.repeat, progress=lambda line: print(f"compare: {line}", file=sys.stderr, flush=True))
+    if args.out:
+        write_json_atomic(args.out, {"scenario": scenario.name, "repeat": args.repeat, "rows": rows})  # before any output
     print(compare_table(rows, args.nodes, args.methods))
     if args.out:
-        write_json_atomic(args.out, {"scenario": scenario.name, "repeat": args.repeat, "rows": rows})
         print(f"written {args.out}")
     bad = [f"{r['method']}@{r['nodes']}" for r in rows if r["status"] not in CONVERGED]
     if bad:
@@ -397,10 +456,11 @@ def _relaxed(plan: dict) -> str:
 def _recording_target(args, scenario) -> Path | None:
     """The recording's path, checked (and, for the default name, reserved) before any work."""
     if args.no_record:
-        if args.rrd:
+        if args.rrd is not None:
             raise OptionError("--rrd", "contradicts --no-record: give one or the other")
         return None
-    if args.rrd:
+    if args.rrd is not None:
+        check_writable("--rrd", args.rrd)
         target = Path(args.rrd)
     else:
         target = Path("runs") / f"{scenario.name}_{time.strftime('%Y%m%d-%H%M%S')}_s{args.seed}.rrd"
@@ -413,7 +473,7 @@ def _recording_target(args, scenario) -> Path | None:
     free = shutil.disk_usage(next(p for p in target.parents if p.exists())).free
     if need > free:
         raise OptionError("--rrd", f"the recording needs about {need / 1e6:.0f} MB, {target.parent} has {free / 1e6:.0f} MB free")
-    return target if args.rrd else reserve(target)
+    return target if args.rrd is not None else reserve(target)
 
 
 def _fly(scenario, cfg, observers) -> tuple:
@@ -464,34 +524,33 @@ def cmd_run(args) -> int:
     not_the_scenario(scenario.path, *((o, getattr(args, k, None)) for o, k in OUTPUTS))
     if args.pace is not None and args.connect is None:
         raise OptionError("--pace", "paces the live stream: give --connect too")
+    url = None
     if args.connect is not None:
-        from .live import viewer_url
+        from .live import probe_viewer, viewer_url
 
         url = viewer_url(args.connect)
+        probe_viewer(url)  # a viewer that is not there is said before the run (and before runs/ is made)
     target = _recording_target(args, scenario)
-    placeholder = target if target is not None and not args.rrd else None
+    placeholder = target if target is not None and args.rrd is None else None
+    kept = None
     try:
-        from .sim.noise import EstimatorNoise
-        from .sim.simulation import RunConfig
-
-        noise = EstimatorNoise.none() if args.noise == "none" else scenario.estimator
-        cfg = RunConfig(method=args.method, nodes=args.nodes, seed=args.seed, noise=noise, uncertainty=args.uncertainty, thrust_mode=args.thrust_mode)
-        observers = []
-        if args.connect is not None:
-            from .live import LiveStream
-
-            observers.append(LiveStream(url, scenario, args.pace))
-        result, log, notes = _fly(scenario, cfg, observers)
-        print(run_report(result, notes, scenario.dock.tolerance))
+        result, log, notes, stream = _fly_run(args, scenario, url)
         if args.json:
-            write_json_atomic(args.json, {**result.to_json(), "warnings": notes})
+            write_json_atomic(args.json, {**result.to_json(), "warnings": notes})  # the result first, before any output
+            kept = f"the result is in {args.json}"
+        print(run_report(result, notes, scenario.dock.tolerance))
         lost = _record(target, scenario, result, log, args.json, notes) if target else None
+    except KeyboardInterrupt as err:
+        if kept:
+            err.add_note(kept)
+        _release(placeholder)
+        raise
     except BaseException:
-        if placeholder is not None and placeholder.exists() and placeholder.stat().st_size == 0:
-            placeholder.unlink()
+        _release(placeholder)
         raise
     if not target:
         print(f"{'recording':<20}off")
+    lost = "; ".join(filter(None, (stream, lost)))
     if not result.docked:
         what = (
             result.message
@@ -502,6 +561,30 @@ def cmd_run(args) -> int:
     if lost:
         say(lost)
     return 0
+
+
+def _release(placeholder: Path | None) -> None:
+    """Remove the reserved default recording name if nothing was written to it."""
+    if placeholder is not None and placeholder.is_file() and not placeholder.is_symlink() and placeholder.stat().st_size == 0:
+        placeholder.unlink()
+
+
+def _fly_run(args, scenario, url: str | None) -> tuple:
+    """The run of `auvdock run` (streamed live with --connect): result, log, warnings and
+    what became of the live stream (None when there was none or it went through)."""
+    from .sim.noise import EstimatorNoise
+    from .sim.simulation import RunConfig
+
+    noise = EstimatorNoise.none() if args.noise == "none" else scenario.estimator
+    cfg = RunConfig(method=args.method, nodes=args.nodes, seed=args.seed, noise=noise, uncertainty=args.uncertainty, thrust_mode=args.thrust_mode)
+    observers = []
+    if url is not None:
+        from .live import LiveStream
+
+        observers.append(LiveStream(url, scenario, args.pace))
+    result, log, notes = _fly(scenario, cfg, observers)
+    lost = observers[0].lost if observers else None
+    return result, log, notes, (f"live stream to {args.connect} lost ({lost}); the run went on and was recorded" if lost else None)
 
 
 def _record(target: Path, scenario, result, log, json_path, notes) -> str | None:
@@ -549,7 +632,14 @@ def cmd_replay(args) -> int:
         )
     import subprocess
 
-    return subprocess.call([viewer, str(path)])
+    env = dict(os.environ)
+    if env.get("RUST_LOG") == "off" and "RUST_LOG" not in _CALLER_ENV:
+        del env["RUST_LOG"]  # the viewer's own log is the user's to see
+    code = subprocess.call([viewer, "--", str(path)], env=env)  # `--`: a file named like an option is still a file
+    if code != 0:
+        why = f"was stopped by signal {-code}" if code < 0 else f"exited with status {code}"
+        raise AuvdockError(f"the Rerun viewer {why} (its own messages are above)")
+    return 0
 
 
 # ---------------------------------------------------------------- the parser
