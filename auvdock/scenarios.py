@@ -15,6 +15,7 @@ initial controls past their limits, ...) are refused too.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -45,6 +46,14 @@ _SONAR = SonarModel()
 MAX_RAYS = 16_384  # a ping's rays: 1024 by default; mj_multiRay takes about 0.09 us a ray, per ping
 
 MAX_FILE_BYTES = 1 << 20  # the built-in scenarios are under 2 kB; 100 no-fly zones are 6 kB
+MAX_KEY_PARTS = 16
+MAX_ITEMS = 10_000
+"""The cheap scan before the TOML parser (`_prescan`): a key or table header has at most
+MAX_KEY_PARTS dotted parts, and a file at most MAX_ITEMS keys, table headers and array
+items. Python's tomllib is quadratic in a key's parts (a 60,000-part key of 120 kB took
+53 s of CPU) and slow on hundreds of thousands of items; within these caps any file of
+MAX_FILE_BYTES parses in well under a second. The built-in scenarios have keys of 1 part
+(headers of 1) and under 60 items; 100 no-fly zones are about 500."""
 MAX_OBSTACLES = 100
 """The online scenario has 6. Each zone adds N path constraints to LGLPS's NLP and a
 penalty term to IDVD's; with 100 (measured, offline at 50 nodes) IDVD solves in about
@@ -74,8 +83,8 @@ RANGES: dict[str, tuple] = {
     **{f"limits.{k}": (0.0, 1e4, "N", "") for k in ("Tu_max", "Tw_max", "Tr_max")},
     "limits.r_max_deg": (0.0, 360.0, "deg/s", ""),
     "limits.dT_max": (0.0, 1e4, "N/s", ""),
-    "model.m": (1e-3, 1e6, "kg", ""),
-    "model.Iz": (1e-3, 1e6, "kg m^2", ""),
+    "model.m": (1.0, 1e6, "kg", "no vehicle a docking station catches is lighter"),
+    "model.Iz": (0.01, 1e6, "kg m^2", "a 1 kg hull 0.3 m long has about 0.01 kg m^2"),
     **{f"model.{k}": _DAMPING for k in ("Xu", "Xuu", "Zw", "Zww", "Nr", "Nrr")},
     "vehicle.tracking_allowance": (0.0, 10.0, "m", ""),
     "sonar.rate_hz": (0.0, 50.0, "Hz", "one ping per control tick at most"),
@@ -331,6 +340,28 @@ def _check_montecarlo(file: str, data: dict, given: bool) -> None:
             raise ScenarioError(file, "montecarlo.z", f"draws reach the seabed: {deepest} >= seabed.depth = {data['seabed']['depth']} m")
 
 
+_STRING_OR_COMMENT = re.compile(r'''"""[\s\S]*?(?:"""|\Z)|\'\'\'[\s\S]*?(?:\'\'\'|\Z)|"(?:[^"\\\n]|\\.)*"?|'[^'\n]*'?|#[^\n]*''')
+_NUMBER = re.compile(r"(?<![\w.])[+-]?\d[\d_]*\.\d[\d_]*(?:[eE][+-]?\d[\d_]*)?(?![\w.])")
+_HEADER = re.compile(r"^[ \t]*\[", re.M)
+
+
+def _prescan(file: str, text: str) -> None:
+    """Refuse, in time linear in the text, what would make the TOML parser slow: a key or
+    header of more than MAX_KEY_PARTS parts, more than MAX_ITEMS keys, headers and array
+    items. Strings and comments are blanked first (each match ends at its closing quote,
+    the end of its line or of the text: no backtracking), then decimal numbers; every dot
+    left separates the parts of a key (a key lies on one line), every `=` is a key, every
+    `,` an item, every line opening with `[` a header. It over-counts at worst (a string
+    it closes earlier than TOML would), so a file it passes parses within the caps."""
+    bare = _NUMBER.sub("0", _STRING_OR_COMMENT.sub('""', text))
+    dots = max(line.count(".") for line in bare.split("\n"))
+    if dots >= MAX_KEY_PARTS:
+        raise ScenarioError(file, "toml", f"a key or table header with more than {MAX_KEY_PARTS} dotted parts ({dots} dots on one line)")
+    items = bare.count("=") + bare.count(",") + len(_HEADER.findall(bare))
+    if items > MAX_ITEMS:
+        raise ScenarioError(file, "toml", f"{items} keys, tables and array items (at most {MAX_ITEMS}): not a scenario file")
+
+
 def _read(file: str, path: Path) -> str:
     """The text of a regular UTF-8 file of at most MAX_FILE_BYTES."""
     try:
@@ -353,10 +384,13 @@ def _read(file: str, path: Path) -> str:
 
 
 def _parse(file: str, text: str) -> dict:
+    _prescan(file, text)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(file, "toml", str(err).splitlines()[0]) from None
+    except ValueError as err:  # tomllib's int() of more than 4300 digits
+        raise ScenarioError(file, "toml", f"a value the parser cannot convert ({_short(str(err), 80)})") from None
     except RecursionError:
         raise ScenarioError(file, "toml", "nested too deeply") from None
 
@@ -390,8 +424,25 @@ def _check_ranges(file: str, data: dict) -> None:
         raise ScenarioError(file, name, why)
 
 
+MIN_TIME_CONSTANT_S = 0.02
+"""A guidance model's linear time constants (m/|Xu|, m/|Zw|, Iz/|Nr|) are at least one
+control period of the 50 Hz loop: a faster vehicle is not one a plan at this rate can
+describe, and `plan`'s open-loop check (RK4 at 0.01 s) would diverge. The paper's model:
+2.3 s, 0.46 s, 0.50 s."""
+
+
+def _check_time_constants(file: str, model: ReducedModel) -> None:
+    for inertia, name in (("m", "Xu"), ("m", "Zw"), ("Iz", "Nr")):
+        drag = getattr(model, name)
+        if drag < 0 and getattr(model, inertia) / -drag < MIN_TIME_CONSTANT_S:
+            tau = getattr(model, inertia) / -drag
+            why = f"{inertia}/|{name}| = {tau:.3g} s, shorter than one control period ({MIN_TIME_CONSTANT_S:g} s): not a vehicle's guidance model"
+            raise ScenarioError(file, f"model.{name}", why)
+
+
 def _check_consistency(file: str, problem: Problem) -> None:
     """Values that are each in range but contradict each other."""
+    _check_time_constants(file, problem.model)
     gap = math.dist(problem.x0[:3], problem.xf[:3])
     if gap <= TOLERANCE.position_m:
         raise ScenarioError(file, "dock", f"lies {gap:.3g} m from the start, within Eq. (67)'s {TOLERANCE.position_m:g} m: nothing to plan")
@@ -520,9 +571,16 @@ def _faults(file: str, data: dict, vehicle: str, T: float) -> tuple[Fault, ...]:
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
-    """The file of a built-in name (`offline`) or a path, as given."""
+    """The file of a built-in name (`offline`) or a path, as given.
+
+    The rule: a string that is a built-in's name is the built-in, whatever the working
+    folder holds (a folder or file named `offline` there does not shadow it: write
+    `./offline` to read that); any other string is a path, and a bare word that names
+    no file is looked up among the built-ins (`no such built-in` when it is not one)."""
     path = Path(name_or_path)
-    if not path.suffix and not path.exists():
+    if isinstance(name_or_path, str) and name_or_path in builtin_scenarios():
+        path = models_dir() / "scenarios" / f"{name_or_path}.toml"
+    elif not path.suffix and not path.exists():
         path = models_dir() / "scenarios" / f"{name_or_path}.toml"
         if not path.exists():
             raise ScenarioError(str(name_or_path), "scenario", f"no such built-in (have: {', '.join(builtin_scenarios())})")
