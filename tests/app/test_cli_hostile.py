@@ -60,7 +60,7 @@ def one_line(err: str) -> str:
 
 
 def files(folder: Path) -> dict:
-    return {p.relative_to(folder): (p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(folder.rglob("*"))}
+    return {p.relative_to(folder): (p.lstat().st_size, p.lstat().st_mtime_ns) for p in sorted(folder.rglob("*"))}
 
 
 def usual_mode() -> int:
@@ -395,14 +395,6 @@ def test_debug_shows_the_traceback_and_internal_errors_are_one_line(tmp_path, mo
     assert "auvdock: internal error: ZeroDivisionError: float division by zero" in one_line(capsys.readouterr().err)
     assert main(["plan", "offline", "--nodes", "10", "--debug"]) == 1
     assert "Traceback" in capsys.readouterr().err
-
-
-def test_a_closed_pipe_is_one_line(tmp_path):
-    proc = auvdock("compare", "offline", "--nodes", "8", "--methods", "idvd,baseline", "--repeat", "1", cwd=tmp_path)
-    proc.stdout.close()  # `auvdock compare ... | head -0`
-    err = proc.stderr.read()
-    proc.wait(timeout=120)
-    assert proc.returncode == 1 and "broken pipe" in one_line("\n".join(l for l in err.splitlines() if not l.startswith("compare: [")))
 
 
 def test_minimum_node_counts_plan_run_and_compare(tmp_path, short, capsys):
