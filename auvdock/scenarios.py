@@ -35,6 +35,7 @@ from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
 from .sim.hull import TRACKING_ALLOWANCE, planner_margin
 from .sim.navigation import NavigationDrift
 from .sim.noise import EstimatorNoise
+from .sim.plan_manager import ReplanPolicy
 from .sim.scenario import MonteCarloRanges, Scenario
 from .sim.sonar_model import SonarModel
 from .sim.usbl import USBL_ERRORS, UsblModel
@@ -42,6 +43,8 @@ from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles, load_vehicle
 
 REQUIRED = object()
 _USBL = UsblModel()
+_REPLAN = ReplanPolicy()
+_MOVED = {"usbl.min_remaining_s": "replan.min_remaining_s", "usbl.replan_budget_s": "replan.cpu_deadline_s"}
 _SONAR = SonarModel()
 MAX_RAYS = 16_384  # a ping's rays: 1024 by default; mj_multiRay takes about 0.09 us a ray, per ping
 
@@ -93,7 +96,9 @@ RANGES: dict[str, tuple] = {
     **{f"sonar.{k}": (1.0, 1024.0, "", f"at most {MAX_RAYS} rays a ping") for k in ("beams_h", "beams_v")},
     "usbl.period_s": (1.0, T_MAX_S, "s", "each fix re-plans"),
     "usbl.sigma_coeff": (0.0, 1.0, "1/m^2", ""),
-    "usbl.replan_budget_s": (0.0, 60.0, "s", "CPU time a re-plan may take"),
+    "replan.slice_evaluations": (1, 100_000, "", "planner evaluations per control tick"),
+    "replan.max_evaluations": (1, 1_000_000, "", "planner evaluations per re-plan"),
+    "replan.cpu_deadline_s": (0.0, 60.0, "s", "CPU time a re-plan may take"),
     "usbl.range_sigma": (0.0, 1.0, "", "a share of the slant range"),
     "usbl.bearing_sigma_deg": (0.0, 90.0, "deg", ""),
     **{f"estimator.{k}": (0.0, 100.0, "m", "") for k in ("position", "depth", "position_bias")},
@@ -142,12 +147,19 @@ SCHEMA: dict[str, Any] = {
     "usbl": {  # the defaults are sim/usbl.py's UsblModel's
         "period_s": _USBL.period,
         "sigma_coeff": _USBL.sigma_coeff,
-        "min_remaining_s": _USBL.min_remaining,
         "error": _USBL.error,
-        "replan_budget_s": _USBL.replan_budget,
         # the sensor (sim/usbl.py) and the DS filter (guidance/ds_filter.py); docs/scenarios.md
         "range_sigma": _USBL.range_sigma,
         "bearing_sigma_deg": math.degrees(_USBL.bearing_sigma),
+    },
+    # how re-plans are made (sim/plan_manager.py): work per control tick and per re-plan in
+    # planner evaluations (host-independent), no re-plan in the final min_remaining_s, and an
+    # optional CPU-time deadline per re-plan (the outcome then depends on the host)
+    "replan": {
+        "slice_evaluations": _REPLAN.slice_evaluations,
+        "max_evaluations": _REPLAN.max_evaluations,
+        "min_remaining_s": _REPLAN.min_remaining,
+        "cpu_deadline_s": None,
     },
     # the DVL's bottom lock and the dead reckoning without it (sim/navigation.py)
     "navigation": {"dvl_max_altitude": math.inf, "drift": NavigationDrift.drift},
@@ -519,16 +531,14 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
 
 def _usbl_model(file: str, u: dict, T: float) -> UsblModel:
     """The [usbl] table (its numbers range-checked after) into the sensor's model."""
-    for key in ("period_s", "sigma_coeff", "replan_budget_s"):
+    for key in ("period_s", "sigma_coeff"):
         if not u[key] > 0:
             raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
-    if not 0 <= u["min_remaining_s"] < T:
-        raise ScenarioError(file, "usbl.min_remaining_s", f"must lie in [0, T), got {u['min_remaining_s']}")
     if u["error"] not in USBL_ERRORS:
         raise ScenarioError(file, "usbl.error", f"must be one of {', '.join(USBL_ERRORS)}, got {u['error']!r}")
     rad = math.radians
     return UsblModel(
-        u["period_s"], u["sigma_coeff"], u["min_remaining_s"], u["error"], u["replan_budget_s"],
+        u["period_s"], u["sigma_coeff"], u["error"],
         range_sigma=u["range_sigma"], bearing_sigma=rad(u["bearing_sigma_deg"]),
     )  # fmt: skip
 
@@ -606,7 +616,16 @@ def load_scenario(source: str | Path | Mapping[str, Any], name: str | None = Non
     return _scenario(file, path, name or (path.stem if path else file), raw)
 
 
+def _refuse_moved(file: str, raw: dict) -> None:
+    """A key that moved to another table is named with its new place."""
+    for old, new in _MOVED.items():
+        section, _, key = old.partition(".")
+        if isinstance(raw.get(section), dict) and key in raw[section]:
+            raise ScenarioError(file, old, f"moved to [{new.partition('.')[0]}] {new.partition('.')[2]}")
+
+
 def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
+    _refuse_moved(file, raw)
     data = _validate(file, raw)
     for end in ("start", "dock"):
         if not data["seabed"]["depth"] > data[end]["z"]:
@@ -633,6 +652,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
             raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
     _check_montecarlo(file, data, "montecarlo" in raw)
     usbl = _usbl_model(file, data["usbl"], problem.T) if "usbl" in raw else None
+    replan = _replan(file, data["replan"], problem.T, "min_remaining_s" in (raw.get("replan") or {}))
     hazards = _hazards(file, data, problem, dock)
     sonar = _sonar(file, raw, data)
     _check_ranges(file, {k: v for k, v in data.items() if k in raw or k not in ("usbl", "sonar")})
@@ -657,4 +677,20 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         navigation=navigation,
         montecarlo=MonteCarloRanges(**data["montecarlo"]),
         faults=faults,
+        replan=replan,
     )
+
+
+def _replan(file: str, r: dict, T: float, remaining_given: bool) -> ReplanPolicy:
+    """The [replan] table (sim/plan_manager.py's ReplanPolicy); the default min_remaining_s
+    is held below T (a scenario shorter than it re-plans in its first half)."""
+    for key in ("slice_evaluations", "max_evaluations"):
+        if not (r[key] >= 1 and float(r[key]).is_integer()):
+            raise ScenarioError(file, f"replan.{key}", f"must be a whole number >= 1, got {r[key]}")
+    remaining = r["min_remaining_s"] if remaining_given else min(r["min_remaining_s"], 0.5 * T)
+    if not 0 <= remaining < T:
+        raise ScenarioError(file, "replan.min_remaining_s", f"must lie in [0, T), got {remaining}")
+    deadline = r["cpu_deadline_s"]
+    if deadline is not None and not deadline > 0:
+        raise ScenarioError(file, "replan.cpu_deadline_s", f"must be > 0, got {deadline}")
+    return ReplanPolicy(int(r["slice_evaluations"]), int(r["max_evaluations"]), remaining, deadline)

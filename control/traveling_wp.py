@@ -49,6 +49,11 @@ class TravelingWaypoint:
         self.frac = 0.0  # position of the WP within it, in [0, 1]
         self._near = 0  # segment of the vehicle's projection
 
+    def continue_from(self, other: TravelingWaypoint) -> None:
+        """Take over `other`'s place along the path: for a copy of its path with the same
+        segments, moved (the terminal correction, sim/active_plan.py)."""
+        self.index, self.frac, self._near = other.index, other.frac, other._near
+
     @property
     def s(self) -> float:
         """Arclength of the current WP along the path."""

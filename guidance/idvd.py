@@ -365,13 +365,25 @@ class IDVD:
             out.append(p)
         return out
 
-    def solve(self, problem: Problem, warm: Trajectory | None = None, maxiter: int = 200, tol: float = 3e-5, deadline_s: float | None = None) -> Trajectory:
+    def solve(
+        self,
+        problem: Problem,
+        warm: Trajectory | None = None,
+        maxiter: int = 200,
+        tol: float = 3e-5,
+        deadline_s: float | None = None,
+        max_evaluations: int | None = None,
+    ) -> Trajectory:
         """Optimise the IDVD parameters; `warm` (an earlier IDVD solution) is tried first.
 
         Starting points are tried in turn until one ends feasible; the best is kept (feasible
-        first, then the lowest cost). `deadline_s` bounds the solve's CPU time
-        (time.process_time): past it the best iterate so far is returned, its status says
-        "deadline" and extras["deadline_hit"] is True (it can still be feasible).
+        first, then the lowest cost). Two budgets bound a solve, and past either the best
+        iterate so far is returned with extras["budget_hit"] True (it can still be feasible):
+        `max_evaluations`, the residual-and-Jacobian evaluations of the whole solve (every
+        start and penalty weight; a count, so the outcome is the same on every host), and
+        `deadline_s`, its CPU time (time.process_time; an option for hardware-in-the-loop
+        use: the outcome then depends on the host, and extras["deadline_hit"] says when it
+        decided). extras["evaluations"] is the count used.
         """
         start = time.process_time()
         deadline = None if deadline_s is None else start + deadline_s
@@ -379,21 +391,26 @@ class IDVD:
         if warm is not None and warm.params is not None and warm.params.size == self.n_params:
             starts.insert(0, np.clip(warm.params, *np.array(self.bounds).T))
         schedule = _RATE_SCHEDULE if self.rate_limit else _SCHEDULE
+        left = math.inf if max_evaluations is None else max(int(max_evaluations), 1)
         best: tuple | None = None
-        nfev = 0
+        nfev, stopped = 0, False
         for p0 in starts:
             for weight in schedule:
-                res, ev = self._optimise(problem, p0, maxiter, min(tol, 1e-6) if self.rate_limit else tol, weight, deadline)
+                cap = int(min(maxiter, left - nfev))
+                res, ev = self._optimise(problem, p0, cap, min(tol, 1e-6) if self.rate_limit else tol, weight, deadline)
                 p0, nfev = res.x, nfev + res.nfev
-                if res.deadline_hit or not np.any(res.f[3 * self.nodes :]):
+                stopped = res.deadline_hit or nfev >= left
+                if stopped or not np.any(res.f[3 * self.nodes :]):
                     break  # no penalty term is active: a stiffer weight has the same minimum here
             rank = (not ev["penalty"] < _FEASIBLE, ev["J"] + _PENALTY_WEIGHT * ev["penalty"])
             if best is None or rank < best[0]:
                 best = (rank, res, ev)
-            if not rank[0] or res.deadline_hit:
+            if not rank[0] or stopped:
                 break  # the next start is only a fallback for an infeasible first one
         assert best is not None
-        return self._trajectory(problem, best[1], best[2], nfev, time.process_time() - start)
+        traj = self._trajectory(problem, best[1], best[2], nfev, time.process_time() - start)
+        traj.extras["budget_hit"] = stopped
+        return traj
 
     def _trajectory(self, problem: Problem, res: levmar.Result, ev: dict, nfev: int, cpu: float) -> Trajectory:
         penalty = ev["penalty"]

@@ -1,5 +1,5 @@
-"""A plan is always flown: any registered planner behind a fixed ladder of relaxations,
-within one CPU-time budget.
+"""A plan for every request: any registered planner behind a fixed ladder of relaxations,
+within one budget of work.
 
 A USBL fix can move the perceived DS by metres (7% of the range at the start, Eq. 68),
 and the fixed-time problem (1)-(16) towards it can then have no feasible solution. The
@@ -25,16 +25,27 @@ that needed it is most likely to need it again, and the warm start makes that so
 quick; the problem as posed is tried next with what is left of the budget.
 
 Never relaxed: the arrival time T (the mission's; a late arrival is no docking), the
-boundary positions and headings, and the no-fly zones with their hull margin (safety).
-Feasible means the planner's own verdict and, checked here for any planner, the
-controls and yaw rate within the stage's bounds to 1% (the tolerance of IDVD's
-feasibility test) and the PCHIP path clear of every zone to 0.1 m (guidance/zones.py).
+boundary positions and headings, and the no-fly zones with their margin (safety). A plan
+whose PCHIP path cuts more than `CLEAR_TOLERANCE` into a zone's margin is not
+admissible at any rung, least violation included: the least-violation rung chooses only
+among admissible plans, and when there is none the ladder returns the least violating
+plan marked `admissible = False`, which the plan manager never flies (sim/plan_manager.py
+keeps the plan in force or its safe fallback). Feasible means admissible, the planner's
+own verdict and, checked here for any planner, the controls and yaw rate within the
+stage's bounds to 1% (the tolerance of IDVD's feasibility test).
 
-The budget (CPU seconds, time.process_time) covers the whole ladder. A planner whose
-`solve` takes `deadline_s` (IDVD with a deadline returns its best iterate) is handed what
-is left less `RESERVE` (5% of the budget, for the checks here); otherwise the budget is
-checked between stages. Past the budget the ladder stops: the best plan so far is
-returned, `extras["deadline_hit"]` True.
+Budgets. `max_evaluations` counts the planner's model evaluations over the whole ladder
+(IDVD's residual-and-Jacobian evaluations, guidance/idvd.py): a count, not a time, so a
+seeded run decides the same on every host. A planner whose `solve` takes
+`max_evaluations` is handed what is left; any other planner is solved whole and counts
+as its reported `evaluations` (1 if it reports none). `deadline_s` is an optional CPU-time
+deadline (time.process_time) over the whole ladder, for hardware-in-the-loop use; with
+it the outcome depends on the host, and the outcome says when the deadline decided.
+Past either budget the ladder stops and returns the best plan so far.
+
+The outcome of a solve is typed (`Outcome`, in `extras["outcome"]`): the rung, feasible,
+admissible, which budget stopped it, the evaluations used and the violation against the
+problem as posed.
 """
 
 from __future__ import annotations
@@ -42,7 +53,6 @@ from __future__ import annotations
 import inspect
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -55,7 +65,7 @@ from .zones import CLEAR_TOLERANCE, clearances
 FINAL_SPEED_FACTOR = 1.25
 BOUND_FACTOR = 1.10
 BOUND_TOLERANCE = 0.01  # relative, as IDVD's feasibility test (a squared violation of 1e-4)
-RESERVE = 0.05  # of the budget, kept from the planner's deadline for the checks after it
+RESERVE = 0.05  # of a CPU-time deadline, kept from the planner's for the checks after it
 
 
 @dataclass(frozen=True)
@@ -84,19 +94,65 @@ def relaxed(problem: Problem, stage: Stage) -> Problem:
     return replace(problem, xf=tuple(xf), limits=limits)
 
 
-def violation(traj: Trajectory, problem: Problem) -> dict:
-    """How far a plan is outside the problem: control and yaw-rate bound excess (relative,
-    0 within), smallest zone clearance beyond the margin (m, < 0 inside), and `worst`,
-    one figure to rank plans by (the largest relative excess; a zone intrusion counts
-    relative to the margin)."""
-    if not (np.all(np.isfinite(traj.states)) and np.all(np.isfinite(traj.controls))):
-        return {"controls": math.inf, "yaw_rate": math.inf, "clearance_m": -math.inf, "worst": math.inf}
+@dataclass(frozen=True)
+class Violation:
+    """How far a plan is outside the problem as posed: control and yaw-rate bound excess
+    (relative, 0 within), and the smallest zone clearance beyond the margin (m, < 0
+    inside, inf without zones)."""
+
+    controls: float = 0.0
+    yaw_rate: float = 0.0
+    clearance_m: float = math.inf
+
+    @property
+    def bounds(self) -> float:
+        """The largest relative bound excess: what ranks admissible plans."""
+        return max(self.controls, self.yaw_rate)
+
+    @property
+    def clear(self) -> bool:
+        """Clear of every zone's margin (to `CLEAR_TOLERANCE`): the plan may be flown."""
+        return self.clearance_m >= -CLEAR_TOLERANCE
+
+    def as_dict(self) -> dict:
+        return {"controls": self.controls, "yaw_rate": self.yaw_rate, "clearance_m": self.clearance_m}
+
+
+NOT_FINITE = Violation(math.inf, math.inf, -math.inf)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What the ladder made of one request."""
+
+    rung: str  # the stage's name, or LEAST_VIOLATION
+    stage: int  # its index in LADDER (the stage the plan was solved at)
+    feasible: bool
+    admissible: bool  # clear of every zone's margin: a plan that may be flown
+    budget_hit: bool  # the evaluation budget stopped the ladder
+    deadline_hit: bool  # the optional CPU-time deadline stopped it (the outcome depends on the host)
+    evaluations: int
+    violation: Violation
+    final_speed: float  # m/s, the arrival surge speed planned
+    stages: tuple = ()  # (name, status, evaluations) of each solve
+
+    @property
+    def relaxed(self) -> bool:
+        return self.rung != "none"
+
+
+def violation(traj: Trajectory, problem: Problem) -> Violation:
+    """How far a plan is outside `problem` (`Violation`); a plan with a non-finite state or
+    control is outside everything."""
+    if not (np.all(np.isfinite(traj.states)) and np.all(np.isfinite(traj.controls)) and np.all(np.isfinite(traj.t))):
+        return NOT_FINITE
+    if np.any(np.diff(traj.t) <= 0.0):
+        return NOT_FINITE  # node times out of order: no interpolant, nothing to fly
     lim = problem.limits
     controls = max(0.0, float(np.max(np.max(np.abs(traj.controls), axis=0) / lim.T_max)) - 1.0)
     rate = max(0.0, float(np.max(np.abs(traj.states[:, 6]))) / lim.r_max - 1.0)
     clear = float(np.min(clearances(traj, problem))) if problem.obstacles else math.inf
-    intrusion = max(0.0, -clear) / problem.vehicle_radius
-    return {"controls": controls, "yaw_rate": rate, "clearance_m": clear, "worst": max(controls, rate, intrusion)}
+    return Violation(controls, rate, clear)
 
 
 def feasible(traj: Trajectory, problem: Problem) -> bool:
@@ -104,67 +160,115 @@ def feasible(traj: Trajectory, problem: Problem) -> bool:
     if not traj.success:
         return False
     v = violation(traj, problem)
-    return max(v["controls"], v["yaw_rate"]) <= BOUND_TOLERANCE and v["clearance_m"] >= -CLEAR_TOLERANCE
+    return v.bounds <= BOUND_TOLERANCE and v.clear
 
 
 class RelaxedPlanner:
-    """`planner` behind the ladder: `solve(problem, warm, budget_s)` always returns a plan.
-
-    Its extras add `relaxation` (the stage's name or "least violation"), `final_speed`
-    (m/s, the arrival speed planned), `bound_factor`, `violation` (against the problem as
-    posed), `deadline_hit` and `stages` (name, status, CPU s of each solve)."""
+    """`planner` behind the ladder: `solve(problem, warm, max_evaluations, deadline_s)`
+    always returns a plan, with its `Outcome` in extras["outcome"] (and the stage index in
+    extras["stage"], for the next warm start). `start(problem, warm)` gives the same
+    ladder as a `LadderRun` to advance a slice of work at a time (anytime re-planning)."""
 
     def __init__(self, planner: Planner):
         self.planner = planner
         self.name, self.nodes = getattr(planner, "name", "planner"), getattr(planner, "nodes", 0)
-        self._solve_with: Callable[..., Trajectory] = planner.solve  # with deadline_s where the planner takes it
-        self._deadline = "deadline_s" in inspect.signature(planner.solve).parameters
+        params = inspect.signature(planner.solve).parameters
+        self.counts, self.takes_deadline = "max_evaluations" in params, "deadline_s" in params
 
-    def solve(self, problem: Problem, warm: Trajectory | None = None, budget_s: float | None = None) -> Trajectory:
-        start = time.process_time()
+    def start(self, problem: Problem, warm: Trajectory | None = None, deadline_s: float | None = None) -> LadderRun:
+        return LadderRun(self, problem, warm, deadline_s)
 
-        def left() -> float:
-            return math.inf if budget_s is None else budget_s - (time.process_time() - start)
+    def solve(self, problem: Problem, warm: Trajectory | None = None, max_evaluations: int | None = None, deadline_s: float | None = None) -> Trajectory:
+        run = self.start(problem, warm, deadline_s)
+        run.advance(max_evaluations)
+        return run.best()
 
+
+class LadderRun:
+    """The ladder for one problem, advanced a slice of evaluations at a time: `advance(n)`
+    works until n evaluations are spent (a stage cut short resumes from its own iterate on
+    the next call) or the ladder is finished; `best()` is the plan so far (the tightest
+    feasible, else the least violating admissible, else the least violating). The total
+    CPU time of all slices is held to `deadline_s` when given."""
+
+    def __init__(self, ladder: RelaxedPlanner, problem: Problem, warm: Trajectory | None, deadline_s: float | None):
+        self.ladder, self.problem, self.warm, self.deadline_s = ladder, problem, warm, deadline_s
         first = warm.extras.get("stage", 0) if warm is not None else 0
-        order = [first] + [i for i in range(len(LADDER)) if i != first]
-        tried: list[tuple[int, Trajectory, dict, bool]] = []  # (stage, plan, violation of the problem as posed, feasible)
-        stages, hit = [], False
-        while order:
-            if tried and left() <= 0.0:
-                hit = True
-                break
-            i = order.pop(0)
-            posed = relaxed(problem, LADDER[i])
-            c0 = time.process_time()
-            traj = self._solve(posed, _warm(tried, warm), left() - RESERVE * (budget_s or 0.0))
-            stages.append([LADDER[i].name, traj.status, time.process_time() - c0])
-            tried.append((i, traj, violation(traj, problem), feasible(traj, posed)))
-            if tried[-1][3]:
-                order = [j for j in order if j < i]  # only tighter stages after a feasible one
-            hit = bool(traj.extras.get("deadline_hit", False)) or "deadline" in traj.status
-            if hit:
-                break
-        ok = [t for t in tried if t[3]]
-        i, traj, v, _ = min(ok, key=lambda t: t[0]) if ok else min(tried, key=lambda t: t[2]["worst"])
-        name = LADDER[i].name if ok else LEAST_VIOLATION
-        extras = {
-            **traj.extras,
-            "relaxation": name,
-            "stage": i,
-            "final_speed": problem.xf[4] * LADDER[i].final_speed,
-            "bound_factor": LADDER[i].bounds,
-            "violation": v,
-            "deadline_hit": hit or left() <= 0.0,
-            "stages": stages,
-        }
-        status = traj.status if name == "none" else f"{name}: {traj.status}"
-        return replace(traj, success=bool(ok), status=status, cpu_time_s=time.process_time() - start, extras=extras)
+        self.order = [first] + [i for i in range(len(LADDER)) if i != first]
+        self.tried: list[tuple[int, Trajectory, Violation, bool]] = []  # (stage, plan, violation of the problem as posed, feasible)
+        self.stages: list[tuple[str, str, int]] = []
+        self.cut: tuple[int, Trajectory] | None = None  # a stage stopped by the budget, resumed next
+        self.evaluations, self.cpu_s, self.budget_hit, self.deadline_hit = 0, 0.0, False, False
+        self._best: tuple[tuple, Trajectory] | None = None
 
-    def _solve(self, problem: Problem, warm: Trajectory | None, left: float) -> Trajectory:
-        if self._deadline and math.isfinite(left):
-            return self._solve_with(problem, warm, deadline_s=left)
-        return self.planner.solve(problem, warm)
+    @property
+    def finished(self) -> bool:
+        return (not self.order and self.cut is None) or self.deadline_hit
+
+    def advance(self, max_evaluations: int | None = None) -> None:
+        c0, used = time.process_time(), 0
+        self.budget_hit = False
+        while not self.finished:
+            left = None if max_evaluations is None else max_evaluations - used
+            if left is not None and left <= 0:
+                self.budget_hit = True
+                break
+            if self.deadline_s is not None and self.cpu_s + time.process_time() - c0 >= self.deadline_s:
+                self.deadline_hit = True
+                break
+            i, warm = self.cut if self.cut is not None else (self.order.pop(0), _warm(self.tried, self.warm))
+            posed = relaxed(self.problem, LADDER[i])
+            traj = self._solve(posed, warm, left, self.cpu_s + time.process_time() - c0)
+            n = int(traj.extras.get("evaluations", 1))
+            used += n
+            self.stages.append((LADDER[i].name, traj.status, n))
+            self.tried.append((i, traj, violation(traj, self.problem), feasible(traj, posed)))
+            stopped = bool(traj.extras.get("budget_hit", False)) or bool(traj.extras.get("deadline_hit", False))
+            self.cut = (i, traj) if stopped and not self.tried[-1][3] else None
+            if self.tried[-1][3]:
+                self.order = [j for j in self.order if j < i]  # only tighter stages after a feasible one
+        self.evaluations += used
+        self.cpu_s += time.process_time() - c0
+
+    def _solve(self, problem: Problem, warm: Trajectory | None, left: int | None, cpu_used: float) -> Trajectory:
+        kw: dict = {}
+        if self.ladder.counts and left is not None:
+            kw["max_evaluations"] = left
+        if self.ladder.takes_deadline and self.deadline_s is not None:
+            kw["deadline_s"] = (self.deadline_s - cpu_used) * (1.0 - RESERVE)
+        return self.ladder.planner.solve(problem, warm, **kw)
+
+    def best(self) -> Trajectory:
+        """The plan so far, with its `Outcome` (a run that has not solved anything yet has none)."""
+        if not self.tried:
+            raise RuntimeError("the ladder has not solved anything yet: advance() it first")
+        if self._best is not None and self._best[0] == (len(self.tried), self.evaluations):
+            return self._best[1]  # nothing new: the same object (sim/plan_manager.py tells adopted plans by identity)
+        ok = [t for t in self.tried if t[3]]
+        clear = [t for t in self.tried if t[2].clear]
+        if ok:
+            i, traj, v, _ = min(ok, key=lambda t: t[0])
+            name = LADDER[i].name
+        else:
+            i, traj, v, _ = min(clear or self.tried, key=lambda t: (t[2].bounds, -t[2].clearance_m))
+            name = LEAST_VIOLATION
+        outcome = Outcome(
+            rung=name,
+            stage=i,
+            feasible=bool(ok),
+            admissible=v.clear,
+            budget_hit=self.budget_hit,
+            deadline_hit=self.deadline_hit,
+            evaluations=self.evaluations,
+            violation=v,
+            final_speed=self.problem.xf[4] * LADDER[i].final_speed,
+            stages=tuple(self.stages),
+        )
+        status = traj.status if name == "none" else f"{name}: {traj.status}"
+        extras = {**traj.extras, "outcome": outcome, "stage": i}
+        best = replace(traj, success=bool(ok), status=status, cpu_time_s=self.cpu_s, extras=extras)
+        self._best = ((len(self.tried), self.evaluations), best)
+        return best
 
 
 def _warm(tried, warm: Trajectory | None) -> Trajectory | None:
@@ -173,4 +277,4 @@ def _warm(tried, warm: Trajectory | None) -> Trajectory | None:
     feasible_ = [t for t in tried if t[3]]
     if feasible_:
         return feasible_[-1][1]
-    return min(tried, key=lambda t: t[2]["worst"])[1] if tried else warm
+    return min(tried, key=lambda t: (not t[2].clear, t[2].bounds))[1] if tried else warm

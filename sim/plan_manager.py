@@ -1,195 +1,333 @@
 """The guidance side of the SITL loop (paper Fig. 3, Sec. 5.3): the plan in force and how
 it changes.
 
-`ActivePlan` is one plan flown from control step k0: its reference at one node per
-control step (PCHIP, Sec. 5.2), the path extended past the (perceived) DS along the DS
-heading, the traveling WP on it, and the setpoint it gives the controller.
-`PlanManager` makes the first plan at t = 0 and, in the online scenario, takes a USBL
-fix of the DS every `period` s and re-plans from the estimated state and the plan's
-controls at that instant over the remaining time (Eq. 69), warm-started from the plan in
-force. Every plan asked for leaves a `PlanRecord`.
+`PlanManager` makes the first plan at t = 0 and then re-plans from the estimated state
+and the plan's controls at that instant over the remaining time (Eq. 69) whenever a
+re-plan is asked for: in the online scenario on each USBL fix of the DS (every `period`
+s), and through `request_replan(cause)` / `revise(cause, **problem_changes)` for any
+other cause (a current estimate, a hazard, a fault). Every plan asked for leaves a
+`PlanRecord` naming its cause.
 
 Decisions:
-- A plan is always flown: the planner sits behind the relaxation ladder of
-  guidance/relaxation.py. The first plan flies whatever the ladder returns (a
-  least-violation plan is flagged); a re-plan replaces the plan in force when it is
-  feasible (at any stage of the ladder), or when neither is and it violates less;
-  otherwise the previous plan stays (the record says so).
-- The re-plan budget: each re-plan has `[usbl] replan_budget_s` CPU seconds for the whole
-  ladder; past it the best plan found so far is used under the rule above. The first
-  plan has no budget: it is made before the mission clock starts (the vehicle waits).
-- A perceived DS inside a no-fly zone is projected out of it (guidance/zones.py), at the
-  first plan and at every re-plan alike; a fix that no projection clears (zones that
-  trap it) keeps the previous DS estimate, and at t = 0 ends the run (RunError).
+- One measure for every candidate, the plan in force included (guidance/scoring.py): its
+  terminal miss of the DS estimate as it is now (Eq. 67's units) plus its bound excess.
+  The plan in force is re-scored at every new DS estimate; a candidate replaces it when
+  it is admissible and scores no worse. A plan that enters a zone's margin is never
+  flown, at any rung of the ladder (guidance/relaxation.py).
+- Anytime re-planning in a host-independent unit. A re-plan is a `LadderRun` advanced
+  `ReplanPolicy.slice_evaluations` planner evaluations per control tick, warm-started
+  from its own iterate, for at most `max_evaluations` in all; after every slice its best
+  plan so far is scored and replaces the plan in force as soon as it is better. A
+  re-plan ends when the ladder is finished or its total is spent; a newer request
+  supersedes it. Evaluations are a count, so a seeded run decides the same on a fast, a
+  slow or a loaded host. Calibration (benchmarks/bench_online.py): one IDVD evaluation
+  at N = 50 with six zones costs about 0.4 ms CPU on the 2-core reference host, so the
+  default slice of 25 is about 10 ms, half a 20 ms control tick, and the 1000 in all
+  about 0.4 s over 40 ticks (0.8 s simulated). `cpu_deadline_s` adds a CPU-time deadline
+  per re-plan for hardware-in-the-loop use; the result then says its outcome depends on
+  the host (`host_dependent`).
+- The terminal correction (sim/active_plan.py): every new DS estimate moves the end of
+  the plan in force to it by a blended end segment, at once (the whole way, else half or
+  a quarter of it, the first that cuts no deeper into a zone's margin than the plan did); a re-plan, when one follows
+  and scores better, replaces it. In the final `min_remaining` seconds no re-plan is
+  made, and the correction alone brings the reference to the latest estimate, so no run
+  ends with a plan whose aim is far from the last DS estimate (`aim_error_m`).
+- The margin about every zone grows with what the vehicle does not know (`margin`):
+  the problem's margin (the hull's bounding sphere plus the tracking allowance, sim/hull.py)
+  plus `NAV_SIGMAS` = 3 one-sigmas of the navigation's horizontal position error (its
+  noise and bias, EstimatorNoise), plus the tracking error measured so far beyond the
+  allowance: the peak distance of the estimated position from the path in force,
+  forgotten with a time constant of `TRACKING_MEMORY_S` = 30 s, the growth capped at
+  `MAX_TRACKING_GROWTH_M` = 0.5 m (so a transient cannot close a corridor: the narrow-gap stress
+  variant's 4 m between two zones' surfaces stays open). The true
+  clearance is at least the planned one less the navigation error and the tracking error,
+  so these terms keep the hull out of the zones whatever the estimator's noise.
+- No admissible plan at all (every candidate enters a zone's margin): the plan in force
+  stays if there is one. At t = 0 (a first fix far off, the fixed-time problem to it
+  infeasible round the zones) the first plan aims short of the estimate, `SHORT_AIMS` =
+  90%, 80%, 70% of the way from the start (its score counts the miss; the re-plans on the
+  sharper fixes that follow aim at the estimate); only when none of those clears the
+  zones does the vehicle hold its start (`HoldPlan`), and the result says so (`fallback`).
+- A perceived DS inside a no-fly zone is projected out of it (guidance/zones.py), with
+  the margin in force; a fix that no projection clears keeps the previous DS estimate,
+  and at t = 0 ends the run (RunError).
 - A re-plan from inside a zone's margin shrinks that zone for the re-plan to the
   vehicle's present clearance (guidance/zones.py; the record lists `zones_shrunk`).
 - A re-plan from a non-finite estimated state cannot be posed at all: the run ends
-  (RunError, one line). Any other fix that cannot be posed (a surge speed through the
-  water below the current's, say) keeps the previous plan.
+  (RunError, one line). Any other request that cannot be posed (a surge speed through the
+  water below the current's, say) keeps the plan in force.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
-import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from auvdock.errors import RunError
-
-from ..control.smc import Estimate, Setpoint
-from ..control.traveling_wp import TravelingWaypoint, extend_path, float_rows
-from ..guidance.interpolate import resample
+from ..control.smc import Estimate
+from ..guidance.errors import RunError
 from ..guidance.problem import Problem, ProblemError
-from ..guidance.relaxation import RelaxedPlanner
+from ..guidance.relaxation import LadderRun, Outcome, RelaxedPlanner
+from ..guidance.scoring import score
 from ..guidance.trajectory import Trajectory
-from ..guidance.zones import project_out, shrink_to_start
+from ..guidance.zones import CLEAR_TOLERANCE, project_out, shrink_to_start
+from .active_plan import ActivePlan, HoldPlan
+from .hull import planner_margin
 from .results import PlanRecord
 from .usbl import Usbl
 
+NAV_SIGMAS = 3.0
+TRACKING_MEMORY_S = 30.0
+MAX_TRACKING_GROWTH_M = 0.5
+CORRECTION_FRACTIONS = (1.0, 0.5, 0.25)  # of the way to a new DS estimate the terminal correction tries
+SHORT_AIMS = (0.9, 0.8, 0.7)  # of the way to the DS estimate: the first plan's aims when none reaching it clears the zones
 
-class ActivePlan:
-    """A plan in force from control step k0. `problem` gives the guidance model and the DS
-    heading (a USBL fix moves neither)."""
 
-    def __init__(self, traj, k0: int, K: int, problem: Problem, extension: float, lookahead: float):
-        n = K - k0 + 1
-        self.traj, self.k0 = traj, k0
-        self.ref = resample(traj, n)
-        self.du, _, self.dr = problem.model.accelerations(*self.ref.states[:, 4:7].T, *self.ref.controls.T)
-        self.path = extend_path(self.ref.states[:, :3], problem.xf[3], extension)
-        self.twp = TravelingWaypoint(self.path, lookahead)
-        self.last = n - 1
-        # per-node lists for the per-step lookups (Python floats are faster than numpy scalars)
-        st = self.ref.states
-        self._s = self.twp.arclength[:n].tolist()
-        self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
-        self._du, self._dr = self.du.tolist(), self.dr.tolist()
-        self._position = float_rows(st[:, :3])
+@dataclass(frozen=True)
+class ReplanPolicy:
+    """How re-plans are made (scenario table `[replan]`, docs/scenarios.md)."""
 
-    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, tuple[float, ...]]:
-        """The controller's reference at step k, and the plan's own position then."""
-        j = min(k - self.k0, self.last)
-        pos = x, y, _ = est.position
-        wp = wx, wy, _ = self.twp.update(pos)
-        s_v, (hx, hy, _) = self.twp.nearest(pos)
-        s = self._s
-        kv = min(max(bisect.bisect_right(s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
-        fv = min(max((s_v - s[kv]) / max(s[kv + 1] - s[kv], 1e-12), 0.0), 1.0)
-        on_plan = s_v < s[-1]
-        psi_n, r_n, dr_n = self._psi, self._r, self._dr
-        psi = est.euler[2]
-        sp = Setpoint(
-            wp=wp,
-            chord=math.atan2(wy - hy, wx - hx),
-            u_ref=self._u[j],
-            du_ref=self._du[j],
-            s_error=s[j] - s_v,
-            cross=(y - hy) * math.cos(psi) - (x - hx) * math.sin(psi),
-            psi_ref=(1 - fv) * psi_n[kv] + fv * psi_n[kv + 1],
-            r_ref=(1 - fv) * r_n[kv] + fv * r_n[kv + 1] if on_plan else 0.0,
-            dr_ref=(1 - fv) * dr_n[kv] + fv * dr_n[kv + 1] if on_plan else 0.0,
-        )
-        return sp, self._position[j]
+    slice_evaluations: int = 25  # planner evaluations per control tick
+    max_evaluations: int = 1000  # planner evaluations per re-plan, all ticks
+    min_remaining: float = 10.0  # s: no re-plan closer to T than this (the terminal correction does the rest)
+    cpu_deadline_s: float | None = None  # optional CPU seconds per re-plan (the outcome then depends on the host)
 
-    def controls_at(self, k: int) -> np.ndarray:
-        return self.ref.controls[min(k - self.k0, self.last)]
+
+@dataclass
+class _Job:
+    """A re-plan in progress."""
+
+    run: LadderRun
+    k0: int
+    record: PlanRecord
+    ticks: int = 0
+    adopted: Trajectory | None = None
 
 
 class PlanManager:
-    """The first plan and, with a USBL model, the fixes and re-plans of the online scenario."""
+    """The first plan, the DS estimate, the re-plans and the plan in force."""
 
-    def __init__(self, scenario, planner, steps: int, dt_c: float, seed: int, extension: float, lookahead: float):
-        self.problem = scenario.problem
-        self.planner = RelaxedPlanner(planner)
+    def __init__(self, scenario, planner, steps: int, dt_c: float, seed: int, extension: float, lookahead: float, nav_sigma: float = 0.0):
+        self.problem: Problem = scenario.problem
+        self.tolerance = scenario.dock.tolerance  # Eq. (67): the scores' units
+        self.policy: ReplanPolicy = scenario.replan
+        self.ladder = RelaxedPlanner(planner)
         self.K, self.dt_c = steps, dt_c
         self.extension, self.lookahead = extension, lookahead
         model = scenario.usbl
         self.usbl = Usbl(model, self.problem.xf[:3], np.random.default_rng(seed + 7919)) if model is not None else None
         self.every = int(round(model.period / dt_c)) if model is not None else 0
-        self.last_fix = steps - int(math.ceil(model.min_remaining / dt_c)) if model is not None else 0
-        self.budget = model.replan_budget if model is not None else None
+        self.last_replan = steps - int(math.ceil(self.policy.min_remaining / dt_c))
         self.records: list[PlanRecord] = []
         self.fixes: list = []  # (t, perceived DS) of every USBL fix
-        self.flown: list = []  # (t, extended path) of every plan flown
-        self.ds = np.asarray(self.problem.xf[:3], dtype=float)  # the DS position the plans aim at
-        self.current = self._first_plan()
+        self.flown: list = []  # (t, extended path) of every plan adopted
+        self.ds = np.asarray(self.problem.xf[:3], dtype=float)  # the DS estimate the plans aim at and are judged against
+        self.nav_margin = NAV_SIGMAS * nav_sigma
+        self.tracking_peak, self._forget = 0.0, math.exp(-dt_c / TRACKING_MEMORY_S)
+        self.allowance = _allowance(scenario)
+        self.job: _Job | None = None
+        self.pending: list[str] = []
+        self.fallback: str | None = None
+        self.corrections: list[tuple[float, float]] = []  # (t, fraction of the way) of every terminal correction
+        self._violation = math.inf  # the plan in force's bound excess (its score's second term)
+        self.current: ActivePlan | HoldPlan = self._first_plan()
 
-    def _first_plan(self) -> ActivePlan:
+    # ------------------------------------------------------------------ what others call
+    def request_replan(self, cause: str) -> None:
+        """Ask for a re-plan from the current state at the next tick (no-op in the final seconds)."""
+        if cause not in self.pending:
+            self.pending.append(cause)
+
+    def revise(self, cause: str, **changes) -> None:
+        """Change the mission as the guidance knows it (current, zones, limits: Problem's
+        fields) and re-plan for it."""
+        self.problem = replace(self.problem, **changes)
+        self.request_replan(cause)
+
+    def set_ds_estimate(self, position, k: int, cause: str = "fix") -> None:
+        """A new DS estimate: the plan in force is corrected to it at once (sim/active_plan.py)
+        and a re-plan is asked for."""
+        self.ds = np.asarray(position, dtype=float)
+        if isinstance(self.current, ActivePlan):
+            self._correct(k)
+        self.request_replan(cause)
+
+    def _correct(self, k: int) -> None:
+        """The terminal correction of the plan in force towards the DS estimate: the whole
+        way, else half or a quarter of it, the first that keeps the reference as clear of
+        the zones as it is (or of their margin); none when every one would cut in."""
+        plan, zones, margin = self.current, self.problem.obstacles, self.margin()
+        assert isinstance(plan, ActivePlan)
+        floor = min(plan.clearance(zones, margin, k), -CLEAR_TOLERANCE)
+        for fraction in CORRECTION_FRACTIONS:
+            positions = plan.corrected(self.ds, k, fraction)
+            if plan.clearance(zones, margin, k, positions) >= floor:
+                self.current = plan.retarget(positions)
+                self.corrections.append((k * self.dt_c, fraction))
+                return
+        self.corrections.append((k * self.dt_c, 0.0))
+
+    def margin(self) -> float:
+        """The zones' margin now (module docstring): the problem's, navigation and tracking."""
+        growth = min(max(self.tracking_peak - self.allowance, 0.0), MAX_TRACKING_GROWTH_M)
+        return self.problem.vehicle_radius + self.nav_margin + growth
+
+    def current_score(self) -> float:
+        if isinstance(self.current, HoldPlan):
+            return math.inf
+        return self._worth(self.current.aim, self.current.aim_heading, self._violation)
+
+    def _worth(self, aim, heading: float, excess: float) -> float:
+        """A plan's score against the DS estimate now (guidance/scoring.py)."""
+        return score(aim, heading, self.ds, self.problem.xf[3], excess, self.tolerance)
+
+    @property
+    def aim_error(self) -> float:
+        """m, from where the reference in force ends to the DS estimate."""
+        return float(np.linalg.norm(self.current.end - self.ds))
+
+    # ------------------------------------------------------------------ every tick
+    def due(self, k: int) -> bool:
+        return bool(self.every) and 0 < k < self.K and k % self.every == 0
+
+    def on_tick(self, k: int, truth: Estimate, est: Estimate) -> None:
+        """The tick's guidance work: a USBL fix when one is due, a re-plan when one is asked
+        for, and a slice of the re-plan in progress."""
+        self.tracking_peak = max(self.current.offset, self.tracking_peak * self._forget)
+        if self.due(k):
+            self._take_fix(k, truth)
+        if self.pending and k <= self.last_replan:
+            self._start(k, est)
+        self.pending.clear()
+        if self.job is not None:
+            self._work(k)
+
+    def _take_fix(self, k: int, truth: Estimate) -> None:
+        assert self.usbl is not None  # due() holds only with a USBL model
+        fix = self.usbl.fix(truth.position)
+        self.fixes.append((k * self.dt_c, fix))
+        ds = project_out(fix, self.problem.obstacles, self.margin())
+        if ds is not None:
+            self.set_ds_estimate(ds, k)
+
+    # ------------------------------------------------------------------ plans
+    def _first_plan(self) -> ActivePlan | HoldPlan:
         problem, fix = self.problem, None
         if self.usbl is not None:
             fix = self.usbl.fix(problem.x0[:3])
             self.fixes.append((0.0, fix))
-            ds = project_out(fix, problem.obstacles, problem.vehicle_radius)
+            ds = project_out(fix, problem.obstacles, self.margin())
             if ds is None:
                 raise RunError(f"the first USBL fix {np.round(fix, 2).tolist()} lies inside no-fly zones that no projection clears")
             self.ds = ds
+        x0 = np.asarray(problem.x0[:3], dtype=float)
+        for f in (1.0, *SHORT_AIMS):
+            aim = x0 + f * (self.ds - x0)
             try:
-                problem = replace(problem, xf=(*ds, *problem.xf[3:]))
+                posed = replace(problem, xf=(*aim, *problem.xf[3:]), vehicle_radius=self.margin())
             except ProblemError as err:
-                raise RunError(f"the first USBL fix gives a problem that cannot be posed: {err}") from None
-        return self._fly(self._solve(0.0, problem, None, None, fix), 0)
+                if f == 1.0:
+                    what = "the first USBL fix gives a problem that" if fix is not None else "the first plan"
+                    raise RunError(f"{what} cannot be posed: {err}") from None
+                continue  # a short aim inside a zone
+            run = self.ladder.start(posed)
+            run.advance(None)  # made before the mission clock starts: no budget
+            traj = run.best()
+            record = self._record(0.0, "start" if f == 1.0 else f"start, aim {f:.0%} of the way", posed, fix, [])
+            self._update(record, run, traj, 1)
+            o = traj.extras["outcome"]
+            record.score = self._worth(traj.states[-1, :3], float(traj.states[-1, 3]), o.violation.bounds)
+            if o.admissible:
+                return self._fly(traj, 0, record, 0)
+            record.status = f"t = 0.0 s: {traj.status}; not clear of the zones"
+        self.fallback = "t = 0.0 s: no plan clear of the no-fly zones: holding the start position"
+        return HoldPlan(problem.x0[:3], problem.x0[3], 0, self.lookahead)
 
-    def _solve(self, t: float, problem: Problem, warm: Trajectory | None, budget: float | None, fix) -> Trajectory:
-        wall = time.perf_counter()
-        traj = self.planner.solve(problem, warm, budget)
-        wall = time.perf_counter() - wall
-        x = traj.extras
-        self.records.append(
-            PlanRecord(
-                t,
-                traj.cpu_time_s,
-                wall,
-                traj.status,
-                False,
-                [float(v) for v in problem.xf[:3]],
-                fix=None if fix is None else [float(v) for v in fix],
-                relaxation=x["relaxation"],
-                deadline_hit=x["deadline_hit"],
-                violation=x["violation"],
-                final_speed=x["final_speed"],
-            )
-        )
-        return traj
-
-    def _fly(self, traj, k: int) -> ActivePlan:
-        plan = ActivePlan(traj, k, self.K, self.problem, self.extension, self.lookahead)
-        self.records[-1].flown = True
-        self.flown.append((k * self.dt_c, plan.path))
-        return plan
-
-    def due(self, k: int) -> bool:
-        return bool(self.every) and k > 0 and k % self.every == 0 and k <= self.last_fix
-
-    def on_tick(self, k: int, truth: Estimate, est: Estimate) -> None:
-        """Take a USBL fix and re-plan when one is due at step k."""
-        if not self.due(k):
-            return
+    def _start(self, k: int, est: Estimate) -> None:
+        """Pose a re-plan from the estimated state at step k (superseding one in progress)."""
         t = k * self.dt_c
-        assert self.usbl is not None  # due() holds only with a USBL model
-        fix = self.usbl.fix(truth.position)
-        self.fixes.append((t, fix))
-        ds = project_out(fix, self.problem.obstacles, self.problem.vehicle_radius)
-        self.ds = self.ds if ds is None else ds
+        cause = "+".join(self.pending)
+        if self.job is not None:
+            self._close(self.job, f"superseded at t = {t:.1f} s by a {cause} re-plan")
         x0 = (*est.position, est.euler[2], est.nu[0], est.v_ground[2], est.nu[5])
         if not all(math.isfinite(v) for v in x0):
             raise RunError(f"t = {t:.1f} s: the estimated state is not finite, no re-plan can be posed")
-        zones, shrunk = shrink_to_start(x0[:3], self.problem.obstacles, self.problem.vehicle_radius)
+        margin = self.margin()
+        zones, shrunk = shrink_to_start(x0[:3], self.problem.obstacles, margin)
+        T0 = tuple(self.current.controls_at(k))
+        fix = self.fixes[-1][1] if self.fixes and self.fixes[-1][0] == t else None
         try:
             problem = replace(
-                self.problem, x0=x0, xf=(*self.ds, *self.problem.xf[3:]), T=(self.K - k) * self.dt_c, T0=tuple(self.current.controls_at(k)), obstacles=zones
+                self.problem, x0=x0, xf=(*self.ds, *self.problem.xf[3:]), T=(self.K - k) * self.dt_c, T0=T0, obstacles=zones, vehicle_radius=margin
             )
         except ProblemError as err:
-            status = f"t = {t:.1f} s: re-plan not posed ({err}); previous plan kept"
-            self.records.append(PlanRecord(t, 0.0, 0.0, status, False, [float(v) for v in self.ds], posed=False, fix=[float(v) for v in fix]))
+            record = self._record(t, cause, self.problem, fix, shrunk)
+            record.posed, record.status = False, f"t = {t:.1f} s: re-plan not posed ({err}); previous plan kept"
             return
-        traj = self._solve(t, problem, self.current.traj, self.budget, fix)
-        record = self.records[-1]
-        record.zones_shrunk = shrunk
-        if traj.success or (not self.current.traj.success and traj.extras["violation"]["worst"] < self.current.traj.extras["violation"]["worst"]):
-            record.status = f"t = {t:.1f} s: {traj.status}"
-            self.current = self._fly(traj, k)
+        warm = self.current.traj if isinstance(self.current, ActivePlan) else None
+        run = self.ladder.start(problem, warm, self.policy.cpu_deadline_s)
+        self.job = _Job(run, k, self._record(t, cause, problem, fix, shrunk))
+
+    def _work(self, k: int) -> None:
+        """One slice of the re-plan in progress; its best plan flown as soon as it is better."""
+        job, policy = self.job, self.policy
+        assert job is not None
+        job.run.advance(min(policy.slice_evaluations, policy.max_evaluations - job.run.evaluations))
+        job.ticks += 1
+        traj = job.run.best()
+        self._update(job.record, job.run, traj, job.ticks)
+        outcome: Outcome = traj.extras["outcome"]
+        new = self._worth(traj.states[-1, :3], float(traj.states[-1, 3]), outcome.violation.bounds)
+        job.record.score = new
+        current = self.current_score()
+        if outcome.admissible and job.adopted is not traj and (new < current or (job.adopted is None and new <= current)):
+            job.adopted = traj
+            self.current = self._fly(traj, job.k0, job.record, k)
+        if job.run.finished or job.run.evaluations >= policy.max_evaluations:
+            self._close(job, "")
+
+    def _close(self, job: _Job, why: str) -> None:
+        r, t = job.record, job.record.t
+        r.kept_score, r.budget_hit = self.current_score(), job.run.evaluations >= self.policy.max_evaluations
+        if job.adopted is not None:
+            r.status = f"t = {t:.1f} s: {job.adopted.status}" + (f"; {why}" if why else "")
+            return self._end(job)
+        if why:
+            reason = why
+        elif not r.admissible:
+            reason = "not clear of the zones" if math.isfinite(r.violation.get("clearance_m", 0.0)) else "nothing finite to fly"
         else:
-            record.status = f"t = {t:.1f} s: re-plan not feasible ({traj.status}); previous plan kept"
+            reason = f"scores {r.score:.3g} against the plan in force's {r.kept_score:.3g}"
+        r.status = f"t = {t:.1f} s: re-plan not flown ({reason}; {r.status}); previous plan kept"
+        self._end(job)
+
+    def _end(self, job: _Job) -> None:
+        if self.job is job:
+            self.job = None
+
+    def _record(self, t: float, cause: str, problem: Problem, fix, shrunk: list) -> PlanRecord:
+        record = PlanRecord(t, 0.0, 0.0, "", False, [float(v) for v in problem.xf[:3]], fix=None if fix is None else [float(v) for v in fix])
+        record.cause, record.zones_shrunk, record.margin_m = cause, shrunk, problem.vehicle_radius
+        self.records.append(record)
+        return record
+
+    @staticmethod
+    def _update(record: PlanRecord, run: LadderRun, traj: Trajectory, ticks: int) -> None:
+        o: Outcome = traj.extras["outcome"]
+        record.cpu_time_s, record.status = run.cpu_s, traj.status
+        record.relaxation, record.deadline_hit = o.rung, o.deadline_hit
+        record.violation, record.final_speed = o.violation.as_dict(), o.final_speed
+        record.evaluations, record.ticks, record.admissible = o.evaluations, ticks, o.admissible
+
+    def _fly(self, traj: Trajectory, k0: int, record: PlanRecord, k: int) -> ActivePlan:
+        plan = ActivePlan(traj, k0, self.K, self.problem, self.extension, self.lookahead)
+        self._violation = traj.extras["outcome"].violation.bounds
+        record.flown, record.adopted_t = True, k * self.dt_c
+        self.flown.append((k * self.dt_c, plan.path))
+        return plan
+
+
+def _allowance(scenario) -> float:
+    """The tracking allowance inside the problem's margin (sim/hull.py)."""
+    return scenario.problem.vehicle_radius - planner_margin(scenario.vehicle, 0.0)

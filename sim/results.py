@@ -15,7 +15,7 @@ from .vehicle import VehicleParams
 
 @dataclass
 class PlanRecord:
-    """One plan made (the first, or a re-plan on a USBL fix)."""
+    """One plan asked for (the first, or a re-plan) and what became of it."""
 
     t: float  # s, when it was asked for
     cpu_time_s: float  # the solve alone (process time)
@@ -26,10 +26,19 @@ class PlanRecord:
     posed: bool = True  # False: the fix gave a problem that could not be posed (nothing solved)
     fix: list | None = None  # [x, y, z] of the USBL fix (None offline)
     relaxation: str = "none"  # the stage of guidance/relaxation.py's ladder that gave the plan
-    deadline_hit: bool = False  # the re-plan budget ran out
+    deadline_hit: bool = False  # the optional CPU-time deadline ran out (the outcome depends on the host)
     violation: dict = field(default_factory=dict)  # against the problem as posed (relaxation.violation)
     final_speed: float = math.nan  # m/s, the arrival surge speed planned
     zones_shrunk: list = field(default_factory=list)  # zones shrunk to the vehicle's clearance for this re-plan
+    cause: str = "start"  # why it was asked for: start, fix, or another cause ("a+b" when several)
+    evaluations: int = 0  # planner evaluations used (all ticks)
+    ticks: int = 0  # control ticks it took (slices of work)
+    budget_hit: bool = False  # its evaluation total ran out
+    admissible: bool = True  # its best plan is clear of every zone's margin (else never flown)
+    score: float = math.nan  # its best plan's score against the DS estimate (guidance/scoring.py)
+    kept_score: float = math.nan  # the plan in force's score when the re-plan ended
+    margin_m: float = math.nan  # the zones' margin it was posed with (sim/plan_manager.py)
+    adopted_t: float = math.nan  # s, when (last) it became the plan in force
 
 
 @dataclass
@@ -64,7 +73,10 @@ class RunResult:
     current_known: bool = True  # the guidance was given the true current (else its estimate)
     current_error_rms_mps: float = math.nan  # the current the guidance saw against the truth at the vehicle, last 60 s
     current_error_max_mps: float = math.nan  # the same, worst over the run
-    replans_by_cause: dict = field(default_factory=dict)  # re-plans asked for, by cause ("usbl fix", "current", ...)
+    replans_by_cause: dict = field(default_factory=dict)  # re-plans asked for, by cause ("fix", "current", ...)
+    aim_error_m: float = math.nan  # from where the reference in force at T ends to the DS estimate then
+    fallback: str | None = None  # why the vehicle held instead of flying a plan, if it ever did
+    host_dependent: bool = False  # a CPU-time deadline took part in the decisions ([replan] cpu_deadline_s)
     wall_s: float = math.nan  # the run's wall time, set-up included
     realtime_factor: float = math.nan  # simulated seconds per wall second
     rrd: str | None = None

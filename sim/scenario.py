@@ -14,6 +14,7 @@ from .faults import Fault
 from .hazards import Hazard
 from .navigation import NavigationDrift
 from .noise import EstimatorNoise
+from .plan_manager import ReplanPolicy
 from .sonar_model import SonarModel
 from .usbl import UsblModel
 from .vehicle import DEFAULT_VEHICLE
@@ -57,6 +58,7 @@ class Scenario:
     hazards: tuple[Hazard, ...] = ()  # uncharted: in the world, not in the problem (sim/hazards.py)
     estimator: EstimatorNoise = field(default_factory=EstimatorNoise)  # the [estimator] table: the noise a run flies with
     sonar: SonarModel | None = None  # the forward-looking sonar that finds them (sim/sonar.py)
+    replan: ReplanPolicy = field(default_factory=ReplanPolicy)  # how re-plans are made (sim/plan_manager.py)
     navigation: NavigationDrift = field(default_factory=NavigationDrift)  # the DVL's bottom lock and dead reckoning (sim/navigation.py)
     current: CurrentSpec | None = None  # the water (sim/current.py); None: constant at problem.current
     montecarlo: MonteCarloRanges = field(default_factory=MonteCarloRanges)  # the [montecarlo] table (auvdock.campaign's draws)

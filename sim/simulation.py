@@ -110,7 +110,10 @@ class Simulation:
         if not self._varying:
             self.water.seen = (float(problem.current[0]), float(problem.current[1]))
         first = replace(scenario, problem=replace(problem, current=self._see_current_at_start())) if self._varying else scenario
-        self.plans = PlanManager(first, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead)
+        noise = self.estimator.noise
+        self.plans = PlanManager(
+            first, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead, math.hypot(noise.position, noise.position_bias)
+        )
         self.water.plan_made(0.0)
         self.controller = controller if controller is not None else SlidingModeController(ControlModel.from_vehicle(self.world.params.nominal()), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
@@ -144,7 +147,7 @@ class Simulation:
 
     def _start_motion(self) -> None:
         """The plan's steady motion at t = 0 (placed by `_place`): its thrusts delivered."""
-        self.commander.start_from(self.controller.trim(float(self.plans.current.traj.controls[0, 0])))
+        self.commander.start_from(self.controller.trim(float(self.plans.current.controls_at(0)[0])))
 
     @property
     def t(self) -> float:
@@ -227,15 +230,11 @@ class Simulation:
         assert self.ended is not None
         if self.ended[0] != "diverged":
             self._truth = self.estimator.true_state()
-            self._record(self.t, self._truth, self.plans.current.ref.states[-1, :3], self.commander.last)
+            self._record(self.t, self._truth, tuple(self.plans.current.end), self.commander.last)
         self._wall = time.perf_counter() - self._wall0
 
     def _current_figures(self, log: RunLog) -> dict:
-        causes: dict[str, int] = {}
-        for r in self.plans.records[1:]:
-            cause = getattr(r, "cause", "usbl fix")
-            causes[cause] = causes.get(cause, 0) + 1
-        return {**current_figures(log, self.scenario.water.model, self.water.known), "replans_by_cause": causes}
+        return {**current_figures(log, self.scenario.water.model, self.water.known), "replans_by_cause": _causes(self.plans.records[1:])}
 
     def log(self, start: int = 0) -> RunLog:
         """Every control tick logged so far (from row `start`), the plans flown and the fixes."""
@@ -280,6 +279,9 @@ class Simulation:
             hazard_clearance_m=list(self.monitor.hazard_clearance),
             **(self.lookout.report() if self.lookout is not None else {}),
             **self._current_figures(log),
+            aim_error_m=self.plans.aim_error,
+            fallback=self.plans.fallback,
+            host_dependent=self.plans.policy.cpu_deadline_s is not None,
             wall_s=self._wall,
             realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,
             faults=list(self.fault_records),
@@ -298,6 +300,15 @@ def current_figures(log: RunLog, model: str, known: bool, window: float = 60.0) 
         "current_error_rms_mps": float(np.sqrt(np.mean(last**2))) if len(last) else math.nan,
         "current_error_max_mps": float(np.max(err)) if len(err) else math.nan,
     }
+
+
+def _causes(records) -> dict:
+    """Re-plans asked for, per cause (a record asked for by several causes counts for each)."""
+    out: dict = {}
+    for r in records:
+        for cause in r.cause.split("+"):
+            out[cause] = out.get(cause, 0) + 1
+    return out
 
 
 def run(scenario: Scenario, config: RunConfig = RunConfig(), **parts) -> tuple[RunResult, RunLog]:

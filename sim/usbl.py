@@ -62,9 +62,7 @@ LOS_TOLERANCE = 0.05  # m: a geom this close to the transponder does not block i
 class UsblModel:
     period: float = 20.0  # s between pings (t_sample)
     sigma_coeff: float = 4.1e-6  # 1/m^2, sigma(D) = sigma_coeff D^2 (scalar, per_axis)
-    min_remaining: float = 15.0  # s: no re-plan closer to T than this (the final approach)
     error: str = "scalar"  # one of USBL_ERRORS
-    replan_budget: float = 0.15  # CPU s each re-plan may take (the first plan, made before the mission clock starts, has none)
     range_sigma: float = 0.005  # one-sigma slant-range error per metre of range (range_bearing)
     bearing_sigma: float = math.radians(0.2)  # rad, one-sigma of each bearing angle (range_bearing)
     jitter: float = 0.0  # s, each ping time drawn within +-jitter of its schedule

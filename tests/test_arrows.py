@@ -18,12 +18,7 @@ ALLOWED = {  # layer -> the layers of ours it may import
     "control": {"control", "guidance", "models"},
     "sim": {"sim", "control", "guidance", "models"},
 }
-PENDING = {
-    # sim/plan_manager.py belongs to issue 16, rewritten there; its RunError is
-    # auvdock.guidance.errors.RunError (auvdock.errors re-exports it): the one line to
-    # change is `from auvdock.errors import RunError` -> `from ..guidance.errors import RunError`.
-    ("sim/plan_manager.py", "auvdock.errors"),
-}
+PENDING: set[tuple[str, str]] = set()  # (module, import) exceptions still to remove; none left
 
 
 def imports(path: Path, package: str) -> list[tuple[int, str]]:

@@ -1,6 +1,6 @@
 """Online guidance that holds over USBL realisations (the paper's Sec. 5.3): Eq. (68)'s
 fixes, the relaxation ladder, a perceived DS inside a no-fly zone, the hull's size in
-clearance, and the re-plan budget."""
+clearance, and the re-plan budget in evaluations."""
 
 import itertools
 import math
@@ -137,47 +137,24 @@ def test_single_obstacle_on_the_straight_path_is_passed_with_the_hull_clear(tmp_
     assert np.min(np.linalg.norm(log.position - mid, axis=1)) - 6.0 > bounding_radius(load_vehicle().mjcf)
 
 
-class DeadlinePlanner:
-    """IDVD whose re-plans (T shorter than the scenario's) run out of time: the best
-    iterate comes back flagged, feasible or not (`feasible`)."""
+class Uncounted:
+    """IDVD without its evaluation budget: the ladder solves it whole and checks between stages."""
 
-    def __init__(self, feasible: bool, T: float):
-        self.inner, self.feasible, self.T, self.replans = IDVD(30), feasible, T, 0
-        self.name, self.nodes = "idvd", 30
+    def __init__(self, nodes: int):
+        self.inner, self.name, self.nodes = IDVD(nodes), "idvd", nodes
 
-    def solve(self, problem, warm=None, deadline_s=None):
-        traj = self.inner.solve(problem, warm)
-        if problem.T == self.T:
-            return traj
-        self.replans += 1
-        return replace(traj, success=self.feasible, status="deadline reached", extras={**traj.extras, "deadline_hit": True})
+    def solve(self, problem, warm=None):
+        return self.inner.solve(problem, warm)
 
 
-@pytest.mark.parametrize("feasible", [False, True])
-def test_a_replan_that_hits_its_deadline(feasible):
-    """Past the budget: an infeasible best iterate leaves the previous plan in force, a
-    feasible one is flown; either way the record says the deadline was hit."""
-    scenario = load_scenario("online")
-    planner = DeadlinePlanner(feasible, scenario.problem.T)
-    pm = manager(scenario, planner, seed=3)
-    before = pm.current
-    k = pm.every
-    pm.on_tick(k, on_plan(before, k), on_plan(before, k))
-    record = pm.records[-1]
-    assert record.deadline_hit and record.t == pytest.approx(k * DT_C)
-    assert planner.replans == 1  # the ladder stops at the deadline
-    if feasible:
-        assert record.flown and pm.current is not before
-    else:
-        assert not record.flown and pm.current is before and "previous plan kept" in record.status
-
-
-def test_the_budget_holds_for_a_planner_without_a_deadline():
-    """A planner that takes no `deadline_s`: the budget is checked between stages."""
-    offline = load_scenario("offline").problem
-    hopeless = replace(offline, T=50.0)
-    traj = RelaxedPlanner(IDVD(30)).solve(hopeless, budget_s=1e-6)
-    assert traj.extras["deadline_hit"] and len(traj.extras["stages"]) == 1 and not traj.success
+def test_the_budget_holds_for_a_planner_that_does_not_count():
+    """A planner that takes no `max_evaluations`: its solve counts whole (its reported
+    evaluations) and the budget is checked between stages."""
+    hopeless = replace(load_scenario("offline").problem, T=50.0)
+    traj = RelaxedPlanner(Uncounted(30)).solve(hopeless, max_evaluations=1)
+    outcome = traj.extras["outcome"]
+    assert outcome.budget_hit and len(outcome.stages) == 1 and not traj.success
+    assert outcome.evaluations == outcome.stages[0][2] > 1
 
 
 def test_a_replan_from_inside_a_zones_margin_is_posed_with_that_zone_shrunk():
@@ -197,13 +174,14 @@ def test_a_replan_from_inside_a_zones_margin_is_posed_with_that_zone_shrunk():
         assert np.min(np.linalg.norm(path - zone.center, axis=1)) >= zone.radius + 0.5 * scenario.problem.vehicle_radius - CLEAR_TOLERANCE
 
 
-def test_the_budget_is_handed_to_a_planner_that_takes_a_deadline():
-    """IDVD takes `deadline_s`: a budget far too small for a hopeless problem stops its
-    first solve at the deadline, and the ladder there."""
+def test_the_budget_is_handed_to_a_planner_that_counts():
+    """IDVD takes `max_evaluations`: a budget far too small for a hopeless problem stops its
+    first solve after exactly that many evaluations, and the ladder there."""
     hopeless = replace(load_scenario("offline").problem, T=50.0)
-    traj = RelaxedPlanner(IDVD(30)).solve(hopeless, budget_s=1e-3)
-    assert traj.extras["deadline_hit"] and not traj.success
-    assert len(traj.extras["stages"]) == 1 and "deadline" in traj.extras["stages"][0][1]
+    traj = RelaxedPlanner(IDVD(30)).solve(hopeless, max_evaluations=7)
+    outcome = traj.extras["outcome"]
+    assert outcome.budget_hit and not traj.success and outcome.evaluations == 7
+    assert len(outcome.stages) == 1 and "evaluation budget" in outcome.stages[0][1]
 
 
 def test_a_non_finite_estimated_state_ends_the_run_with_one_line():
@@ -244,11 +222,13 @@ def test_every_plan_is_clear_by_the_hull_margin_or_reported(zones):
     from every zone along its PCHIP path (measured here, apart from the ladder's own
     check); one that does not is flagged as a least-violation plan."""
     problem = replace(_OFFLINE, obstacles=zones, vehicle_radius=planner_margin("remus100"))
-    traj = RelaxedPlanner(IDVD(30)).solve(problem, budget_s=1.0)
+    traj = RelaxedPlanner(IDVD(30)).solve(problem, max_evaluations=1000)
+    outcome = traj.extras["outcome"]
     path = resample(traj, SAMPLES).states[:, :3]
     clear = min(np.min(np.linalg.norm(path - ob.center, axis=1)) - ob.radius - problem.vehicle_radius for ob in zones)
-    assert traj.extras["violation"]["clearance_m"] == pytest.approx(clear)  # what is reported is what it is
+    assert outcome.violation.clearance_m == pytest.approx(clear)  # what is reported is what it is
+    assert outcome.admissible == (clear >= -CLEAR_TOLERANCE)  # zones are never relaxed: inside, never admissible
     if traj.success:
-        assert clear >= -CLEAR_TOLERANCE and traj.extras["relaxation"] != LEAST_VIOLATION
+        assert clear >= -CLEAR_TOLERANCE and outcome.rung != LEAST_VIOLATION
     else:
-        assert traj.extras["relaxation"] == LEAST_VIOLATION
+        assert outcome.rung == LEAST_VIOLATION

@@ -103,16 +103,20 @@ def test_recording_holds_the_run(tmp_path, exact_run, offline_scenario):
 
 
 class FailingPlanner:
-    """IDVD whose solves for which `fail(call number, problem)` holds come back failed (as if infeasible)."""
+    """IDVD whose solves for which `fail(call number, problem)` holds come back failed (as if
+    infeasible; `broken`: with non-finite states, a solve that blew up)."""
 
-    def __init__(self, fail):
-        self.inner, self.fail, self.calls = make_planner("idvd", 50)[0], fail, 0
+    def __init__(self, fail, broken: bool = False):
+        self.inner, self.fail, self.calls, self.broken = make_planner("idvd", 50)[0], fail, 0, broken
         self.name, self.nodes = "idvd", 50
 
     def solve(self, problem, warm=None):
         self.calls += 1
         traj = self.inner.solve(problem, warm)
-        return replace(traj, success=False, status="constraint violation (forced)") if self.fail(self.calls, problem) else traj
+        if not self.fail(self.calls, problem):
+            return traj
+        states = np.full_like(traj.states, np.nan) if self.broken else traj.states
+        return replace(traj, states=states, success=False, status="constraint violation (forced)")
 
 
 def test_a_failed_first_plan_flies_the_next_stage_of_the_relaxation_ladder(offline_scenario):
@@ -200,8 +204,9 @@ def test_online_recording_shows_the_fixes_and_plans(tmp_path, online_run):
 
 def test_a_failed_replan_keeps_the_previous_plan():
     """A failed solve never crashes a run: the plan in force stays, and the result says so
-    (every stage of the relaxation ladder fails at the first re-plan, t = 10 s)."""
-    result, log = run(load_scenario("online"), RunConfig(seed=0), planner=FailingPlanner(lambda call, problem: abs(problem.T - 110.0) < 1e-6))
+    (every stage of the relaxation ladder blows up at the first re-plan, t = 10 s)."""
+    planner = FailingPlanner(lambda call, problem: abs(problem.T - 110.0) < 1e-6, broken=True)
+    result, log = run(load_scenario("online"), RunConfig(seed=0), planner=planner)
     assert "previous plan kept" in result.plan_status[1] and "forced" in result.plan_status[1]
     assert result.plans[1]["relaxation"] == "least violation"
     assert result.replans == len(result.dock_fixes) - 2  # every re-plan but the failed one

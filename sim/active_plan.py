@@ -1,0 +1,168 @@
+"""The plan the controller flies: a planned trajectory as a reference at one node per control
+step, or a safe hold when no plan may be flown.
+
+`ActivePlan` is one plan flown from control step k0: its reference at one node per
+control step (PCHIP, Sec. 5.2), the path extended past the DS along the DS heading, the
+traveling WP on it, and the setpoint it gives the controller.
+
+The terminal correction (`ActivePlan.corrected`, `retarget`): when a DS estimate arrives
+that no new plan follows (the final seconds, where no re-plan is made, or a re-plan that
+has not yet produced a better plan), the reference's end is moved to the estimate by a
+blended end segment: from the step k of the estimate on, every node's position is moved
+by delta * b(s), delta = estimate - the reference's end, b the smoothstep 3 s^2 - 2 s^3
+of s = (t - t_k) / (T - t_k), and the extension past the DS by delta. A correction that
+would take the reference into a zone's margin is cut short (sim/plan_manager.py). b and b' vanish at t_k
+(the reference does not jump) and b reaches 1 at T with b' = 0 (the plan arrives at the
+estimate along the DS heading). The speed profile and heading are the plan's; the extra
+acceleration is delta * b'' <= 6 |delta| / (T - t_k)^2 (a 1 m correction over the final
+10 s needs 0.06 m/s^2, 4 N on the heave inertia). So at T the reference ends at the
+latest estimate, and the arrival error is that estimate's error plus tracking, not the
+age of the plan.
+
+`HoldPlan` is the fallback when no admissible plan exists (every candidate enters a
+zone's margin, sim/plan_manager.py): hold the position and heading where it was
+declared, at zero speed through the water (the surge loop corrects the along-line
+offset, the sway loop the cross-line offset, the heave loop the depth), until a plan
+that may be flown arrives. A torpedo AUV with tunnel thrusters can do this in a current
+that its thrust can stem; it is a stop, documented in the result, not a way to dock.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+
+import numpy as np
+
+from ..control.smc import Estimate, Setpoint
+from ..control.traveling_wp import TravelingWaypoint, extend_path, float_rows
+from ..guidance.interpolate import resample
+from ..guidance.problem import Problem
+from ..guidance.trajectory import Trajectory
+
+
+def smoothstep(s: np.ndarray) -> np.ndarray:
+    s = np.clip(s, 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+class ActivePlan:
+    """A plan in force from control step k0. `problem` gives the guidance model and the DS
+    heading (a USBL fix moves neither). `positions` (one row per node from k0) replaces the
+    reference's own positions (the terminal correction, `retarget`)."""
+
+    def __init__(self, traj: Trajectory, k0: int, K: int, problem: Problem, extension: float, lookahead: float, positions=None, ref=None):
+        n = K - k0 + 1
+        self.traj, self.k0, self.K = traj, k0, K
+        self._args = (problem, extension, lookahead)
+        self.ref = ref if ref is not None else resample(traj, n)
+        self.du, _, self.dr = problem.model.accelerations(*self.ref.states[:, 4:7].T, *self.ref.controls.T)
+        self.positions = np.array(self.ref.states[:, :3] if positions is None else positions, dtype=float)
+        self.end = self.positions[-1].copy()  # where the reference ends (the plan's aim, corrected)
+        self.path = extend_path(self.positions, problem.xf[3], extension)
+        self.twp = TravelingWaypoint(self.path, lookahead)
+        self.last = n - 1
+        # per-node lists for the per-step lookups (Python floats are faster than numpy scalars)
+        st = self.ref.states
+        self._s = self.twp.arclength[:n].tolist()
+        self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
+        self._du, self._dr = self.du.tolist(), self.dr.tolist()
+        self._position = float_rows(self.positions)
+        self.offset = 0.0  # m, the estimated position's distance from the path at the last setpoint
+
+    @property
+    def aim(self) -> np.ndarray:
+        """Where the plan, as planned, ends (its score is judged on this)."""
+        return self.traj.states[-1, :3]
+
+    @property
+    def aim_heading(self) -> float:
+        return float(self.traj.states[-1, 3])
+
+    def corrected(self, ds, k: int, fraction: float = 1.0) -> np.ndarray:
+        """The reference's positions with its end moved `fraction` of the way to `ds` from
+        step k on: the blend of the module docstring added to the positions in force, so the
+        reference is continuous at k whatever earlier corrections did."""
+        j = min(max(k - self.k0, 0), self.last)
+        b = smoothstep((np.arange(self.last + 1) - j) / max(self.last - j, 1))
+        return self.positions + np.outer(b, fraction * (np.asarray(ds, dtype=float) - self.end))
+
+    def retarget(self, positions) -> ActivePlan:
+        """The same plan flown along `positions` (from `corrected`), its traveling WP where it was."""
+        plan = ActivePlan(self.traj, self.k0, self.K, *self._args, positions=positions, ref=self.ref)
+        plan.twp.continue_from(self.twp)
+        return plan
+
+    def clearance(self, zones, margin: float, k: int, positions=None) -> float:
+        """The smallest distance from step k on of the reference (or of `positions`) to a
+        zone's surface less `margin` (m; inf without zones)."""
+        if not zones:
+            return math.inf
+        j = min(max(k - self.k0, 0), self.last)
+        p = (self.positions if positions is None else positions)[j:]
+        return min(float(np.min(np.linalg.norm(p - np.asarray(z.center), axis=1))) - z.radius - margin for z in zones)
+
+    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, tuple[float, ...]]:
+        """The controller's reference at step k, and the plan's own position then."""
+        j = min(k - self.k0, self.last)
+        pos = x, y, z = est.position
+        wp = wx, wy, _ = self.twp.update(pos)
+        s_v, (hx, hy, hz) = self.twp.nearest(pos)
+        self.offset = math.sqrt((x - hx) ** 2 + (y - hy) ** 2 + (z - hz) ** 2)
+        s = self._s
+        kv = min(max(bisect.bisect_right(s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
+        fv = min(max((s_v - s[kv]) / max(s[kv + 1] - s[kv], 1e-12), 0.0), 1.0)
+        on_plan = s_v < s[-1]
+        psi_n, r_n, dr_n = self._psi, self._r, self._dr
+        psi = est.euler[2]
+        sp = Setpoint(
+            wp=wp,
+            chord=math.atan2(wy - hy, wx - hx),
+            u_ref=self._u[j],
+            du_ref=self._du[j],
+            s_error=s[j] - s_v,
+            cross=(y - hy) * math.cos(psi) - (x - hx) * math.sin(psi),
+            psi_ref=(1 - fv) * psi_n[kv] + fv * psi_n[kv + 1],
+            r_ref=(1 - fv) * r_n[kv] + fv * r_n[kv + 1] if on_plan else 0.0,
+            dr_ref=(1 - fv) * dr_n[kv] + fv * dr_n[kv + 1] if on_plan else 0.0,
+        )
+        return sp, self._position[j]
+
+    def controls_at(self, k: int) -> np.ndarray:
+        return self.ref.controls[min(k - self.k0, self.last)]
+
+
+class HoldPlan:
+    """Hold `position` and `heading` from step k0 (the module docstring)."""
+
+    def __init__(self, position, heading: float, k0: int, lookahead: float):
+        self.k0, self.heading, self.lookahead = k0, float(heading), lookahead
+        self.hold = tuple(float(v) for v in position)
+        axis = np.array([math.cos(heading), math.sin(heading), 0.0])
+        self.path = np.vstack([self.hold, np.asarray(self.hold) + lookahead * axis])
+        self.end = np.asarray(self.hold, dtype=float)
+        self.offset = 0.0
+        self.traj = None
+
+    @property
+    def aim(self) -> np.ndarray:
+        return self.end
+
+    @property
+    def aim_heading(self) -> float:
+        return self.heading
+
+    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, tuple[float, ...]]:
+        x, y, z = est.position
+        hx, hy, hz = self.hold
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        along = (hx - x) * c + (hy - y) * s  # > 0: the vehicle is short of the hold point
+        self.offset = math.sqrt((x - hx) ** 2 + (y - hy) ** 2 + (z - hz) ** 2)
+        wp = (x + self.lookahead * c, y + self.lookahead * s, hz)
+        psi = est.euler[2]
+        cross = (y - hy) * math.cos(psi) - (x - hx) * math.sin(psi)
+        sp = Setpoint(wp=wp, chord=self.heading, u_ref=0.0, du_ref=0.0, s_error=along, cross=cross, psi_ref=self.heading, r_ref=0.0, dr_ref=0.0)
+        return sp, self.hold
+
+    def controls_at(self, k: int) -> np.ndarray:
+        return np.zeros(3)
