@@ -539,6 +539,8 @@ def cmd_run(args) -> int:
             write_json_atomic(args.json, {**result.to_json(), "warnings": notes})  # the result first, before any output
             kept = f"the result is in {args.json}"
         print(run_report(result, notes, scenario.dock.tolerance))
+        if args.json:
+            print(f"{'result JSON':<20}{args.json}")
         lost = _record(target, scenario, result, log, args.json, notes) if target else None
     except KeyboardInterrupt as err:
         if kept:
@@ -727,6 +729,7 @@ def _add_montecarlo(sub) -> None:
     p.add_argument("--scheduler", help="tcp://HOST:PORT of a running `dask scheduler` (or DASK_SCHEDULER_ADDRESS)")
     p.add_argument("--out", help="results directory (default montecarlo/<scenario>_<set>_n<N>_s<seed>)")
     p.add_argument("--resume", action="store_true", help="skip the trials already in DIR/trials.jsonl")
+    p.add_argument("--report", action="store_true", help="write the report (figures included) of the trials already in DIR; run none")
     p.add_argument("--record", action="store_true", help="also write each trial's recording, DIR/rrd/trial_NNNN.rrd")
     p.set_defaults(func=_command(".montecarlo", "cmd_montecarlo"))
 

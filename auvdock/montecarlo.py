@@ -12,6 +12,7 @@ the finished trials are in DIR/trials.jsonl and the same command with --resume f
 from __future__ import annotations
 
 import sys
+import time
 
 from .errors import OptionError, fields_as_options
 
@@ -25,22 +26,31 @@ def _require_extras() -> None:
 
 
 def cmd_montecarlo(args) -> int:
+    started = time.perf_counter()  # the wall time counts from here (the options parsed)
     from .campaign import Campaign, Existing, run_campaign
     from .campaign.report import summary_table
 
     _require_extras()
+    if args.report and args.resume:
+        raise OptionError("--report", "writes the report of the trials there and runs none: give --report or --resume, not both")
     with fields_as_options():
         campaign = Campaign.create(args.scenario, args.set, args.trials, args.seed, args.hydro, args.out, args.record)
-        existing = Existing.RESUME if args.resume else Existing.REFUSE
-        result = run_campaign(campaign, workers=args.workers, scheduler=args.scheduler, existing=existing)
+        existing = Existing.RESUME if args.resume or args.report else Existing.REFUSE
+        run = {"workers": args.workers, "scheduler": args.scheduler, "existing": existing, "progress": sys.stdout, "started": started}
+        result = run_campaign(campaign, **run, run_trials=not args.report)
     if result.summary is not None:
         print(summary_table(result.summary))
+        print("written   " + ", ".join(str(f) for f in result.files))
     rows_file = result.out / "trials.jsonl"
     if result.stopped:
         kept = f"{len(result.rows)} of {result.trials} trials kept in {rows_file}"
-        print(f"auvdock: {result.stopped}: {kept}; the same command with --resume finishes the campaign", file=sys.stderr)
+        later = "; the figures were skipped: the same command with --report draws them" if result.figures_skipped else ""
+        print(f"auvdock: {result.stopped}: {kept}{later}; the same command with --resume finishes the campaign", file=sys.stderr)
         return 130 if result.stopped == "interrupted" else 1
     missed = len(result.rows) - result.docked
+    if len(result.rows) < result.trials:  # --report of a campaign not finished
+        print(f"auvdock: {len(result.rows)} of {result.trials} trials done; the same command with --resume finishes the campaign", file=sys.stderr)
+        return 1
     if missed:
         print(f"auvdock: {missed} of {len(result.rows)} trials did not dock (Eq. 67); their rows are in {rows_file}", file=sys.stderr)
         return 1

@@ -119,7 +119,7 @@ def check_campaign_folders(campaigns: dict[str, Campaign]) -> None:
 def campaign(c: Campaign, workers: int | None) -> CampaignResult:
     """Run (or resume) one of the report's campaigns through the campaign API; every trial
     is in the result, or this raises (Ctrl-C: KeyboardInterrupt; stopped early: RunError)."""
-    result = run_campaign(c, workers=workers, existing=Existing.RESUME_OR_START)
+    result = run_campaign(c, workers=workers, existing=Existing.RESUME_OR_START, progress=sys.stdout)
     if result.stopped == "interrupted":
         raise KeyboardInterrupt
     if not result.complete or result.summary is None:
@@ -515,9 +515,10 @@ def _margin(worst, tol: float, unit: str) -> str:
     return f"{tol - worst:.2f} {unit} inside the tolerance" if worst <= tol else f"{worst - tol:.2f} {unit} OUTSIDE"
 
 
-def _worst(metric: dict, digits: int) -> str:
-    """A campaign summary metric (auvdock/campaign/report.py) as 'worst (median)'."""
-    return f"{num(metric.get('max'), digits)} ({num(metric.get('median'), digits)})"
+def _worst(metric: dict, digits: int, scale: float = 1.0) -> str:
+    """A campaign summary metric (auvdock/campaign/report.py, in its key's unit) as 'worst (median)', times `scale`."""
+    worst, median = (None if metric.get(k) is None else metric[k] * scale for k in ("max", "median"))
+    return f"{num(worst, digits)} ({num(median, digits)})"
 
 
 def _reused(c: CampaignResult) -> str:
@@ -550,7 +551,7 @@ def table_montecarlo(ctx: Context, w: Writer) -> None:
             [s, "docked (Eq. 67)", f"{PAPER_TRIALS} of {PAPER_TRIALS} (100%)", f"{k} of {n} ({pct:.1f}%)", f"{pct - 100:+.1f} pp"],
             [s, "Delta rho, m: worst (median)", f"<= {tol_m:g} (all docked)", _worst(rho, 3), _margin(rho.get("max"), tol_m, "m")],
             [s, "Delta psi, deg: worst (median)", f"<= {tol_deg:g} (all docked)", _worst(psi, 2), _margin(psi.get("max"), tol_deg, "deg")],
-            [s, "plan CPU time, ms: largest (median)", "— (Fig. 21c, box plot only)", _worst(cpu, 1), "—"],
+            [s, "plan CPU time, ms: largest (median)", "— (Fig. 21c, box plot only)", _worst(cpu, 1, scale=1e3), "—"],
             [s, "the worst Delta rho, re-run alone", "—", _rerun(rho), "—"],
         ]
     w.table(

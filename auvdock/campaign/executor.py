@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterator
 
 from ..errors import FieldError, RunError
 from .draws import Trial
-from .trial import failed_row, import_sim, one_line, run_trial
+from .trial import STARTED, failed_row, import_sim, one_line, run_trial
 
 MAX_WORKERS = 4 * (os.cpu_count() or 1)
 
@@ -99,15 +99,27 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator:
         yield client
 
 
-def execute(client, trials: list[Trial], on_done: Callable[[Trial, dict, dict], None]) -> None:
-    """Submit every trial and hand each finished one to `on_done` as it completes. A
-    future the engine itself failed (KilledWorker after the scheduler's retries, a
-    worker that cannot unpickle the task) is the trial's failure; a lost scheduler is a
-    RunError (the finished trials are kept; resuming finishes)."""
+def execute(client, trials: list[Trial], on_done: Callable[[Trial, dict, dict], None], on_retry: Callable[[int, str], None] | None = None) -> None:
+    """Submit every trial and hand each finished one to `on_done` as it completes; a trial
+    started again (its worker was lost, the scheduler retries it) is handed to `on_retry`
+    (trial number, the worker it starts on). A future the engine itself failed
+    (KilledWorker after the scheduler's retries, a worker that cannot unpickle the task)
+    is the trial's failure; a lost scheduler is a RunError (the finished trials are kept;
+    resuming finishes)."""
     from concurrent.futures import CancelledError
 
     from distributed import as_completed
 
+    if on_retry is not None:
+        started: set[int] = set()
+
+        def seen(event) -> None:
+            msg = event[1]
+            if msg["trial"] in started:
+                on_retry(msg["trial"], msg["worker"])
+            started.add(msg["trial"])
+
+        client.subscribe_topic(STARTED, seen)
     token = uuid.uuid4().hex[:8]
     futures = client.map(run_trial, trials, key=[f"auvdock-trial-{token}-{t.trial}" for t in trials], pure=False)
     by_key = {f.key: t for f, t in zip(futures, trials, strict=True)}
@@ -124,3 +136,5 @@ def execute(client, trials: list[Trial], on_done: Callable[[Trial, dict, dict], 
             fut.release()
     finally:
         client.cancel([f for f in futures if not f.done()])
+        if on_retry is not None:
+            client.unsubscribe_topic(STARTED)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 import uuid
 from pathlib import Path
 
@@ -29,7 +30,7 @@ import numpy as np
 from ..files import atomic_path
 from ..sim.dock import TOLERANCE
 
-METRICS = (  # column, label, unit, scale
+METRICS = (  # column (summary.json keeps its unit, the key's), label, unit shown, scale to it
     ("drho_m", "delta rho", "m", 1.0),
     ("dpsi_deg", "delta psi", "deg", 1.0),
     ("plan_cpu_max_s", "plan CPU", "ms", 1e3),
@@ -59,14 +60,15 @@ def _worst(rows: list[dict], key: str) -> dict | None:
 
 
 def summarize(campaign, total: int, rows: list[dict], wall_s: float) -> dict:
-    """The campaign's summary (summary.json)."""
+    """The campaign's summary (summary.json): every figure in the unit its key names
+    (plan_cpu_max_s in seconds; the table and the figures show milliseconds)."""
     sets = {}
     for name in campaign.sets():
         mine = [r for r in rows if r["set"] == name]
         metrics = {}
-        for key, _, _, scale in METRICS:
-            stats = box_stats([r[key] * scale for r in mine if r[key] is not None])
-            metrics[key] = {**stats, "scale": scale, "worst": _worst(mine, key)}
+        for key, *_ in METRICS:
+            stats = box_stats([r[key] for r in mine if r[key] is not None])
+            metrics[key] = {**stats, "worst": _worst(mine, key)}
         sets[name] = {
             "trials": campaign.trials,
             "done": len(mine),
@@ -117,14 +119,14 @@ def summary_table(summary: dict) -> str:
     worst_lines = []
     for name, s in summary["sets"].items():
         head = f"{name:<7}{s['docked']:>4}/{s['done']:<4}"
-        for key, label, unit, _ in METRICS:
+        for key, label, unit, scale in METRICS:
             m = s["metrics"][key]
-            cells = "".join(f"{_num(m.get(c), '.3f'):>{w}}" for c, w in _COLUMNS)
+            cells = "".join(f"{_num(None if m.get(c) is None else m[c] * scale, '.3f'):>{w}}" for c, w in _COLUMNS)
             w = m["worst"]
             lines.append(f"{head}  {label + ' (' + unit + ')':<16}{cells}  {'-' if w is None else 'trial ' + str(w['trial'])}")
             head = " " * len(head)
             if w is not None and key != "plan_cpu_max_s":
-                value = "non-finite" if w["value"] is None else f"{w['value'] * m['scale']:.3f} {unit}"
+                value = "non-finite" if w["value"] is None else f"{w['value'] * scale:.3f} {unit}"
                 worst_lines.append(f"  {name} worst {label}: trial {w['trial']}, {value}: {w['command']}")
     lines += ["", "worst trials (re-run alone with):", *worst_lines]
     if summary["not_docked"]:
@@ -132,7 +134,8 @@ def summary_table(summary: dict) -> str:
         for r in summary["not_docked"]:
             why = r["error"] if r["status"] == "failed" else f"{r['ended']}, drho {_num(r['drho_m'], '.3f')} m, dpsi {_num(r['dpsi_deg'], '.2f')} deg"
             lines.append(f"  trial {r['trial']} ({r['set']} {r['index']}): {why}: {r['command']}")
-    lines.append(f"\nwall time {summary['wall_time_s']:.1f} s for this invocation; trials' own wall time {summary['trial_wall_time_s']:.1f} s in all")
+    wall = f"wall time {summary['wall_time_s']:.1f} s from this invocation's start to its report"
+    lines.append(f"\n{wall}; the trials' own wall time {summary['trial_wall_time_s']:.1f} s in all")
     return "\n".join(lines)
 
 
@@ -239,24 +242,38 @@ def campaign_rrd(path: Path, campaign, rows: list[dict], paths: dict, summary: d
             if paths.get(r["trial"]):
                 colour = GREEN if r["docked"] else RED
                 rec.log(f"world/trials/{r['set']}/trial_{r['trial']:04d}", rr.LineStrips3D([paths[r["trial"]]], colors=[colour], radii=0.02), static=True)
-        rec.log("summary", rr.TextDocument(json.dumps(summary, indent=1), media_type="text/plain"), static=True)
+        rec.log(
+            "summary", rr.TextDocument(json.dumps({k: v for k, v in summary.items() if k != "wall_time_s"}, indent=1), media_type="text/plain"), static=True
+        )
         rec.flush()
         rec.disconnect()
 
 
-def write_report(campaign, trials: list, rows: list[dict], paths: dict, wall_s: float) -> dict:
-    """Write summary.json, trials.parquet, the figures and campaign.rrd; return the summary."""
+def write_report(campaign, trials: list, rows: list[dict], paths: dict, started: float, figures: bool = True) -> dict:
+    """Write trials.parquet, the figures and campaign.rrd (unless `figures` is False: a
+    report cut short, e.g. by Ctrl-C, that `write_figures` finishes later), then
+    summary.json, whose wall_time_s runs from `started` (time.perf_counter) to it; return
+    the summary."""
     out = campaign.out
-    summary = summarize(campaign, len(trials), rows, wall_s)
-    files = ["summary.json"]
+    summary = summarize(campaign, len(trials), rows, 0.0)
+    files = ["summary.json", "trials.jsonl"] if rows else ["summary.json"]
     if rows:
         write_parquet(out / "trials.parquet", rows)
-        fig21_boxplots(out / FIGURES[0], summary, rows)
-        scatter_drho_dpsi(out / FIGURES[1], summary, rows)
-        paths_plan(out / FIGURES[2], campaign, rows, paths)
-        campaign_rrd(out / "campaign.rrd", campaign, rows, paths, summary)
-        files += ["trials.jsonl", "trials.parquet", *FIGURES, "campaign.rrd"]
+        files.append("trials.parquet")
+        if figures:
+            files += write_figures(campaign, summary, rows, paths)
     summary["files"] = [str(out / f) for f in files]
+    summary["wall_time_s"] = time.perf_counter() - started
     with atomic_path(out / "summary.json") as tmp:
         tmp.write_text(json.dumps(summary, indent=1))
     return summary
+
+
+def write_figures(campaign, summary: dict, rows: list[dict], paths: dict) -> list[str]:
+    """The PNG figures and campaign.rrd; returns their names."""
+    out = campaign.out
+    fig21_boxplots(out / FIGURES[0], summary, rows)
+    scatter_drho_dpsi(out / FIGURES[1], summary, rows)
+    paths_plan(out / FIGURES[2], campaign, rows, paths)
+    campaign_rrd(out / "campaign.rrd", campaign, rows, paths, summary)
+    return [*FIGURES, "campaign.rrd"]

@@ -10,7 +10,6 @@ why it stopped, and the same call with `Existing.RESUME` finishes it.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,7 @@ class CampaignResult:
     reused: int = 0  # trials kept from an earlier run of the same campaign in its folder
     stopped: str | None = None  # why it stopped early (None: every trial ran)
     files: tuple[Path, ...] = ()  # what the report wrote
+    figures_skipped: bool = False  # the report was cut short (Ctrl-C): run_trials=False draws them
 
     @property
     def out(self) -> Path:
@@ -60,30 +60,67 @@ def run_campaign(
     workers: int | None = None,
     scheduler: str | None = None,
     existing: Existing = Existing.REFUSE,
-    progress: TextIO | None = sys.stdout,
+    progress: TextIO | None = None,
+    started: float | None = None,
+    run_trials: bool = True,
 ) -> CampaignResult:
     """Run the campaign's trials not yet in its folder and write its report.
 
     `workers`: local worker processes (default: the number of cores); `scheduler`: the
     address of a running Dask scheduler (else DASK_SCHEDULER_ADDRESS, else a local
     cluster); `existing`: what to do with a folder that holds a campaign; `progress`:
-    where the progress goes (None: nowhere). Bad input raises (FieldError naming the
-    field, ScenarioError) before anything is written."""
+    where the progress and the status lines go (sys.stdout for a terminal; None: nowhere); `started`: the
+    time.perf_counter() the wall time counts from (default: this call); `run_trials`
+    False writes the report of the trials already in the folder and runs none. Bad input
+    raises (FieldError naming the field, ScenarioError) before anything is written."""
+    started = time.perf_counter() if started is None else started
     trials = trial_list(campaign)
-    address = scheduler_address(scheduler, workers)
+    address = scheduler_address(scheduler, workers) if run_trials else None
     n_workers = check_workers(workers)
     store = Store(campaign, existing)
     reused = len(store.rows)
-    wall0 = time.perf_counter()
-    stopped = _run(store, trials, n_workers, address, progress)
-    summary, files = None, ()
-    if store.begun:
-        summary = write_report(campaign, trials, store.rows, store.paths(), time.perf_counter() - wall0)
-        files = tuple(Path(f) for f in summary["files"])
-    return CampaignResult(campaign, len(trials), list(store.rows), summary, reused, stopped, files)
+    say = _Say(progress)
+    if run_trials:
+        stopped = _run(store, trials, n_workers, address, say)
+    else:
+        store.begin(trials)
+        stopped = None
+    summary, figures = _report(campaign, trials, store, started, stopped, say)
+    files = () if summary is None else tuple(Path(f) for f in summary["files"])
+    stopped = stopped or (None if figures else "interrupted")
+    return CampaignResult(campaign, len(trials), list(store.rows), summary, reused, stopped, files, figures_skipped=summary is not None and not figures)
 
 
-def _run(store: Store, trials: list[Trial], workers: int, scheduler: str | None, stream: TextIO | None) -> str | None:
+class _Say:
+    """One status line on the progress stream (nothing without one)."""
+
+    def __init__(self, stream: TextIO | None):
+        self.stream = stream
+
+    def __call__(self, line: str) -> None:
+        if self.stream is not None:
+            print(f"montecarlo: {line}", file=self.stream, flush=True)
+
+
+def _report(campaign: Campaign, trials: list[Trial], store: Store, started: float, stopped: str | None, say: _Say) -> tuple[dict | None, bool]:
+    """Write the report of every finished trial: (the summary, whether the figures were
+    drawn). After Ctrl-C the figures are skipped (they take tens of seconds): summary.json
+    and trials.parquet only; a Ctrl-C while they are drawn does the same."""
+    if not store.begun:
+        return None, False
+    n = len(store.rows)
+    if stopped == "interrupted":
+        say(f"interrupted: writing summary.json and trials.parquet of the {n} finished trials (the figures are skipped)")
+        return write_report(campaign, trials, store.rows, store.paths(), started, figures=False), False
+    say(f"writing the report of {n} trials: summary.json, trials.parquet, the figures, campaign.rrd")
+    try:
+        return write_report(campaign, trials, store.rows, store.paths(), started), True
+    except KeyboardInterrupt:
+        say("interrupted while drawing the figures: writing summary.json and trials.parquet without them")
+        return write_report(campaign, trials, store.rows, store.paths(), started, figures=False), False
+
+
+def _run(store: Store, trials: list[Trial], workers: int, scheduler: str | None, say: _Say) -> str | None:
     """Run the trials not yet in the store; None when every one ran, else why it stopped
     early (Ctrl-C, a lost scheduler); every finished trial is in the store either way."""
     done = {r["trial"] for r in store.rows}
@@ -92,22 +129,36 @@ def _run(store: Store, trials: list[Trial], workers: int, scheduler: str | None,
         store.begin(trials)
         return None
     try:
+        say(f"connecting to the Dask scheduler at {scheduler}" if scheduler else f"starting a local Dask cluster of {workers} worker processes")
         with dask_client(workers, scheduler) as client:
             store.begin(trials)
-            bar = Progress(len(trials), store.rows, stream) if stream is not None else None
-
-            def on_done(trial: Trial, row: dict, extras: dict) -> None:
-                store.append(trial, row, extras)
-                if bar is not None:
-                    bar.update(row)
-
-            try:
-                execute(client, todo, on_done)
-            finally:
-                if bar is not None:
-                    bar.close()
+            kept = f" ({len(done)} of {len(trials)} kept from an earlier run)" if done else ""
+            say(f"{len(client.scheduler_info()['workers'])} workers ready: running {len(todo)} trials{kept}")
+            _execute(client, store, todo, len(trials), say)
     except KeyboardInterrupt:
         return "interrupted"
     except RunError as err:
         return str(err)
     return None
+
+
+def _execute(client, store: Store, todo: list[Trial], total: int, say: _Say) -> None:
+    bar = Progress(total, store.rows, say.stream) if say.stream is not None else None
+
+    import dask
+
+    retries = dask.config.get("distributed.scheduler.allowed-failures")
+
+    def on_done(trial: Trial, row: dict, extras: dict) -> None:
+        store.append(trial, row, extras)
+        if bar is not None:
+            bar.update(row)
+
+    def on_retry(trial: int, worker: str) -> None:
+        say(f"trial {trial} started again on {worker}: the worker running it was lost (the scheduler retries a trial up to {retries} times)")
+
+    try:
+        execute(client, todo, on_done, on_retry)
+    finally:
+        if bar is not None:
+            bar.close()

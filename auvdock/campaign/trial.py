@@ -47,6 +47,7 @@ def run_trial(trial: Trial) -> tuple[dict, dict]:
     from ..sim.simulation import RunConfig, run
 
     wall0, cpu0 = time.perf_counter(), time.process_time()
+    _announce(trial)
     row = {**trial.columns(), **dict.fromkeys(RESULT_COLUMNS)}
     extras: dict = {}
     try:
@@ -71,6 +72,21 @@ def _result_columns(result) -> dict:
     cpu = result.plan_cpu_time_s
     out = {k: j[k] for k in RESULT_COLUMNS if k in j}
     return {**out, "status": "ok", "plans": len(cpu), "plan_cpu_first_s": cpu[0], "plan_cpu_max_s": max(cpu)}
+
+
+STARTED = "auvdock-trial-started"  # the event topic a trial's start is announced on
+
+
+def _announce(trial: Trial) -> None:
+    """Tell the campaign (through the Dask scheduler's event log) that this trial started
+    here: a trial started twice was retried after its worker was lost."""
+    try:
+        from distributed import get_worker
+
+        worker = get_worker()
+    except (ImportError, ValueError):  # not on a Dask worker (a trial run in-process)
+        return
+    worker.log_event(STARTED, {"trial": trial.trial, "worker": worker.address})
 
 
 def _worker_name() -> str:

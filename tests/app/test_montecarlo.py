@@ -7,6 +7,8 @@ The campaigns are small (a few trials of a 30 s scenario with the dock 12 m ahea
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import os
@@ -58,8 +60,13 @@ def comparable(rows: list[dict], out: Path) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def two_workers(short, tmp_path_factory) -> Path:
+    """One campaign of 2 x 2 trials on two workers, shared by the tests below; its stdout
+    is kept beside it (two.stdout)."""
     out = tmp_path_factory.mktemp("mc") / "two"
-    assert main(flags(short, out, "--workers", "2")) == 0
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(flags(short, out, "--workers", "2")) == 0
+    (out.parent / "two.stdout").write_text(printed.getvalue())
     return out
 
 
@@ -125,7 +132,9 @@ def test_a_rows_command_reruns_its_trial(two_workers, tmp_path, capsys):
     assert main([*argv[1:], "--no-record", "--json", str(tmp_path / "r.json")]) == 0
     again = json.loads((tmp_path / "r.json").read_text())
     assert (again["drho_m"], again["dpsi_deg"]) == (row["drho_m"], row["dpsi_deg"])
-    assert f"delta rho           {row['drho_m']:.3f} m" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert f"delta rho           {row['drho_m']:.3f} m" in printed
+    assert f"result JSON         {tmp_path / 'r.json'}" in printed  # `run` names the files it wrote
 
 
 def test_the_report(two_workers):
@@ -142,6 +151,13 @@ def test_the_report(two_workers):
     values = [r["drho_m"] for r in rows if r["set"] == "dock"]
     assert drho["median"] == pytest.approx(float(np.median(values))) and drho["max"] == max(values)
     assert drho["worst"]["command"] == next(r["command"] for r in rows if r["drho_m"] == max(values))
+    cpu = summary["sets"]["start"]["metrics"]["plan_cpu_max_s"]  # seconds, as its key says
+    starts = [r["plan_cpu_max_s"] for r in rows if r["set"] == "start"]
+    assert cpu["max"] == max(starts) == cpu["worst"]["value"] and cpu["median"] == pytest.approx(float(np.median(starts)))
+    assert sorted(summary["files"]) == sorted(
+        str(two_workers / f)
+        for f in ("summary.json", "trials.jsonl", "trials.parquet", "fig21_boxplots.png", "drho_dpsi.png", "paths_plan.png", "campaign.rrd")
+    )
     for name in ("fig21_boxplots.png", "drho_dpsi.png", "paths_plan.png"):
         assert (two_workers / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     entities = {c.entity_path for c in rerun.chunk.RrdReader(two_workers / "campaign.rrd").store().stream()}
@@ -152,6 +168,19 @@ def test_the_report(two_workers):
     for r in rows:  # the last point of each path is where Eq. (67) was measured
         d = math.dist(end[r["trial"]], (r["dock_x"], r["dock_y"], r["dock_z"]))
         assert d == pytest.approx(r["drho_m"], abs=2e-3)
+
+
+def test_the_campaign_says_what_it_does_before_and_after_its_trials(two_workers):
+    lines = (two_workers.parent / "two.stdout").read_text().splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("[1/4] "))
+    last = max(i for i, line in enumerate(lines) if line.startswith("[4/4] ") or line.startswith("["))
+    assert lines[first - 2] == "montecarlo: starting a local Dask cluster of 2 worker processes"
+    assert lines[first - 1] == "montecarlo: 2 workers ready: running 4 trials"
+    assert lines[last + 1] == "montecarlo: writing the report of 4 trials: summary.json, trials.parquet, the figures, campaign.rrd"
+    summary = json.loads((two_workers / "summary.json").read_text())
+    assert f"wall time {summary['wall_time_s']:.1f} s from this invocation's start to its report" in "\n".join(lines)
+    assert summary["wall_time_s"] > sum(json.loads(r)["wall_time_s"] for r in (two_workers / "trials.jsonl").read_text().splitlines()) / 2
+    assert lines[-1] == "written   " + ", ".join(summary["files"])
 
 
 def _wait_for_rows(out: Path, n: int, proc, seconds: float = 60.0) -> None:
@@ -170,15 +199,21 @@ def test_interrupted_then_resumed_keeps_every_trial_once(short, tmp_path):
     try:
         _wait_for_rows(out, 2, proc)
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C on a terminal: the whole process group
-        _, err = proc.communicate(timeout=60)
+        printed, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130
     assert err.strip().splitlines() == [err.strip()] and "--resume" in err  # one line, no worker tracebacks
+    assert "the figures were skipped: the same command with --report draws them" in err
     before = (out / "trials.jsonl").read_bytes()
     kept = len(before.splitlines())
     assert 2 <= kept < 8
+    assert f"montecarlo: interrupted: writing summary.json and trials.parquet of the {kept} finished trials (the figures are skipped)" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["done"] == kept and (out / "trials.parquet").exists() and not (out / "fig21_boxplots.png").exists()
+    assert main([*argv, "--report"]) == 1  # the report of the trials there, figures included; the campaign not finished
+    assert (out / "fig21_boxplots.png").exists() and (out / "trials.jsonl").read_bytes() == before
     assert main([*argv, "--resume"]) == 0
     after = (out / "trials.jsonl").read_bytes()
     assert after.startswith(before)  # the earlier rows unchanged
@@ -260,13 +295,14 @@ def test_a_killed_worker_loses_no_trial(dask_cluster, short, tmp_path):
                 time.sleep(0.02)
             assert victim is not None, "no worker was seen running a trial"
             os.kill(pids[victim], signal.SIGKILL)
-        _, err = proc.communicate(timeout=120)
+        printed, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 0, err
     rows = rows_of(out)
     assert sorted(r["trial"] for r in rows) == list(range(6))  # every trial, exactly once
+    assert "started again on tcp://" in printed and "the worker running it was lost" in printed
     assert all(r["status"] == "ok" for r in rows)
     assert "Traceback" not in err
 
