@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import ScenarioError
-from .sim.current import LAWS, MODELS, CurrentSpec, grid_covers, read_grid
+
+if TYPE_CHECKING:
+    from .sim.current import CurrentSpec
 
 # every key with its default (None: derived, see docs/scenarios.md)
 SCHEMA = {
@@ -60,6 +63,7 @@ def current_table(file: str, raw) -> dict:
     """The [current] table's values with their defaults (the scalars checked as every
     other table's; `known` and `profile` here)."""
     from .scenarios import _number, _short, _table
+    from .sim.current import MODELS
 
     if not isinstance(raw, dict):
         raise ScenarioError(file, "current", f"must be a table, got {type(raw).__name__}")
@@ -101,6 +105,8 @@ def current_spec(file: str, path: Path | None, data: dict) -> CurrentSpec:
     """The validated [current] of a scenario (`data` the loader's validated tables;
     relative grid files are read beside the scenario file, or from the working folder
     for tables handed in without a file)."""
+    from .sim.current import CurrentSpec
+
     c = data["current"]
     model = c["model"]
     for key in ("sigma", "direction_sigma_deg", "min_speed", "max_speed", "amplitude"):
@@ -133,6 +139,8 @@ def current_spec(file: str, path: Path | None, data: dict) -> CurrentSpec:
 
 
 def _stratified(file: str, c: dict, data: dict) -> dict:
+    from .sim.current import LAWS
+
     law = c["law"]
     if law not in LAWS:
         raise ScenarioError(file, "current.law", f"must be one of {', '.join(LAWS)}, got {law!r}")
@@ -155,6 +163,8 @@ def _stratified(file: str, c: dict, data: dict) -> dict:
 
 
 def _grid(file: str, path: Path | None, c: dict, data: dict) -> tuple:
+    from .sim.current import grid_covers, read_grid
+
     name = c["file"]
     if not name:
         raise ScenarioError(file, "current.file", "missing: a grid current needs its CSV file")

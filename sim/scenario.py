@@ -6,9 +6,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..guidance.problem import Problem
-from .current import CurrentSpec
 from .dock import Dock
 from .faults import Fault
 from .hazards import Hazard
@@ -18,6 +18,9 @@ from .plan_manager import ReplanPolicy
 from .sonar_model import SonarModel
 from .usbl import UsblModel
 from .vehicle import DEFAULT_VEHICLE
+
+if TYPE_CHECKING:  # sim/current.py compiles with numba: imported when a run asks for the water
+    from .current import CurrentSpec
 
 
 @dataclass(frozen=True)
@@ -68,4 +71,6 @@ class Scenario:
     @property
     def water(self) -> CurrentSpec:
         """The current flown in: the file's [current], or the problem's constant current."""
+        from .current import CurrentSpec
+
         return self.current if self.current is not None else CurrentSpec(mean=(float(self.problem.current[0]), float(self.problem.current[1])))
