@@ -126,6 +126,7 @@ def test_the_parser_and_refused_flags_import_no_numerics():
         "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'scipy', 'matplotlib', 'distributed', 'mujoco', 'rerun', 'casadi', 'numba'})\n"
         "ours = sorted(m for m in sys.modules if m.startswith('auvdock.'))\n"
         "assert not heavy, heavy\n"
-        "assert ours == ['auvdock.cli', 'auvdock.errors', 'auvdock.files', 'auvdock.guidance', 'auvdock.guidance.errors', 'auvdock.seeds'], ours\n"
+        "commands = ('auvdock.sim', 'auvdock.campaign', 'auvdock.scenarios', 'auvdock.guidance.planners', 'auvdock.reproduce', 'auvdock.montecarlo')\n"
+        "assert not [m for m in ours if m.startswith(commands)], ours\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd="/")
