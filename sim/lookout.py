@@ -1,12 +1,28 @@
 """The sonar watch of one run: the forward-looking sonar (sim/sonar.py) pinged at its
 rate, its returns turned into keep-out zones (sim/hazard_map.py), and what the guidance
-must hear of them: the zones made or grown that the plan in force no longer clears.
+must hear of them (sim/plan_manager.py).
 
-Decision: a zone made or grown asks for a re-plan (cause "hazard") when the remaining
-path of the plan in force comes within the zones' margin of it (`blocking`); a zone
-beside the route that the plan already clears changes nothing, so the re-plans of a
-hazard seen better ping after ping (5 a second) do not supersede one another for
-nothing. Every zone goes to the planner with the next re-plan, whatever its cause.
+Decisions:
+- The planner's zones are the charted no-fly zones and every sonar zone, handed to the
+  plan manager at each ping that changes them (`zones_for`), so a re-plan of any cause
+  plans around all that has been seen. A sonar zone that holds the start, the DS or the
+  DS estimate within the margin (a hazard seen next to the DS) is shrunk for the planner
+  until that point lies on its inflated surface (guidance/zones.py), as a zone round the
+  vehicle is at a re-plan; the map keeps it whole.
+- A zone made or grown asks for a re-plan from the current state (cause "hazard") when
+  the plan in force, from now on, comes within the margin of it (`blocks`); a zone
+  beside the route that the plan already clears asks for nothing, so the re-plans of a
+  hazard seen better ping after ping (5 a second) do not supersede one another for
+  nothing.
+- Never flying through a zone silently: a plan in force that a zone blocks is flown only
+  while its re-plan's first slice is solved (the same control tick); if that slice has
+  no plan clear of the zones, the vehicle stops and holds where it is, at its heading (`HoldPlan`:
+  zero speed through the water, sim/active_plan.py) while the re-plan goes on, and flies
+  its plan as soon as one clears the zones. A re-plan that ends with none leaves the
+  vehicle holding and a hazard re-plan is asked for again every `HOLD_RETRY_S` s, or
+  when a zone changes (zones seen better may open a way), never superseding one in
+  progress. Every hold is in the result (`hazard_holds`: start and end times); a run
+  that ends holding says so (`fallback`).
 
 Everything is kept for the recording and the result: each ping's returns (world frame,
 as the vehicle placed them) and fan, each zone's history, and the sonar's first return
@@ -15,15 +31,21 @@ from each hazard (the truth-side report of sim/sonar.py: time and range).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..control.smc import Estimate
+from ..guidance.problem import Obstacle
+from ..guidance.zones import shrink_to_start
+from .active_plan import ActivePlan, HoldPlan
 from .dock import Dock
 from .hazard_map import HazardMap, MapUpdate
 from .sonar import Sonar
 from .world import World
+
+HOLD_RETRY_S = 5.0  # s between hazard re-plans asked for while holding
 
 
 @dataclass(frozen=True)
@@ -49,6 +71,12 @@ class Lookout:
         self.pings: list[PingLog] = []
         self.zone_log: list[tuple[float, int, list[float], float]] = []  # (t, zone, centre, radius) at each change
         self.triggers: list[tuple[float, list[int]]] = []  # (t, zones) of every hazard re-plan asked for
+        self.dt_c = dt_c
+        self.charted = scenario.problem.obstacles
+        self.held: HoldPlan | None = None  # the hold this watch declared, when it did
+        self._blocked = None  # the plan in force a zone blocks, while its re-plan is asked for
+        self._retry_k = 0
+        self.holds: list[list] = []  # [start, end (None: held to the end)] of every hold, s
 
     def due(self, k: int) -> bool:
         return k % self.every == 0
@@ -63,25 +91,76 @@ class Lookout:
             self.zone_log.append((t, k, [float(v) for v in z.center], z.radius))
         return update
 
-    def blocking(self, update: MapUpdate, path: np.ndarray, margin: float) -> list[int]:
-        """The zones made or grown by `update` that the path (n, 3) comes within `margin` of."""
-        changed = update.made + update.grown
-        if not changed or not len(path):
-            return []
-        out = []
-        for k in changed:
-            z = self.map.zones[k]
-            if float(np.min(np.linalg.norm(path - z.center, axis=1))) < z.radius + margin:
-                out.append(k)
-        return out
+    def watch(self, k: int, est: Estimate, plans) -> None:
+        """Before the plan manager's tick: ping when one is due, hand it the zones and ask for
+        a hazard re-plan when a changed zone blocks the plan in force (or while holding)."""
+        t = k * self.dt_c
+        changed: list[int] = []
+        if self.due(k):
+            update = self.ping(t, est, plans.ds)
+            changed = update.made + update.grown
+        if changed:
+            plans.problem = replace(plans.problem, obstacles=self.zones_for(plans.problem, plans.ds, plans.margin()))
+        holding = self.held is not None and plans.current is self.held
+        if holding:  # a re-plan from the hold: on a change or every HOLD_RETRY_S, never superseding one in progress
+            ask = plans.job is None and (bool(changed) or k >= self._retry_k)
+        else:
+            ask = bool(changed) and self.blocks(changed, plans.current, plans.margin(), k)
+        if ask:
+            plans.invalidate("hazard")
+            self.triggers.append((t, changed))
+            self._blocked = plans.current if not holding else None
+            self._retry_k = k + int(round(HOLD_RETRY_S / self.dt_c))
 
-    def report(self) -> dict:
-        """The run JSON's part: hazards detected, zones made."""
+    def after(self, k: int, est: Estimate, plans) -> None:
+        """After the plan manager's tick: a blocked plan still in force becomes a hold."""
+        if self.held is not None and plans.current is not self.held and self.holds[-1][1] is None:
+            self.holds[-1][1] = k * self.dt_c  # a plan clear of the zones ended the hold
+        blocked, self._blocked = self._blocked, None
+        if blocked is None or plans.current is not blocked:  # nothing blocked, or a clear plan was adopted
+            return
+        self.held = HoldPlan(est.position, est.euler[2], k, plans.lookahead)
+        plans.current = self.held
+        self.holds.append([k * self.dt_c, None])
+
+    def zones_for(self, problem, ds, margin: float) -> tuple[Obstacle, ...]:
+        """The charted zones and the sonar's, shrunk off the start and the DS (module docstring)."""
+        sonar = self.map.obstacles()
+        for point in (problem.x0[:3], problem.xf[:3], ds):
+            sonar, _ = shrink_to_start(point, sonar, margin)
+        return (*self.charted, *sonar)
+
+    def blocks(self, changed: list[int], plan, margin: float, k: int) -> bool:
+        """Whether the plan in force, from step k on, comes within `margin` of a changed zone."""
+        if not isinstance(plan, ActivePlan):
+            return True
+        zones = self.map.obstacles()
+        return plan.clearance([zones[i] for i in changed], margin, k) < 0.0
+
+    def report(self, records) -> dict:
+        """The run JSON's part: hazards detected, zones made, holds, and for every hazard
+        re-plan asked for (`triggers`) the time from the ping whose returns made or grew
+        the blocking zone to the first plan put in force at or after it (`latency_s`; None
+        if none was)."""
+        adopted = sorted(r.adopted_t for r in records if r.flown and math.isfinite(r.adopted_t))
+        latencies = []
+        for t, _ in self.triggers:
+            after = [a for a in adopted if a >= t - 1e-9]
+            latencies.append(after[0] - t if after else None)
         return {
+            "hazard_replan_latency_s": latencies,
             "hazards_detected": [{"hazard": k, "t_s": t, "range_m": r} for k, (t, r) in sorted(self.sonar.detections.items())],
             "zones_made": [
                 {"t_made_s": z.t_made, "t_grown_s": z.t_grown, "center": [float(v) for v in z.center], "radius_m": z.radius, "returns": z.returns}
                 for z in self.map.zones
             ],
             "pings": len(self.pings),
+            "hazard_holds": [list(h) for h in self.holds],
         }
+
+    @property
+    def fallback(self) -> str | None:
+        """Why the run ended holding, if it did."""
+        if not self.holds or self.holds[-1][1] is not None:
+            return None
+        return f"t = {self.holds[-1][0]:.1f} s: no plan clear of the hazard zones: held position to the end"

@@ -145,6 +145,12 @@ class PlanManager:
         self.problem = replace(self.problem, **changes)
         self.request_replan(cause)
 
+    def invalidate(self, cause: str) -> None:
+        """The plan in force may no longer be flown (a zone found across it): it scores as
+        nothing finite, so the first admissible candidate replaces it; a re-plan is asked for."""
+        self._violation = math.inf
+        self.request_replan(cause)
+
     def set_ds_estimate(self, position, k: int, cause: str = "fix") -> None:
         """A new DS estimate: the plan in force is corrected to it at once (sim/active_plan.py)
         and a re-plan is asked for."""

@@ -69,6 +69,8 @@ class RunResult:
     hazards_detected: list = field(default_factory=list)  # per hazard the sonar saw: the time and range of its first return
     zones_made: list = field(default_factory=list)  # keep-out zones made from sonar returns (sim/hazard_map.py)
     pings: int = 0  # sonar pings
+    hazard_replan_latency_s: list = field(default_factory=list)  # per hazard re-plan asked for: from its ping to a plan in force (None: none came)
+    hazard_holds: list = field(default_factory=list)  # [start, end] s of each stop-and-hold a hazard forced (end None: to T)
     current_model: str = "constant"  # [current] model (sim/current.py)
     current_known: bool = True  # the guidance was given the true current (else its estimate)
     current_error_rms_mps: float = math.nan  # the current the guidance saw against the truth at the vehicle, last 60 s

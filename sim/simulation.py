@@ -165,11 +165,13 @@ class Simulation:
         if self.faults.pending:
             self._declare(self.faults.due(k * self.dt_c))
         truth, est = self.estimator.estimate()
-        if self.lookout is not None and self.lookout.due(k):
-            self._look(k, est)
+        if self.lookout is not None:
+            self.lookout.watch(k, est, self.plans)
         if self._varying:
             self.water.update(self.estimator.true_current[:2], est)
         self.plans.on_tick(k, truth, est)
+        if self.lookout is not None:
+            self.lookout.after(k, est, self.plans)
         sp, ref_pos = self.plans.current.setpoint(k, est)
         self._wp = sp.wp
         thrust, fins, _ = self.controller.command(est, sp)
@@ -188,11 +190,6 @@ class Simulation:
         for observer in self.observers:
             observer(self)
         return not self.done
-
-    def _look(self, k: int, est) -> None:
-        """A sonar ping: its returns into the zones (sim/lookout.py)."""
-        assert self.lookout is not None
-        self.lookout.ping(k * self.dt_c, est, self.plans.ds)
 
     def _declare(self, faults: list[Fault]) -> None:
         """Faults whose time has come: the actuators held (sim/faults.py), the controller
@@ -277,10 +274,10 @@ class Simulation:
             final_position=[float(v) for v in self._truth.position] if finite else [math.nan] * 3,
             plans=[vars(r).copy() for r in self.plans.records],
             hazard_clearance_m=list(self.monitor.hazard_clearance),
-            **(self.lookout.report() if self.lookout is not None else {}),
+            **(self.lookout.report(self.plans.records) if self.lookout is not None else {}),
             **self._current_figures(log),
             aim_error_m=self.plans.aim_error,
-            fallback=self.plans.fallback,
+            fallback=self.plans.fallback or (self.lookout.fallback if self.lookout is not None else None),
             host_dependent=self.plans.policy.cpu_deadline_s is not None,
             wall_s=self._wall,
             realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,

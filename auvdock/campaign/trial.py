@@ -9,6 +9,7 @@ trial's failure, recorded in its row: the campaign goes on.
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 import time
@@ -71,7 +72,28 @@ def _result_columns(result) -> dict:
     j = result.to_json()
     cpu = result.plan_cpu_time_s
     out = {k: j[k] for k in RESULT_COLUMNS if k in j}
-    return {**out, "status": "ok", "plans": len(cpu), "plan_cpu_first_s": cpu[0], "plan_cpu_max_s": max(cpu)}
+    hazards = _hazard_columns(result) if result.hazard_clearance_m else {}
+    return {**out, **hazards, "status": "ok", "plans": len(cpu), "plan_cpu_first_s": cpu[0], "plan_cpu_max_s": max(cpu)}
+
+
+def _hazard_columns(result) -> dict:
+    """A run with uncharted hazards: what the sonar saw, the re-plans it caused and how close
+    the hull came (sim/lookout.py)."""
+    latency = [v for v in result.hazard_replan_latency_s if v is not None]
+    cpu = [p["cpu_time_s"] for p in result.plans if "hazard" in str(p.get("cause", "")).split("+")]
+    return {
+        "hazards": len(result.hazard_clearance_m),
+        "hazards_seen": len(result.hazards_detected),
+        "zones": len(result.zones_made),
+        "hazard_clearance_min_m": min(result.hazard_clearance_m),
+        "hazard_replans": result.replans_by_cause.get("hazard", 0),
+        "hazard_replans_unanswered": len(result.hazard_replan_latency_s) - len(latency),
+        "hazard_latency_max_s": max(latency, default=None),
+        "hazard_latencies_s": json.dumps(latency),
+        "hazard_replan_cpu_s": json.dumps(cpu),
+        "hazard_holds": len(result.hazard_holds),
+        "fallback": result.fallback,
+    }
 
 
 STARTED = "auvdock-trial-started"  # the event topic a trial's start is announced on
