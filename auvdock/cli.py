@@ -386,7 +386,7 @@ def cmd_plan(args) -> int:
 
 # ---------------------------------------------------------------- compare
 def cmd_compare(args) -> int:
-    from .compare import CONVERGED, compare, compare_table
+    from .compare import compare, compare_table
     from .guidance import planners
     from .scenarios import load_scenario
 
@@ -406,7 +406,7 @@ def cmd_compare(args) -> int:
     print(compare_table(rows, args.nodes, args.methods))
     if args.out:
         print(f"written {args.out}")
-    bad = [f"{r['method']}@{r['nodes']}" for r in rows if r["status"] not in CONVERGED]
+    bad = [f"{r['method']}@{r['nodes']}" for r in rows if not r["converged"]]
     if bad:
         raise PlanError(f"{scenario.name}: {len(bad)} of {len(rows)} cells did not converge: {_short(', '.join(bad), 200)}")
     return 0
@@ -434,7 +434,7 @@ def run_report(result, notes=(), tolerance=None) -> str:
         ("max roll, pitch", f"{result.max_roll_deg:.2f} deg, {result.max_pitch_deg:.2f} deg"),
         ("control energy", f"{result.control_energy:.0f} N^2 s"),
         ("plans", f"{1 + result.replans}, CPU {', '.join(f'{1e3 * t:.1f} ms' for t in result.plan_cpu_time_s)}"),
-        *[("plan kept", s) for s in result.plan_status if "previous plan kept" in s],
+        *[("plan not flown", p["status"]) for p in result.plans if not p["flown"]],  # the plan in force stayed (its status says why)
         *[("plan relaxed", _relaxed(p)) for p in result.plans if p["flown"] and p["relaxation"] != "none"],
         *[("fault", _fault_line(f)) for f in result.faults],
         *([("fault verdict", result.fault_verdict)] if result.fault_verdict else []),

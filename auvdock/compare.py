@@ -20,9 +20,6 @@ from .guidance.planners import make_planner
 from .guidance.problem import performance_index
 from .guidance.propagate import propagate
 
-CONVERGED = ("feasible", "Solve_Succeeded")
-
-
 BLOCK = 5  # solves of one method back to back before the next method's turn
 
 
@@ -77,6 +74,7 @@ def _row(method: str, n: int, traj, times: list[float], setup_s: float, idvd_tim
         "drho_m": err.drho_m,
         "dpsi_deg": err.dpsi_deg,
         "status": traj.status.split(";")[0],
+        "converged": bool(traj.success),  # the planner's own verdict (IDVD: feasible; LGLPS: IPOPT converged)
     }
 
 
@@ -100,7 +98,7 @@ def compare_table(rows, node_counts, methods) -> str:
     for m in methods:
         parts = [f"{cell[(m, n)]['drho_m']:.2f}/{cell[(m, n)]['dpsi_deg']:.2f}".rjust(20) for n in node_counts]
         lines.append(f"{m:<11}" + "".join(parts))
-    bad = [f"{r['method']}@{r['nodes']}: {r['status']}" for r in rows if r["status"] not in CONVERGED]
+    bad = [f"{r['method']}@{r['nodes']}: {r['status']}" for r in rows if not r["converged"]]
     if bad:
         lines.append("not converged: " + ", ".join(bad))
     return "\n".join(lines)

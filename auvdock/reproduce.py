@@ -630,7 +630,7 @@ def table_online(ctx: Context, w: Writer) -> None:
         f"a fix every {period:g} s, so {len(plans)} plans in this realisation where the paper shows three), and J per update depends "
         "on where each fix puts the DS (the paper's moved farther each time); a re-plan that cannot be posed or solved leaves the "
         "plan in force: "
-        + ("; ".join(s for s in result.plan_status if "kept" in s) or "none in this realisation")
+        + ("; ".join(p["status"] for p in result.plans if not p["flown"]) or "none in this realisation")
         + f". The seeds' campaign is in `{ctx.online_campaign.out.name}/`{_reused(ctx.online_campaign)}"
         + (f"; its summary.json lists each trial not docked with its error ({_errors(seeds)})." if n > k else "."),
     )

@@ -1,6 +1,8 @@
 """`auvdock plan`: the printed figures and the trajectory JSON it writes."""
 
 import json
+import re
+import time
 
 import numpy as np
 
@@ -14,7 +16,9 @@ KEYS = ["t", "x", "y", "z", "psi", "u", "w", "r", "Tu", "Tw", "Tr"]
 
 def test_plan_writes_the_trajectory_json(tmp_path, capsys):
     out = tmp_path / "traj.json"
+    cpu0 = time.process_time()
     assert main(["plan", "offline", "--nodes", "25", "--out", str(out)]) == 0
+    cpu_call = time.process_time() - cpu0
     text = capsys.readouterr().out
     for label in ("J (Eq. 16)", "CPU time", "arrival time", "max |r|", "BC residuals", "open loop"):
         assert label in text
@@ -24,7 +28,10 @@ def test_plan_writes_the_trajectory_json(tmp_path, capsys):
     problem = load_scenario("offline").problem
     J = performance_index(np.array(data["t"]), np.array([data["Tu"], data["Tw"], data["Tr"]]).T, problem)
     assert abs(J - data["J"]) < 1e-12
-    assert data["cpu_time_s"] > 0
+    # the solve's and the set-up's CPU times: this process's, parts of the call, each the printed one
+    assert data["cpu_time_s"] > 0 and data["cpu_time_s"] + data["setup_cpu_time_s"] <= cpu_call
+    printed = re.search(r"CPU time +([0-9.]+) ms solve +\(([0-9.]+) ms one-off set-up\)", text)
+    assert printed and printed.groups() == (f"{1e3 * data['cpu_time_s']:.2f}", f"{1e3 * data['setup_cpu_time_s']:.2f}")
 
 
 def test_plan_lglps_writes_costates_and_hamiltonian(tmp_path, capsys):

@@ -169,9 +169,16 @@ def test_a_replan_from_inside_a_zones_margin_is_posed_with_that_zone_shrunk():
     pm.on_tick(k, est, est)
     record = pm.records[-1]
     assert record.posed and record.zones_shrunk == [0]
-    if record.flown:
-        path = resample(pm.current.traj, SAMPLES).states[:, :3]
-        assert np.min(np.linalg.norm(path - zone.center, axis=1)) >= zone.radius + 0.5 * scenario.problem.vehicle_radius - CLEAR_TOLERANCE
+    for j in range(1, 1000):  # the re-plan works in slices, one a tick: let it end
+        if pm.job is None:
+            break
+        pm.on_tick(k + j, est, est)
+    assert pm.job is None and record.status
+    # whatever is in force when it ends (the re-plan flown, or the plan kept) keeps the
+    # vehicle no closer to the zone than it strayed (a flown plan inside it would fail here)
+    path = resample(pm.current.traj, SAMPLES).states[:, :3]
+    assert np.min(np.linalg.norm(path - zone.center, axis=1)) >= zone.radius + 0.5 * scenario.problem.vehicle_radius - CLEAR_TOLERANCE
+    assert record.flown or "previous plan kept" in record.status
 
 
 def test_the_budget_is_handed_to_a_planner_that_counts():
