@@ -29,9 +29,8 @@ by more than `replan_threshold` (0.05 m/s) from the one the plan in force was ma
 a plan's path holds the current it was made for, and 0.05 m/s over the remaining minute
 and more is a metre and more of drift for the controller to take up, while the estimate's
 own noise (5 mm/s) never reaches it. No such re-plan comes within `min_interval` (5 s) of
-the last plan, nor in the last `min_remaining` (5 s) before T: tried on `gusty` seeds
-1000-1019, a limit of 10 s (the USBL's) let a current that turned in the last 10 s carry
-seed 1001 1.4 m off the DS; with 5 s all 20 docked.
+the last plan; none comes in the scenario's `[replan] min_remaining_s` before T (the plan
+manager's rule for every re-plan).
 """
 
 from __future__ import annotations
@@ -49,7 +48,6 @@ class CurrentEstimatorSettings:
     time_constant: float = 1.0  # s
     replan_threshold: float = 0.05  # m/s
     min_interval: float = 5.0  # s between a plan and a re-plan the current asks for
-    min_remaining: float = 5.0  # s: no re-plan the current asks for closer to T than this
 
 
 class CurrentEstimator:
@@ -110,9 +108,8 @@ class CurrentKnowledge:
         """A plan was made with the current seen now."""
         self.planned, self.planned_t = self.seen, t
 
-    def moved(self, t: float, remaining: float) -> bool:
-        """The current seen has moved past the threshold since the plan in force was made
-        (`remaining`: the time left to T)."""
-        if self.planned is None or t - self.planned_t < self.settings.min_interval or remaining < self.settings.min_remaining:
+    def moved(self, t: float) -> bool:
+        """The current seen has moved past the threshold since the last plan was asked for."""
+        if self.planned is None or t - self.planned_t < self.settings.min_interval:
             return False
         return math.dist(self.seen, self.planned) > self.settings.replan_threshold

@@ -6,7 +6,9 @@ and the plan's controls at that instant over the remaining time (Eq. 69) wheneve
 re-plan is asked for: in the online scenario on each USBL fix of the DS (every `period`
 s), and through `request_replan(cause)` / `revise(cause, **problem_changes)` for any
 other cause (a current estimate, a hazard, a fault). Every plan asked for leaves a
-`PlanRecord` naming its cause.
+`PlanRecord` naming its cause. A revision that voids the plan in force's own score
+(`stale`: a plan posed for a current the guidance no longer sees, sim/current_estimator.py)
+lets the re-plan replace it as soon as it is admissible.
 
 Decisions:
 - One measure for every candidate, the plan in force included (guidance/scoring.py): its
@@ -139,10 +141,14 @@ class PlanManager:
         if cause not in self.pending:
             self.pending.append(cause)
 
-    def revise(self, cause: str, **changes) -> None:
+    def revise(self, cause: str, stale: bool = False, **changes) -> None:
         """Change the mission as the guidance knows it (current, zones, limits: Problem's
-        fields) and re-plan for it."""
+        fields) and re-plan for it. `stale`: the change voids the plan in force's own score
+        (it was posed for a current no longer seen, say: its bound excess under the change is
+        unknown), so the re-plan replaces it as soon as it is admissible."""
         self.problem = replace(self.problem, **changes)
+        if stale:
+            self._violation = math.inf
         self.request_replan(cause)
 
     def invalidate(self, cause: str) -> None:

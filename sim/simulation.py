@@ -168,7 +168,7 @@ class Simulation:
         if self.lookout is not None:
             self.lookout.watch(k, est, self.plans)
         if self._varying:
-            self.water.update(self.estimator.true_current[:2], est)
+            self._watch_current(k, est)
         self.plans.on_tick(k, truth, est)
         if self.lookout is not None:
             self.lookout.after(k, est, self.plans)
@@ -190,6 +190,19 @@ class Simulation:
         for observer in self.observers:
             observer(self)
         return not self.done
+
+    def _watch_current(self, k: int, est) -> None:
+        """The current the guidance sees this tick (sim/current_estimator.py): every re-plan
+        is posed with it, and a move past the threshold since the last re-plan asks for one."""
+        plans, water, t = self.plans, self.water, k * self.dt_c
+        water.update(self.estimator.true_current[:2], est)
+        if water.moved(t):
+            plans.revise("current", stale=True, current=water.seen)
+        elif plans.pending or plans.due(k):  # a re-plan for another cause starts this tick
+            plans.problem = replace(plans.problem, current=water.seen)
+        else:
+            return
+        water.plan_made(t)
 
     def _declare(self, faults: list[Fault]) -> None:
         """Faults whose time has come: the actuators held (sim/faults.py), the controller

@@ -54,10 +54,9 @@ def test_replan_is_due_past_the_threshold_and_the_interval():
     k.update((0.0, 0.0), solution((0.25, 0.25, 0.0), (0, 0, 0), nu))
     k.plan_made(0.0)
     k.update((0.0, 0.0), solution((0.25, 0.29, 0.0), (0, 0, 0), nu))
-    assert not k.moved(10.0, 100.0)  # 0.04 m/s: within the threshold
+    assert not k.moved(10.0)  # 0.04 m/s: within the threshold
     k.update((0.0, 0.0), solution((0.25, 0.31, 0.0), (0, 0, 0), nu))
-    assert not k.moved(4.0, 100.0) and k.moved(10.0, 100.0)  # 0.06 m/s, once 5 s have passed
-    assert not k.moved(10.0, 4.0)  # not in the last 5 s
+    assert not k.moved(4.0) and k.moved(10.0)  # 0.06 m/s, once 5 s have passed
     known = CurrentKnowledge(True, RG, 0.02)
     assert known.update((0.3, 0.1), solution((0.25, 0.25, 0.0), (0, 0, 0), nu)) == (0.3, 0.1)  # the truth, when known
 
@@ -86,3 +85,27 @@ def test_in_the_loop_the_error_is_the_predicted_noise_and_lag():
                 world.step(2)
     rms = math.sqrt(np.mean(np.square(errors)))
     assert 0.6 * predicted < rms < 1.4 * predicted
+
+
+@pytest.mark.slow
+def test_gusty_replans_on_its_own_estimate_without_usbl():
+    """`gusty` (no USBL): the first plan and every re-plan are posed with the estimate, never
+    the truth; the estimate moving past the threshold asks for re-plans ("current"), and
+    the vehicle docks. One run (seed 0, not a tuning seed)."""
+    from auvdock.scenarios import load_scenario
+    from auvdock.sim.simulation import RunConfig, Simulation
+
+    sim = Simulation(load_scenario("gusty"), RunConfig(seed=0))
+    posed = []
+    revise = sim.plans.revise
+
+    def spy(cause, stale=False, **changes):
+        posed.append((sim.k, changes["current"], sim.estimator.true_current[:2]))
+        revise(cause, stale, **changes)
+
+    sim.plans.revise = spy
+    result = sim.run()
+    assert result.docked and 3 <= result.replans_by_cause.get("current", 0) <= len(posed)  # none in the final seconds
+    assert result.current_error_rms_mps <= 0.03 and not result.current_known
+    for _, seen, truth in posed:
+        assert seen != truth and math.dist(seen, truth) < 0.06  # the estimate, close to the truth
