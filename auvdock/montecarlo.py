@@ -5,8 +5,10 @@ declared in auvdock/cli.py, which imports this module only when the command runs
 
 The command maps the API's fields to its flags (`trials` -> `--trials`, `resume` ->
 `--resume`), prints the summary table, and exits 0 when every trial docked, 1 when one
-did not (or the campaign stopped early: a lost scheduler), 130 on Ctrl-C; in every case
-the finished trials are in DIR/trials.jsonl and the same command with --resume finishes.
+did not (or the campaign stopped early: a lost scheduler), 130 on Ctrl-C (143 SIGTERM, 129
+SIGHUP: one line, which names the folder to resume only when the campaign had begun); in
+every case the finished trials are in DIR/trials.jsonl and the same command with --resume
+finishes.
 """
 
 from __future__ import annotations
@@ -45,8 +47,15 @@ def cmd_montecarlo(args) -> int:
     if result.stopped:
         kept = f"{len(result.rows)} of {result.trials} trials kept in {rows_file}"
         later = "; the figures were skipped: the same command with --report draws them" if result.figures_skipped else ""
-        print(f"auvdock: {result.stopped}: {kept}{later}; the same command with --resume finishes the campaign", file=sys.stderr)
-        return 130 if result.stopped == "interrupted" else 1
+        kept = f"{kept}{later}; the same command with --resume finishes the campaign"
+        if not result.begun:
+            kept = f"the campaign had not begun: nothing was written in {result.out}"
+        if result.stopped == "interrupted":  # Ctrl-C, SIGTERM, SIGHUP: the command line's one line and status
+            stop = KeyboardInterrupt()
+            stop.add_note(kept)
+            raise stop
+        print(f"auvdock: {result.stopped}: {kept}", file=sys.stderr)
+        return 1
     missed = len(result.rows) - result.docked
     if len(result.rows) < result.trials:  # --report of a campaign not finished
         print(f"auvdock: {len(result.rows)} of {result.trials} trials done; the same command with --resume finishes the campaign", file=sys.stderr)

@@ -113,7 +113,7 @@ def check_campaign_folders(campaigns: dict[str, Campaign]) -> None:
     """Refuse, before any work, a campaign folder that holds another campaign (reproduce
     resumes its own campaigns and never replaces anything else)."""
     for c in campaigns.values():
-        Store(c, Existing.RESUME_OR_START)
+        Store(c, Existing.RESUME_OR_START, lock=False).close()
 
 
 def campaign(c: Campaign, workers: int | None) -> CampaignResult:

@@ -556,6 +556,8 @@ def _navigation(file: str, data: dict, T: float) -> NavigationDrift:
 
 def _faults(file: str, data: dict, vehicle: str, T: float) -> tuple[Fault, ...]:
     """The [[faults]]: each names an actuator the vehicle has, a kind that fits it and a time in [0, T]."""
+    if not data["faults"]:
+        return ()  # no vehicle table to read (a campaign validates thousands of scenarios)
     params = load_vehicle(vehicle)
     thrusters = {t.name: t.max for t in params.thrusters}
     out = []

@@ -20,6 +20,7 @@ it is the nose tip, 0.67 m; tests check it against MuJoCo's distances.
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ET
 from functools import cache
@@ -70,5 +71,12 @@ def bounding_radius(mjcf: Path) -> float:
 
 def planner_margin(vehicle: str | Path, allowance: float = TRACKING_ALLOWANCE) -> float:
     """The margin the planner adds to every no-fly zone about the CG (Problem.vehicle_radius)."""
+    return _hull_reach(str(vehicle)) + allowance
+
+
+@functools.lru_cache(maxsize=8)
+def _hull_reach(vehicle: str) -> float:
+    """The hull's bounding radius about the CG, once per vehicle table (a campaign loads
+    thousands of trial scenarios of one vehicle; its table and MJCF are package data)."""
     params = load_vehicle(vehicle)
-    return bounding_radius(params.mjcf) + math.sqrt(sum(c * c for c in params.rg)) + allowance
+    return bounding_radius(params.mjcf) + math.sqrt(sum(c * c for c in params.rg))

@@ -55,7 +55,13 @@ from ..scenarios import load_scenario, read_tables
 from ..seeds import check_seeds
 from ..sim.vehicle import GROUPS
 
-MAX_TRIALS = 100_000  # per set (each ~1 s of CPU and ~2 kB of results): split anything larger
+MAX_TRIALS = 10_000
+"""Per set. Each trial is drawn, validated by the scenario loader and (when it changes the
+scenario) written as a scenario file before any trial runs: 0.28 ms of CPU to draw and
+check a trial (benchmarks/bench_campaign_draws.py: 20,000 trials of `both` in 5.6 s, one
+progress line every CHECK_STEP) and about 1 kB of file; a trial then flies about 1 s of CPU. A larger campaign is several: trial k runs
+with seed S + k, so campaigns with seeds 0, 10000, 20000, ... never share a trial."""
+CHECK_STEP = 2_000  # trials validated between two progress lines
 PAPER_HYDRO = 0.1  # Sec. 5.2: "a 10% variation (uncertainty) applied to hydrodynamic coefficients"
 BC_KEYS = ("x", "y", "z", "psi_deg")
 
@@ -169,7 +175,10 @@ class Campaign:
         `set` defaults to `seeds` for a scenario with [usbl], else `both`; `hydro` to the
         set's default; `out` to montecarlo/<scenario>_<set>_n<N>_s<seed>."""
         if not (isinstance(trials, int) and 1 <= trials <= MAX_TRIALS):
-            raise FieldError("campaign", "trials", f"must lie in [1, {MAX_TRIALS}] per set, got {trials}")
+            why = f"must lie in [1, {MAX_TRIALS}] per set, got {trials}"
+            if isinstance(trials, int) and trials > MAX_TRIALS:
+                why += f" (each is checked and written before any runs: run several campaigns, their seeds {MAX_TRIALS} apart)"
+            raise FieldError("campaign", "trials", why)
         if set is not None and set not in set_names():
             raise FieldError("campaign", "set", f"must be one of {', '.join(set_names())}, got {set!r}")
         sc = load_scenario(scenario)
@@ -181,7 +190,9 @@ class Campaign:
             raise FieldError("campaign", "hydro", f"must lie in [0, 1), got {hydro}")
         assert sc.path is not None  # a scenario loaded from a name or path names its file
         _, text, tables = read_tables(sc.path)
-        out = Path(out) if out else Path("montecarlo") / f"{sc.name}_{set_name}_n{trials}_s{seed}"
+        if out is not None and str(out) == "":
+            raise FieldError("campaign", "out", "needs a folder name, got ''")
+        out = Path(out) if out is not None else Path("montecarlo") / f"{sc.name}_{set_name}_n{trials}_s{seed}"
         return Campaign(str(scenario), sc.name, text, tables, sc.montecarlo.as_dict(), set_name, trials, seed, float(hydro), out, record)
 
     def sets(self) -> tuple[str, ...]:
@@ -288,11 +299,19 @@ def draw_trial(c: Campaign, set_name: str, index: int, trial: int) -> Trial:
     return Trial(trial, set_name, index, c.seed + index, factors, _row_columns(tables, spec.columns), name, tables, arg, header, c.record)
 
 
-def trial_list(c: Campaign) -> list[Trial]:
+def draw_trials(c: Campaign) -> list[Trial]:
+    """Every trial of the campaign, drawn (not validated: `trial_list` validates them)."""
+    return [draw_trial(c, s, i, k * c.trials + i) for k, s in enumerate(c.sets()) for i in range(c.trials)]
+
+
+def trial_list(c: Campaign, progress: Callable[[int, int], None] | None = None) -> list[Trial]:
     """Every trial of the campaign, each drawn scenario validated here (from its tables) so
-    that a draw outside what a scenario allows is refused before any trial runs."""
-    trials = [draw_trial(c, s, i, k * c.trials + i) for k, s in enumerate(c.sets()) for i in range(c.trials)]
+    that a draw outside what a scenario allows is refused before any trial runs.
+    `progress(done, total)` is called every CHECK_STEP trials validated."""
+    trials = draw_trials(c)
     for t in trials:
+        if progress is not None and t.trial % CHECK_STEP == 0 and t.trial:
+            progress(t.trial, len(trials))
         if not t.changes_scenario:
             continue
         try:

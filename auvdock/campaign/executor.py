@@ -12,6 +12,7 @@ import contextlib
 import logging
 import os
 import signal
+import sys
 import uuid
 from collections.abc import Callable, Iterator
 
@@ -74,6 +75,26 @@ def _worker_plugin():
 
 
 @contextlib.contextmanager
+def _workers_stderr() -> Iterator[None]:
+    """/dev/null as the standard error the local workers inherit when they are spawned: a
+    Ctrl-C reaches the whole process group, and a worker still importing Python would print
+    its traceback (five of them, ninety lines) before the plugin below makes it ignore
+    SIGINT. A worker has nothing else to say there: Dask's logs are off, and a trial's
+    failure is in its row. The campaign's own stderr is back when the workers are up."""
+    with contextlib.suppress(AttributeError, ValueError, OSError):
+        sys.stderr.flush()
+    saved = os.dup(2)
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 2)
+    os.close(null)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+@contextlib.contextmanager
 def dask_client(workers: int, scheduler: str | None) -> Iterator:
     """A Client of the cluster at `scheduler`, or of a new LocalCluster of `workers`
     processes with one thread each (its dashboard, if bokeh is installed, on a free port).
@@ -90,10 +111,9 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator:
             client.run(import_sim)
             yield client
         return
-    with (
-        LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL) as cluster,
-        Client(cluster, set_as_default=False) as client,
-    ):
+    with _workers_stderr():
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
+    with cluster, Client(cluster, set_as_default=False) as client:
         client.register_plugin(_worker_plugin(), name="auvdock-ignore-sigint")
         client.run(import_sim)
         yield client

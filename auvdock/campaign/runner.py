@@ -35,6 +35,7 @@ class CampaignResult:
     stopped: str | None = None  # why it stopped early (None: every trial ran)
     files: tuple[Path, ...] = ()  # what the report wrote
     figures_skipped: bool = False  # the report was cut short (Ctrl-C): run_trials=False draws them
+    begun: bool = False  # whether the campaign's folder holds it (campaign.json): resumable
 
     @property
     def out(self) -> Path:
@@ -74,21 +75,23 @@ def run_campaign(
     False writes the report of the trials already in the folder and runs none. Bad input
     raises (FieldError naming the field, ScenarioError) before anything is written."""
     started = time.perf_counter() if started is None else started
-    trials = trial_list(campaign)
+    say = _Say(progress)
+    trials = trial_list(campaign, lambda done, total: say(f"checking the drawn trials: {done} of {total}"))
     address = scheduler_address(scheduler, workers) if run_trials else None
     n_workers = check_workers(workers)
-    store = Store(campaign, existing)
-    reused = len(store.rows)
-    say = _Say(progress)
-    if run_trials:
-        stopped = _run(store, trials, n_workers, address, say)
-    else:
-        store.begin(trials)
-        stopped = None
-    summary, figures = _report(campaign, trials, store, started, stopped, say)
+    with Store(campaign, existing, trials) as store:  # the folder is locked until the report is written
+        reused = len(store.rows)
+        if run_trials:
+            stopped = _run(store, trials, n_workers, address, say)
+        else:
+            store.begin(trials)
+            stopped = None
+        summary, figures = _report(campaign, trials, store, started, stopped, say)
+        begun = store.begun
     files = () if summary is None else tuple(Path(f) for f in summary["files"])
     stopped = stopped or (None if figures else "interrupted")
-    return CampaignResult(campaign, len(trials), list(store.rows), summary, reused, stopped, files, figures_skipped=summary is not None and not figures)
+    skipped = summary is not None and not figures
+    return CampaignResult(campaign, len(trials), list(store.rows), summary, reused, stopped, files, figures_skipped=skipped, begun=begun)
 
 
 class _Say:

@@ -11,18 +11,39 @@ What a campaign may do with a folder (`Existing`): REFUSE one that holds a campa
 RESUME_OR_START (the same campaign is resumed, an empty or absent folder started). A
 folder that holds another campaign is always refused, never replaced: a campaign
 removes and overwrites nothing but its own files.
+
+Hostile folders (docs/cli.md): every file and sub-folder the campaign writes is written
+through auvdock/files.py, never through a symbolic link (a link among the campaign's own
+names is refused before any work); the folder is locked (an exclusive `flock` on
+DIR/.auvdock.lock, held until `close`) so two campaigns never write one folder; the
+campaign is the same when its scenario's content is (not its spelling: `./s.toml` resumes
+`s.toml`); and every line read back on resume is checked (JSON, a row's schema, a trial
+of this campaign, none twice) or refused naming the file and the line (exit 2).
 """
 
 from __future__ import annotations
 
+import contextlib
 import enum
+import errno
+import fcntl
 import json
+import math
 import os
 from pathlib import Path
 
-from ..errors import FieldError, OptionError
-from ..files import atomic_path, check_writable
-from .draws import Campaign, Trial
+from ..errors import FieldError, InputError, OptionError
+from ..files import append_line, check_writable, subfolder, write_text_atomic
+from .draws import Campaign, Trial, draw_trials
+from .report import FIGURES
+from .trial import RESULT_COLUMNS
+
+LOCK = ".auvdock.lock"
+RECORDS = ("campaign.json", "trials.jsonl", "paths.jsonl")  # any one of them: the folder holds a campaign
+OWN = (*RECORDS, "summary.json", "trials.parquet", "campaign.rrd", *FIGURES, "scenarios", "rrd", LOCK)
+_TEXT_COLUMNS = ("error", "ended", "message")
+PATH_FORM = '{"trial": k, "xyz": [[x, y, z], ...]}'
+_STATUSES = ("ok", "failed")
 
 
 class Existing(enum.Enum):
@@ -31,36 +52,118 @@ class Existing(enum.Enum):
     RESUME_OR_START = "resume-or-start"
 
 
-def read_jsonl(path: Path) -> list[dict]:
-    """The complete lines of a JSON-lines file (a line cut short by a crash is skipped)."""
+def _lines(path: Path):
+    """(line number, JSON value) of every complete line (one a crash cut short, the last
+    without its newline, is skipped); InputError naming the file and line for one that
+    is not JSON."""
     if not path.exists():
-        return []
+        return
     data = path.read_bytes()
-    return [json.loads(line) for line in data[: data.rfind(b"\n") + 1].splitlines() if line.strip()]
+    for n, line in enumerate(data[: data.rfind(b"\n") + 1].splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            yield n, json.loads(line)
+        except (ValueError, RecursionError):
+            raise InputError(str(path), f"line {n}", "not JSON: delete or repair the line") from None
+
+
+def read_jsonl(path: Path) -> list[dict]:
+    """The complete lines of a JSON-lines file, each a JSON value."""
+    return [value for _, value in _lines(path)]
+
+
+def _number(value) -> bool:
+    return value is None or (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value))
+
+
+def row_problem(row, trial: Trial | None) -> str | None:
+    """Why `row` is not a row of `trial` (None when it is one): trials.jsonl's schema."""
+    if not isinstance(row, dict):
+        return f"not a trial's row (a JSON object), got {type(row).__name__}"
+    if trial is None:
+        return f"trial {row.get('trial')!r} is not one of this campaign's"
+    want = {k: v for k, v in trial.columns().items() if k in ("trial", "set", "index", "seed")}
+    got = {k: row.get(k) for k in want}
+    if got != want:
+        return f"{got} is not this campaign's trial {trial.trial} ({want})"
+    missing = [k for k in RESULT_COLUMNS if k not in row]
+    if missing:
+        return f"no {', '.join(missing[:3])}{'...' if len(missing) > 3 else ''}: not a trial's row"
+    if row["status"] not in _STATUSES or not isinstance(row["docked"], bool):
+        return f"status {row['status']!r} / docked {row['docked']!r}: not a trial's row"
+    for key in RESULT_COLUMNS:
+        ok = isinstance(row[key], str) or row[key] is None if key in _TEXT_COLUMNS else key in ("status", "docked") or _number(row[key])
+        if not ok:
+            return f"{key} = {str(row[key])[:40]!r}: not a trial's value"
+    return None
 
 
 def holds_campaign(out: Path) -> bool:
-    return (out / "campaign.json").exists() or (out / "trials.jsonl").exists()
+    return any(os.path.lexists(out / name) for name in RECORDS)
 
 
 class Store:
-    """The campaign's directory (see the module docstring)."""
+    """The campaign's directory (see the module docstring). `trials`: the campaign's
+    trials (drawn here when not given), against which rows read back are checked.
+    The folder is created and stays locked until `close()` (or the end of a `with`
+    block); `lock=False` checks the folder only (and creates nothing)."""
 
-    def __init__(self, campaign: Campaign, existing: Existing = Existing.REFUSE):
+    def __init__(self, campaign: Campaign, existing: Existing = Existing.REFUSE, trials: list[Trial] | None = None, lock: bool = True):
         self.c, self.out = campaign, campaign.out
         self.rows_file, self.paths_file = self.out / "trials.jsonl", self.out / "paths.jsonl"
-        self.resumed = self._check(existing)
-        self.rows = read_jsonl(self.rows_file)
+        self._lock: int | None = None
+        self._check_folder()
+        made = not os.path.lexists(self.out)
+        self._created = self._made = False
+        if lock:  # lock=False: a check only, before any work (nothing is created)
+            self._lock, self._created = _lock(self.out)
+            self._made = made
+        try:
+            self.resumed = self._check(existing)
+            self.trials = {t.trial: t for t in (trials if trials is not None else draw_trials(campaign))}
+            self.rows = self._read_rows() if self.resumed else []
+        except BaseException:
+            self.close()
+            raise
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the folder's lock. The lock file stays (removing it could race another
+        campaign), unless this store created it and nothing was begun (a refusal, a
+        Ctrl-C before the cluster was up): then it goes, and the folder if made here."""
+        if self._lock is None:
+            return
+        if self._created and not self.begun:
+            with contextlib.suppress(OSError):
+                os.unlink(self.out / LOCK)
+                if self._made:
+                    os.rmdir(self.out)
+        os.close(self._lock)
+        self._lock = None
+
+    def _check_folder(self) -> None:
+        if self.out.exists() and not self.out.is_dir():
+            raise FieldError("campaign", "out", f"{self.out} is not a directory")
+        try:
+            check_writable("out", self.out / "campaign.json")
+        except OptionError as err:
+            raise FieldError("campaign", "out", err.why) from None
+        links = [name for name in OWN if os.path.islink(self.out / name)]
+        if links:
+            raise FieldError("campaign", "out", f"{self.out / links[0]} is a symbolic link: a campaign writes its files in its own folder only")
 
     def _check(self, existing: Existing) -> bool:
         """Whether the folder holds this campaign to resume; refuses what the mode forbids."""
         meta = self.out / "campaign.json"
-        if self.out.exists() and not self.out.is_dir():
-            raise FieldError("campaign", "out", f"{self.out} is not a directory")
-        try:
-            check_writable("out", meta)
-        except OptionError as err:
-            raise FieldError("campaign", "out", err.why) from None
         if not holds_campaign(self.out):
             if existing is Existing.RESUME:
                 raise FieldError("campaign", "resume", f"{self.out} holds no campaign to resume (no campaign.json)")
@@ -68,32 +171,49 @@ class Store:
         if existing is Existing.REFUSE:
             raise FieldError("campaign", "out", f"{self.out} already holds a campaign: resume it, or choose another folder")
         if not meta.exists():
-            raise FieldError("campaign", "out", f"{self.out} holds trials.jsonl but no campaign.json: not a campaign to resume; choose another folder")
+            raise FieldError("campaign", "out", f"{self.out} holds campaign files but no campaign.json: not a campaign to resume; choose another folder")
         try:
             old = json.loads(meta.read_text())
-        except (ValueError, OSError) as err:
+        except (ValueError, OSError, RecursionError) as err:
             raise FieldError("campaign", "resume", f"{meta} is not a campaign's record ({type(err).__name__}); start again in another folder") from None
         for key, value in self.c.identity().items():
+            if key == "scenario":  # its spelling: the campaign is its content's (scenario_sha256)
+                continue
             if not isinstance(old, dict) or old.get(key) != value:
                 was = old.get(key) if isinstance(old, dict) else None
                 raise FieldError("campaign", "out", f"{self.out} holds another campaign ({key} {was!r}, not {value!r}); choose another folder")
         return True
 
+    def _read_rows(self) -> list[dict]:
+        """trials.jsonl's rows, each checked (row_problem), none twice; paths.jsonl's lines too."""
+        rows: dict[int, dict] = {}
+        for n, row in _lines(self.rows_file):
+            key = row.get("trial") if isinstance(row, dict) else None
+            trial = self.trials.get(key) if isinstance(key, int) and not isinstance(key, bool) else None
+            if isinstance(row, dict) and trial is None:
+                why = f"trial {repr(key)[:40]} is not one of this campaign's 0 to {len(self.trials) - 1}"
+            else:
+                why = row_problem(row, trial)
+            if why is None and key in rows:
+                why = f"trial {key} is there twice (first on an earlier line)"
+            if why:
+                raise InputError(str(self.rows_file), f"line {n}", f"{why}; delete the line to run its trial again")
+            rows[key] = row
+        self.paths()  # checked now, before any work
+        return list(rows.values())
+
     def begin(self, trials: list[Trial]) -> None:
         """Write campaign.json and the trials' scenario files; cut a line a crash left half-written."""
-        (self.out / "scenarios").mkdir(parents=True, exist_ok=True)
-        with atomic_path(self.out / "campaign.json") as tmp:
-            tmp.write_text(json.dumps(self.c.identity(), indent=1))
+        folder = subfolder(self.out, "scenarios")
+        write_text_atomic(self.out / "campaign.json", json.dumps(self.c.identity(), indent=1))
         for t in trials:
             if t.changes_scenario:
-                with atomic_path(self.out / "scenarios" / f"{t.file}.toml") as tmp:
-                    tmp.write_text(t.scenario_text())
+                write_text_atomic(folder / f"{t.file}.toml", t.scenario_text())
         for path in (self.rows_file, self.paths_file):
             if path.exists():
                 data = path.read_bytes()
-                if not data.endswith(b"\n") and data:
-                    with open(path, "r+b") as f:
-                        f.truncate(data.rfind(b"\n") + 1)
+                if data and not data.endswith(b"\n"):
+                    write_text_atomic(path, data[: data.rfind(b"\n") + 1])
 
     @property
     def begun(self) -> bool:
@@ -102,22 +222,47 @@ class Store:
     def append(self, trial: Trial, row: dict, extras: dict) -> None:
         """Path, recording, then the row: a row in trials.jsonl means the trial is done."""
         if "rrd" in extras:
-            rrd = self.out / "rrd" / f"{trial.file}.rrd"
-            rrd.parent.mkdir(exist_ok=True)
-            with atomic_path(rrd) as tmp:
-                tmp.write_bytes(extras["rrd"])
+            rrd = subfolder(self.out, "rrd") / f"{trial.file}.rrd"
+            write_text_atomic(rrd, extras["rrd"])
             row["rrd"] = str(rrd)
         if "path" in extras:
-            _append_line(self.paths_file, {"trial": trial.trial, "xyz": extras["path"]})
-        _append_line(self.rows_file, row)
+            append_line(self.paths_file, json.dumps({"trial": trial.trial, "xyz": extras["path"]}, allow_nan=False))
+        append_line(self.rows_file, json.dumps(row, allow_nan=False))
         self.rows.append(row)
 
     def paths(self) -> dict[int, list]:
-        return {p["trial"]: p["xyz"] for p in read_jsonl(self.paths_file)}
+        """paths.jsonl: trial -> its path (a trial run again after a crash between its path
+        and its row has two lines: the last is its run's); InputError for a bad line."""
+        out: dict[int, list] = {}
+        for n, line in _lines(self.paths_file):
+            trial = line.get("trial") if isinstance(line, dict) else None
+            xyz = line.get("xyz") if isinstance(line, dict) else None
+            if trial not in self.trials or isinstance(trial, bool) or not _points(xyz):
+                raise InputError(str(self.paths_file), f"line {n}", f"not a path of this campaign's trials ({PATH_FORM}); delete the line")
+            out[trial] = xyz
+        return out
 
 
-def _append_line(path: Path, obj: dict) -> None:
-    with open(path, "a") as f:
-        f.write(json.dumps(obj, allow_nan=False) + "\n")
-        f.flush()
-        os.fsync(f.fileno())
+def _points(xyz) -> bool:
+    return isinstance(xyz, list) and all(isinstance(p, list) and len(p) == 3 and all(_number(v) and v is not None for v in p) for p in xyz)
+
+
+def _lock(out: Path) -> tuple[int, bool]:
+    """An exclusive lock on the campaign folder (created if missing): (the lock's
+    descriptor, whether its file was created here); FieldError when another campaign holds it."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / LOCK
+    created = not os.path.lexists(path)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
+    except OSError as err:
+        raise FieldError("campaign", "out", f"cannot lock {path}: {err.strerror or err}") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as err:
+        os.close(fd)
+        if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            why = f"{out} is in use by another campaign (it holds {path}): wait for it to end, or choose another folder"
+            raise FieldError("campaign", "out", why) from None
+        raise FieldError("campaign", "out", f"cannot lock {path}: {err.strerror or err}") from None
+    return fd, created

@@ -105,7 +105,8 @@ def test_one_seed_rule():
 def test_another_campaigns_folder_is_refused_and_left_as_it_was(tmp_path):
     out = tmp_path / "mc"
     first = Campaign.create(str(SHORT), "dock", trials=2, seed=0, out=out)
-    Store(first).begin(trial_list(first))
+    with Store(first) as store:
+        store.begin(trial_list(first))
     (out / "notes.txt").write_text("mine")
     before = snapshot(out)
     other = dataclasses.replace(first, seed=1)
@@ -113,7 +114,9 @@ def test_another_campaigns_folder_is_refused_and_left_as_it_was(tmp_path):
         with pytest.raises(FieldError, match=r"another campaign|already holds") as err:
             run_campaign(other, workers=1, existing=existing)
         assert err.value.field == "out"
-    assert Store(first, Existing.RESUME).resumed and Store(first, Existing.RESUME_OR_START).resumed
+    for existing in (Existing.RESUME, Existing.RESUME_OR_START):
+        with Store(first, existing) as store:  # one at a time: a store holds the folder's lock
+            assert store.resumed
     assert snapshot(out) == before
 
 
@@ -154,7 +157,8 @@ def test_reproduce_refuses_a_seed_its_campaigns_cannot_use(tmp_path, capsys):
 def test_montecarlo_refuses_another_campaigns_folder(tmp_path, capsys):
     out = tmp_path / "mc"
     c = Campaign.create(str(SHORT), "both", trials=2, seed=0, out=out)
-    Store(c).begin(trial_list(c))
+    with Store(c) as store:
+        store.begin(trial_list(c))
     before = snapshot(out)
     argv = ["montecarlo", str(SHORT), "--trials", "2", "--seed", "5", "--out", str(out)]
     assert main([*argv, "--resume"]) == 2

@@ -100,7 +100,7 @@ REFUSED = [
     ("missing scenario file", ["plan", "missing.toml"], "file not found"),
     ("--out is a folder", ["plan", "offline", "--out", "{dir}"], "--out: cannot write"),
     ("--json is a folder", ["run", "offline", "--json", "{dir}"], "--json: cannot write"),
-    ("montecarlo --trials 0", ["montecarlo", "offline", "--trials", "0"], "--trials: must lie in [1, 100000]"),
+    ("montecarlo --trials 0", ["montecarlo", "offline", "--trials", "0"], "--trials: must lie in [1, 10000]"),
     ("montecarlo: a bad [montecarlo] value", ["montecarlo", "{corpus}/range_montecarlo_huge.toml"], "montecarlo.x: must lie in [0, 100000] m"),
 ]
 # More of the same, in-process (the same checks, without a Python start-up each):
