@@ -14,15 +14,17 @@ Decisions:
   beside the route that the plan already clears asks for nothing, so the re-plans of a
   hazard seen better ping after ping (5 a second) do not supersede one another for
   nothing.
-- Never flying through a zone silently: a plan in force that a zone blocks is flown only
-  while its re-plan's first slice is solved (the same control tick); if that slice has
-  no plan clear of the zones, the vehicle stops and holds where it is, at its heading (`HoldPlan`:
-  zero speed through the water, sim/active_plan.py) while the re-plan goes on, and flies
-  its plan as soon as one clears the zones. A re-plan that ends with none leaves the
-  vehicle holding and a hazard re-plan is asked for again every `HOLD_RETRY_S` s, or
-  when a zone changes (zones seen better may open a way), never superseding one in
-  progress. Every hold is in the result (`hazard_holds`: start and end times); a run
-  that ends holding says so (`fallback`).
+- Never flying through a zone silently: the plan in force that a zone blocks is made
+  inadmissible (`PlanManager.invalidate`: the first plan clear of the zones replaces it)
+  and is flown only while the zone is more than `HOLD_AHEAD_S` = 10 s ahead on it (5 m at
+  the route's 0.5 m/s: the re-plan has time, and stopping takes a few seconds); its
+  re-plans are asked for again as each ends without a clear plan. Then the vehicle stops
+  and holds where it is (`HoldPlan`, sim/active_plan.py), heading into the current (so it
+  keeps a surge speed through the water above the current's, which a re-plan from the
+  hold needs, Sec. 2.2), and flies a plan as soon as one clears the zones: a hazard
+  re-plan is asked for every `HOLD_RETRY_S` = 5 s, or when a zone changes (zones seen
+  better may open a way), never superseding one in progress. Every hold is in the result
+  (`hazard_holds`: start and end times); a run that ends holding says so (`fallback`).
 
 Everything is kept for the recording and the result: each ping's returns (world frame,
 as the vehicle placed them) and fan, each zone's history, and the sonar's first return
@@ -46,6 +48,7 @@ from .sonar import Sonar
 from .world import World
 
 HOLD_RETRY_S = 5.0  # s between hazard re-plans asked for while holding
+HOLD_AHEAD_S = 10.0  # s: a blocked plan is flown (its re-plans retried) until its zone is this near
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,7 @@ class Lookout:
         self.held: HoldPlan | None = None  # the hold this watch declared, when it did
         self._blocked = None  # the plan in force a zone blocks, while its re-plan is asked for
         self._retry_k = 0
+        self._conflict_k = 0  # the step at which the blocked plan enters a zone's margin
         self.holds: list[list] = []  # [start, end (None: held to the end)] of every hold, s
 
     def due(self, k: int) -> bool:
@@ -102,26 +106,46 @@ class Lookout:
         if changed:
             plans.problem = replace(plans.problem, obstacles=self.zones_for(plans.problem, plans.ds, plans.margin()))
         holding = self.held is not None and plans.current is self.held
-        if holding:  # a re-plan from the hold: on a change or every HOLD_RETRY_S, never superseding one in progress
+        if holding or self._blocked is not None:  # a re-plan on a change or when the last one ended, never superseding one
             ask = plans.job is None and (bool(changed) or k >= self._retry_k)
         else:
             ask = bool(changed) and self.blocks(changed, plans.current, plans.margin(), k)
         if ask:
             plans.invalidate("hazard")
-            self.triggers.append((t, changed))
-            self._blocked = plans.current if not holding else None
-            self._retry_k = k + int(round(HOLD_RETRY_S / self.dt_c))
+            if not holding and self._blocked is None:
+                self.triggers.append((t, changed))
+                self._blocked = plans.current
+            self._retry_k = k + int(round((HOLD_RETRY_S if holding else 0.0) / self.dt_c))
+        if self._blocked is not None and self._blocked is plans.current:
+            self._conflict_k = self.conflict(plans.current, plans.margin(), k)
 
     def after(self, k: int, est: Estimate, plans) -> None:
-        """After the plan manager's tick: a blocked plan still in force becomes a hold."""
+        """After the plan manager's tick: a blocked plan still in force becomes a hold once
+        the zone it enters is less than HOLD_AHEAD_S ahead."""
         if self.held is not None and plans.current is not self.held and self.holds[-1][1] is None:
             self.holds[-1][1] = k * self.dt_c  # a plan clear of the zones ended the hold
-        blocked, self._blocked = self._blocked, None
-        if blocked is None or plans.current is not blocked:  # nothing blocked, or a clear plan was adopted
+        if self._blocked is None or plans.current is not self._blocked:  # nothing blocked, or a clear plan was adopted
+            self._blocked = None
             return
-        self.held = HoldPlan(est.position, est.euler[2], k, plans.lookahead)
+        if k < self._conflict_k - int(round(HOLD_AHEAD_S / self.dt_c)):
+            return
+        c = plans.problem.current
+        heading = math.atan2(-c[1], -c[0]) if math.hypot(*c) > 0 else est.euler[2]  # into the current: a re-plan needs u above it
+        self.held, self._blocked = HoldPlan(est.position, heading, k, plans.lookahead), None
         plans.current = self.held
         self.holds.append([k * self.dt_c, None])
+        self._retry_k = k
+
+    def conflict(self, plan, margin: float, k: int) -> int:
+        """The first step from k on at which the plan comes within `margin` of a sonar zone."""
+        zones = self.map.obstacles()
+        j0 = min(max(k - plan.k0, 0), plan.last)
+        p = plan.positions[j0:]
+        inside = np.zeros(len(p), dtype=bool)
+        for z in zones:
+            inside |= np.linalg.norm(p - np.asarray(z.center), axis=1) < z.radius + margin
+        hit = np.flatnonzero(inside)
+        return k + int(hit[0]) if len(hit) else k + len(p)
 
     def zones_for(self, problem, ds, margin: float) -> tuple[Obstacle, ...]:
         """The charted zones and the sonar's, shrunk off the start and the DS (module docstring)."""

@@ -15,6 +15,15 @@ capsule, sheet), its place and its size:
   length U(4, 12) m, radius U(0.1, 0.5) m, lying at any heading or standing upright), a
   net or kelp line (sheet, U(6, 16) m long, U(4, 10) m tall, across the route within
   +-30 deg).
+The heave thrust the guidance may plan with is capped at `TW_MAX` = 10 N (`[limits]
+Tw_max`, kept if the scenario's is lower), as in the online scenario. Decision, measured on
+the tuning trials (campaign seed 1000): a detour under a net or over a pipe is a vertical
+manoeuvre, and the reduced model's heave mass (30.5 kg, Sec. 3.3) is less than half the
+6-DOF vehicle's with its added mass (66 kg); with the offline scenario's 20 N the plans
+asked for heave accelerations the vehicle follows only at half the rate, and 3 of 20 trials
+missed Eq. (67) by a depth lag at T (0.6-1.4 m) and one met the net 3 m above its planned
+depth; at 10 N those four docked or held clear.
+
 A draw that the scenario loader refuses (a hazard over the start or the funnel) is bad
 input: the campaign says so before any trial runs. The depth is clipped so that every
 hazard's centre stays 1 m below the surface.
@@ -29,6 +38,7 @@ import numpy as np
 from .draws import Campaign, DrawSet, register
 
 SHAPES = ("sphere", "box", "capsule", "sheet")
+TW_MAX = 10.0  # N, the heave thrust a hazards trial plans with (module docstring)
 
 
 def _size(rng: np.random.Generator, shape: str, route_yaw: float) -> dict:
@@ -56,7 +66,9 @@ def draw_hazards(rng: np.random.Generator, tables: dict, c: Campaign) -> dict:
         p = start + rng.uniform(0.15, 0.8) * route + rng.uniform(-6.0, 6.0) * across
         p[2] = max(1.0, p[2] + rng.uniform(-2.0, 2.0))
         hazards.append({"shape": shape, "x": float(p[0]), "y": float(p[1]), "z": float(p[2]), **{k: float(v) for k, v in _size(rng, shape, yaw).items()}})
-    return {**tables, "sonar": dict(tables.get("sonar", {})), "hazards": [*tables.get("hazards", []), *hazards]}
+    limits = {**tables.get("limits", {})}
+    limits["Tw_max"] = min(float(limits.get("Tw_max", TW_MAX)), TW_MAX)
+    return {**tables, "limits": limits, "sonar": dict(tables.get("sonar", {})), "hazards": [*tables.get("hazards", []), *hazards]}
 
 
 register(
