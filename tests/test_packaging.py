@@ -9,6 +9,8 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
+
 import auvdock.control
 import auvdock.guidance
 import auvdock.sim
@@ -47,6 +49,7 @@ def test_no_top_level_control_guidance_or_sim_is_ours():
     subprocess.run([sys.executable, "-c", code], check=True, cwd="/")
 
 
+@pytest.mark.slow
 def test_a_built_wheel_imports_and_carries_the_data(tmp_path):
     # built from a copy of the sources: setuptools leaves build/ and *.egg-info beside them
     src = tmp_path / "src"
@@ -72,6 +75,7 @@ def test_a_built_wheel_imports_and_carries_the_data(tmp_path):
     subprocess.run([sys.executable, "-c", code], check=True, cwd=str(tmp_path))
 
 
+@pytest.mark.slow
 def test_dependency_arrows_point_one_way():
     """guidance imports nothing of ours and never MuJoCo; control imports numpy and guidance's types at most."""
     checks = (
@@ -83,6 +87,7 @@ def test_dependency_arrows_point_one_way():
         subprocess.run([sys.executable, "-c", code], check=True, cwd="/")
 
 
+@pytest.mark.slow
 def test_plan_and_compare_never_import_mujoco_or_rerun(tmp_path):
     code = (
         "import sys\n"
@@ -95,6 +100,7 @@ def test_plan_and_compare_never_import_mujoco_or_rerun(tmp_path):
     subprocess.run([sys.executable, "-c", code], check=True, cwd=str(tmp_path), capture_output=True)
 
 
+@pytest.mark.slow
 def test_the_physics_compiles_where_no_numba_cache_is_writable(tmp_path):
     """Read-only site-packages and no writable cache directory: numba compiles in the process."""
     code = (

@@ -165,6 +165,7 @@ def _refused(code, out, err, before, after, says) -> None:
     assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", REFUSED, ids=[c[0] for c in REFUSED])
 def test_bad_input_is_refused_before_any_work(refused, case):
     _refused(*refused[case[0]], case[2])
@@ -211,6 +212,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow
 def test_a_failed_recording_costs_the_recording_only(tmp_path, short):
     """The recording write fails half-way (as a full disk would): the table and the JSON
     are out, the exit status is the docking's, one line says the recording failed, the old
@@ -229,6 +231,7 @@ def test_a_failed_recording_costs_the_recording_only(tmp_path, short):
     assert not [p for p in tmp_path.rglob(".*tmp")]
 
 
+@pytest.mark.slow
 def test_runs_write_whole_files_with_the_usual_mode_and_never_collide(tmp_path, short):
     """Two runs of the same scenario and seed started together: two recordings (the default
     names cannot collide), each a whole Rerun file; every file written is 0644 under 022."""
@@ -254,6 +257,7 @@ def test_a_default_name_taken_gets_a_suffix(tmp_path, monkeypatch):
     assert first.stat().st_mode & 0o777 == usual_mode()
 
 
+@pytest.mark.slow
 def test_plan_and_compare_files_have_the_usual_mode(tmp_path, capsys):
     assert main(["plan", "offline", "--nodes", "10", "--out", str(tmp_path / "p.json")]) == 0
     assert main(["compare", "offline", "--nodes", "10", "--methods", "idvd,baseline", "--repeat", "1", "--out", str(tmp_path / "c.json")]) == 0
@@ -261,6 +265,7 @@ def test_plan_and_compare_files_have_the_usual_mode(tmp_path, capsys):
         assert (tmp_path / name).stat().st_mode & 0o777 == usual_mode()
 
 
+@pytest.mark.slow
 def test_a_run_that_cannot_be_posed_is_one_line_exit_1_and_leaves_nothing(tmp_path):
     """A USBL fix off by kilometres puts the DS above the surface: no problem to pose."""
     scenario, work = tmp_path / "unposable.toml", tmp_path / "work"
@@ -271,12 +276,14 @@ def test_a_run_that_cannot_be_posed_is_one_line_exit_1_and_leaves_nothing(tmp_pa
     assert list(work.iterdir()) == [work / "runs"] and not list((work / "runs").iterdir())
 
 
+@pytest.mark.slow
 def test_a_run_that_no_plan_reaches_flies_the_least_violating_one(tmp_path):
     """A plan is always flown: the dock 9 km away is not reached, the run says so (exit 1)."""
     code, out, err = finished(auvdock("run", str(CORPUS / "huge_far_apart.toml"), "--no-record", cwd=tmp_path))
     assert code == 1 and "not docked" in one_line(err) and "least violation" in out
 
 
+@pytest.mark.slow
 def test_a_diverging_run_keeps_mujocos_warnings_out_of_the_working_folder(tmp_path, short, monkeypatch, capsys):
     """Past the factor range (allowed here by hand) the physics diverges: the run ends,
     exit 1 with one line, MuJoCo's warnings are in the result JSON, no MUJOCO_LOG.TXT."""
@@ -312,6 +319,7 @@ def _mapped(pid: int, library: str) -> bool:
         return False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc to see what the child has loaded")
 @pytest.mark.parametrize(
     "args, library, after",
@@ -338,6 +346,7 @@ def test_ctrl_c_is_exit_130_with_one_line(tmp_path, args, library, after):
     assert not [p for p in tmp_path.rglob("*") if p.is_file()]
 
 
+@pytest.mark.slow
 def test_ctrl_c_inside_ipopt_is_not_swallowed(offline):
     """CasADi catches Ctrl-C inside IPOPT and ends the solve; the planner raises it again."""
     import threading
@@ -356,17 +365,20 @@ def test_ctrl_c_inside_ipopt_is_not_swallowed(offline):
 
 
 # ---------------------------------------------------------------- exit 1, progress, help, --debug
+@pytest.mark.slow
 def test_an_infeasible_plan_is_one_line_exit_1(tmp_path):
     code, out, err = finished(auvdock("plan", str(CORPUS / "huge_far_apart.toml"), cwd=tmp_path))
     assert code == 1 and "found no feasible plan" in one_line(err) and "status" in out
 
 
+@pytest.mark.slow
 def test_plan_idvd_rate_says_idvd_rate(tmp_path):
     code, out, err = finished(auvdock("plan", "offline", "--method", "idvd-rate", "--nodes", "15", "--out", "t.json", cwd=tmp_path))
     assert code == 0 and err == ""
     assert "method idvd-rate" in out and json.loads((tmp_path / "t.json").read_text())["method"] == "idvd-rate"
 
 
+@pytest.mark.slow
 def test_compare_shows_progress_one_line_per_cell(tmp_path):
     code, out, err = finished(auvdock("compare", "offline", "--nodes", "8,10", "--methods", "idvd,baseline", "--repeat", "1", cwd=tmp_path))
     assert code == 0 and "CPU time, ms" in out
@@ -383,6 +395,7 @@ def test_help_shows_defaults_and_replay_has_help(capsys):
     assert "the .rrd file" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_debug_shows_the_traceback_and_internal_errors_are_one_line(tmp_path, monkeypatch, capsys):
     code, _, err = finished(auvdock("plan", str(CORPUS / "nonfinite_T_nan.toml"), "--debug", cwd=tmp_path))
     assert code == 2 and "Traceback" in err and err.strip().splitlines()[-1].endswith("T: is NaN")
@@ -397,6 +410,7 @@ def test_debug_shows_the_traceback_and_internal_errors_are_one_line(tmp_path, mo
     assert "Traceback" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_minimum_node_counts_plan_run_and_compare(tmp_path, short, capsys):
     """Each method at its registered minimum: plan and compare converge, a run flies to T."""
     from auvdock.guidance import planners
@@ -449,6 +463,7 @@ def test_hostile_scenario_file(tmp_path, capsys, name, code, key, why):
         assert not out.exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["binary_random.toml", "syntax_deep_nesting.toml", "huge_many_obstacles.toml"])
 def test_hostile_scenario_file_as_a_user_runs_it(tmp_path, name):
     code, out, err = finished(auvdock("run", str(CORPUS / name), cwd=tmp_path), timeout=60)

@@ -5,6 +5,7 @@ import re
 import time
 
 import numpy as np
+import pytest
 
 from auvdock.cli import main
 from auvdock.guidance import planners
@@ -59,6 +60,7 @@ def test_missing_casadi_is_one_line_exit_2(monkeypatch, capsys):
     assert len(err) == 1 and "pip install 'auvdock[lglps]'" in err[0]
 
 
+@pytest.mark.slow
 def test_compare_writes_table_1(tmp_path, capsys):
     out = tmp_path / "c.json"
     assert main(["compare", "offline", "--nodes", "15,20", "--repeat", "1", "--out", str(out)]) == 0

@@ -26,6 +26,8 @@ from auvdock.cli import main
 from auvdock.errors import ScenarioError
 from auvdock.scenarios import MAX_ITEMS, MAX_KEY_PARTS, load_scenario
 
+pytestmark = pytest.mark.slow  # whole runs in subprocesses, signals and pipes
+
 
 def cli(*args, cwd: Path, code: str | None = None, env: dict | None = None, **popen) -> subprocess.Popen:
     cmd = [sys.executable, "-c", code, *args] if code else [sys.executable, "-m", "auvdock.cli", *args]

@@ -15,6 +15,8 @@ import rerun.chunk
 
 from auvdock.cli import main
 
+pytestmark = pytest.mark.slow  # whole runs streamed to a viewer
+
 
 def free_port() -> int:
     with socket.socket() as s:

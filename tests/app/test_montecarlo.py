@@ -114,6 +114,7 @@ def test_default_set_is_seeds_online_and_both_offline():
     assert _campaign("offline").hydro == 0.1
 
 
+@pytest.mark.slow
 def test_one_and_two_workers_give_the_same_rows(short, two_workers, tmp_path):
     out = tmp_path / "one"
     assert main(flags(short, out, "--workers", "1")) == 0
@@ -124,6 +125,7 @@ def test_one_and_two_workers_give_the_same_rows(short, two_workers, tmp_path):
     assert len({r["worker"] for r in two}) == 2 and len({r["drho_m"] for r in two}) == 4
 
 
+@pytest.mark.slow
 def test_a_rows_command_reruns_its_trial(two_workers, tmp_path, capsys):
     row = next(r for r in rows_of(two_workers) if r["set"] == "dock" and r["index"] == 1)
     argv = shlex.split(row["command"])
@@ -137,6 +139,7 @@ def test_a_rows_command_reruns_its_trial(two_workers, tmp_path, capsys):
     assert f"result JSON         {tmp_path / 'r.json'}" in printed  # `run` names the files it wrote
 
 
+@pytest.mark.slow
 def test_the_report(two_workers):
     import pyarrow.parquet as pq
     import rerun
@@ -170,6 +173,7 @@ def test_the_report(two_workers):
         assert d == pytest.approx(r["drho_m"], abs=2e-3)
 
 
+@pytest.mark.slow
 def test_the_campaign_says_what_it_does_before_and_after_its_trials(two_workers):
     lines = (two_workers.parent / "two.stdout").read_text().splitlines()
     first = next(i for i, line in enumerate(lines) if line.startswith("[1/4] "))
@@ -192,6 +196,7 @@ def _wait_for_rows(out: Path, n: int, proc, seconds: float = 60.0) -> None:
     raise AssertionError(f"fewer than {n} rows in {out} after {seconds} s")
 
 
+@pytest.mark.slow
 def test_interrupted_then_resumed_keeps_every_trial_once(short, tmp_path):
     out = tmp_path / "interrupted"
     argv = flags(short, out, "--workers", "1", trials=4)
@@ -262,6 +267,7 @@ def _suppress_lookup():
     return contextlib.suppress(ProcessLookupError)
 
 
+@pytest.mark.slow
 def test_scheduler_runs_the_same_campaign(dask_cluster, short, two_workers, tmp_path):
     out = tmp_path / "remote"
     assert main(flags(short, out, "--scheduler", dask_cluster)) == 0
@@ -277,6 +283,7 @@ def _workers(address: str) -> set[str]:
         return set(client.scheduler_info()["workers"])
 
 
+@pytest.mark.slow
 def test_a_killed_worker_loses_no_trial(dask_cluster, short, tmp_path):
     """SIGKILL a worker while it holds a trial: the scheduler retries it on the other."""
     from distributed import Client

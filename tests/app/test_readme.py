@@ -5,6 +5,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # the README's commands run as written (a whole run)
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

@@ -9,6 +9,8 @@ import pytest
 
 from auvdock.cli import main
 
+pytestmark = pytest.mark.slow  # the whole evaluation at the test sizes
+
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):

@@ -39,6 +39,7 @@ def fly(model: UsblModel, rng, draws: int):
     return errors, covs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("error, consistent_from", [("range_bearing", 0), ("per_axis", 7), ("scalar", 8)])
 def test_nees_over_1000_draws_lies_within_the_chi_square_bounds(error, consistent_from):
     """The average NEES over N = 1000 draws at each fix, times N, is chi-square with 3N

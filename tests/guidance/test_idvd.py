@@ -74,6 +74,7 @@ def test_open_loop_propagation_meets_table_2_targets(idvd_offline, offline):
         assert err.drho_m <= drho and err.dpsi_deg <= dpsi, (n, err)
 
 
+@pytest.mark.slow
 def test_inverse_dynamics_agree_with_forward_integration(idvd_offline, offline):
     """Integrate Eqs. (1)-(4) in the virtual domain with IDVD's own controls (no interpolation)."""
     gen = IDVD(50)

@@ -15,6 +15,8 @@ from auvdock.guidance.problem import Obstacle, wrap_angle
 from auvdock.guidance.propagate import propagate
 from auvdock.sim.dock import TOLERANCE
 
+pytestmark = pytest.mark.slow  # IPOPT solves of both LGLPS formulations
+
 
 @pytest.fixture(scope="module")
 def solutions(offline, idvd_offline):

@@ -22,6 +22,8 @@ from auvdock.sim.reference import reference_for
 from auvdock.sim.vehicle import G, load_vehicle
 from auvdock.sim.world import World, quat_to_euler
 
+pytestmark = pytest.mark.slow  # runs against the reference ODE
+
 
 def neutral():
     return replace(load_vehicle(), B_minus_W=0.0)

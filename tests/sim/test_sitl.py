@@ -19,6 +19,8 @@ from auvdock.sim.estimator import EstimatorNoise
 from auvdock.sim.simulation import RunConfig, Simulation, build_world, run
 from auvdock.sim.vehicle import GROUPS
 
+pytestmark = pytest.mark.slow  # whole SITL runs
+
 
 @pytest.fixture(scope="module")
 def offline_scenario():

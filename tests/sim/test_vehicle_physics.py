@@ -49,6 +49,7 @@ def test_agrees_with_the_reference_ode(name, current):
     assert abs(math.degrees(euler[2] - ref_psi)) <= 1.0
 
 
+@pytest.mark.slow
 def test_stable_for_1000_seconds_of_every_input():
     world = World(current=(0.25, 0.25))
     for ctrl in HISTORIES.values():
