@@ -429,6 +429,7 @@ def run_report(result, notes=(), tolerance=None) -> str:
         ("delta rho", f"{result.drho_m:.3f} m   (tolerance {tolerance.position_m:g} m)"),
         ("delta psi", f"{result.dpsi_deg:.2f} deg   (tolerance {tolerance.heading_deg:g} deg)"),
         ("ended", f"{result.ended} at t = {result.t_final_s:.2f} s: {result.message}"),
+        *_capture_rows(result),
         ("min clearance", "no no-fly zones" if math.isinf(result.min_clearance_m) else f"{result.min_clearance_m:.2f} m"),
         ("max |thrust|", f"{result.max_abs_thrust:.2f} N   (saturated {100 * result.saturation_fraction:.2f}% of the run)"),
         ("max roll, pitch", f"{result.max_roll_deg:.2f} deg, {result.max_pitch_deg:.2f} deg"),
@@ -441,6 +442,23 @@ def run_report(result, notes=(), tolerance=None) -> str:
         *([("warnings", f"{len(notes)} (in the result JSON), the first: {_short(notes[0], 100)}")] if notes else []),
     ]
     return "\n".join(f"{k:<20}{v}" for k, v in rows)
+
+
+def _capture_rows(result) -> list[tuple[str, str]]:
+    """The terminal phase's outcome and the dock contacts (sim/terminal.py, sim/contact.py)."""
+    if result.outcome is None:
+        return [("capture", "no terminal phase")] if result.ended == "arrival time" else []
+    when = f"{result.capture_time_s:.2f} s after T at {result.latch_speed_m_s:.2f} m/s" if result.captured else result.outcome
+    rows = [("captured", f"{'yes' if result.captured else 'NO'}   ({when})")]
+    r = result
+    if r.dock_contacts:
+        rows += [
+            ("first contact", f"t = {r.first_contact_t_s:.2f} s at {r.first_contact_speed_m_s:.2f} m/s, {r.first_contact_angle_deg:.1f} deg off the DS axis"),
+            ("dock contacts", f"{r.dock_contacts}, {r.contact_time_s:.2f} s, peak {r.peak_contact_force_N:.0f} N, deepest {1e3 * r.max_penetration_m:.1f} mm"),
+        ]
+    else:
+        rows.append(("dock contacts", "none"))
+    return rows
 
 
 def _relaxed(plan: dict) -> str:

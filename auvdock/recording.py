@@ -88,6 +88,7 @@ def write_recording(path: str | Path, scenario, result, log) -> Path:
                 log_hazards(rec, scenario.hazards)
             if log.lookout is not None:
                 log_sonar(rec, log.lookout, result)
+            log_contacts(rec, log)
             log_outcome(rec, result, log)
             rec.flush()
         finally:
@@ -203,6 +204,19 @@ def log_outcome(rec, result, log) -> None:
     if len(log.position):
         rec.log("world/actual_path", rr.LineStrips3D([log.position], colors=[[250, 140, 20]], radii=0.03), static=True)
     rec.log("result", rr.TextDocument(json.dumps(result.to_json(), indent=1), media_type="text/plain"), static=True)
+
+
+CONTACT_ARROW_M_PER_N = 5e-4  # a 1 kN contact force is drawn 0.5 m long
+
+
+def log_contacts(rec, log) -> None:
+    """Each physics step touching the dock (sim/contact.py): its contact points and the
+    force on the vehicle at each, as arrows (CONTACT_ARROW_M_PER_N), at its time."""
+    for t, points, forces in log.contacts:
+        rec.set_time("sim_time", duration=t)
+        rec.log("world/dock_contacts/points", rr.Points3D(points, radii=0.02, colors=[[255, 40, 40]]))
+        rec.log("world/dock_contacts/forces", rr.Arrows3D(origins=points, vectors=forces * CONTACT_ARROW_M_PER_N, colors=[[255, 40, 40]]))
+    rec.reset_time()
 
 
 def log_time_series(rec, log) -> None:

@@ -29,15 +29,16 @@ from .current_table import check_speed, current_spec, current_table
 from .errors import ScenarioError
 from .guidance.problem import Limits, Obstacle, Problem, ProblemError, ReducedModel
 from .models import models_dir, table
-from .sim.dock import CONE_LENGTH, MOUTH_RADIUS, TOLERANCE, TUBE_LENGTH, Dock
+from .sim.dock import DS_FILE, FUNNEL_KEYS, TOLERANCE, Dock, Funnel, FunnelError
 from .sim.faults import Fault, FaultError, check_fault
 from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
-from .sim.hull import TRACKING_ALLOWANCE, planner_margin
+from .sim.hull import TRACKING_ALLOWANCE, cross_radius, planner_margin
 from .sim.navigation import NavigationDrift
 from .sim.noise import EstimatorNoise
 from .sim.plan_manager import ReplanPolicy
 from .sim.scenario import MonteCarloRanges, Scenario
 from .sim.sonar_model import SonarModel
+from .sim.terminal import TerminalConfig
 from .sim.usbl import USBL_ERRORS, UsblModel
 from .sim.vehicle import DEFAULT_VEHICLE, builtin_vehicles, load_vehicle
 
@@ -120,6 +121,10 @@ RANGES: dict[str, tuple] = {
     "montecarlo.current_speed": (0.0, 10.0, "m/s", ""),
     "montecarlo.current_direction_deg": (0.0, 180.0, "deg", ""),
     **CURRENT_RANGES,
+    **{f"funnel.{k}": (0.0, 100.0, "m", "") for k in FUNNEL_KEYS},
+    "terminal.approach_speed": (0.0, 5.0, "m/s", "2x the fastest docking approach of this class"),
+    "terminal.timeout_s": (0.0, T_MAX_S, "s", ""),
+    "terminal.abort_m": (0.0, 100.0, "m", ""),
 }
 
 
@@ -198,6 +203,10 @@ SCHEMA: dict[str, Any] = {
     # `auvdock montecarlo`: half-widths of the uniform draws about the nominal start or dock
     # pose (the paper's Sec. 5.2: +-5 m, +-5 m, +-2 m, +-20 deg)
     "montecarlo": MonteCarloRanges().as_dict(),
+    # the dock's dimensions and the terminal phase after T: absent keys keep
+    # models/docking_station.toml's (sim/dock.py, sim/terminal.py)
+    "funnel": dict.fromkeys(FUNNEL_KEYS),
+    "terminal": {"approach_speed": None, "timeout_s": None, "abort_m": None},
 }
 
 
@@ -513,7 +522,7 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
     planner's margin (the vehicle's bounding sphere and tracking allowance) from the
     start's CG, and from the funnel's bounding capsule (mouth radius, mouth to tube end)."""
     margin = problem.vehicle_radius
-    funnel = dock.to_world(np.outer(np.linspace(0.0, CONE_LENGTH + TUBE_LENGTH, 41), [1.0, 0.0, 0.0]))
+    funnel = dock.to_world(np.outer(np.linspace(0.0, dock.funnel.length, 41), [1.0, 0.0, 0.0]))
     out = []
     for i, h in enumerate(data["hazards"]):
         hazard = _hazard(file, f"hazards[{i}]", h)
@@ -522,7 +531,7 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
             raise ScenarioError(
                 file, f"hazards[{i}]", f"overlaps the start: its surface is {gap:.3g} m from the CG, inside the vehicle's margin {margin:.3g} m"
             )
-        gap = float(hazard.distance(funnel).min()) - MOUTH_RADIUS
+        gap = float(hazard.distance(funnel).min()) - dock.funnel.mouth_radius
         if gap < margin:
             raise ScenarioError(file, f"hazards[{i}]", f"overlaps the docking station: {gap:.3g} m from the funnel, within the vehicle's margin {margin:.3g} m")
         out.append(hazard)
@@ -642,7 +651,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         head, _, rest = err.key.partition(".")
         key = _KEY_NAMES.get(head, head) + ("." + rest if rest else "")
         raise ScenarioError(file, key, err.why) from None
-    dock = Dock((problem.xf[0], problem.xf[1], problem.xf[2]), problem.xf[3])
+    dock = Dock((problem.xf[0], problem.xf[1], problem.xf[2]), problem.xf[3], funnel=_funnel(file, data, vehicle))
     for i, ob in enumerate(problem.obstacles):
         if dock.distance_to_structure(ob.center) < ob.radius + problem.vehicle_radius:
             raise ScenarioError(file, f"obstacles[{i}]", "this no-fly zone overlaps the docking station's funnel")
@@ -659,7 +668,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
     sonar = _sonar(file, raw, data)
     _check_ranges(file, {k: v for k, v in data.items() if k in raw or k not in ("usbl", "sonar")})
     _check_consistency(file, problem)
-    estimator = EstimatorNoise.from_table(data["estimator"])
+    estimator, terminal = EstimatorNoise.from_table(data["estimator"]), _terminal(file, data)
     navigation = _navigation(file, data, problem.T)
     faults = _faults(file, data, vehicle, problem.T)
     check_speed(file, spec, problem.max_speed)
@@ -680,6 +689,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         montecarlo=MonteCarloRanges(**data["montecarlo"]),
         faults=faults,
         replan=replan,
+        terminal=terminal,
     )
 
 
@@ -696,3 +706,34 @@ def _replan(file: str, r: dict, T: float, remaining_given: bool) -> ReplanPolicy
     if deadline is not None and not deadline > 0:
         raise ScenarioError(file, "replan.cpu_deadline_s", f"must be > 0, got {deadline}")
     return ReplanPolicy(int(r["slice_evaluations"]), int(r["max_evaluations"]), remaining, deadline)
+
+
+def _funnel(file: str, data: dict, vehicle: str) -> Funnel:
+    """docking_station.toml's funnel with the scenario's [funnel] dimensions, checked: every
+    length > 0, the mouth wider than the tube, the latch inside the tube, the tube wider
+    than the vehicle (hull and fins, sim/hull.py)."""
+    try:
+        base = Funnel.default()
+    except FunnelError as err:
+        raise ScenarioError(DS_FILE, err.key, err.why) from None
+    given = {k: v for k, v in data["funnel"].items() if v is not None}
+    try:
+        funnel = base.with_dimensions(given)
+        funnel.check_fits(cross_radius(load_vehicle(vehicle).mjcf))
+    except FunnelError as err:
+        raise ScenarioError(file, f"funnel.{err.key}", err.why) from None
+    return funnel
+
+
+def _terminal(file: str, data: dict) -> TerminalConfig:
+    """[terminal]: the approach speed, timeout and abort distance, each > 0."""
+    names = {"approach_speed": "approach_speed", "timeout_s": "timeout", "abort_m": "abort"}
+    given = {}
+    for key, field_name in names.items():
+        value = data["terminal"][key]
+        if value is None:
+            continue
+        if not value > 0:
+            raise ScenarioError(file, f"terminal.{key}", f"must be > 0, got {value:g}")
+        given[field_name] = value
+    return TerminalConfig(**given)

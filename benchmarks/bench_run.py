@@ -1,5 +1,6 @@
-"""One 120 s offline docking run (plan, SITL loop, result) without and with the Rerun
-recording, beside the bare physics of the same run: the vehicle stepped with the run's
+"""One 120 s offline docking run (plan, SITL loop, result) to T alone (the paper's run,
+`RunConfig(terminal=False)`), with the terminal phase into the funnel after T (the
+default), and with the Rerun recording, beside the bare physics of the run to T: the vehicle stepped with the run's
 own commands (MuJoCo and the hydrodynamics callback, no controller, estimator, planner
 or log), so the loop's overhead is a ratio measured in the same process. One core.
 
@@ -84,21 +85,23 @@ def main():
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
     scenario = load_scenario("offline")
-    config = RunConfig()
+    config, to_T = RunConfig(), RunConfig(terminal=False)
     first = timed(run, scenario, config)[1]  # warm caches: numba loads (or compiles) its routines here
     currents = varying_currents(scenario)
-    rows = {"run without recording": [], "run with recording": [], "bare physics": [], **{f"run {k}": [] for k in currents}}
+    rows = {"run to T": [], "run with terminal phase": [], "run with recording": [], "bare physics": [], **{f"run {k}": [] for k in currents}}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
             for name, varied in currents.items():
-                wall, cpu, (r, _) = timed(run, varied, config)
+                wall, cpu, (r, _) = timed(run, varied, to_T)
                 rows[f"run {name}"].append((wall, cpu))
-            wall, cpu, (result, log) = timed(run, scenario, config)
+            wall, cpu, (result, log) = timed(run, scenario, to_T)
             assert abs(r.drho_m - result.drho_m) < 1e-6, "the varying currents must fly the same run"
-            rows["run without recording"].append((wall, cpu))
-            w2, c2, _ = timed(write_recording, Path(tmp) / f"r{i}.rrd", scenario, result, log)
+            rows["run to T"].append((wall, cpu))
+            wall, cpu, (terminal, tlog) = timed(run, scenario, config)
+            rows["run with terminal phase"].append((wall, cpu))
+            w2, c2, _ = timed(write_recording, Path(tmp) / f"r{i}.rrd", scenario, terminal, tlog)
             rows["run with recording"].append((wall + w2, cpu + c2))
-            bw, bc, final, steps = bare_physics(scenario, config, log.command[:-1])
+            bw, bc, final, steps = bare_physics(scenario, to_T, log.command[:-1])
             rows["bare physics"].append((bw, bc))
     T = scenario.problem.T
     med = {name: np.median(np.array(v), axis=0) for name, v in rows.items()}
@@ -106,11 +109,13 @@ def main():
     for name, (wall, cpu) in med.items():
         print(f"  {name:<33} {wall:7.3f} s wall {cpu:7.3f} s CPU {T / wall:6.0f}x real time  {cpu / med['bare physics'][1]:5.2f}x bare")
     for name in currents:
-        print(f"  run {name}: {med[f'run {name}'][1] / med['run without recording'][1]:.3f}x the constant current's CPU")
+        print(f"  run {name}: {med[f'run {name}'][1] / med['run to T'][1]:.3f}x the constant current's CPU")
+    extra = med["run with terminal phase"][1] / med["run to T"][1] - 1.0
+    print(f"the terminal phase ({terminal.outcome}, {terminal.t_final_s - T:.2f} s after T): {100 * extra:+.1f}% CPU over the run to T")
     print(f"  bare physics per physics step: {1e6 * med['bare physics'][1] / steps:.1f} us CPU ({steps} steps)")
     print(
         f"per process: import numba {_cpu_numba:.2f} s CPU; the first run {first:.2f} s CPU "
-        f"({first - med['run without recording'][1]:.2f} s more than the others: numba's cache load, or its compile)"
+        f"({first - med['run with terminal phase'][1]:.2f} s more than the others: numba's cache load, or its compile)"
     )
     print(
         f"last run: drho {result.drho_m:.3f} m, dpsi {result.dpsi_deg:.2f} deg, docked {result.docked}; "

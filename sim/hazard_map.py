@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..guidance.problem import Obstacle
-from .dock import CONE_LENGTH, MOUTH_RADIUS, TUBE_LENGTH, Dock
+from .dock import Dock
 from .sonar_model import SonarModel
 
 SEABED_MARGIN = 0.5  # m above the known seabed depth: a return below is the seabed
@@ -95,11 +95,12 @@ class HazardMap:
         if dock is None:
             return seabed, np.zeros(len(points), dtype=bool)
         d = points - np.asarray(dock.position)
-        reach = CONE_LENGTH + TUBE_LENGTH + MOUTH_RADIUS + DOCK_MARGIN
+        f = dock.funnel
+        reach = f.length + f.mouth_radius + DOCK_MARGIN
         if not np.any(np.einsum("ij,ij->i", d, d) < reach * reach):  # nothing near the funnel
             return seabed, np.zeros(len(points), dtype=bool)
-        s = np.clip(d @ dock.axis, 0.0, CONE_LENGTH + TUBE_LENGTH)  # Dock.distance_to_structure, for many points
-        near = np.linalg.norm(d - s[:, None] * dock.axis, axis=1) - MOUTH_RADIUS < DOCK_MARGIN
+        s = np.clip(d @ dock.axis, 0.0, f.length)  # Dock.distance_to_structure, for many points
+        near = np.linalg.norm(d - s[:, None] * dock.axis, axis=1) - f.mouth_radius < DOCK_MARGIN
         return seabed, near & ~seabed
 
     def update(self, t: float, points: np.ndarray, ranges: np.ndarray, dock: Dock | None) -> MapUpdate:

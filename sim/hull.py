@@ -69,6 +69,50 @@ def bounding_radius(mjcf: Path) -> float:
     return max(math.sqrt(sum(c * c for c in _numbers(g.get("pos", "0 0 0")))) + _extent(g, meshes, mjcf) for g in body.findall("geom"))
 
 
+def _euler_axis(geom) -> tuple[float, float, float]:
+    """The geom's local z axis in the body frame from its `euler` (degrees, MuJoCo's default
+    intrinsic x-y-z sequence); +z without one. Other orientation attributes are refused."""
+    if any(geom.get(k) is not None for k in ("quat", "axisangle", "xyaxes", "zaxis")):
+        raise VehicleError(f"geom {geom.get('name')}: only euler orientations have a cross-section bound")
+    a, b, _ = (math.radians(v) for v in (_numbers(geom.get("euler")) or [0.0, 0.0, 0.0]))
+    # R = Rx(a) Ry(b) Rz(c); its third column (Rz leaves z alone)
+    return math.sin(b), -math.sin(a) * math.cos(b), math.cos(a) * math.cos(b)
+
+
+@cache
+def cross_radius(mjcf: Path) -> float:
+    """The largest distance from the body x axis of any geom of body "auv" (hull and fins):
+    what must pass a dock's tube. Exact for spheres, meshes, and ellipsoids and boxes
+    unrotated; for a cylinder or capsule of radius r, half length h along the unit axis a,
+    |p_yz| + h |a_yz| + r (exact along x). Read as text, like `bounding_radius`."""
+    root = ET.parse(mjcf).getroot()
+    meshes = {}
+    for mesh in root.iter("mesh"):
+        v = _numbers(mesh.get("vertex"))
+        meshes[mesh.get("name", "")] = max((math.hypot(v[i + 1], v[i + 2]) for i in range(0, len(v), 3)), default=0.0)
+    body = next((b for b in root.iter("body") if b.get("name") == "auv"), None)
+    if body is None:
+        raise VehicleError(f"{mjcf}: no body auv")
+    far = 0.0
+    for g in body.findall("geom"):
+        _, py, pz = _numbers(g.get("pos", "0 0 0"))
+        kind, size = g.get("type", "sphere"), [*_numbers(g.get("size")), 0.0, 0.0, 0.0]
+        ax, ay, az = _euler_axis(g)
+        rotated = abs(ax) > 1e-9 or abs(ay) > 1e-9
+        if kind == "mesh":
+            reach = math.hypot(py, pz) + meshes.get(g.get("mesh") or "", math.inf)  # exact unrotated at the body's x axis
+        elif kind in ("cylinder", "capsule"):
+            reach = math.hypot(py, pz) + size[1] * math.hypot(ay, az) + size[0]
+        elif kind == "box" and not rotated:
+            reach = math.hypot(abs(py) + size[1], abs(pz) + size[2])
+        elif kind == "ellipsoid" and not rotated:
+            reach = math.hypot(py, pz) + max(size[1], size[2])
+        else:
+            reach = math.hypot(py, pz) + _extent(g, meshes, mjcf)
+        far = max(far, reach)
+    return far
+
+
 def planner_margin(vehicle: str | Path, allowance: float = TRACKING_ALLOWANCE) -> float:
     """The margin the planner adds to every no-fly zone about the CG (Problem.vehicle_radius)."""
     return _hull_reach(str(vehicle)) + allowance

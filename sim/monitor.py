@@ -1,7 +1,7 @@
-"""What the SITL loop watches after every physics step: contacts (the funnel guides the
-vehicle in and is counted; a no-fly zone, an uncharted hazard or the seabed ends the
-run), the clearance to every no-fly zone and to each hazard, a diverged physics state,
-and the control energy (the integral of the squared delivered thrusts).
+"""What the SITL loop watches after every control tick: contacts (a no-fly zone, an
+uncharted hazard or the seabed ends the run; the dock's are sim/contact.py's), the
+clearance to every no-fly zone and to each hazard, a diverged physics state, and the
+control energy (the integral of the squared delivered thrusts).
 
 The clearance is the vehicle's own: MuJoCo's signed distance (mj_geomDistance) from each
 of the vehicle's geoms (hull and fins) to each no-fly zone of the world, the smallest
@@ -38,7 +38,6 @@ class Monitor:
         self.hazards = [(i, m.geom_pos[i].tolist(), float(m.geom_rbound[i])) for i in range(m.ngeom) if self.kind[i] == "hazard"]
         self.min_clearance = math.inf
         self.hazard_clearance = [math.inf] * len(self.hazards)
-        self.dock_contacts = 0
         self.energy = 0.0
         self._bad_qacc = world.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]  # a live view
         self._qpos = world.data.qpos  # a view
@@ -54,9 +53,7 @@ class Monitor:
             for c in d.contact[: d.ncon]:
                 a, b = self.kind[c.geom1], self.kind[c.geom2]
                 other = b if c.geom1 in self.world.vehicle_geoms else a
-                if other == "dock":
-                    self.dock_contacts += 1
-                elif other in _COLLIDERS:
+                if other in _COLLIDERS:
                     hit = other
         if self.nfz:
             self._clearance()

@@ -49,7 +49,7 @@ class RunResult:
     drho_m: float
     dpsi_deg: float
     t_final_s: float
-    ended: str  # "arrival time", "collision", "diverged"
+    ended: str  # "arrival time" (no terminal phase), "terminal" (see outcome), "collision", "diverged"
     message: str
     min_clearance_m: float
     max_abs_thrust: float
@@ -58,12 +58,12 @@ class RunResult:
     max_roll_deg: float
     max_pitch_deg: float
     control_energy: float  # integral of the squared thrusts, N^2 s
-    dock_contacts: int
+    dock_contacts: int  # contact episodes with the dock (sim/contact.py)
     replans: int
     plan_cpu_time_s: list
     plan_status: list
     dock_fixes: list  # [t, x, y, z] of each USBL fix (empty offline)
-    final_position: list
+    final_position: list  # the CG at the end of the run
     plans: list = field(default_factory=list)  # a PlanRecord (as a dict) per plan made
     hazard_clearance_m: list = field(default_factory=list)  # per uncharted hazard: the smallest hull distance (MuJoCo)
     hazards_detected: list = field(default_factory=list)  # per hazard the sonar saw: the time and range of its first return
@@ -79,6 +79,19 @@ class RunResult:
     aim_error_m: float = math.nan  # from where the reference in force at T ends to the DS estimate then
     fallback: str | None = None  # why the vehicle held instead of flying a plan, if it ever did
     host_dependent: bool = False  # a CPU-time deadline took part in the decisions ([replan] cpu_deadline_s)
+    # the terminal phase after T (sim/terminal.py) and the contacts with the dock (sim/contact.py)
+    position_at_T: list = field(default_factory=list)  # the CG at T, where Eq. (67) is judged
+    outcome: str | None = None  # captured, overspeed, bounced, missed, timeout; None: no terminal phase
+    captured: bool = False
+    capture_time_s: float = math.nan  # s after T
+    latch_speed_m_s: float = math.nan  # along the DS axis as the nose crossed the latch plane
+    homing_frames: int = 0  # homing-camera measurements taken
+    first_contact_t_s: float = math.nan
+    first_contact_speed_m_s: float = math.nan  # over ground
+    first_contact_angle_deg: float = math.nan  # between the vehicle's x axis and the DS axis
+    peak_contact_force_N: float = 0.0  # the largest net contact force on the vehicle
+    contact_time_s: float = 0.0
+    max_penetration_m: float = 0.0  # the deepest overlap of the real geometry
     wall_s: float = math.nan  # the run's wall time, set-up included
     realtime_factor: float = math.nan  # simulated seconds per wall second
     rrd: str | None = None
@@ -120,6 +133,7 @@ class RunLog:
     fixes: list  # (t, perceived DS position) of every USBL fix
     vehicle: VehicleParams  # what flew: actuator names (the columns above), hull dimensions
     lookout: Any = None  # the sonar watch (sim/lookout.py): pings and zones, when the vehicle has a sonar
+    contacts: list = field(default_factory=list)  # (t, points (n, 3), forces on the vehicle (n, 3)) per physics step touching the dock
 
 
 _WIDTHS = {"t": 1, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "reference": 3}
@@ -143,9 +157,9 @@ class LogBuilder:
         self._rows[self.n] = (t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins, *water)
         self.n += 1
 
-    def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0, lookout: Any = None) -> RunLog:
+    def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0, lookout: Any = None, contacts: list | None = None) -> RunLog:
         """The rows from `start` to the last appended (views, not copies)."""
         rows = self._rows[start : self.n]
         fields = {k: rows[:, c] for k, c in self._columns.items()}
         fields["t"] = fields["t"][:, 0]
-        return RunLog(path=path, plans=plans, fixes=fixes, vehicle=self.vehicle, lookout=lookout, **fields)
+        return RunLog(path=path, plans=plans, fixes=fixes, vehicle=self.vehicle, lookout=lookout, contacts=contacts or [], **fields)

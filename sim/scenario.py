@@ -16,6 +16,7 @@ from .navigation import NavigationDrift
 from .noise import EstimatorNoise
 from .plan_manager import ReplanPolicy
 from .sonar_model import SonarModel
+from .terminal import TerminalConfig
 from .usbl import UsblModel
 from .vehicle import DEFAULT_VEHICLE
 
@@ -62,6 +63,7 @@ class Scenario:
     estimator: EstimatorNoise = field(default_factory=EstimatorNoise)  # the [estimator] table: the noise a run flies with
     sonar: SonarModel | None = None  # the forward-looking sonar that finds them (sim/sonar.py)
     replan: ReplanPolicy = field(default_factory=ReplanPolicy)  # how re-plans are made (sim/plan_manager.py)
+    terminal: TerminalConfig = field(default_factory=TerminalConfig)  # the phase after T (sim/terminal.py)
     navigation: NavigationDrift = field(default_factory=NavigationDrift)  # the DVL's bottom lock and dead reckoning (sim/navigation.py)
     current: CurrentSpec | None = None  # the water (sim/current.py); None: constant at problem.current
     montecarlo: MonteCarloRanges = field(default_factory=MonteCarloRanges)  # the [montecarlo] table (auvdock.campaign's draws)

@@ -3,8 +3,9 @@
     plan (IDVD) at t = 0 -> PCHIP to one node per control step -> path extended past the
     DS -> every control tick: estimate, (USBL fix and re-plan), traveling WP, SMC,
     actuator rate limits and saturation -> physics steps at the vehicle's timestep ->
-    monitor -> stop at exactly T (or on a collision with a no-fly zone or the seabed, or
-    a physics divergence).
+    monitor -> at exactly T the terminal phase (sim/terminal.py: homing into the funnel
+    until captured, missed or a timeout), or the end with `RunConfig(terminal=False)`
+    (and on a collision with a no-fly zone or the seabed, or a physics divergence).
 
 `Simulation(scenario, config)` builds the parts (defaults as below), each of which may
 be handed in instead: the planner (anything with `solve(problem, warm)`), the world (the
@@ -16,8 +17,10 @@ simulation, which is how a live viewer is fed.
 The result holds Eq. (67)'s errors at T (`guidance.propagate.arrival_error`: the CG's
 distance from the true DS position and the heading error), docked or not, the smallest
 no-fly-zone clearance, the largest thrust, saturation, control energy and a record of
-every plan. Contact with the funnel is allowed (it is what guides the vehicle in) and
-counted.
+every plan. Contact with the funnel is allowed (it is what guides the vehicle in): near
+the dock the physics is stepped one step at a time and every contact is accounted
+(sim/contact.py). After T: the terminal outcome (captured, overspeed, bounced, missed,
+timeout), the capture time after T and the contact figures.
 """
 
 from __future__ import annotations
@@ -29,10 +32,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..control.smc import ControlModel, SlidingModeController, SMCGains
+from ..control.smc import ControlModel, Estimate, SlidingModeController, SMCGains
 from ..guidance.planners import make_planner
 from ..guidance.propagate import arrival_error
 from .actuators import ActuatorCommander
+from .contact import DockContacts
 from .current_estimator import CurrentEstimatorSettings, CurrentKnowledge
 from .estimator import Estimator, EstimatorNoise
 from .faults import GUIDANCE_ROWS, Fault, FaultSchedule, reduced_limits
@@ -41,6 +45,7 @@ from .monitor import Monitor
 from .plan_manager import PlanManager
 from .results import LogBuilder, RunLog, RunResult
 from .scenario import Scenario
+from .terminal import TerminalPhase
 from .vehicle import load_vehicle
 from .world import World
 
@@ -57,6 +62,7 @@ class RunConfig:
     extension: float = 6.0  # m of DS centreline appended to the path
     gains: SMCGains = field(default_factory=SMCGains)
     current_estimator: CurrentEstimatorSettings = field(default_factory=CurrentEstimatorSettings)  # its filter and re-plan trigger
+    terminal: bool = True  # the terminal phase after T (False: the run ends at T, the paper's test)
 
 
 def build_world(scenario: Scenario, config: RunConfig, **kw) -> World:
@@ -100,6 +106,7 @@ class Simulation:
         self.dt, self.dt_c = dt, self.n_sub * dt
         self.n_phys = int(round(problem.T / dt))
         self.K = int(math.ceil(self.n_phys / self.n_sub))
+        self.K_terminal = int(math.ceil(scenario.terminal.timeout / self.dt_c)) + 1 if config.terminal else 0
         planner = planner if planner is not None else make_planner(config.method, config.nodes, problem)[0]
         if estimator is None:
             estimator = Estimator(self.world, config.noise, config.seed, self.dt_c, scenario.navigation, scenario.seabed_depth)
@@ -122,10 +129,13 @@ class Simulation:
         self._healthy = self.controller.m.thrusters
         self.monitor = Monitor(self.world)
         self.lookout = Lookout(self.world, scenario, config.seed, self.dt_c) if scenario.sonar is not None else None
+        self.contacts = DockContacts(self.world, scenario.dock)
+        self.terminal: TerminalPhase | None = None  # from T on (the handover: _guidance)
+        self._truth_T: Estimate | None = None  # the true state at T: Eq. (67) is judged on it
         self.observers = list(observers)
         self._n_thrusters = len(self.world.params.thrusters)
         self._quat, self._fin_angles = self.world.data.qpos[3:7], self.world.data.act[self._n_thrusters :]  # views, logged every tick
-        self._log = LogBuilder(self.K + 1, self.world.params)
+        self._log = LogBuilder(self.K + self.K_terminal + 1, self.world.params)
         self.k, self.steps_done = 0, 0
         self.ended: tuple[str, str] | None = None
         self._wp = tuple(float(v) for v in problem.x0[:3])
@@ -169,22 +179,19 @@ class Simulation:
             self.lookout.watch(k, est, self.plans)
         if self._varying:
             self._watch_current(k, est)
-        self.plans.on_tick(k, truth, est)
-        if self.lookout is not None:
-            self.lookout.after(k, est, self.plans)
-        sp, ref_pos = self.plans.current.setpoint(k, est)
+        sp, ref_pos = self._guidance(k, truth, est)
         self._wp = sp.wp
         thrust, fins, _ = self.controller.command(est, sp)
         cmd = self.commander.apply(thrust, fins)
         self._record(k * self.dt_c, truth, ref_pos, cmd)
-        n = min(self.n_sub, self.n_phys - self.steps_done)
-        with self.world.physics():  # the hydrodynamics callback only while stepping this world
-            self.world.step(n)
-        self.steps_done += n
+        n = self.n_sub if self.terminal is not None else min(self.n_sub, self.n_phys - self.steps_done)
+        self._physics(n)
         self.k += 1
         self.ended = self.monitor.after_step(self.t, self.commander.actual_thrusts(), n * self.dt)
-        if self.ended is None and self.steps_done >= self.n_phys:
-            self.ended = ("arrival time", "reached the arrival time T")
+        if self.ended is None and self.terminal is not None:
+            self.ended = self.terminal.judge(self.t, self.contacts.count > 0)
+        elif self.ended is None and self.steps_done >= self.n_phys:
+            self._arrive()
         if self.ended is not None:
             self._finish()
         for observer in self.observers:
@@ -225,6 +232,39 @@ class Simulation:
             kept = {name: getattr(limits, name) for name in GUIDANCE_ROWS}
             self.fault_records.append({**fault.as_dict(self.world.params.fins.names), "declared_t_s": t, "limits_left": kept})
 
+    def _guidance(self, k: int, truth, est):
+        """The handover, in one place: the plan in force (and its re-plans) up to T, the
+        terminal homing law (sim/terminal.py) after. (setpoint, the plan's position then)."""
+        if self.terminal is None:
+            self.plans.on_tick(k, truth, est)
+            if self.lookout is not None:
+                self.lookout.after(k, est, self.plans)
+            return self.plans.current.setpoint(k, est)
+        return self.terminal.setpoint(k, est), self._ref_T
+
+    def _physics(self, n: int) -> None:
+        """n physics steps; within reach of the dock one at a time, each one's contacts accounted."""
+        with self.world.physics():  # the hydrodynamics callback only while stepping this world
+            if self.contacts.near():
+                for _ in range(n):
+                    self.world.step(1)
+                    self.steps_done += 1
+                    self.contacts.after_step(self.t)
+            else:
+                self.world.step(n)
+                self.steps_done += n
+
+    def _arrive(self) -> None:
+        """At T: Eq. (67)'s state, then the terminal phase (or the end without one)."""
+        self._truth_T = self.estimator.true_state()
+        self._ref_T = tuple(self.plans.current.end)  # where the reference in force at T ends
+        if not self.config.terminal:
+            self.ended = ("arrival time", "reached the arrival time T")
+            return
+        c, w = self.config, self.world
+        self.terminal = TerminalPhase(w, self.scenario.dock, self.scenario.terminal, self.plans.ds, self.t, c.seed, self.dt_c, c.gains.lookahead, w.nose_x)
+        self.ended = self.terminal.judge(self.t, self.contacts.count > 0)
+
     def run(self) -> RunResult:
         """Step to the end; the result."""
         while self.step():
@@ -248,7 +288,7 @@ class Simulation:
 
     def log(self, start: int = 0) -> RunLog:
         """Every control tick logged so far (from row `start`), the plans flown and the fixes."""
-        return self._log.build(self.plans.current.path, self.plans.flown, self.plans.fixes, start, self.lookout)
+        return self._log.build(self.plans.current.path, self.plans.flown, self.plans.fixes, start, self.lookout, self.contacts.frames)
 
     def result(self) -> RunResult:
         """The run's figures (the run must have ended)."""
@@ -258,15 +298,16 @@ class Simulation:
         log, problem, c = self.log(), self.scenario.problem, self.commander
         finite = ended != "diverged"
         drho, dpsi, within = math.inf, math.inf, False
-        if finite:
-            err = arrival_error(self._truth.position, float(self._truth.euler[2]), problem)
+        at_T = self._truth_T if self._truth_T is not None else (self._truth if finite else None)
+        if at_T is not None:
+            err = arrival_error(at_T.position, float(at_T.euler[2]), problem)
             drho, dpsi, within = err.drho_m, err.dpsi_deg, err.within(self.scenario.dock.tolerance)
         steps = max(1, len(log.t) - 1)
         nt = self._n_thrusters
         return RunResult(
             scenario=self.scenario.name,
             method=self.config.method,
-            docked=bool(ended == "arrival time" and within),
+            docked=bool(self._truth_T is not None and within),
             drho_m=drho,
             dpsi_deg=dpsi,
             t_final_s=self.t,
@@ -279,7 +320,7 @@ class Simulation:
             max_roll_deg=float(np.degrees(np.max(np.abs(log.euler[:, 0])))),
             max_pitch_deg=float(np.degrees(np.max(np.abs(log.euler[:, 1])))),
             control_energy=self.monitor.energy,
-            dock_contacts=self.monitor.dock_contacts,
+            dock_contacts=self.contacts.count,
             replans=len(self.plans.flown) - 1,
             plan_cpu_time_s=[r.cpu_time_s for r in self.plans.records if r.posed],
             plan_status=[r.status for r in self.plans.records],
@@ -292,10 +333,30 @@ class Simulation:
             aim_error_m=self.plans.aim_error,
             fallback=self.plans.fallback or (self.lookout.fallback if self.lookout is not None else None),
             host_dependent=self.plans.policy.cpu_deadline_s is not None,
+            **self._terminal_figures(),
             wall_s=self._wall,
             realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,
             faults=list(self.fault_records),
         )
+
+    def _terminal_figures(self) -> dict:
+        """The terminal outcome and the contact figures (RunResult's fields of the same names)."""
+        c, term = self.contacts, self.terminal
+        first = c.first if c.first is not None else (math.nan, math.nan, math.nan)
+        return {
+            "position_at_T": [float(v) for v in self._truth_T.position] if self._truth_T is not None else [],
+            "outcome": term.outcome if term is not None else None,
+            "captured": term is not None and term.outcome == "captured",
+            "capture_time_s": term.capture_time if term is not None else math.nan,
+            "latch_speed_m_s": term.latch_speed if term is not None else math.nan,
+            "homing_frames": term.sensor.frames if term is not None else 0,
+            "first_contact_t_s": first[0],
+            "first_contact_speed_m_s": first[1],
+            "first_contact_angle_deg": first[2],
+            "peak_contact_force_N": c.peak_force,
+            "contact_time_s": c.time_s,
+            "max_penetration_m": c.max_penetration,
+        }
 
 
 def current_figures(log: RunLog, model: str, known: bool, window: float = 60.0) -> dict:

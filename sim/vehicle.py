@@ -199,25 +199,27 @@ def _snap(c: float) -> float:
     return c
 
 
-def _hull_dimensions(model, file) -> dict:
-    """Radius (largest |y| or |z|) and half length (half the x extent) of the body "auv"'s
-    group-1 geoms: mesh vertices, or the corners of a primitive's bounding box."""
+def geom_points(model, g: int) -> np.ndarray:
+    """Points of geom g in its body's frame that bound it: a mesh's vertices, or the corners
+    of a primitive's bounding box."""
     import mujoco
 
-    body = model.body("auv").id
-    points = []
+    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+        m = model.geom_dataid[g]
+        local = model.mesh_vert[model.mesh_vertadr[m] : model.mesh_vertadr[m] + model.mesh_vertnum[m]]
+    else:
+        c, h = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        local = c + h * np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
     R = np.zeros(9)
-    for g in range(model.ngeom):
-        if model.geom_bodyid[g] != body or model.geom_group[g] != HULL_GROUP:
-            continue
-        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
-            m = model.geom_dataid[g]
-            local = model.mesh_vert[model.mesh_vertadr[m] : model.mesh_vertadr[m] + model.mesh_vertnum[m]]
-        else:
-            c, h = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-            local = c + h * np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
-        mujoco.mju_quat2Mat(R, model.geom_quat[g])
-        points.append(local @ R.reshape(3, 3).T + model.geom_pos[g])
+    mujoco.mju_quat2Mat(R, model.geom_quat[g])
+    return local @ R.reshape(3, 3).T + model.geom_pos[g]
+
+
+def _hull_dimensions(model, file) -> dict:
+    """Radius (largest |y| or |z|) and half length (half the x extent) of the body "auv"'s
+    group-1 geoms (`geom_points`)."""
+    body = model.body("auv").id
+    points = [geom_points(model, g) for g in range(model.ngeom) if model.geom_bodyid[g] == body and model.geom_group[g] == HULL_GROUP]
     if not points:
         raise VehicleError(f"{file}: body auv: no hull geoms (group {HULL_GROUP})")
     p = np.vstack(points)

@@ -26,10 +26,11 @@ import mujoco
 import numpy as np
 
 from .current import CurrentField, constant_field
-from .dock import Dock, funnel_rods
+from .dock import Dock
 from .hazards import Hazard
+from .hull import cross_radius
 from .hydrodynamics import Hydrodynamics
-from .vehicle import VehicleError, VehicleParams, load_vehicle
+from .vehicle import VehicleError, VehicleParams, geom_points, load_vehicle
 
 SENSED_GROUP = 0  # the geom group of what is in the water: dock, seabed, hazards
 ZONE_GROUP = 5  # charted no-fly zones: volumes to keep out of, seen by no sensor
@@ -60,24 +61,43 @@ def quat_to_euler(q) -> tuple[float, float, float]:
 
 
 def _add_dock(spec, dock: Dock):
-    """Funnel of rods (sim/dock.py's funnel_rods): the cone from the mouth (at the DS
-    position) to the throat, then the tube."""
+    """The funnel of sim/dock.py as one body: the cone's and the tube's panels (boxes, with
+    the dock's contact parameters taking priority over the vehicle's), the mouth's centre,
+    the latch plane and the homing light as sites."""
     body = spec.worldbody.add_body(name="dock", pos=list(dock.position), quat=list(euler_to_quat(0, 0, dock.heading)))
-    rgba = [0.6, 0.6, 0.65, 1.0]
-    for k, (mouth, throat, end) in enumerate(funnel_rods()):
-        for name, p0, p1, radius in (("cone", mouth, throat, 0.012), ("tube", throat, end, 0.01)):
-            body.add_geom(
-                name=f"dock_{name}_{k}",
-                type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                fromto=[*p0, *p1],
-                size=[radius, 0, 0],
-                rgba=rgba,
-                contype=0,
-                conaffinity=1,
-                group=SENSED_GROUP,
-            )
+    f, c = dock.funnel, dock.funnel.contact
+    quat = np.zeros(4)
+    for name, centre, R, half in f.panels():
+        mujoco.mju_mat2Quat(quat, R.ravel())
+        body.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=centre.tolist(),
+            quat=quat.tolist(),
+            size=half.tolist(),
+            rgba=[0.6, 0.6, 0.65, 1.0],
+            contype=0,
+            conaffinity=1,
+            condim=3,
+            priority=1,
+            solref=[c.timeconst, c.dampratio],
+            solimp=list(c.solimp),
+            friction=[c.friction, 0.005, 0.0001],
+            margin=c.margin,
+            group=SENSED_GROUP,
+        )
     body.add_site(name="dock_mouth", pos=[0, 0, 0], size=[0.02, 0, 0])
+    # the latch plane: a thin disc across the tube, its normal (site z) along the DS axis
+    body.add_site(name="dock_latch", type=mujoco.mjtGeom.mjGEOM_CYLINDER, pos=[f.latch_x, 0, 0], euler=[0, math.pi / 2, 0], size=[f.throat_radius, 0.002, 0])
+    body.add_site(name="dock_light", pos=[f.length, 0, 0], size=[0.02, 0, 0])
     return body
+
+
+def nose_x(model) -> float:
+    """The vehicle's nose tip: the largest body-frame x of its geoms' bounding points
+    (sim/vehicle.py's `geom_points`). The homing camera sits there and the latch judges it."""
+    body = model.body("auv").id
+    return max(float(np.max(geom_points(model, g)[:, 0])) for g in range(model.ngeom) if model.geom_bodyid[g] == body)
 
 
 def _vehicle_spec(params: VehicleParams, thrust_mode: str, timestep: float | None):
@@ -86,6 +106,7 @@ def _vehicle_spec(params: VehicleParams, thrust_mode: str, timestep: float | Non
     spec = mujoco.MjSpec.from_file(str(params.mjcf))
     if timestep is not None:
         spec.option.timestep = timestep
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # the normal force apart from friction (sim/dock.py)
     auv = spec.body("auv")
     if auv is None:
         raise VehicleError(f"{params.mjcf}: body auv: missing")
@@ -213,6 +234,10 @@ class World:
         self.thrust_mode = thrust_mode
         self.warnings: list[str] = []  # MuJoCo's, collected while stepping in physics()
         self.vehicle_geoms = {i for i in range(self.model.ngeom) if self.model.geom_bodyid[i] == self.model.body("auv").id}
+        self.nose_x = nose_x(self.model)  # m, body frame
+        self.cross_radius = cross_radius(params.mjcf)  # m, hull and fins from the body x axis
+        if dock is not None:
+            dock.funnel.check_fits(self.cross_radius)  # FunnelError: the caller names the file
         self._physics = _Physics(self)  # one context, entered every control tick
 
     def set_state(self, position, euler=(0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)):

@@ -5,8 +5,13 @@
   Delta-rho, Delta-psi and the plan CPU time (median, quartiles, whiskers, max, the worst
   trial with its command line), printed as a table and written to DIR/summary.json;
 - DIR/trials.parquet: the rows of trials.jsonl, ordered by trial;
+- the capture (sim/terminal.py): how many captured, the count of each outcome, how many
+  dock by Eq. (67) but are not captured and the reverse, captures over the latch's speed
+  limit or the structure's force limit, and per set the box-plot figures of the speed at
+  the first contact, of the capture time after T and of the speed at the latch;
 - PNG figures (matplotlib's Agg canvas, no display): fig21_boxplots.png (the paper's
   Fig. 21: final position error, final heading error, computational effectiveness),
+  capture_boxplots.png (speed at first contact, capture time after T, speed at the latch),
   drho_dpsi.png (Delta-rho against Delta-psi with the Eq. 67 box), paths_plan.png (every
   trial's path in plan view);
 - DIR/campaign.rrd: every trial's path in one 3D scene (Rerun).
@@ -35,7 +40,12 @@ METRICS = (  # column (summary.json keeps its unit, the key's), label, unit show
     ("dpsi_deg", "delta psi", "deg", 1.0),
     ("plan_cpu_max_s", "plan CPU", "ms", 1e3),
 )
-FIGURES = ("fig21_boxplots.png", "drho_dpsi.png", "paths_plan.png")
+CAPTURE_METRICS = (  # column, label, unit, scale
+    ("first_contact_speed_m_s", "speed at 1st contact", "m/s", 1.0),
+    ("capture_time_s", "capture time after T", "s", 1.0),
+    ("latch_speed_m_s", "speed at the latch", "m/s", 1.0),
+)
+FIGURES = ("fig21_boxplots.png", "capture_boxplots.png", "drho_dpsi.png", "paths_plan.png")
 GREEN, RED = (60, 200, 90), (230, 50, 50)
 
 
@@ -66,13 +76,14 @@ def summarize(campaign, total: int, rows: list[dict], wall_s: float) -> dict:
     for name in campaign.sets():
         mine = [r for r in rows if r["set"] == name]
         metrics = {}
-        for key, *_ in METRICS:
-            stats = box_stats([r[key] for r in mine if r[key] is not None])
+        for key, *_ in METRICS + CAPTURE_METRICS:
+            stats = box_stats([r[key] for r in mine if r.get(key) is not None])
             metrics[key] = {**stats, "worst": _worst(mine, key)}
         sets[name] = {
             "trials": campaign.trials,
             "done": len(mine),
             "docked": sum(bool(r["docked"]) for r in mine),
+            "captured": sum(bool(r.get("captured")) for r in mine),
             "failed": sum(r["status"] == "failed" for r in mine),
             "metrics": metrics,
         }
@@ -90,10 +101,34 @@ def summarize(campaign, total: int, rows: list[dict], wall_s: float) -> dict:
         "failed": sum(r["status"] == "failed" for r in rows),
         "pass_rate": docked / len(rows) if rows else None,
         "tolerance": {"drho_m": TOLERANCE.position_m, "dpsi_deg": TOLERANCE.heading_deg},
+        **capture_summary(rows),
         "sets": sets,
         "not_docked": [{k: r[k] for k in ("trial", "set", "index", "status", "error", "ended", "message", "drho_m", "dpsi_deg", "command")} for r in misses],
         "wall_time_s": wall_s,
         "trial_wall_time_s": sum(r["wall_time_s"] for r in rows if r.get("wall_time_s") is not None),
+    }
+
+
+def capture_summary(rows: list[dict]) -> dict:
+    """The capture figures of the rows: captured, each outcome's count, Eq. (67) against
+    capture both ways, and the captures beyond the latch's or the structure's limit."""
+    from ..sim.dock import Capture
+
+    limits = Capture()
+    captured = [r for r in rows if r.get("captured")]
+    outcomes: dict[str, int] = {}
+    for r in rows:
+        outcomes[str(r.get("outcome"))] = outcomes.get(str(r.get("outcome")), 0) + 1
+    return {
+        "captured": len(captured),
+        "capture_rate": len(captured) / len(rows) if rows else None,
+        "outcomes": dict(sorted(outcomes.items())),
+        "docked_not_captured": [r["trial"] for r in rows if r["docked"] and not r.get("captured")],
+        "captured_not_docked": [r["trial"] for r in captured if not r["docked"]],
+        "limits": {"speed_max_m_s": limits.speed_max, "force_max_N": limits.force_max},
+        "captured_over_speed": [r["trial"] for r in captured if (r.get("first_contact_speed_m_s") or 0.0) > limits.speed_max],
+        "captured_over_force": [r["trial"] for r in captured if (r.get("peak_contact_force_N") or 0.0) > limits.force_max],
+        "peak_contact_force_N": box_stats([r.get("peak_contact_force_N") for r in rows if r.get("dock_contacts")]),
     }
 
 
@@ -128,7 +163,7 @@ def summary_table(summary: dict) -> str:
             if w is not None and key != "plan_cpu_max_s":
                 value = "non-finite" if w["value"] is None else f"{w['value'] * scale:.3f} {unit}"
                 worst_lines.append(f"  {name} worst {label}: trial {w['trial']}, {value}: {w['command']}")
-    lines += ["", "worst trials (re-run alone with):", *worst_lines]
+    lines += ["", *_capture_lines(summary), "", "worst trials (re-run alone with):", *worst_lines]
     if summary["not_docked"]:
         lines += ["", "not docked:"]
         for r in summary["not_docked"]:
@@ -137,6 +172,26 @@ def summary_table(summary: dict) -> str:
     wall = f"wall time {summary['wall_time_s']:.1f} s from this invocation's start to its report"
     lines.append(f"\n{wall}; the trials' own wall time {summary['trial_wall_time_s']:.1f} s in all")
     return "\n".join(lines)
+
+
+def _capture_lines(summary: dict) -> list[str]:
+    """The capture part of the table (sim/terminal.py's outcomes)."""
+    done, lim = summary["done"], summary["limits"]
+    outcomes = ", ".join(f"{k} {v}" for k, v in summary["outcomes"].items())
+    dnc, cnd = summary["docked_not_captured"], summary["captured_not_docked"]
+    lines = [
+        f"captured  {summary['captured']} of {done} (outcomes: {outcomes})",
+        f"          docked by Eq. (67) but not captured: {len(dnc)}{' (trials ' + ', '.join(map(str, dnc[:10])) + ')' if dnc else ''}; "
+        f"captured but not docked: {len(cnd)}{' (trials ' + ', '.join(map(str, cnd[:10])) + ')' if cnd else ''}",
+        f"          captures with the first contact over {lim['speed_max_m_s']:g} m/s: {len(summary['captured_over_speed'])}; "
+        f"with a contact force over {lim['force_max_N']:g} N: {len(summary['captured_over_force'])}",
+    ]
+    for name, s in summary["sets"].items():
+        for key, label, unit, _ in CAPTURE_METRICS:
+            m = s["metrics"][key]
+            cells = "".join(f"{_num(m.get(c), '.3f'):>{w}}" for c, w in _COLUMNS)
+            lines.append(f"{name:<7}{s['captured']:>4}/{s['done']:<4}  {label + ' (' + unit + ')':<27}{cells}  (n = {m['n']})")
+    return lines
 
 
 def _table_rows(rows: list[dict]) -> list[dict]:
@@ -173,6 +228,27 @@ def fig21_boxplots(path: Path, summary: dict, rows: list[dict]) -> None:
         ax.set_title(title, fontsize=10)
         ax.set_ylabel(f"{label} ({unit})")
     fig.suptitle(f"{summary['scenario']}: {summary['docked']} of {summary['done']} docked", fontsize=11)
+    _savefig(fig, path)
+
+
+def capture_boxplots(path: Path, summary: dict, rows: list[dict]) -> None:
+    """Per set: the speed over ground at the first contact with the dock (trials that touched
+    it), the capture time after T and the axial speed at the latch plane (captured trials),
+    the latch's speed limit drawn."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 4.2), layout="constrained")
+    sets = list(summary["sets"])
+    limits = (summary["limits"]["speed_max_m_s"], None, summary["limits"]["speed_max_m_s"])
+    for ax, (key, label, unit, scale), limit in zip(fig.subplots(1, 3), CAPTURE_METRICS, limits, strict=True):
+        data = [[r[key] * scale for r in rows if r["set"] == s and r.get(key) is not None] or [math.nan] for s in sets]
+        ax.boxplot(data, tick_labels=sets)
+        if limit is not None:
+            ax.axhline(limit, color="tab:red", ls="--", lw=1, label=f"latch limit {limit:g} {unit}")
+            ax.legend(loc="upper right", fontsize=8)
+        ax.set_title(f"{label} (n = {sum(len(d) for d in data if not math.isnan(d[0]))})", fontsize=10)
+        ax.set_ylabel(f"{label} ({unit})")
+    fig.suptitle(f"{summary['scenario']}: {summary['captured']} of {summary['done']} captured", fontsize=11)
     _savefig(fig, path)
 
 
@@ -272,8 +348,9 @@ def write_report(campaign, trials: list, rows: list[dict], paths: dict, started:
 def write_figures(campaign, summary: dict, rows: list[dict], paths: dict) -> list[str]:
     """The PNG figures and campaign.rrd; returns their names."""
     out = campaign.out
-    fig21_boxplots(out / FIGURES[0], summary, rows)
-    scatter_drho_dpsi(out / FIGURES[1], summary, rows)
-    paths_plan(out / FIGURES[2], campaign, rows, paths)
+    fig21_boxplots(out / "fig21_boxplots.png", summary, rows)
+    capture_boxplots(out / "capture_boxplots.png", summary, rows)
+    scatter_drho_dpsi(out / "drho_dpsi.png", summary, rows)
+    paths_plan(out / "paths_plan.png", campaign, rows, paths)
     campaign_rrd(out / "campaign.rrd", campaign, rows, paths, summary)
     return [*FIGURES, "campaign.rrd"]

@@ -25,6 +25,8 @@ RESULT_COLUMNS = (
     "status", "error", "docked", "drho_m", "dpsi_deg", "ended", "message", "t_final_s", "plans",
     "plan_cpu_first_s", "plan_cpu_max_s", "replans", "min_clearance_m", "max_abs_thrust",
     "saturation_fraction", "fin_saturation_fraction", "control_energy", "dock_contacts",
+    "outcome", "captured", "capture_time_s", "latch_speed_m_s", "first_contact_speed_m_s",
+    "first_contact_angle_deg", "peak_contact_force_N", "contact_time_s", "max_penetration_m",
 )  # fmt: skip
 
 
@@ -35,7 +37,7 @@ def one_line(err: BaseException) -> str:
 
 def failed_row(trial: Trial, err: BaseException) -> dict:
     """The row of a trial that did not run (it raised, or the engine lost it)."""
-    return {**trial.columns(), **dict.fromkeys(RESULT_COLUMNS), "status": "failed", "error": one_line(err), "docked": False}
+    return {**trial.columns(), **dict.fromkeys(RESULT_COLUMNS), "status": "failed", "error": one_line(err), "docked": False, "captured": False}
 
 
 def import_sim() -> None:
@@ -63,7 +65,7 @@ def run_trial(trial: Trial) -> tuple[dict, dict]:
             with tempfile.TemporaryDirectory(prefix="auvdock-trial-") as tmp:
                 extras["rrd"] = write_recording(Path(tmp) / "trial.rrd", scenario, result, log).read_bytes()
     except Exception as err:  # a trial that raises is recorded as failed; the campaign goes on
-        row.update(status="failed", error=one_line(err), docked=False)
+        row.update(status="failed", error=one_line(err), docked=False, captured=False)
     row.update(wall_time_s=time.perf_counter() - wall0, cpu_time_s=time.process_time() - cpu0, worker=_worker_name())
     return row, extras
 

@@ -424,7 +424,8 @@ def test_minimum_node_counts_plan_run_and_compare(tmp_path, short, capsys):
     for name in planners.names():
         n = planners.spec(name).min_nodes
         code = main(["run", str(short), "--method", name, "--nodes", str(n), "--no-record", "--noise", "none"])
-        assert code in (0, 1) and "arrival time at t = 30.00 s" in capsys.readouterr().out, name
+        out = capsys.readouterr().out  # to T, then the terminal phase into the funnel (sim/terminal.py)
+        assert code in (0, 1) and "ended               terminal at t = " in out, name
 
 
 # ---------------------------------------------------------------- the corpus

@@ -26,7 +26,7 @@ import pytest
 
 from auvdock.campaign import Campaign
 from auvdock.campaign.draws import BC_KEYS, trial_list
-from auvdock.campaign.trial import run_trial
+from auvdock.campaign.trial import PATH_STEP_S, run_trial
 from auvdock.cli import main
 from auvdock.sim.vehicle import GROUPS
 
@@ -157,18 +157,24 @@ def test_the_report(two_workers):
     cpu = summary["sets"]["start"]["metrics"]["plan_cpu_max_s"]  # seconds, as its key says
     starts = [r["plan_cpu_max_s"] for r in rows if r["set"] == "start"]
     assert cpu["max"] == max(starts) == cpu["worst"]["value"] and cpu["median"] == pytest.approx(float(np.median(starts)))
-    assert sorted(summary["files"]) == sorted(
-        str(two_workers / f)
-        for f in ("summary.json", "trials.jsonl", "trials.parquet", "fig21_boxplots.png", "drho_dpsi.png", "paths_plan.png", "campaign.rrd")
-    )
-    for name in ("fig21_boxplots.png", "drho_dpsi.png", "paths_plan.png"):
+    figures = ("fig21_boxplots.png", "capture_boxplots.png", "drho_dpsi.png", "paths_plan.png")
+    written = ("summary.json", "trials.jsonl", "trials.parquet", *figures, "campaign.rrd")
+    assert sorted(summary["files"]) == sorted(str(two_workers / f) for f in written)
+    # the capture beside Eq. (67): counts from the rows, both disagreements listed
+    assert summary["captured"] == sum(bool(r["captured"]) for r in rows) and sum(summary["outcomes"].values()) == 4
+    assert summary["docked_not_captured"] == [r["trial"] for r in rows if r["docked"] and not r["captured"]]
+    assert summary["captured_not_docked"] == [r["trial"] for r in rows if r["captured"] and not r["docked"]]
+    times = [r["capture_time_s"] for r in rows if r["set"] == "dock" and r["capture_time_s"] is not None]
+    assert summary["sets"]["dock"]["metrics"]["capture_time_s"]["median"] == pytest.approx(float(np.median(times)))
+    for name in ("fig21_boxplots.png", "capture_boxplots.png", "drho_dpsi.png", "paths_plan.png"):
         assert (two_workers / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     entities = {c.entity_path for c in rerun.chunk.RrdReader(two_workers / "campaign.rrd").store().stream()}
     assert {f"/world/trials/{r['set']}/trial_{r['trial']:04d}" for r in rows} <= entities
     paths = [json.loads(line) for line in (two_workers / "paths.jsonl").read_text().splitlines()]
     assert sorted(p["trial"] for p in paths) == [0, 1, 2, 3]
-    end = {p["trial"]: p["xyz"][-1] for p in paths}
-    for r in rows:  # the last point of each path is where Eq. (67) was measured
+    at_T = round(30.0 / PATH_STEP_S)  # short.toml's T: its path point is where Eq. (67) was measured
+    end = {p["trial"]: p["xyz"][at_T] for p in paths}
+    for r in rows:
         d = math.dist(end[r["trial"]], (r["dock_x"], r["dock_y"], r["dock_z"]))
         assert d == pytest.approx(r["drho_m"], abs=2e-3)
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from auvdock.sim.dock import Dock, funnel_rods
+from auvdock.sim.dock import Dock
 from auvdock.sim.estimator import Estimator, EstimatorNoise
 from auvdock.sim.hazard_map import HazardMap
 from auvdock.sim.hazards import make_hazard
@@ -45,7 +45,7 @@ def test_the_seabed_is_never_a_zone():
 def test_the_dock_is_never_a_zone():
     dock = Dock((30.0, 0.0, 8.0), math.radians(10.0))
     rng = np.random.default_rng(1)
-    rods = np.vstack([dock.to_world(np.linspace(r[i], r[i + 1], 20)) for r in funnel_rods() for i in range(2)])
+    rods = np.vstack([dock.to_world(np.linspace(r[i], r[i + 1], 20)) for r in dock.funnel.rods_ds() for i in range(2)])
     hmap = HazardMap(SONAR, 30.0)
     for i in range(20):
         points = rods + rng.normal(0.0, 0.15, rods.shape)  # the returns' noise and more

@@ -26,7 +26,7 @@ def hazards_run():
 
 def test_the_net_and_the_wreck_are_avoided_and_it_docks(hazards_run):
     scenario, sim, result = hazards_run
-    assert result.ended == "arrival time" and result.docked, result.message
+    assert result.ended == "terminal" and result.docked, result.message  # it reached T (then the terminal phase)
     assert len(result.hazard_clearance_m) == 2 and min(result.hazard_clearance_m) > 0.3  # MuJoCo's hull-to-geom distance
     assert [d["hazard"] for d in result.hazards_detected] == [0, 1]
     assert all(d["range_m"] <= 50.0 for d in result.hazards_detected)

@@ -100,7 +100,7 @@ def test_perceived_ds_inside_a_no_fly_zone_at_t0_is_moved_out_and_flown(tmp_path
     first = result.plans[0]
     assert np.linalg.norm(np.array(first["fix"]) - center) < 1.0 + margin
     assert np.linalg.norm(np.array(first["perceived_ds"]) - center) >= 1.0 + margin
-    assert first["flown"] and result.ended == "arrival time"
+    assert first["flown"] and result.ended == "terminal"
     assert result.min_clearance_m > 0.0 and result.docked, result
 
 
@@ -133,7 +133,7 @@ def test_single_obstacle_on_the_straight_path_is_passed_with_the_hull_clear(tmp_
     result, log = run(scenario, RunConfig(seed=1))
     plan = result.plans[0]
     assert plan["relaxation"] == "none" and plan["violation"]["clearance_m"] >= -CLEAR_TOLERANCE
-    assert result.ended == "arrival time" and result.min_clearance_m > 0.0 and result.docked, result
+    assert result.ended == "terminal" and result.min_clearance_m > 0.0 and result.docked, result
     assert np.min(np.linalg.norm(log.position - mid, axis=1)) - 6.0 > bounding_radius(load_vehicle().mjcf)
 
 

@@ -34,7 +34,7 @@ def exact_run(offline_scenario):
 
 def test_table_3_accuracy_without_sensor_noise(exact_run):
     result, log = exact_run
-    assert result.ended == "arrival time" and result.t_final_s == pytest.approx(120.0)
+    assert result.ended == "terminal" and result.captured and result.t_final_s == pytest.approx(120.0 + result.capture_time_s)
     assert result.drho_m <= 0.1 and result.dpsi_deg <= 1.1  # the paper's Table 3: 0.1 m, 1.1 deg
     assert result.docked
 
@@ -68,11 +68,13 @@ def test_thrusters_unsaturated_and_hull_level(exact_run):
     assert np.max(np.abs(log.thrust)) <= 25.0 + 1e-9
 
 
-def test_result_is_the_true_final_state(exact_run, offline_scenario):
+def test_result_is_the_true_final_state_and_eq67_the_state_at_T(exact_run, offline_scenario):
     result, log = exact_run
     assert np.allclose(result.final_position, log.position[-1])
+    at_T = log.position[int(np.searchsorted(log.t, offline_scenario.problem.T - 1e-9))]
+    assert np.allclose(result.position_at_T, at_T)
     dock = np.array(offline_scenario.problem.xf[:3])
-    assert result.drho_m == pytest.approx(float(np.linalg.norm(log.position[-1] - dock)))
+    assert result.drho_m == pytest.approx(float(np.linalg.norm(at_T - dock)))
 
 
 @pytest.mark.parametrize("factor", [None, 0.9, 1.1])
@@ -213,7 +215,7 @@ def test_a_failed_replan_keeps_the_previous_plan():
     assert result.plans[1]["relaxation"] == "least violation"
     assert result.replans == len(result.dock_fixes) - 2  # every re-plan but the failed one
     assert result.plans[1]["flown"] is False and all(p["flown"] for p in result.plans[2:])
-    assert result.ended == "arrival time"
+    assert result.ended == "terminal"  # it reached T
 
 
 def test_runs_are_deterministic_per_seed_and_recordings_unique(tmp_path, offline_scenario):

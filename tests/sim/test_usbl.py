@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from auvdock.sim.dock import CONE_LENGTH, THROAT_RADIUS, Dock
+from auvdock.sim.dock import Dock
 from auvdock.sim.usbl import Usbl, UsblModel, UsblSensor
 from auvdock.sim.world import World
 
@@ -89,14 +89,15 @@ def test_a_line_of_sight_through_a_no_fly_zone_is_lost_and_one_past_it_is_not():
     assert off.ping(0.0, np.array([0.0, 0.0, 10.0])).lost is None  # the rule off: the oracle
 
 
-def test_the_docks_own_rods_block_a_line_of_sight_from_behind():
-    """From behind the funnel, on the line from the mouth's centre through a rod's throat
-    point (DS frame (CONE_LENGTH, THROAT_RADIUS, 0), by hand): the rod is in the way. Along
-    the axis from in front the mouth is open."""
+def test_the_docks_own_panels_block_a_line_of_sight_from_behind():
+    """From behind the funnel, on the line from the mouth's centre through a panel's throat
+    point (DS frame (cone_length, throat_radius, 0), by hand): the panel is in the way.
+    Along the axis from in front the mouth is open."""
     dock = Dock(tuple(DS), 0.0)
+    f = dock.funnel
     world = World(dock=dock, obstacles=[], seabed_depth=30.0)
     sensor = UsblSensor(UsblModel(line_of_sight=True, **EXACT), DS, seed=0, world=world)
-    behind = dock.to_world([[6.0 * CONE_LENGTH, 6.0 * THROAT_RADIUS, 0.0]])[0]
+    behind = dock.to_world([[6.0 * f.cone_length, 6.0 * f.throat_radius, 0.0]])[0]
     world.set_state(behind)
     assert sensor.ping(0.0, behind).lost == "dock"
     front = DS - np.array([20.0, 0.0, 0.0])
