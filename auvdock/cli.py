@@ -3,8 +3,11 @@
     auvdock plan SCENARIO [--method idvd|idvd-rate|lglps7|lglps10|baseline] [--nodes N] [--cold] [--out traj.json]
     auvdock compare SCENARIO [--nodes 15,25,50,75] [--methods ...] [--repeat K] [--out compare.json]
     auvdock run SCENARIO [--method ...] [--seed S] [--rrd PATH | --no-record] [--json PATH]
-    auvdock montecarlo SCENARIO [--set start|dock|both|seeds] [--trials N] [--hydro F] [--seed S]
+    auvdock montecarlo SCENARIO [--set start|dock|both|seeds|...] [--trials N] [--hydro F] [--seed S]
                        [--workers N] [--scheduler ADDR] [--out DIR] [--resume] [--record]
+                       [--method M] [--sweep KEY=START:STOP:COUNT [--sweep KEY2=...]]
+    auvdock benchmark [--planners idvd,baseline,...] [--suite quick|full] [--seeds K] [--conditions ...]
+                      [--workers N | --scheduler ADDR] [--out DIR] [--resume]
     auvdock reproduce [--out DIR] [--quick] [--workers N] [--seed S] [--figure N]
     auvdock replay PATH
     auvdock SUBCOMMAND ... --debug      (anywhere on the line: tracebacks on)
@@ -749,7 +752,34 @@ def _add_montecarlo(sub) -> None:
     p.add_argument("--resume", action="store_true", help="skip the trials already in DIR/trials.jsonl")
     p.add_argument("--report", action="store_true", help="write the report (figures included) of the trials already in DIR; run none")
     p.add_argument("--record", action="store_true", help="also write each trial's recording, DIR/rrd/trial_NNNN.rrd")
+    p.add_argument("--method", default="idvd", help="the planner every trial flies ({methods})")
+    p.add_argument(
+        "--sweep",
+        action="append",
+        default=[],
+        metavar="KEY=START:STOP:COUNT",
+        help="an operating envelope: --trials seeds at each of COUNT (2-100) values of a numeric scenario key, e.g. current.x=0:0.3:8; "
+        "once or twice (a heatmap)",
+    )
     p.set_defaults(func=_command(".montecarlo", "cmd_montecarlo"))
+
+
+def _add_benchmark(sub) -> None:
+    p = sub.add_parser(
+        "benchmark",
+        help="the docking benchmark: every planner on a fixed, versioned suite of hard conditions, scored side by side",
+        description="Fly every planner named on every condition of the suite (one campaign each) and write DIR/benchmark.md, "
+        "DIR/scores.parquet, DIR/scores.json and the plots.",
+    )
+    p.add_argument("--planners", type=_items, help="comma-separated planners (default: every registered one that can fly)")
+    p.add_argument("--suite", choices=("quick", "full"), default="quick", help="quick: 10 seeds per condition; full: 200")
+    p.add_argument("--seeds", type=int, help="seeds per condition (default: the suite's)")
+    p.add_argument("--conditions", type=_items, help="comma-separated conditions of the suite (default: every one)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
+    p.add_argument("--scheduler", help="tcp://HOST:PORT of a running `dask scheduler` (or DASK_SCHEDULER_ADDRESS)")
+    p.add_argument("--out", help="results directory (default benchmark/<suite>_v<version>_n<seeds>)")
+    p.add_argument("--resume", action="store_true", help="keep the trials already in DIR's campaigns")
+    p.set_defaults(func=_command(".benchmark.command", "cmd_benchmark"))
 
 
 def _add_reproduce(sub) -> None:
@@ -775,10 +805,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog="auvdock", description="AUV docking SITL simulator. Exit status: 0 success, 1 not (an infeasible plan, not docked), 2 bad input, 130 interrupted."
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks (accepted anywhere on the command line)")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,reproduce,replay}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,compare,run,montecarlo,benchmark,reproduce,replay}")
     _add_plan_and_compare(sub)
     _add_run(sub)
     _add_montecarlo(sub)
+    _add_benchmark(sub)
     _add_reproduce(sub)
     p = sub.add_parser(
         "replay", help="open a recording in the Rerun viewer", description="Open a recording (.rrd, written by `auvdock run`) in the Rerun viewer."

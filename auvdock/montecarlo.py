@@ -19,24 +19,26 @@ import time
 from .errors import OptionError, fields_as_options
 
 
-def _require_extras() -> None:
+def require_extras(command: str = "montecarlo") -> None:
     import importlib.util
 
     missing = [m for m in ("distributed", "matplotlib", "pyarrow") if importlib.util.find_spec(m) is None]
     if missing:
-        raise OptionError("montecarlo", f"needs {', '.join(missing)}: pip install 'auvdock[campaign]'")
+        raise OptionError(command, f"needs {', '.join(missing)}: pip install 'auvdock[campaign]'")
 
 
 def cmd_montecarlo(args) -> int:
     started = time.perf_counter()  # the wall time counts from here (the options parsed)
     from .campaign import Campaign, Existing, run_campaign
     from .campaign.report import summary_table
+    from .campaign.sweep import parse_axis
 
-    _require_extras()
+    require_extras()
     if args.report and args.resume:
         raise OptionError("--report", "writes the report of the trials there and runs none: give --report or --resume, not both")
     with fields_as_options():
-        campaign = Campaign.create(args.scenario, args.set, args.trials, args.seed, args.hydro, args.out, args.record)
+        sweep = tuple(parse_axis(text) for text in args.sweep)
+        campaign = Campaign.create(args.scenario, args.set, args.trials, args.seed, args.hydro, args.out, args.record, args.method, sweep)
         existing = Existing.RESUME if args.resume or args.report else Existing.REFUSE
         run = {"workers": args.workers, "scheduler": args.scheduler, "existing": existing, "progress": sys.stdout, "started": started}
         result = run_campaign(campaign, **run, run_trials=not args.report)

@@ -301,5 +301,6 @@ for _states in (7, 10):
             f"the {_states}-state LGL pseudospectral benchmark (Sec. 3; CasADi + IPOPT)",
             guess="idvd",
             max_nodes=LGLPS_MAX_NODES,
+            flies=False,  # an offline benchmark: IPOPT solves of seconds, an optional extra
         )
     )

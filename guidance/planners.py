@@ -54,6 +54,7 @@ class PlannerSpec:
     summary: str
     guess: str | None = None  # the planner whose solution is the default initial guess ("cold" skips it)
     max_nodes: int = MAX_NODES
+    flies: bool = True  # it can plan and re-plan inside the closed loop (the benchmark's default planners)
 
 
 _REGISTRY: dict[str, PlannerSpec] = {}

@@ -51,9 +51,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FieldError, ScenarioError
+from ..guidance.planners import check_nodes
 from ..scenarios import load_scenario, read_tables
 from ..seeds import check_seeds
 from ..sim.vehicle import GROUPS
+from .sweep import Axis, check_axes, point_tables, points
 
 MAX_TRIALS = 10_000
 """Per set. Each trial is drawn, validated by the scenario loader and (when it changes the
@@ -64,6 +66,7 @@ with seed S + k, so campaigns with seeds 0, 10000, 20000, ... never share a tria
 CHECK_STEP = 2_000  # trials validated between two progress lines
 PAPER_HYDRO = 0.1  # Sec. 5.2: "a 10% variation (uncertainty) applied to hydrodynamic coefficients"
 BC_KEYS = ("x", "y", "z", "psi_deg")
+PLAN_NODES = 50  # every trial's plan nodes, as `auvdock run`'s default
 
 
 @dataclass(frozen=True)
@@ -112,6 +115,8 @@ def _bc_draw(end: str) -> Callable[[np.random.Generator, dict, Campaign], dict]:
 register(DrawSet("start", 1, "the start's x, y, z, psi drawn about the scenario's (the paper's first set)", _bc_draw("start"), "[start] x, y, z, psi_deg"))
 register(DrawSet("dock", 2, "the dock's x, y, z, psi drawn about the scenario's (the paper's second set)", _bc_draw("dock"), "[dock] x, y, z, psi_deg"))
 register(DrawSet("seeds", 3, "the scenario as it is; only the run's seed varies", hydro=0.0))
+SWEEP = "sweep"  # drawn by auvdock/campaign/sweep.py's grid, not by a draw function
+register(DrawSet(SWEEP, 6, "the scenario at every point of a grid of one or two keys (--sweep), the same seeds at each", hydro=0.0))
 
 CURRENT_MEAN_MODELS = ("constant", "gauss_markov", "tidal")  # whose [current] x, y is the mean
 
@@ -160,6 +165,8 @@ class Campaign:
     hydro: float = PAPER_HYDRO
     out: Path = Path("montecarlo")
     record: bool = False
+    method: str = "idvd"  # the registered planner every trial flies (guidance/planners.py), N = 50
+    sweep: tuple[Axis, ...] = ()  # the `sweep` set's grid (auvdock/campaign/sweep.py); `trials` seeds at each point
 
     @staticmethod
     def create(
@@ -170,6 +177,8 @@ class Campaign:
         hydro: float | None = None,
         out: str | Path | None = None,
         record: bool = False,
+        method: str = "idvd",
+        sweep: tuple[Axis, ...] = (),
     ) -> Campaign:
         """A validated campaign (FieldError naming the field, ScenarioError for the scenario).
         `set` defaults to `seeds` for a scenario with [usbl], else `both`; `hydro` to the
@@ -182,7 +191,9 @@ class Campaign:
         if set is not None and set not in set_names():
             raise FieldError("campaign", "set", f"must be one of {', '.join(set_names())}, got {set!r}")
         sc = load_scenario(scenario)
-        set_name = set or ("seeds" if sc.usbl is not None else "both")
+        set_name = set or ("sweep" if sweep else "seeds" if sc.usbl is not None else "both")
+        if (set_name == SWEEP) != bool(sweep):
+            raise FieldError("campaign", "sweep" if sweep else "set", "a sweep is its own set of trials: give --sweep without --set, or a set without --sweep")
         sets = COMBINED.get(set_name, (set_name,))
         check_seeds(seed, len(sets) * trials, "campaign")
         hydro = SETS[sets[0]].hydro if hydro is None else hydro
@@ -192,8 +203,13 @@ class Campaign:
         _, text, tables = read_tables(sc.path)
         if out is not None and str(out) == "":
             raise FieldError("campaign", "out", "needs a folder name, got ''")
+        check_axes(str(scenario), tables, sweep)
+        if trials * len(points(sweep)) > MAX_TRIALS:
+            raise FieldError("campaign", "trials", f"a sweep of {len(points(sweep))} points x {trials} seeds exceeds {MAX_TRIALS} trials")
+        check_nodes(method, PLAN_NODES)
         out = Path(out) if out is not None else Path("montecarlo") / f"{sc.name}_{set_name}_n{trials}_s{seed}"
-        return Campaign(str(scenario), sc.name, text, tables, sc.montecarlo.as_dict(), set_name, trials, seed, float(hydro), out, record)
+        fields = (set_name, trials, seed, float(hydro), out, record, method, tuple(sweep))
+        return Campaign(str(scenario), sc.name, text, tables, sc.montecarlo.as_dict(), *fields)
 
     def sets(self) -> tuple[str, ...]:
         return COMBINED.get(self.set, (self.set,))
@@ -208,7 +224,13 @@ class Campaign:
             "seed": self.seed,
             "hydro": self.hydro,
             "ranges": self.ranges,
+            **({"method": self.method} if self.method != "idvd" else {}),  # an IDVD campaign's record as before
+            **({"sweep": [a.as_text() for a in self.sweep]} if self.sweep else {}),
         }
+
+    def set_size(self, set_name: str) -> int:
+        """Trials of a set: `trials`, at every grid point for the sweep."""
+        return self.trials * len(points(self.sweep)) if set_name == SWEEP else self.trials
 
 
 @dataclass(frozen=True)
@@ -226,6 +248,7 @@ class Trial:
     scenario_arg: str = ""  # what the command names: the trial's file or the campaign's scenario
     header: str = ""  # the first line of the trial's scenario file (empty: it has none)
     record: bool = False
+    method: str = "idvd"  # the planner it flies
 
     @property
     def changes_scenario(self) -> bool:
@@ -239,6 +262,8 @@ class Trial:
     def command(self) -> str:
         """The `auvdock run` command line that re-runs this trial (floats as repr: exact)."""
         cmd = ["auvdock", "run", self.scenario_arg, "--seed", str(self.seed)]
+        if self.method != "idvd":
+            cmd += ["--method", self.method]
         if self.factors:
             cmd += ["--uncertainty", ",".join(f"{g}={f!r}" for g, f in self.factors.items())]
         return shlex.join(cmd)
@@ -249,7 +274,16 @@ class Trial:
 
     def columns(self) -> dict:
         factors = {f"f_{g}": self.factors.get(g, 1.0) for g in GROUPS}
-        return {"trial": self.trial, "set": self.set, "index": self.index, "seed": self.seed, **self.columns_drawn, **factors, "command": self.command}
+        return {
+            "trial": self.trial,
+            "set": self.set,
+            "index": self.index,
+            "seed": self.seed,
+            "method": self.method,
+            **self.columns_drawn,
+            **factors,
+            "command": self.command,
+        }
 
 
 def toml_text(raw: dict) -> str:
@@ -287,21 +321,30 @@ def _row_columns(tables: dict, keys: tuple[str, ...]) -> dict:
 def draw_trial(c: Campaign, set_name: str, index: int, trial: int) -> Trial:
     """Trial `index` of `set_name`: its seed, factors and scenario (see the module docstring)."""
     spec = SETS[set_name]
-    rng = np.random.default_rng([c.seed, spec.code, index])
+    point, index_seed = divmod(index, c.trials) if set_name == SWEEP else (0, index)
+    rng = np.random.default_rng([c.seed, spec.code, index_seed])
     u_groups = rng.uniform(-1.0, 1.0, len(GROUPS))
     factors = {g: float(1.0 + c.hydro * u) for g, u in zip(GROUPS, u_groups, strict=True)} if c.hydro > 0 else {}
     tables, name, arg, header = c.tables, c.name, c.scenario, ""
-    if spec.draw is not None:
+    columns = {}
+    if set_name == SWEEP:
+        tables = point_tables(copy.deepcopy(c.tables), c.sweep, point)
+        columns = {"point": point, **{a.column: v for a, v in zip(c.sweep, points(c.sweep)[point], strict=True)}}
+        drawn = ", ".join(f"{a.key} = {v!r}" for a, v in zip(c.sweep, points(c.sweep)[point], strict=True))
+        header = f"# trial {trial} of `auvdock montecarlo {c.scenario} {' '.join('--sweep ' + a.as_text() for a in c.sweep)} --seed {c.seed}`: {drawn}"
+    elif spec.draw is not None:
         tables = spec.draw(rng, copy.deepcopy(c.tables), c)
-        name = f"trial_{trial:04d}"
         header = f"# trial {trial} of `auvdock montecarlo {c.scenario} --set {c.set} --seed {c.seed}`: {spec.drawn} drawn"
+    if header:
+        name = f"trial_{trial:04d}"
         arg = str(c.out / "scenarios" / f"{name}.toml")
-    return Trial(trial, set_name, index, c.seed + index, factors, _row_columns(tables, spec.columns), name, tables, arg, header, c.record)
+    drawn_columns = {**_row_columns(tables, spec.columns), **columns}
+    return Trial(trial, set_name, index, c.seed + index_seed, factors, drawn_columns, name, tables, arg, header, c.record, c.method)
 
 
 def draw_trials(c: Campaign) -> list[Trial]:
     """Every trial of the campaign, drawn (not validated: `trial_list` validates them)."""
-    return [draw_trial(c, s, i, k * c.trials + i) for k, s in enumerate(c.sets()) for i in range(c.trials)]
+    return [draw_trial(c, s, i, k * c.trials + i) for k, s in enumerate(c.sets()) for i in range(c.set_size(s))]
 
 
 def trial_list(c: Campaign, progress: Callable[[int, int], None] | None = None) -> list[Trial]:

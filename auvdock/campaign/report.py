@@ -14,7 +14,8 @@
   capture_boxplots.png (speed at first contact, capture time after T, speed at the latch),
   drho_dpsi.png (Delta-rho against Delta-psi with the Eq. 67 box), paths_plan.png (every
   trial's path in plan view);
-- DIR/campaign.rrd: every trial's path in one 3D scene (Rerun).
+- DIR/campaign.rrd: every trial's path in one 3D scene (Rerun);
+- a sweep's envelope.json and envelope.png (auvdock/campaign/envelope.py).
 
 The whiskers are Tukey's (the furthest value within 1.5 IQR of the quartiles), as
 matplotlib draws them; the quartiles are numpy's linear percentiles. The plan CPU time of
@@ -80,7 +81,7 @@ def summarize(campaign, total: int, rows: list[dict], wall_s: float) -> dict:
             stats = box_stats([r[key] for r in mine if r.get(key) is not None])
             metrics[key] = {**stats, "worst": _worst(mine, key)}
         sets[name] = {
-            "trials": campaign.trials,
+            "trials": campaign.set_size(name),
             "done": len(mine),
             "docked": sum(bool(r["docked"]) for r in mine),
             "captured": sum(bool(r.get("captured")) for r in mine),
@@ -353,4 +354,8 @@ def write_figures(campaign, summary: dict, rows: list[dict], paths: dict) -> lis
     scatter_drho_dpsi(out / "drho_dpsi.png", summary, rows)
     paths_plan(out / "paths_plan.png", campaign, rows, paths)
     campaign_rrd(out / "campaign.rrd", campaign, rows, paths, summary)
-    return [*FIGURES, "campaign.rrd"]
+    if not campaign.sweep:
+        return [*FIGURES, "campaign.rrd"]
+    from .envelope import write_envelope
+
+    return [*FIGURES, "campaign.rrd", *write_envelope(campaign, rows)]

@@ -2,8 +2,8 @@
 the `auvdock run` configuration, the row of results and the extras (the path kept for
 the plan view and campaign.rrd, the recording's bytes with `record`).
 
-The controller and planner are those of `auvdock run` (IDVD, N = 50, the scenario's
-estimator noise); the uncertainty is in the simulated vehicle only. Any exception is the
+The controller and planner are those of `auvdock run` (the campaign's planner, IDVD by
+default, N = 50, the scenario's estimator noise); the uncertainty is in the simulated vehicle only. Any exception is the
 trial's failure, recorded in its row: the campaign goes on.
 """
 
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..scenarios import load_scenario
-from .draws import Trial
+from .draws import PLAN_NODES, Trial
 
 PATH_STEP_S = 0.5  # the trial paths kept for the plan view and campaign.rrd
 RESULT_COLUMNS = (
@@ -55,7 +55,9 @@ def run_trial(trial: Trial) -> tuple[dict, dict]:
     extras: dict = {}
     try:
         scenario = load_scenario(trial.tables, trial.scenario_name)
-        result, log = run(scenario, RunConfig(seed=trial.seed, noise=scenario.estimator, uncertainty=dict(trial.factors)))
+        result, log = run(
+            scenario, RunConfig(method=trial.method, nodes=PLAN_NODES, seed=trial.seed, noise=scenario.estimator, uncertainty=dict(trial.factors))
+        )
         row.update(_result_columns(result))
         stride = max(1, round(PATH_STEP_S / float(log.t[1] - log.t[0]))) if len(log.t) > 1 else 1
         extras["path"] = np.round(np.vstack([log.position[::stride], log.position[-1:]]), 3).tolist()
@@ -75,7 +77,16 @@ def _result_columns(result) -> dict:
     cpu = result.plan_cpu_time_s
     out = {k: j[k] for k in RESULT_COLUMNS if k in j}
     hazards = _hazard_columns(result) if result.hazard_clearance_m else {}
-    return {**out, **hazards, "status": "ok", "plans": len(cpu), "plan_cpu_first_s": cpu[0], "plan_cpu_max_s": max(cpu)}
+    return {
+        **out,
+        **hazards,
+        "status": "ok",
+        "plans": len(cpu),
+        "plan_cpu_first_s": cpu[0],
+        "plan_cpu_max_s": max(cpu),
+        "replan_cpu_s": list(cpu[1:]),  # each re-plan's solve (process time)
+        **({"captured": j["captured"]} if "captured" in j else {}),  # a run that reports the funnel's capture
+    }
 
 
 def _hazard_columns(result) -> dict:

@@ -31,7 +31,7 @@ from auvdock.cli import main
 from auvdock.sim.vehicle import GROUPS
 
 SHORT = (Path(__file__).resolve().parents[1] / "data" / "short.toml").read_text()  # 12 m in 30 s
-TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s")
+TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s", "replan_cpu_s")
 BIN = Path(sys.executable).parent
 
 
