@@ -20,6 +20,12 @@ overhead, measured in the same run; with --full also the paper's 400 offline tri
   other jobs take a core, and the wall-time speed-up with it: read the two together.
 - --full: `auvdock montecarlo offline --set both --trials 200 --workers 2` as a user runs
   it (a subprocess: start-up, 400 trials, report), its wall time and docked count.
+- --overhead K: where a campaign's CPU goes beyond its runs'. `auvdock montecarlo offline
+  --set both --trials K --workers 2` as a subprocess; its CPU and that of every process it
+  started (the scheduler, the nannies, the workers: getrusage(RUSAGE_CHILDREN), counted
+  once each has exited and been waited for) minus the runs' own CPU (the rows'
+  cpu_time_s: the trial function's process time on its worker), per trial; and the
+  parts of it that the command's own phases report (cluster start, the report).
 
 Wall times on a shared host are noisy: compare the ratios, not the seconds.
 """
@@ -119,13 +125,35 @@ def full(out: Path) -> None:
     print(f"full campaign: {summary['docked']} of {summary['done']} docked, {wall:.1f} s wall for the whole command (exit {proc.returncode}), results in {out}")
 
 
+def overhead(trials: int, out: Path) -> None:
+    """The campaign's CPU beyond its runs' own, per trial (the module docstring)."""
+    import resource
+
+    cmd = [str(Path(sys.executable).parent / "auvdock"), "montecarlo", "offline", "--set", "both", "--trials", str(trials), "--workers", "2", "--out", str(out)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    total = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    own = sum(r["cpu_time_s"] for r in rows)
+    n = len(rows)
+    print(f"campaign {' '.join(cmd[1:-2])}: {wall:.1f} s wall, {total:.1f} s CPU in all processes, the runs' own {own:.1f} s")
+    print(f"  per trial: {total / n:.3f} s CPU, of which the run {own / n:.3f} s and the rest (overhead) {(total - own) / n:.3f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=12, help="trials of the speed-up campaign")
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--full", action="store_true", help="also the 400 offline trials with 2 workers")
     ap.add_argument("--out", default=None, help="--full: results directory (default: a new temporary one)")
+    ap.add_argument("--overhead", type=int, metavar="K", help="only the overhead of `montecarlo offline --set both --trials K`")
     args = ap.parse_args()
+    if args.overhead:
+        overhead(args.overhead, Path(tempfile.mkdtemp(prefix="bench_mc_")) / "offline_both")
+        return
     speedup(args.trials, args.repeat)
     if args.full:
         full(Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_mc_")) / "offline_both")

@@ -11,6 +11,7 @@ version compare with each other. Version 1 holds what the simulator has today:
 | paper-mc | offline | both, hydro 0.1 | the paper's Monte Carlo (Sec. 5.2): start and dock drawn, 10% hydrodynamics |
 | currents | crosscurrent | currents | the current's mean speed (0.25 +- 0.1 m/s) and direction (+-20 deg) drawn |
 | gusty | gusty | seeds | a Gauss-Markov current unknown to the guidance |
+| gusty-strong | gusty-strong | seeds | the same at one-sigma 0.2 m/s |
 | shear | shear | seeds | a current that changes with depth |
 | online | online | seeds | the DS known only by USBL fixes, six no-fly zones (Sec. 5.3) |
 | online-gusty | online-gusty | seeds | the online case in the gusty current |
@@ -70,6 +71,7 @@ CONDITIONS: tuple[Condition, ...] = (
     Condition("paper-mc", "offline", "both", "the paper's Monte Carlo: start and dock drawn, 10% hydrodynamics", hydro=0.1),
     Condition("currents", "crosscurrent", "currents", "the current's mean speed and direction drawn"),
     Condition("gusty", "gusty", "seeds", "a Gauss-Markov current unknown to the guidance"),
+    Condition("gusty-strong", "gusty-strong", "seeds", "a Gauss-Markov current of one-sigma 0.2 m/s, unknown to the guidance"),
     Condition("shear", "shear", "seeds", "a current that changes with depth"),
     Condition("online", "online", "seeds", "the DS known by USBL fixes, six no-fly zones"),
     Condition("online-gusty", "online-gusty", "seeds", "the online case in a gusty current"),
