@@ -3,8 +3,8 @@
 - success: docked per Eq. (67) (the funnel's tolerances, models/docking_station.toml), as a
   rate with Wilson's 95% score interval (Wilson 1927: the interval that keeps its coverage
   at 0 or n successes, where the normal one collapses to a point);
-- capture: the share of runs the funnel captured, where the runs report a capture (a
-  `captured` column); None otherwise;
+- capture: the share of the runs with a terminal phase (sim/terminal.py: an `outcome`)
+  that the funnel captured; None when no run had one;
 - Delta-rho and Delta-psi at T: median and 95th percentile over the runs that ended with a
   figure (numpy's linear percentiles);
 - control energy (integral of the squared thrusts, N^2 s) and thrust saturation (the
@@ -47,7 +47,7 @@ def score(rows: list[dict]) -> dict:
     n = len(rows)
     docked = sum(bool(r["docked"]) for r in rows)
     lo, hi = wilson(docked, n)
-    captures = [r.get("captured") for r in rows if r.get("captured") is not None]
+    captures = [bool(r.get("captured")) for r in rows if r.get("outcome") is not None]  # runs with a terminal phase
     replans = [c for r in rows for c in (r.get("replan_cpu_s") or [])]
     clearances = _finite([_clearance(r) for r in rows])
     return {

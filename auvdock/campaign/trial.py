@@ -85,7 +85,6 @@ def _result_columns(result) -> dict:
         "plan_cpu_first_s": cpu[0],
         "plan_cpu_max_s": max(cpu),
         "replan_cpu_s": list(cpu[1:]),  # each re-plan's solve (process time)
-        **({"captured": j["captured"]} if "captured" in j else {}),  # a run that reports the funnel's capture
     }
 
 
