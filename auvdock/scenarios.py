@@ -102,6 +102,18 @@ RANGES: dict[str, tuple] = {
     "replan.cpu_deadline_s": (0.0, 60.0, "s", "CPU time a re-plan may take"),
     "usbl.range_sigma": (0.0, 1.0, "", "a share of the slant range"),
     "usbl.bearing_sigma_deg": (0.0, 90.0, "deg", ""),
+    "usbl.jitter_s": (0.0, T_MAX_S, "s", ""),
+    "usbl.sound_speed": (1.0, 1e5, "m/s", "about 1500 in sea water"),
+    "usbl.processing_delay_s": (0.0, T_MAX_S, "s", ""),
+    "usbl.max_range": (0.0, 1e5, "m", ""),
+    "usbl.dropout": (0.0, 1.0, "", "a probability"),
+    "usbl.outlier": (0.0, 1.0, "", "a probability"),
+    "usbl.outlier_range": (0.0, 1e4, "m", ""),
+    "usbl.outlier_bearing_deg": (0.0, 180.0, "deg", ""),
+    "usbl.gate": (0.0, 1e6, "", "a chi-square value of 3 degrees of freedom"),
+    "usbl.prior_sigma": (0.0, 1e4, "m", ""),
+    "usbl.replan_shift": (0.0, 1e4, "m", ""),
+    "usbl.replan_sharpen": (0.0, 1.0, "", "a share of the plan's sigma"),
     **{f"estimator.{k}": (0.0, 100.0, "m", "") for k in ("position", "depth", "position_bias")},
     "estimator.velocity": (0.0, 10.0, "m/s", ""),
     **{f"estimator.{k}": (0.0, 180.0, "deg", "") for k in ("attitude_deg", "heading_deg", "heading_bias_deg")},
@@ -156,6 +168,20 @@ SCHEMA: dict[str, Any] = {
         # the sensor (sim/usbl.py) and the DS filter (guidance/ds_filter.py); docs/scenarios.md
         "range_sigma": _USBL.range_sigma,
         "bearing_sigma_deg": math.degrees(_USBL.bearing_sigma),
+        "jitter_s": _USBL.jitter,
+        "latency": _USBL.latency,
+        "sound_speed": _USBL.sound_speed,
+        "processing_delay_s": _USBL.processing_delay,
+        "max_range": _USBL.max_range,
+        "dropout": _USBL.dropout,
+        "outlier": _USBL.outlier,
+        "outlier_range": _USBL.outlier_range,
+        "outlier_bearing_deg": math.degrees(_USBL.outlier_bearing),
+        "line_of_sight": _USBL.line_of_sight,
+        "prior_sigma": _USBL.prior_sigma,
+        "gate": _USBL.gate,
+        "replan_shift": _USBL.replan_shift,
+        "replan_sharpen": _USBL.replan_sharpen,
     },
     # how re-plans are made (sim/plan_manager.py): work per control tick and per re-plan in
     # planner evaluations (host-independent), no re-plan in the final min_remaining_s, and an
@@ -545,10 +571,18 @@ def _usbl_model(file: str, u: dict, T: float) -> UsblModel:
             raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
     if u["error"] not in USBL_ERRORS:
         raise ScenarioError(file, "usbl.error", f"must be one of {', '.join(USBL_ERRORS)}, got {u['error']!r}")
+    for key in ("sound_speed", "max_range", "gate", "replan_sharpen", "prior_sigma"):
+        if not u[key] > 0:
+            raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
+    if not u["jitter_s"] < u["period_s"] / 2:
+        raise ScenarioError(file, "usbl.jitter_s", f"must be below half of usbl.period_s ({u['period_s'] / 2:g} s): pings would swap, got {u['jitter_s']}")
     rad = math.radians
     return UsblModel(
         u["period_s"], u["sigma_coeff"], u["error"],
-        range_sigma=u["range_sigma"], bearing_sigma=rad(u["bearing_sigma_deg"]),
+        range_sigma=u["range_sigma"], bearing_sigma=rad(u["bearing_sigma_deg"]), jitter=u["jitter_s"], latency=u["latency"],
+        sound_speed=u["sound_speed"], processing_delay=u["processing_delay_s"], max_range=u["max_range"], dropout=u["dropout"],
+        outlier=u["outlier"], outlier_range=u["outlier_range"], outlier_bearing=rad(u["outlier_bearing_deg"]),
+        line_of_sight=u["line_of_sight"], prior_sigma=u["prior_sigma"], gate=u["gate"], replan_shift=u["replan_shift"], replan_sharpen=u["replan_sharpen"],
     )  # fmt: skip
 
 

@@ -75,9 +75,9 @@ from ..guidance.scoring import score
 from ..guidance.trajectory import Trajectory
 from ..guidance.zones import CLEAR_TOLERANCE, project_out, shrink_to_start
 from .active_plan import ActivePlan, HoldPlan
+from .ds_tracker import DsTracker
 from .hull import planner_margin
 from .results import PlanRecord
-from .usbl import Usbl
 
 NAV_SIGMAS = 3.0
 TRACKING_MEMORY_S = 30.0
@@ -110,7 +110,8 @@ class _Job:
 class PlanManager:
     """The first plan, the DS estimate, the re-plans and the plan in force."""
 
-    def __init__(self, scenario, planner, steps: int, dt_c: float, seed: int, extension: float, lookahead: float, nav_sigma: float = 0.0):
+    def __init__(self, scenario, planner, steps: int, dt_c: float, seed: int, extension: float, lookahead: float, nav_sigma: float = 0.0, world=None):
+        """`world` (the run's MuJoCo scene) lets the USBL cast its line of sight (sim/usbl.py)."""
         self.problem: Problem = scenario.problem
         self.tolerance = scenario.dock.tolerance  # Eq. (67): the scores' units
         self.policy: ReplanPolicy = scenario.replan
@@ -118,8 +119,9 @@ class PlanManager:
         self.K, self.dt_c = steps, dt_c
         self.extension, self.lookahead = extension, lookahead
         model = scenario.usbl
-        self.usbl = Usbl(model, self.problem.xf[:3], np.random.default_rng(seed + 7919)) if model is not None else None
-        self.every = int(round(model.period / dt_c)) if model is not None else 0
+        # the USBL fixes through the DS filter (sim/ds_tracker.py); the true DS is the scenario's
+        self.tracker = DsTracker(model, self.problem.xf[:3], seed + 7919, steps, dt_c, world) if model is not None else None
+        self.nav_var = nav_sigma**2  # the navigation's variance per horizontal axis (on_tick updates it)
         self.last_replan = steps - int(math.ceil(self.policy.min_remaining / dt_c))
         self.records: list[PlanRecord] = []
         self.fixes: list = []  # (t, perceived DS) of every USBL fix
@@ -157,13 +159,14 @@ class PlanManager:
         self._violation = math.inf
         self.request_replan(cause)
 
-    def set_ds_estimate(self, position, k: int, cause: str = "fix") -> None:
+    def set_ds_estimate(self, position, k: int, cause: str = "fix", replan: bool = True) -> None:
         """A new DS estimate: the plan in force is corrected to it at once (sim/active_plan.py)
-        and a re-plan is asked for."""
+        and, unless `replan` is False, a re-plan is asked for."""
         self.ds = np.asarray(position, dtype=float)
         if isinstance(self.current, ActivePlan):
             self._correct(k)
-        self.request_replan(cause)
+        if replan:
+            self.request_replan(cause)
 
     def _correct(self, k: int) -> None:
         """The terminal correction of the plan in force towards the DS estimate: the whole
@@ -201,38 +204,47 @@ class PlanManager:
 
     # ------------------------------------------------------------------ every tick
     def due(self, k: int) -> bool:
-        return bool(self.every) and 0 < k < self.K and k % self.every == 0
+        """A USBL fix may arrive at tick k (and with it a re-plan)."""
+        return self.tracker is not None and self.tracker.sensor.may_deliver(k * self.dt_c)
 
-    def on_tick(self, k: int, truth: Estimate, est: Estimate) -> None:
-        """The tick's guidance work: a USBL fix when one is due, a re-plan when one is asked
-        for, and a slice of the re-plan in progress."""
+    def on_tick(self, k: int, truth: Estimate, est: Estimate, nav_var: float | None = None) -> None:
+        """The tick's guidance work: the USBL fixes that arrived, a re-plan when one is asked
+        for, and a slice of the re-plan in progress. `nav_var`: the navigation's variance
+        per horizontal axis now (m^2; None keeps the last)."""
         self.tracking_peak = max(self.current.offset, self.tracking_peak * self._forget)
-        if self.due(k):
-            self._take_fix(k, truth)
+        self.nav_var = self.nav_var if nav_var is None else nav_var
+        if self.tracker is not None:
+            self._take_fixes(k, truth, est)
         if self.pending and k <= self.last_replan:
             self._start(k, est)
         self.pending.clear()
         if self.job is not None:
             self._work(k)
 
-    def _take_fix(self, k: int, truth: Estimate) -> None:
-        assert self.usbl is not None  # due() holds only with a USBL model
-        fix = self.usbl.fix(truth.position)
-        self.fixes.append((k * self.dt_c, fix))
-        ds = project_out(fix, self.problem.obstacles, self.margin())
-        if ds is not None:
-            self.set_ds_estimate(ds, k)
+    def _take_fixes(self, k: int, truth: Estimate, est: Estimate) -> None:
+        """The fixes arrived at tick k through the filter; each accepted one moves the aim,
+        and re-plans when the tracker's rule says so (sim/ds_tracker.py)."""
+        assert self.tracker is not None
+        for update in self.tracker.tick(k, truth.position, est.position, self.nav_var):
+            self.fixes.append((k * self.dt_c, update.fix))
+            ds = project_out(update.position, self.problem.obstacles, self.margin())
+            if ds is not None:
+                self.set_ds_estimate(ds, k, update.cause, update.replan)
 
     # ------------------------------------------------------------------ plans
     def _first_plan(self) -> ActivePlan | HoldPlan:
         problem, fix = self.problem, None
-        if self.usbl is not None:
-            fix = self.usbl.fix(problem.x0[:3])
-            self.fixes.append((0.0, fix))
-            ds = project_out(fix, problem.obstacles, self.margin())
+        if self.tracker is not None:  # the vehicle waits for a fix before the mission clock starts
+            start = problem.x0[:3]  # the first plan is made from the scenario's start, before any estimate
+            first = self.tracker.first(start, start, self.nav_var)
+            fix = first.fix
+            if fix is not None:
+                self.fixes.append((0.0, fix))
+            ds = project_out(first.position, problem.obstacles, self.margin())
             if ds is None:
-                raise RunError(f"the first USBL fix {np.round(fix, 2).tolist()} lies inside no-fly zones that no projection clears")
+                raise RunError(f"the first DS estimate {np.round(first.position, 2).tolist()} lies inside no-fly zones that no projection clears")
             self.ds = ds
+            self.tracker.planned(ds)
         x0 = np.asarray(problem.x0[:3], dtype=float)
         for f in (1.0, *SHORT_AIMS):
             aim = x0 + f * (self.ds - x0)
@@ -278,6 +290,8 @@ class PlanManager:
             record.posed, record.status = False, f"t = {t:.1f} s: re-plan not posed ({err}); previous plan kept"
             return
         warm = self.current.traj if isinstance(self.current, ActivePlan) else None
+        if self.tracker is not None:
+            self.tracker.planned(self.ds)
         run = self.ladder.start(problem, warm, self.policy.cpu_deadline_s)
         self.job = _Job(run, k, self._record(t, cause, problem, fix, shrunk))
 

@@ -97,6 +97,7 @@ class RunResult:
     rrd: str | None = None
     faults: list = field(default_factory=list)  # each actuator fault declared (sim/faults.py): actuator, kind, t_s, declared_t_s, limits_left
     fault_verdict: str | None = None  # said before T when no plan within the reduced limits reaches the dock
+    usbl: dict | None = None  # the USBL's pings, fixes, losses by cause, outliers and the DS filter's outcomes (sim/ds_tracker.py)
 
     def to_json(self) -> dict:
         """Plain JSON: infinities (no no-fly zones, a diverged run) become null."""

@@ -117,16 +117,14 @@ class Simulation:
         if not self._varying:
             self.water.seen = (float(problem.current[0]), float(problem.current[1]))
         first = replace(scenario, problem=replace(problem, current=self._see_current_at_start())) if self._varying else scenario
-        noise = self.estimator.noise
-        self.plans = PlanManager(
-            first, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead, math.hypot(noise.position, noise.position_bias)
-        )
+        sigma = math.hypot(self.estimator.noise.position, self.estimator.noise.position_bias)
+        self.plans = PlanManager(first, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead, sigma, self.world)
         self.water.plan_made(0.0)
         self.controller = controller if controller is not None else SlidingModeController(ControlModel.from_vehicle(self.world.params.nominal()), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)
-        self.faults = FaultSchedule(scenario.faults)
-        self.fault_records: list[dict] = []  # each fault declared: when, and the plan limits left
-        self._healthy = self.controller.m.thrusters
+        # the faults to come and the healthy allocation; each fault declared: when, and the plan limits left
+        self.faults, self._healthy = FaultSchedule(scenario.faults), self.controller.m.thrusters
+        self.fault_records: list[dict] = []
         self.monitor = Monitor(self.world)
         self.lookout = Lookout(self.world, scenario, config.seed, self.dt_c) if scenario.sonar is not None else None
         self.contacts = DockContacts(self.world, scenario.dock)
@@ -228,15 +226,32 @@ class Simulation:
         self.controller.declare(thrusters, fins)
         limits = reduced_limits(self.scenario.problem.limits, self._healthy, self.controller.m.thrusters)
         t = self.k * self.dt_c
+        names_failed = ", ".join(f"{f.actuator} {f.kind}" for f in faults)
         for fault in faults:
             kept = {name: getattr(limits, name) for name in GUIDANCE_ROWS}
             self.fault_records.append({**fault.as_dict(self.world.params.fins.names), "declared_t_s": t, "limits_left": kept})
+        if min(getattr(limits, name) for name in GUIDANCE_ROWS) <= 0.0:
+            self._verdict = f"t = {t:.1f} s: {names_failed}: no thrust left on a control the plans need; the dock cannot be reached"
+        else:
+            self.plans.revise("fault", stale=True, limits=limits)  # the plan in force was made under the old limits
+
+    _verdict: str | None = None  # a fault that leaves a control the plans need with no thrust
+
+    def fault_verdict(self) -> str | None:
+        """Said before T when, after a fault, no plan within the limits left reaches the dock:
+        the fault's re-plan found none as posed (only a relaxed or least-violation one)."""
+        if self._verdict is not None:
+            return self._verdict
+        for r in self.plans.records:
+            if "fault" in r.cause.split("+") and not (r.flown and r.relaxation == "none" and r.admissible):
+                return f"t = {r.t:.1f} s: after the fault no plan within the limits left reaches the dock by T ({r.status})"
+        return None
 
     def _guidance(self, k: int, truth, est):
         """The handover, in one place: the plan in force (and its re-plans) up to T, the
         terminal homing law (sim/terminal.py) after. (setpoint, the plan's position then)."""
         if self.terminal is None:
-            self.plans.on_tick(k, truth, est)
+            self.plans.on_tick(k, truth, est, self.estimator.position_variance)
             if self.lookout is not None:
                 self.lookout.after(k, est, self.plans)
             return self.plans.current.setpoint(k, est)
@@ -337,6 +352,8 @@ class Simulation:
             wall_s=self._wall,
             realtime_factor=self.t / self._wall if self._wall > 0 else math.inf,
             faults=list(self.fault_records),
+            fault_verdict=self.fault_verdict(),
+            usbl=self.plans.tracker.summary() if self.plans.tracker is not None else None,
         )
 
     def _terminal_figures(self) -> dict:

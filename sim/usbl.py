@@ -75,6 +75,7 @@ class UsblModel:
     outlier_range: float = 30.0  # m, the largest extra path of a range outlier
     outlier_bearing: float = math.radians(30.0)  # rad, the largest bearing error of a bearing outlier
     line_of_sight: bool = False  # a ping whose ray meets a geom is lost
+    prior_sigma: float = 5.0  # m per horizontal axis (a tenth in depth): the DS's charted position, flown to when no fix comes before the start
     gate: float = 16.27  # the DS filter's chi-square gate, 3 degrees of freedom (16.27: 99.9%)
     replan_shift: float = 0.1  # m: re-plan when the DS estimate moved this far from the plan's aim
     replan_sharpen: float = 0.5  # re-plan when the estimate's sigma fell below this share of the plan's
@@ -216,6 +217,10 @@ class UsblSensor:
         arrived = [f for f in self.in_flight if f.t_arrival <= t]
         self.in_flight = self.in_flight[len(arrived) :]
         return arrived
+
+    def may_deliver(self, t: float) -> bool:
+        """A fix may come at t: a ping due without latency, or one in flight whose time has come."""
+        return (t >= self.next_ping and not self.model.latency) or bool(self.in_flight and self.in_flight[0].t_arrival <= t)
 
     def ping(self, t: float, transducer) -> Fix:
         """One ping from the transducer's true position now: a fix, or a loss and its cause."""

@@ -15,7 +15,7 @@ trial on a worker), executor (Dask), store (the campaign's folder), progress, re
 
 from __future__ import annotations
 
-from . import hazard_draw  # noqa: F401  (registers the hazards set)
+from . import failure_draw, hazard_draw  # noqa: F401  (register the usbl, faults and hazards sets)
 from .draws import Campaign, DrawSet, Trial, register
 from .runner import CampaignResult, run_campaign
 from .store import Existing

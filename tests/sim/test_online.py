@@ -35,6 +35,11 @@ def manager(scenario, planner, seed: int = 0) -> PlanManager:
     return PlanManager(scenario, planner, round(scenario.problem.T / DT_C), DT_C, seed, 6.0, 1.0)
 
 
+def fix_tick(scenario) -> int:
+    """The control tick of the first USBL fix after the start (the online scenario's fixes arrive at once)."""
+    return round(scenario.usbl.period / DT_C)
+
+
 def on_plan(plan, k: int) -> Estimate:
     """An estimate exactly on the plan at step k (the vehicle tracking perfectly)."""
     x, y, z, psi, u, w, r = plan.ref.states[k - plan.k0]
@@ -161,7 +166,7 @@ def test_a_replan_from_inside_a_zones_margin_is_posed_with_that_zone_shrunk():
     """The vehicle has strayed into zone 0's margin: the re-plan keeps it no closer."""
     scenario = load_scenario("online")
     pm = manager(scenario, IDVD(30), seed=3)
-    k = pm.every
+    k = fix_tick(scenario)
     est = on_plan(pm.current, k)
     zone = scenario.problem.obstacles[0]
     away = est.position - np.array(zone.center)
@@ -194,10 +199,11 @@ def test_the_budget_is_handed_to_a_planner_that_counts():
 def test_a_non_finite_estimated_state_ends_the_run_with_one_line():
     scenario = load_scenario("online")
     pm = manager(scenario, IDVD(30), seed=3)
-    est = on_plan(pm.current, pm.every)
+    est = on_plan(pm.current, fix_tick(scenario))
     est.position[0] = math.nan
+    pm.request_replan("fix")  # a fix cannot be placed from it (sim/ds_tracker.py): any other cause
     with pytest.raises(RunError, match="not finite") as err:
-        pm.on_tick(pm.every, est, est)
+        pm.on_tick(fix_tick(scenario), est, est)
     assert "\n" not in str(err.value)
 
 

@@ -68,7 +68,7 @@ def test_a_stale_plan_loses_to_a_new_plan_slightly_over_a_bound():
     planner = Counting(excess=0.02, T=scenario.problem.T)
     pm = manager(scenario, planner)
     before = pm.current
-    k = pm.every + 1  # between fixes
+    k = round(scenario.usbl.period / pm.dt_c) // 2  # between the start's fix and the next
     moved = pm.ds + np.array([3.0, 0.0, 0.0])
     pm.set_ds_estimate(moved, k)
     est = on_plan(before, k)
@@ -89,7 +89,7 @@ def test_a_plan_on_target_is_kept_against_a_new_plan_over_its_bound():
     scenario = load_scenario("online")
     pm = manager(scenario, Counting(excess=0.02, T=scenario.problem.T))
     before = pm.current
-    k = pm.every + 1  # between fixes
+    k = round(scenario.usbl.period / pm.dt_c) // 2  # between the start's fix and the next
     pm.request_replan("test")
     est = on_plan(before, k)
     for i in range(60):
@@ -108,7 +108,7 @@ def test_a_replan_works_in_slices_resumed_from_its_own_iterate():
     scenario = replace(scenario, replan=ReplanPolicy(slice_evaluations=4, max_evaluations=60))
     planner = Counting()
     pm = manager(scenario, planner)
-    k = pm.every + 1  # between fixes
+    k = round(scenario.usbl.period / pm.dt_c) // 2  # between the start's fix and the next
     planner.calls.clear()
     pm.set_ds_estimate(pm.ds + np.array([4.0, -3.0, 0.5]), k)
     est = on_plan(pm.current, k)
@@ -131,6 +131,7 @@ def test_the_terminal_correction_moves_the_reference_end_to_the_estimate():
     k = pm.last_replan + 10
     target = pm.ds + np.array([1.0, -0.5, 0.2])
     pm.set_ds_estimate(target, k)
+    pm.tracker = None  # no USBL fix at this tick (the ticks before it were skipped, the sensor would catch up)
     pm.on_tick(k, on_plan(plan, k), on_plan(plan, k))
     new = pm.current
     assert pm.job is None and pm.records[-1] is pm.records[0]  # no re-plan in the final window
@@ -264,7 +265,7 @@ def test_a_cpu_deadline_is_an_option_that_says_so():
     scenario = load_scenario("online")
     timed = replace(scenario, replan=ReplanPolicy(cpu_deadline_s=0.05))
     pm = manager(timed, IDVD(30))
-    k = pm.every + 1  # between fixes
+    k = round(scenario.usbl.period / pm.dt_c) // 2  # between the start's fix and the next
     pm.set_ds_estimate(pm.ds + np.array([2.0, 0.0, 0.0]), k)
     est = on_plan(pm.current, k)
     pm.on_tick(k, est, est)

@@ -140,3 +140,26 @@ def test_range_bearing_errors_have_the_stated_spread():
     across = rel - np.outer(rel @ u, u)
     assert np.std(along) == pytest.approx(0.5, rel=0.05) and abs(np.mean(along)) < 0.05
     assert np.sqrt(np.mean(np.sum(across**2, axis=1)) / 2) == pytest.approx(100.0 * math.radians(0.2), rel=0.05)
+
+
+def test_the_tracker_places_a_late_fix_at_the_navigated_position_of_its_ping():
+    """Delay compensation (sim/ds_tracker.py): at 1 m/s the fix of the ping at 10 s arrives
+    0.6867 s later; added to the navigated position at the ping it lands on the DS (as the
+    navigation believes it, here off by a constant 2 m bias), where the position at arrival
+    would put it 0.70 m off (the tick of arrival, 10.70 s)."""
+    from auvdock.sim.ds_tracker import DsTracker
+
+    model = UsblModel(period=10.0, **EXACT)
+    dt = 0.02
+    tracker = DsTracker(model, DS, seed=1, steps=2000, dt_c=dt)
+    start, v, bias = DS - np.array([150.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 2.0, 0.0])
+    tracker.first(start, start + bias, 0.0009)
+    updates = []
+    for k in range(1, 800):
+        truth = start + v * k * dt
+        for u in tracker.tick(k, truth, truth + bias, 0.0009):
+            updates.append((k, u))
+    k, first = updates[0]
+    assert k == 535 and first.fix == pytest.approx(DS + bias, abs=1e-9)  # 10.70 s: the first tick after 10.6867 s
+    arrival_nav = start + v * k * dt + bias
+    assert np.linalg.norm(arrival_nav + (DS - (start + 10.0 * v)) - (DS + bias)) == pytest.approx(0.70, abs=1e-9)

@@ -1,0 +1,147 @@
+"""The DS estimate of a run: the USBL sensor's fixes (sim/usbl.py) through the DS filter
+(guidance/ds_filter.py), with the vehicle's own navigation history, and when the change
+is worth a re-plan (sim/plan_manager.py asks this module every control tick).
+
+- Delay compensation: a fix is the DS relative to the transducer at its ping; it arrives
+  2 D / c + processing later. The tracker keeps the navigated position of every control
+  tick and adds the fix to the navigated position at the ping, not to the one at arrival
+  (0.4 m/s x 0.7 s = 0.28 m of error otherwise at 130 m).
+- Each fix's covariance is the error model's at the range the filter believes (the
+  estimate's, from the navigated transducer) plus the navigation's own variance at the
+  ping; between fixes the filter's covariance grows by the navigation variance gained
+  meanwhile (dead reckoning, sim/navigation.py).
+- Re-plan rule (decision): a fix the filter accepts re-plans when the estimate has moved
+  more than `UsblModel.replan_shift` (0.1 m, a sixth of Eq. 67's 0.6 m) from the DS the
+  plan in force was made for, or when the estimate's worst one-sigma has fallen below
+  `replan_sharpen` (half) of what it was then; a restart of the filter always re-plans; a
+  rejected fix never does. Every accepted fix still moves the aim (the plan manager's
+  terminal correction), whatever the rule says.
+- No fix before the start (every ping of the wait lost: a zone between the start and the
+  DS, say): the first plan aims at the DS's charted position, known to `prior_sigma`
+  (5 m by default) per horizontal axis and a tenth of it in depth, and the filter starts
+  from it with that covariance.
+- The accounting a campaign summarises (`summary`): pings, fixes, losses by cause, the
+  filter's outcomes, outliers, and the outliers more than 5 sigma off that the filter
+  let through and that made a re-plan (the issue's "re-plans on a fix the filter should
+  have rejected").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..guidance.ds_filter import DsFilter
+from .usbl import Fix, UsblModel, UsblSensor
+
+FIRST_FIX_TRIES = 20  # pings the vehicle waits for before the mission clock starts
+PRIOR_DEPTH_SHARE = 0.1  # the charted depth is known ten times better than the position (a pressure-sensor survey)
+BAD_FIX_SIGMAS = 5.0  # an outlier whose error exceeds this (Mahalanobis, under the gate's P + R) should be rejected
+
+
+@dataclass(frozen=True)
+class DsUpdate:
+    """A new DS estimate and whether (and why) it asks for a re-plan."""
+
+    position: np.ndarray
+    replan: bool
+    cause: str
+    fix: np.ndarray | None  # the fix as the guidance placed it (navigation frame); None: the charted position
+
+
+class DsTracker:
+    def __init__(self, model: UsblModel, true_ds, seed: int, steps: int, dt_c: float, world=None):
+        self.model = model
+        self.sensor = UsblSensor(model, np.asarray(true_ds, dtype=float), seed, world)
+        self.filter = DsFilter(model.gate)
+        self.dt_c = dt_c
+        self.nav = np.zeros((steps + 1, 3))  # the navigated position at every control tick
+        self.nav_var = np.zeros(steps + 1)  # and its variance per horizontal axis
+        self.log: list[dict] = []  # one row per fix received
+        self._planned_ds: np.ndarray | None = None  # the estimate the plan in force was made for
+        self._planned_sigma = math.inf
+        self._var_at_update = 0.0
+
+    def planned(self, ds) -> None:
+        """The plan manager made a plan for this DS estimate (the reference of the re-plan rule)."""
+        self._planned_ds, self._planned_sigma = np.asarray(ds, dtype=float), self.filter.sigma
+
+    def first(self, truth_position, nav_position, nav_var: float) -> DsUpdate:
+        """The fix the vehicle waits for before the mission clock starts (up to FIRST_FIX_TRIES
+        pings); when none comes (the line of sight blocked at the start), the DS's charted
+        position: the true one off by N(0, prior_sigma^2) per axis, drawn once per run."""
+        self.nav[0], self.nav_var[0] = nav_position, nav_var
+        for _ in range(FIRST_FIX_TRIES):
+            fix = self.sensor.ping(0.0, truth_position)
+            if fix.relative is not None:
+                update = self._take(fix, 0)
+                assert update is not None  # the first fix starts the filter
+                return update
+        sigma = self.model.prior_sigma * np.array([1.0, 1.0, PRIOR_DEPTH_SHARE])
+        prior = self.sensor.ds + np.random.default_rng([self.sensor.seed, 3]).normal(0.0, 1.0, 3) * sigma
+        self.filter.update(prior, np.diag(sigma**2))
+        self.log.append(
+            {"t_ping": 0.0, "t": 0.0, "range_m": math.nan, "outcome": "prior", "d2": 0.0, "outlier": False, "bad": False, "error_m": math.nan, "replan": False}
+        )
+        return DsUpdate(prior, False, "", None)
+
+    def tick(self, k: int, truth_position, nav_position, nav_var: float) -> list[DsUpdate]:
+        """Record the navigation at tick k, ping when due; the updates of the fixes arrived."""
+        self.nav[k], self.nav_var[k] = nav_position, nav_var
+        return [u for u in (self._take(f, k) for f in self.sensor.tick(k * self.dt_c, truth_position)) if u is not None]
+
+    def _take(self, fix: Fix, k: int) -> DsUpdate | None:
+        assert fix.relative is not None
+        kp = min(int(round(fix.t_ping / self.dt_c)), k)
+        p, var = self.nav[kp], float(self.nav_var[kp])
+        z = p + fix.relative
+        if not np.all(np.isfinite(z)):  # a navigation that is not finite places nothing (the re-plan from it says so)
+            return None
+        f = self.filter
+        self._predict(var)
+        x, P = (z, np.zeros((3, 3))) if f.x is None else (f.x, f.P)
+        R = self.model.covariance(x, P, p, var)
+        e = fix.relative - fix.true_relative  # the fix's own error (the simulation's accounting)
+        bad = fix.outlier and float(e @ np.linalg.solve(P + R, e)) > BAD_FIX_SIGMAS**2
+        step = f.update(z, R)
+        row = {"t_ping": fix.t_ping, "t": k * self.dt_c, "range_m": fix.range_m, "outcome": step.outcome, "d2": step.d2}
+        row.update(outlier=fix.outlier, bad=bad, error_m=fix.error, replan=False)
+        self.log.append(row)
+        if step.outcome == "rejected":
+            return None
+        assert f.x is not None
+        cause = self._cause(step.outcome, f.x, f.sigma)
+        row["replan"] = cause is not None
+        return DsUpdate(f.x.copy(), cause is not None, cause or "", z)
+
+    def _predict(self, var: float) -> None:
+        """The navigation variance gained since the last fix, into the filter."""
+        self.filter.predict(max(var - self._var_at_update, 0.0))
+        self._var_at_update = max(var, self._var_at_update)
+
+    def _cause(self, outcome: str, x: np.ndarray, sigma: float) -> str | None:
+        """The re-plan cause of an accepted fix (the plan record's `cause`), or None."""
+        if outcome == "init":
+            return None  # the first fix: the first plan aims at it
+        if outcome == "reset":
+            return "fix reset"
+        moved = math.inf if self._planned_ds is None else float(np.linalg.norm(x - self._planned_ds))
+        self.log[-1]["moved_m"] = moved
+        if moved > self.model.replan_shift:
+            return "fix moved"
+        if sigma < self.model.replan_sharpen * self._planned_sigma:
+            return "fix sharpened"
+        return None
+
+    def summary(self) -> dict:
+        """For the run JSON: the sensor's counts and what the filter and the guidance did with the fixes."""
+        out = self.sensor.summary()
+        outcomes = [r["outcome"] for r in self.log]
+        out.update({k: outcomes.count(k) for k in ("prior", "init", "accepted", "rejected", "reset")})
+        out["outliers_rejected"] = sum(r["outlier"] and r["outcome"] == "rejected" for r in self.log)
+        out["bad_fixes_accepted"] = sum(r["bad"] and r["outcome"] != "rejected" for r in self.log)
+        out["replans_on_bad_fixes"] = sum(r["bad"] and r["replan"] for r in self.log)
+        out["replans_asked"] = sum(r["replan"] for r in self.log)
+        return out
