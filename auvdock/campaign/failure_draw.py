@@ -1,7 +1,7 @@
 """The `usbl` and `faults` sets of trials: sensors and actuators that fail (sim/usbl.py,
 sim/faults.py), drawn per trial.
 
-- `usbl` (code 6; the scenario needs a `[usbl]` table): the probability that a ping is lost
+- `usbl` (code 8; the scenario needs a `[usbl]` table): the probability that a ping is lost
   drawn from U(0, 0.3) and that a fix is an outlier from U(0, 0.1) (0 to 1.5 and 2 times
   the online-harsh scenario's 20% and 5%), written into the trial's `[usbl]`.
 - `faults` (code 7): one actuator fault per trial: the actuator uniform over the

@@ -30,7 +30,7 @@ def test_fault_draws_are_valid_scenarios_within_the_stated_ranges():
 def test_usbl_draws_need_a_usbl_table_and_stay_in_range():
     _, _, tables = read_tables("online")
     for k in range(40):
-        usbl = load_scenario(failure_draw.draw_usbl(np.random.default_rng([0, 6, k]), tables, None)).usbl
+        usbl = load_scenario(failure_draw.draw_usbl(np.random.default_rng([0, 8, k]), tables, None)).usbl
         assert 0.0 <= usbl.dropout <= 0.3 and 0.0 <= usbl.outlier <= 0.1
     with pytest.raises(FieldError, match=r"\[usbl\]"):
         failure_draw.draw_usbl(np.random.default_rng(0), read_tables("offline")[2], None)
