@@ -49,7 +49,7 @@ def draw_fault(rng: np.random.Generator, tables: dict, c: Campaign) -> dict:
 register(
     DrawSet(
         "usbl",
-        6,
+        8,
         "the USBL's dropout and outlier probabilities drawn per trial",
         draw_usbl,
         "[usbl] dropout, outlier",
