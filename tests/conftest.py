@@ -1,13 +1,19 @@
 """Shared fixtures: scenarios and solved IDVD trajectories (solved once per session)."""
 
+import tempfile
+from pathlib import Path
+
 import pytest
 from hypothesis import settings
+from hypothesis.configuration import set_hypothesis_home_dir
 
 from auvdock.guidance.idvd import IDVD
 from auvdock.scenarios import load_scenario
 
-# Hypothesis's example database off: nothing is written into the checkout (.hypothesis/);
-# the tests' examples are reproducible from their seeds (derandomize where a test asks).
+# Hypothesis writes nothing into the checkout (.hypothesis/): no example database (the
+# tests' examples are reproducible from their seeds, derandomize where a test asks), and
+# its other files (the constants it caches from the source) in the system's temporary folder.
+set_hypothesis_home_dir(Path(tempfile.gettempdir()) / "auvdock-hypothesis")
 settings.register_profile("auvdock", database=None)
 settings.load_profile("auvdock")
 
