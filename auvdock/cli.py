@@ -375,11 +375,10 @@ def cmd_plan(args) -> int:
     bad = nonfinite(traj, err)
     if bad:
         traj = dataclasses.replace(traj, success=False, status=f"infeasible: not finite: {', '.join(bad)} ({traj.status})")
-    if args.out:
-        out = traj.to_json(scenario.name)
-        out["setup_cpu_time_s"] = setup_s
-        write_json_atomic(args.out, out)  # the result first, before any output
+    fault = _write_result(args.out, {**traj.to_json(scenario.name), "setup_cpu_time_s": setup_s}) if args.out else None
     print(plan_report(scenario.name, traj, scenario.problem, setup_s, scenario.dock.tolerance, err))
+    if fault is not None:
+        raise fault
     if args.out:
         print(f"{'written':<20}{args.out}")
     if not traj.success:
@@ -556,13 +555,12 @@ def cmd_run(args) -> int:
     kept = None
     try:
         result, log, notes, stream = _fly_run(args, scenario, url)
-        if args.json:
-            write_json_atomic(args.json, {**result.to_json(), "warnings": notes})  # the result first, before any output
-            kept = f"the result is in {args.json}"
+        fault = _write_result(args.json, {**result.to_json(), "warnings": notes}) if args.json else None
+        kept = f"the result is in {args.json}" if args.json and fault is None else None
         print(run_report(result, notes, scenario.dock.tolerance))
-        if args.json:
+        if kept:
             print(f"{'result JSON':<20}{args.json}")
-        lost = _record(target, scenario, result, log, args.json, notes) if target else None
+        lost = _record(target, scenario, result, log, args.json if kept else None, notes) if target else None
     except KeyboardInterrupt as err:
         if kept:
             err.add_note(kept)
@@ -573,6 +571,8 @@ def cmd_run(args) -> int:
         raise
     if not target:
         print(f"{'recording':<20}off")
+    if fault is not None:
+        raise fault
     lost = "; ".join(filter(None, (stream, lost)))
     if not result.docked:
         what = (
@@ -584,6 +584,16 @@ def cmd_run(args) -> int:
     if lost:
         say(lost)
     return 0
+
+
+def _write_result(path, obj) -> OSError | None:
+    """Write a result file before anything is printed; a fault (a full disk) is returned,
+    to be raised after the output: the printed table is then the only copy of the result."""
+    try:
+        write_json_atomic(path, obj)
+    except OSError as err:
+        return OSError(err.errno, f"{err.strerror or err}; the result is printed above", err.filename)
+    return None
 
 
 def _release(placeholder: Path | None) -> None:

@@ -70,6 +70,8 @@ def check_writable(option: str, path: str | Path | None) -> None:
         return
     if str(path) == "":
         raise OptionError(option, "needs a file name, got ''")
+    if str(path).endswith(("/", os.sep)):
+        raise OptionError(option, f"cannot write {path}: the name ends in a slash (a folder's)")
     path = Path(path)
     if _not_utf8(path):
         raise OptionError(option, f"cannot write {str(os.fsencode(path))[1:]}: the name is not valid UTF-8")

@@ -5,8 +5,9 @@ reference path); every control step on the `sim_time` timeline, sent in bulk wit
 `send_columns`: vehicle pose, traveling WP, plan position, states, commanded and
 delivered thrusts, fin angles, tracking errors, the true current at the vehicle and the
 one the guidance saw (arrows at the vehicle, time series); the result as a text document; a
-default blueprint (3D view beside plots). The file is written to a temporary name and
-renamed when complete, so a path either holds a whole recording or nothing.
+default blueprint (3D view beside plots). The recording is drawn in memory and written
+to a temporary name, renamed when complete, so a path either holds a whole recording or
+nothing (and a full disk raises, naming the file, where Rerun's file sink could hang).
 
 `MAGIC` is how a recording file begins (Rerun's RRF container, version 2 in rerun-sdk
 0.41): `auvdock replay` checks it before handing a file to the viewer.
@@ -23,7 +24,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .files import atomic_path
+from .files import write_text_atomic
 
 MAGIC = b"RRF"  # then the container version byte, b"2" today
 BYTES_PER_SECOND = 33_000  # of simulated time (measured: 3.95 MB for the 120 s offline run, 37.6 MB for 1200 s)
@@ -73,27 +74,47 @@ def blueprint() -> rrb.Blueprint:
 def write_recording(path: str | Path, scenario, result, log) -> Path:
     """Write the run's recording to `path` (whole or not at all, mode 0644 under the usual
     umask: auvdock/files.py); returns the path."""
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        rec = rr.RecordingStream("auvdock", recording_id=uuid.uuid4())
-        try:
-            rec.save(str(tmp))
-            rec.send_blueprint(blueprint())
-            log_static_scene(rec, scenario, log)
-            if len(log.plans) > 1:  # the online scenario: every plan flown
-                for i, (t, plan_path) in enumerate(log.plans):
-                    log_plan(rec, i, t, plan_path)
-            log_time_series(rec, log)
-            if scenario.hazards:
-                log_hazards(rec, scenario.hazards)
-            if log.lookout is not None:
-                log_sonar(rec, log.lookout, result)
-            log_contacts(rec, log)
-            log_outcome(rec, result, log)
-            rec.flush()
-        finally:
-            rec.disconnect()
-    return path
+    return save_rrd(path, recording_bytes(scenario, result, log))
+
+
+def recording_bytes(scenario, result, log) -> bytes:
+    """The run's recording, as the bytes of an .rrd file."""
+
+    def draw(rec) -> None:
+        rec.send_blueprint(blueprint())
+        log_static_scene(rec, scenario, log)
+        if len(log.plans) > 1:  # the online scenario: every plan flown
+            for i, (t, plan_path) in enumerate(log.plans):
+                log_plan(rec, i, t, plan_path)
+        log_time_series(rec, log)
+        if scenario.hazards:
+            log_hazards(rec, scenario.hazards)
+        if log.lookout is not None:
+            log_sonar(rec, log.lookout, result)
+        log_contacts(rec, log)
+        log_outcome(rec, result, log)
+
+    return rrd_bytes("auvdock", draw)
+
+
+def rrd_bytes(application: str, draw) -> bytes:
+    """A recording drawn by `draw(rec)` in memory, as the bytes of an .rrd file. Rerun's
+    own file sink is not used: when its writes fail (a full disk, `ulimit -f`) it can block
+    forever inside `save`; Python's writes (save_rrd) raise, naming the file."""
+    rec = rr.RecordingStream(application, recording_id=uuid.uuid4())
+    memory = rec.memory_recording()
+    try:
+        draw(rec)
+        rec.flush()
+        return memory.drain_as_bytes()
+    finally:
+        rec.disconnect()
+
+
+def save_rrd(path: str | Path, data: bytes) -> Path:
+    """An .rrd file's bytes written whole or not at all (auvdock/files.py); returns the path."""
+    write_text_atomic(path, data)
+    return Path(path)
 
 
 def log_static_scene(rec, scenario, log) -> None:

@@ -28,7 +28,6 @@ from __future__ import annotations
 import json
 import math
 import time
-import uuid
 from pathlib import Path
 
 import numpy as np
@@ -301,11 +300,10 @@ def campaign_rrd(path: Path, campaign, rows: list[dict], paths: dict, summary: d
     import rerun as rr
     import rerun.blueprint as rrb
 
+    from ..recording import rrd_bytes, save_rrd
     from ..sim.dock import Dock
 
-    rec = rr.RecordingStream("auvdock_campaign", recording_id=uuid.uuid4())
-    with atomic_path(path) as tmp:
-        rec.save(str(tmp))
+    def draw(rec) -> None:
         rec.send_blueprint(rrb.Blueprint(rrb.Spatial3DView(origin="world", name="campaign"), collapse_panels=True))
         rec.log("world", rr.ViewCoordinates.FRD, static=True)  # NED: x north, y east, z down
         docks = dict.fromkeys((r["dock_x"], r["dock_y"], r["dock_z"], r["dock_psi_deg"]) for r in rows)
@@ -322,8 +320,8 @@ def campaign_rrd(path: Path, campaign, rows: list[dict], paths: dict, summary: d
         rec.log(
             "summary", rr.TextDocument(json.dumps({k: v for k, v in summary.items() if k != "wall_time_s"}, indent=1), media_type="text/plain"), static=True
         )
-        rec.flush()
-        rec.disconnect()
+
+    save_rrd(path, rrd_bytes("auvdock_campaign", draw))
 
 
 def write_report(campaign, trials: list, rows: list[dict], paths: dict, started: float, figures: bool = True) -> dict:

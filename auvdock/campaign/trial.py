@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -62,10 +60,9 @@ def run_trial(trial: Trial) -> tuple[dict, dict]:
         stride = max(1, round(PATH_STEP_S / float(log.t[1] - log.t[0]))) if len(log.t) > 1 else 1
         extras["path"] = np.round(np.vstack([log.position[::stride], log.position[-1:]]), 3).tolist()
         if trial.record:
-            from ..recording import write_recording
+            from ..recording import recording_bytes
 
-            with tempfile.TemporaryDirectory(prefix="auvdock-trial-") as tmp:
-                extras["rrd"] = write_recording(Path(tmp) / "trial.rrd", scenario, result, log).read_bytes()
+            extras["rrd"] = recording_bytes(scenario, result, log)
     except Exception as err:  # a trial that raises is recorded as failed; the campaign goes on
         row.update(status="failed", error=one_line(err), docked=False, captured=False)
     row.update(wall_time_s=time.perf_counter() - wall0, cpu_time_s=time.process_time() - cpu0, worker=_worker_name())

@@ -119,7 +119,28 @@ def test_ulimit_f_names_the_file(tmp_path, short):
         resource.setrlimit(resource.RLIMIT_FSIZE, (2048, 2048))
 
     code, out, err = finished(cli("plan", str(short), "--out", "p.json", cwd=tmp_path, preexec_fn=limit))
-    assert code == 1 and one_line(err) == "auvdock: p.json: File too large"
+    assert code == 1 and one_line(err) == "auvdock: p.json: File too large; the result is printed above"
+    assert [p.name for p in tmp_path.iterdir()] == ["short.toml"]
+
+
+@pytest.mark.parametrize("limit, code, says", [(1024, 1, "r.json: File too large; the result is printed above"), (100_000, 0, "recording r.rrd not written")])
+def test_a_file_size_limit_costs_no_table_and_no_hang(tmp_path, short, limit, code, says):
+    """`ulimit -f`: the JSON (1 kB) or only the recording (100 kB) cannot be written. The
+    table is printed either way, one line names the file, nothing hangs (Rerun's own file
+    sink blocked forever here: recordings are drawn in memory and written by Python)."""
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    status, out, err = finished(cli("run", str(short), "--json", "r.json", "--rrd", "r.rrd", cwd=tmp_path, preexec_fn=cap), timeout=120)
+    assert status == code and says in one_line(err) and "docked (Eq. 67)     yes" in out
+    assert not (tmp_path / "r.rrd").exists() and not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_name_ending_in_a_slash_is_refused(tmp_path, short, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(short), "--no-record", "--json", "r.json/"]) == 2
+    assert "the name ends in a slash" in one_line(capsys.readouterr().err)
     assert [p.name for p in tmp_path.iterdir()] == ["short.toml"]
 
 
@@ -239,7 +260,8 @@ for sig in (signal.SIGTERM, signal.SIGHUP):
     signal.signal(sig, signal.SIG_DFL)  # as a shell starts it (a test runner may ignore SIGHUP)
 import auvdock.recording
 def slow(*args):
-    time.sleep(60)  # the recording's temporary file exists: stopped here
+    open("drawing", "w").close()  # the recording is being drawn: stopped here
+    time.sleep(60)
 auvdock.recording.log_time_series = slow
 from auvdock.cli import main
 sys.argv[0] = "auvdock"
@@ -251,13 +273,14 @@ sys.exit(main())
 def test_a_signal_during_the_recording_keeps_the_result_and_removes_the_temporary(tmp_path, short, sig, code, says):
     proc = cli("run", str(short), "--json", "r.json", cwd=tmp_path, code=SLOW_RECORDING)
     deadline = time.monotonic() + 120
-    while not list((tmp_path / "runs").glob(".*.tmp")) and proc.poll() is None and time.monotonic() < deadline:
+    while not (tmp_path / "drawing").exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
     proc.send_signal(sig)
     status, out, err = finished(proc)
     assert status == code and one_line(err) == f"auvdock: {says}; the result is in r.json"
     assert "docked (Eq. 67)     yes" in out and json.loads((tmp_path / "r.json").read_text())["rrd"] is None
     assert list((tmp_path / "runs").iterdir()) == []  # no temporary, no empty reserved name
+    assert not list(tmp_path.glob("**/.*.tmp"))
 
 
 NOHUP = """import os, signal, sys, threading
