@@ -415,6 +415,14 @@ def cmd_compare(args) -> int:
 
 
 # ---------------------------------------------------------------- run
+def _hazard_line(result) -> str:
+    """Uncharted hazards (sim/lookout.py): seen, zones, re-plans, the hull's clearance to each."""
+    seen = ", ".join(f"{d['range_m']:.0f} m at {d['t_s']:.1f} s" for d in result.hazards_detected) or "none seen"
+    clear = ", ".join(f"{c:.2f}" for c in result.hazard_clearance_m)
+    replans = result.replans_by_cause.get("hazard", 0)
+    return f"{len(result.hazard_clearance_m)} ({seen}); {len(result.zones_made)} zones, {replans} hazard re-plans; clearance {clear} m"
+
+
 def _fault_line(f: dict) -> str:
     value = f" at {f['angle_deg']:g} deg" if "angle_deg" in f else (f" at {f['thrust_n']:g} N" if "thrust_n" in f else "")
     left = ", ".join(f"{k.removesuffix('_max')} {v:.3g}" for k, v in f["limits_left"].items())
@@ -439,6 +447,8 @@ def run_report(result, notes=(), tolerance=None) -> str:
         ("plans", f"{1 + result.replans}, CPU {', '.join(f'{1e3 * t:.1f} ms' for t in result.plan_cpu_time_s)}"),
         *[("plan not flown", p["status"]) for p in result.plans if not p["flown"]],  # the plan in force stayed (its status says why)
         *[("plan relaxed", _relaxed(p)) for p in result.plans if p["flown"] and p["relaxation"] != "none"],
+        *([("hazards", _hazard_line(result))] if result.hazard_clearance_m else []),
+        *([("hazard hold", f"t = {a:.1f} to {'T' if b is None else f'{b:.1f}'} s") for a, b in result.hazard_holds]),
         *[("fault", _fault_line(f)) for f in result.faults],
         *([("fault verdict", result.fault_verdict)] if result.fault_verdict else []),
         *([("warnings", f"{len(notes)} (in the result JSON), the first: {_short(notes[0], 100)}")] if notes else []),

@@ -105,6 +105,8 @@ class HazardMap:
 
     def update(self, t: float, points: np.ndarray, ranges: np.ndarray, dock: Dock | None) -> MapUpdate:
         """Take one ping's returns (world positions, measured ranges) at time t."""
+        if not len(points):
+            return MapUpdate()
         seabed, at_dock = self.classify(points, dock)
         out = MapUpdate(seabed=int(seabed.sum()), dock=int(at_dock.sum()))
         keep = ~(seabed | at_dock)

@@ -98,6 +98,8 @@ class Lookout:
     def watch(self, k: int, est: Estimate, plans) -> None:
         """Before the plan manager's tick: ping when one is due, hand it the zones and ask for
         a hazard re-plan when a changed zone blocks the plan in force (or while holding)."""
+        if self._blocked is None and self.held is None and not self.due(k):
+            return  # nothing to do between pings
         t = k * self.dt_c
         changed: list[int] = []
         if self.due(k):
@@ -122,6 +124,8 @@ class Lookout:
     def after(self, k: int, est: Estimate, plans) -> None:
         """After the plan manager's tick: a blocked plan still in force becomes a hold once
         the zone it enters is less than HOLD_AHEAD_S ahead."""
+        if self._blocked is None and self.held is None:
+            return
         if self.held is not None and plans.current is not self.held and self.holds[-1][1] is None:
             self.holds[-1][1] = k * self.dt_c  # a plan clear of the zones ended the hold
         if self._blocked is None or plans.current is not self._blocked:  # nothing blocked, or a clear plan was adopted
