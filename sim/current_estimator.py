@@ -39,6 +39,7 @@ import math
 from dataclasses import dataclass
 
 from ..control.smc import Estimate
+from .jit import compiled
 
 
 @dataclass(frozen=True)
@@ -61,16 +62,7 @@ class CurrentEstimator:
 
     def measure(self, est: Estimate) -> tuple[float, float]:
         """One measurement c_meas (north, east) from one navigation solution."""
-        phi, theta, psi = est.euler
-        u, v, w, p, q, r = est.nu
-        gx, gy, gz = self.rg
-        # the CG's velocity through the water in the body frame: nu_r + omega x r_g
-        bx, by, bz = u + q * gz - r * gy, v + r * gx - p * gz, w + p * gy - q * gx
-        cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
-        # the first two rows of R(phi, theta, psi) (ZYX)
-        wn = cp * ct * bx + (cp * st * sf - sp * cf) * by + (cp * st * cf + sp * sf) * bz
-        we = sp * ct * bx + (sp * st * sf + cp * cf) * by + (sp * st * cf - cp * sf) * bz
-        return est.v_ground[0] - wn, est.v_ground[1] - we
+        return current_measurement(est.euler, est.nu, est.v_ground, self.rg)
 
     def update(self, est: Estimate) -> tuple[float, float]:
         """The filtered estimate after one more navigation solution."""
@@ -82,6 +74,22 @@ class CurrentEstimator:
             a = self.alpha
             self.value = (cn + a * (mn - cn), ce + a * (me - ce))
         return self.value
+
+
+@compiled
+def current_measurement(euler, nu, v_ground, rg) -> tuple[float, float]:
+    """c_meas = v_ground(CG) - R(euler) (nu_r + omega x r_g), north and east (compiled: it
+    runs every control tick)."""
+    phi, theta, psi = euler
+    u, v, w, p, q, r = nu
+    gx, gy, gz = rg
+    # the CG's velocity through the water in the body frame: nu_r + omega x r_g
+    bx, by, bz = u + q * gz - r * gy, v + r * gx - p * gz, w + p * gy - q * gx
+    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    # the first two rows of R(phi, theta, psi) (ZYX)
+    wn = cp * ct * bx + (cp * st * sf - sp * cf) * by + (cp * st * cf + sp * sf) * bz
+    we = sp * ct * bx + (sp * st * sf + cp * cf) * by + (sp * st * cf - cp * sf) * bz
+    return v_ground[0] - wn, v_ground[1] - we
 
 
 class CurrentKnowledge:
