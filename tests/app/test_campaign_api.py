@@ -79,7 +79,7 @@ def test_a_new_draw_set_is_one_registration(monkeypatch):
 
 def test_a_draw_the_loader_refuses_is_bad_input(monkeypatch):
     monkeypatch.setattr(draws_module, "SETS", dict(draws_module.SETS))
-    draws_module.register(DrawSet("too_fast", 8, "a current faster than the dock", lambda rng, t, c: {**t, "current": {"x": 50.0, "y": 0.0}}, "[current] x"))
+    draws_module.register(DrawSet("too_fast", 98, "a current faster than the dock", lambda rng, t, c: {**t, "current": {"x": 50.0, "y": 0.0}}, "[current] x"))
     with pytest.raises(ScenarioError, match="trial 0's draw is not a valid scenario"):
         trial_list(Campaign.create(str(SHORT), "too_fast", trials=1, out="/nonexistent/mc"))
 
