@@ -3,7 +3,9 @@ a campaign draw set (auvdock/campaign/draws.py), flown by every planner under th
 
 The version says what the suite holds: a condition is added (never changed in place) when
 the simulator gains what it needs, and the version grows with it, so that scores of one
-version compare with each other. Version 1 holds what the simulator has today:
+version compare with each other. Version 1 held the first eleven rows below (and
+gusty-strong); version 2 adds online-harsh, usbl-failures and random-fault, the USBL and
+fault draws that landed after it:
 
 | condition | scenario | draws | what is hard about it |
 |---|---|---|---|
@@ -19,6 +21,9 @@ version compare with each other. Version 1 holds what the simulator has today:
 | thruster-dead | offline, [[faults]] below | seeds | the fore lateral thruster dead from t = 30 s |
 | fin-stuck | offline, [[faults]] below | seeds | the top rudder stuck at 5 deg from t = 20 s |
 | hazards | offline | hazards | 1-4 uncharted hazards on or beside the route, found by the sonar |
+| online-harsh | online-harsh | seeds | the built-in harsh USBL scenario (lost pings, outliers) |
+| usbl-failures | online | usbl | each trial's ping-loss and outlier probabilities drawn |
+| random-fault | offline | faults | one tunnel thruster dead or fin stuck, at a drawn time |
 
 The two sizes: `quick` (10 seeds per condition by default) and `full` (200, the paper's
 trials per set). Every condition runs with campaign seed 0: trial k flies seed k.
@@ -39,7 +44,7 @@ from dataclasses import dataclass, field
 
 from ..errors import FieldError
 
-SUITE_VERSION = 1
+SUITE_VERSION = 2
 SIZES = {"quick": 10, "full": 200}  # default seeds per condition
 MAX_SEEDS = 10_000
 
@@ -91,6 +96,9 @@ CONDITIONS: tuple[Condition, ...] = (
         tables={"faults": [{"actuator": "fin_top", "kind": "stuck", "t_s": 20.0, "angle_deg": 5.0}]},
     ),
     Condition("hazards", "offline", "hazards", "1-4 uncharted hazards on or beside the route, found by the sonar"),
+    Condition("online-harsh", "online-harsh", "seeds", "the harsh USBL scenario: lost pings and outliers"),
+    Condition("usbl-failures", "online", "usbl", "each trial's USBL ping-loss and outlier probabilities drawn"),
+    Condition("random-fault", "offline", "faults", "one tunnel thruster dead or fin stuck, at a drawn time"),
 )
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from auvdock.benchmark import CONDITIONS, Benchmark, run_benchmark
+from auvdock.benchmark import CONDITIONS, SUITE_VERSION, Benchmark, run_benchmark
 from auvdock.benchmark.scores import TIMINGS, score
 from auvdock.cli import main
 from auvdock.guidance import planners
@@ -85,7 +85,7 @@ def test_bad_input_is_refused_before_any_trial(tmp_path, capsys, flags, says):
 def test_a_folder_that_holds_a_benchmark_is_refused_unless_resumed(tmp_path, capsys):
     out = tmp_path / "b"
     out.mkdir()
-    (out / "benchmark.json").write_text(json.dumps({"suite_version": 1, "suite": "quick", "seeds": 3}))
+    (out / "benchmark.json").write_text(json.dumps({"suite_version": SUITE_VERSION, "suite": "quick", "seeds": 3}))
     assert main(["benchmark", "--conditions", "nominal", "--seeds", "2", "--out", str(out)]) == 2
     assert "already holds a benchmark" in capsys.readouterr().err
     assert main(["benchmark", "--conditions", "nominal", "--seeds", "2", "--out", str(out), "--resume"]) == 2
