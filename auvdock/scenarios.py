@@ -178,6 +178,7 @@ SCHEMA: dict[str, Any] = {
         "outlier_range": _USBL.outlier_range,
         "outlier_bearing_deg": math.degrees(_USBL.outlier_bearing),
         "line_of_sight": _USBL.line_of_sight,
+        "zones_opaque": _USBL.zones_opaque,
         "prior_sigma": _USBL.prior_sigma,
         "gate": _USBL.gate,
         "replan_shift": _USBL.replan_shift,
@@ -582,7 +583,8 @@ def _usbl_model(file: str, u: dict, T: float) -> UsblModel:
         range_sigma=u["range_sigma"], bearing_sigma=rad(u["bearing_sigma_deg"]), jitter=u["jitter_s"], latency=u["latency"],
         sound_speed=u["sound_speed"], processing_delay=u["processing_delay_s"], max_range=u["max_range"], dropout=u["dropout"],
         outlier=u["outlier"], outlier_range=u["outlier_range"], outlier_bearing=rad(u["outlier_bearing_deg"]),
-        line_of_sight=u["line_of_sight"], prior_sigma=u["prior_sigma"], gate=u["gate"], replan_shift=u["replan_shift"], replan_sharpen=u["replan_sharpen"],
+        line_of_sight=u["line_of_sight"], zones_opaque=u["zones_opaque"],
+        prior_sigma=u["prior_sigma"], gate=u["gate"], replan_shift=u["replan_shift"], replan_sharpen=u["replan_sharpen"],
     )  # fmt: skip
 
 

@@ -75,6 +75,7 @@ class UsblModel:
     outlier_range: float = 30.0  # m, the largest extra path of a range outlier
     outlier_bearing: float = math.radians(30.0)  # rad, the largest bearing error of a bearing outlier
     line_of_sight: bool = False  # a ping whose ray meets a geom is lost
+    zones_opaque: bool = True  # with line_of_sight: a no-fly zone blocks sound (False: only matter does: dock, seabed, hazards)
     prior_sigma: float = 5.0  # m per horizontal axis (a tenth in depth): the DS's charted position, flown to when no fix comes before the start
     gate: float = 16.27  # the DS filter's chi-square gate, 3 degrees of freedom (16.27: 99.9%)
     replan_shift: float = 0.1  # m: re-plan when the DS estimate moved this far from the plan's aim
@@ -196,9 +197,13 @@ class UsblSensor:
         self.next_ping = self._schedule(1)
         self.in_flight: list[Fix] = []
         if self.world is not None and self.model.line_of_sight:
+            from .world import ZONE_GROUP  # MuJoCo's scene: imported only when there is one
+
             self._causes = _geom_causes(self.world.model)
             self._body = self.world.model.body("auv").id
             self._geomid = np.zeros(1, dtype=np.int32)
+            # every geom group but, unless zones are opaque, the no-fly zones' (sim/world.py)
+            self._groups = None if self.model.zones_opaque else np.array([g != ZONE_GROUP for g in range(6)], dtype=np.uint8)
 
     def _schedule(self, n: int) -> float:
         j = self.model.jitter
@@ -249,7 +254,7 @@ class UsblSensor:
         import mujoco
 
         w = self.world
-        x = mujoco.mj_ray(w.model, w.data, p, rel, None, 1, self._body, self._geomid)
+        x = mujoco.mj_ray(w.model, w.data, p, rel, self._groups, 1, self._body, self._geomid)
         if x >= 0.0 and x * D < D - LOS_TOLERANCE:
             return self._causes[int(self._geomid[0])]
         return None

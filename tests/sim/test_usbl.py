@@ -87,6 +87,9 @@ def test_a_line_of_sight_through_a_no_fly_zone_is_lost_and_one_past_it_is_not():
     assert sensor.lost["zone"] == 3 and sensor.lost["seabed"] == 0
     off = UsblSensor(UsblModel(line_of_sight=False, **EXACT), DS, seed=0, world=world)
     assert off.ping(0.0, np.array([0.0, 0.0, 10.0])).lost is None  # the rule off: the oracle
+    clear = UsblSensor(UsblModel(line_of_sight=True, zones_opaque=False, **EXACT), DS, seed=0, world=world)
+    world.set_state((0.0, 0.0, 10.0))
+    assert clear.ping(0.0, np.array([0.0, 0.0, 10.0])).lost is None  # zones of water: only matter blocks
 
 
 def test_the_docks_own_panels_block_a_line_of_sight_from_behind():
