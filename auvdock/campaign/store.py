@@ -41,7 +41,7 @@ from .trial import RESULT_COLUMNS
 LOCK = ".auvdock.lock"
 RECORDS = ("campaign.json", "trials.jsonl", "paths.jsonl")  # any one of them: the folder holds a campaign
 OWN = (*RECORDS, "summary.json", "trials.parquet", "campaign.rrd", *FIGURES, "scenarios", "rrd", LOCK)
-_TEXT_COLUMNS = ("error", "ended", "message")
+_TEXT_COLUMNS = ("error", "ended", "message", "outcome")  # outcome: the terminal phase's (sim/terminal.py), None without one
 PATH_FORM = '{"trial": k, "xyz": [[x, y, z], ...]}'
 _STATUSES = ("ok", "failed")
 
