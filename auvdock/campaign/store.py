@@ -93,7 +93,11 @@ def row_problem(row, trial: Trial | None) -> str | None:
     if row["status"] not in _STATUSES or not isinstance(row["docked"], bool):
         return f"status {row['status']!r} / docked {row['docked']!r}: not a trial's row"
     for key in RESULT_COLUMNS:
-        ok = isinstance(row[key], str) or row[key] is None if key in _TEXT_COLUMNS else key in ("status", "docked") or _number(row[key])
+        ok = (
+            isinstance(row[key], str) or row[key] is None
+            if key in _TEXT_COLUMNS
+            else key in ("status", "docked") or (isinstance(row[key], bool) and key == "captured") or _number(row[key])
+        )
         if not ok:
             return f"{key} = {str(row[key])[:40]!r}: not a trial's value"
     return None
