@@ -260,9 +260,7 @@ class PlanManager:
             traj = run.best()
             record = self._record(0.0, "start" if f == 1.0 else f"start, aim {f:.0%} of the way", posed, fix, [])
             self._update(record, run, traj, 1)
-            o = traj.extras["outcome"]
-            record.score = self._worth(traj.states[-1, :3], float(traj.states[-1, 3]), o.violation.bounds)
-            if o.admissible:
+            if record.admissible:
                 return self._fly(traj, 0, record, 0)
             record.status = f"t = 0.0 s: {traj.status}; not clear of the zones"
         self.fallback = "t = 0.0 s: no plan clear of the no-fly zones: holding the start position"
@@ -303,11 +301,8 @@ class PlanManager:
         job.ticks += 1
         traj = job.run.best()
         self._update(job.record, job.run, traj, job.ticks)
-        outcome: Outcome = traj.extras["outcome"]
-        new = self._worth(traj.states[-1, :3], float(traj.states[-1, 3]), outcome.violation.bounds)
-        job.record.score = new
-        current = self.current_score()
-        if outcome.admissible and job.adopted is not traj and (new < current or (job.adopted is None and new <= current)):
+        new, current = job.record.score, self.current_score()
+        if job.record.admissible and job.adopted is not traj and (new < current or (job.adopted is None and new <= current)):
             job.adopted = traj
             self.current = self._fly(traj, job.k0, job.record, k)
         if job.run.finished or job.run.evaluations >= policy.max_evaluations:
@@ -338,9 +333,10 @@ class PlanManager:
         self.records.append(record)
         return record
 
-    @staticmethod
-    def _update(record: PlanRecord, run: LadderRun, traj: Trajectory, ticks: int) -> None:
+    def _update(self, record: PlanRecord, run: LadderRun, traj: Trajectory, ticks: int) -> None:
+        """The record of a request after a slice of work: its best plan's outcome and score."""
         o: Outcome = traj.extras["outcome"]
+        record.score = self._worth(traj.states[-1, :3], float(traj.states[-1, 3]), o.violation.bounds)
         record.cpu_time_s, record.status = run.cpu_s, traj.status
         record.relaxation, record.deadline_hit = o.rung, o.deadline_hit
         record.violation, record.final_speed = o.violation.as_dict(), o.final_speed

@@ -49,6 +49,14 @@ class Counting:
         return traj
 
 
+def tick_until_the_replan_ends(pm: PlanManager, k: int, est: Estimate, ticks: int = 60) -> None:
+    """Tick from step k with the vehicle at `est` until the re-plan in progress has ended."""
+    for i in range(ticks):
+        pm.on_tick(k + i, est, est)
+        if pm.job is None:
+            break
+
+
 def test_the_score_is_eq_67s_miss_plus_the_weighted_bound_excess():
     ds = np.array([180.0, 70.0, 11.0])
     assert score(ds + np.array([0.6, 0.0, 0.0]), 0.0, ds, 0.0, 0.0, TOLERANCE) == pytest.approx(1.0)  # a miss at Eq. 67's tolerance is one unit
@@ -72,10 +80,7 @@ def test_a_stale_plan_loses_to_a_new_plan_slightly_over_a_bound():
     moved = pm.ds + np.array([3.0, 0.0, 0.0])
     pm.set_ds_estimate(moved, k)
     est = on_plan(before, k)
-    for i in range(60):
-        pm.on_tick(k + i, est, est)
-        if pm.job is None:
-            break
+    tick_until_the_replan_ends(pm, k, est)
     record = pm.records[-1]
     assert record.flown and pm.current.traj is not before.traj
     assert record.violation["controls"] == pytest.approx(0.02, abs=1e-9)
@@ -92,10 +97,7 @@ def test_a_plan_on_target_is_kept_against_a_new_plan_over_its_bound():
     k = round(scenario.usbl.period / pm.dt_c) // 2  # between the start's fix and the next
     pm.request_replan("test")
     est = on_plan(before, k)
-    for i in range(60):
-        pm.on_tick(k + i, est, est)
-        if pm.job is None:
-            break
+    tick_until_the_replan_ends(pm, k, est)
     record = pm.records[-1]
     assert record.cause == "test" and not record.flown and pm.current is before
     assert "previous plan kept" in record.status and record.kept_score < record.score
