@@ -20,6 +20,12 @@ is worth a re-plan (sim/plan_manager.py asks this module every control tick).
   DS, say): the first plan aims at the DS's charted position, known to `prior_sigma`
   (5 m by default) per horizontal axis and a tenth of it in depth, and the filter starts
   from it with that covariance.
+- A fix that places the DS outside the water column (above the surface, z < 0, or below
+  the deepest water the problem allows, z > z_max: a multipath outlier turned by tens of
+  degrees at 130 m can put it 12 m above the surface) is physically impossible and is
+  rejected before the filter (`implausible`), whatever the filter's state: at the start it
+  does not start the filter (the vehicle waits for the next ping), later it never reaches
+  the gate. A DS estimate is therefore always one the plan can be posed for.
 - The accounting a campaign summarises (`summary`): pings, fixes, losses by cause, the
   filter's outcomes, outliers, and the outliers more than 5 sigma off that the filter
   let through and that made a re-plan (the issue's "re-plans on a fix the filter should
@@ -52,8 +58,11 @@ class DsUpdate:
 
 
 class DsTracker:
-    def __init__(self, model: UsblModel, true_ds, seed: int, steps: int, dt_c: float, world=None):
+    def __init__(self, model: UsblModel, true_ds, seed: int, steps: int, dt_c: float, world=None, z_max: float = math.inf):
+        """`z_max` (m): the deepest a DS can lie (the problem's depth limit); a fix placing it
+        deeper, or above the surface, is rejected as implausible."""
         self.model = model
+        self.z_max = z_max
         self.sensor = UsblSensor(model, np.asarray(true_ds, dtype=float), seed, world)
         self.filter = DsFilter(model.gate)
         self.dt_c = dt_c
@@ -77,8 +86,8 @@ class DsTracker:
             fix = self.sensor.ping(0.0, truth_position)
             if fix.relative is not None:
                 update = self._take(fix, 0)
-                assert update is not None  # the first fix starts the filter
-                return update
+                if update is not None:  # the first plausible fix starts the filter
+                    return update
         sigma = self.model.prior_sigma * np.array([1.0, 1.0, PRIOR_DEPTH_SHARE])
         prior = self.sensor.ds + np.random.default_rng([self.sensor.seed, 3]).normal(0.0, 1.0, 3) * sigma
         self.filter.update(prior, np.diag(sigma**2))
@@ -99,16 +108,19 @@ class DsTracker:
         z = p + fix.relative
         if not np.all(np.isfinite(z)):  # a navigation that is not finite places nothing (the re-plan from it says so)
             return None
+        row = {"t_ping": fix.t_ping, "t": k * self.dt_c, "range_m": fix.range_m, "outcome": "implausible", "d2": math.inf}
+        row.update(outlier=fix.outlier, bad=False, error_m=fix.error, replan=False)
+        self.log.append(row)
+        if not 0.0 < z[2] <= self.z_max:  # outside the water column: never into the filter
+            return None
         f = self.filter
         self._predict(var)
         x, P = (z, np.zeros((3, 3))) if f.x is None else (f.x, f.P)
         R = self.model.covariance(x, P, p, var)
         e = fix.relative - fix.true_relative  # the fix's own error (the simulation's accounting)
-        bad = fix.outlier and float(e @ np.linalg.solve(P + R, e)) > BAD_FIX_SIGMAS**2
+        row["bad"] = fix.outlier and _mahalanobis2(e, P + R) > BAD_FIX_SIGMAS**2
         step = f.update(z, R)
-        row = {"t_ping": fix.t_ping, "t": k * self.dt_c, "range_m": fix.range_m, "outcome": step.outcome, "d2": step.d2}
-        row.update(outlier=fix.outlier, bad=bad, error_m=fix.error, replan=False)
-        self.log.append(row)
+        row.update(outcome=step.outcome, d2=step.d2)
         if step.outcome == "rejected":
             return None
         assert f.x is not None
@@ -139,9 +151,18 @@ class DsTracker:
         """For the run JSON: the sensor's counts and what the filter and the guidance did with the fixes."""
         out = self.sensor.summary()
         outcomes = [r["outcome"] for r in self.log]
-        out.update({k: outcomes.count(k) for k in ("prior", "init", "accepted", "rejected", "reset")})
-        out["outliers_rejected"] = sum(r["outlier"] and r["outcome"] == "rejected" for r in self.log)
+        out.update({k: outcomes.count(k) for k in ("prior", "init", "accepted", "rejected", "reset", "implausible")})
+        out["outliers_rejected"] = sum(r["outlier"] and r["outcome"] in ("rejected", "implausible") for r in self.log)
         out["bad_fixes_accepted"] = sum(r["bad"] and r["outcome"] != "rejected" for r in self.log)
         out["replans_on_bad_fixes"] = sum(r["bad"] and r["replan"] for r in self.log)
         out["replans_asked"] = sum(r["replan"] for r in self.log)
         return out
+
+
+def _mahalanobis2(e: np.ndarray, S: np.ndarray) -> float:
+    """e^T S^-1 e; infinite when S is singular (a first fix under Eq. 68's rank-one scalar
+    error and an exact navigation: an error off the ray is then infinitely unlikely)."""
+    try:
+        return float(e @ np.linalg.solve(S, e))
+    except np.linalg.LinAlgError:
+        return math.inf

@@ -120,7 +120,7 @@ class PlanManager:
         self.extension, self.lookahead = extension, lookahead
         model = scenario.usbl
         # the USBL fixes through the DS filter (sim/ds_tracker.py); the true DS is the scenario's
-        self.tracker = DsTracker(model, self.problem.xf[:3], seed + 7919, steps, dt_c, world) if model is not None else None
+        self.tracker = DsTracker(model, self.problem.xf[:3], seed + 7919, steps, dt_c, world, self.problem.limits.z_max) if model is not None else None
         self.nav_var = nav_sigma**2  # the navigation's variance per horizontal axis (on_tick updates it)
         self.last_replan = steps - int(math.ceil(self.policy.min_remaining / dt_c))
         self.records: list[PlanRecord] = []

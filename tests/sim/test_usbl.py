@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from auvdock.sim.dock import Dock
-from auvdock.sim.usbl import Usbl, UsblModel, UsblSensor
+from auvdock.sim.usbl import Fix, Usbl, UsblModel, UsblSensor
 from auvdock.sim.world import World
 
 DS = np.array([100.0, 0.0, 10.0])
@@ -166,3 +166,36 @@ def test_the_tracker_places_a_late_fix_at_the_navigated_position_of_its_ping():
     assert k == 535 and first.fix == pytest.approx(DS + bias, abs=1e-9)  # 10.70 s: the first tick after 10.6867 s
     arrival_nav = start + v * k * dt + bias
     assert np.linalg.norm(arrival_nav + (DS - (start + 10.0 * v)) - (DS + bias)) == pytest.approx(0.70, abs=1e-9)
+
+
+def test_a_first_fix_above_the_surface_is_rejected_and_the_first_plan_aims_at_the_next():
+    """A multipath outlier that puts the DS 12 m above the surface (a bearing turned by 20
+    deg at 130 m: online-harsh with transparent zones, seed 41) must not reach the
+    filter: the first plan is posed for the next fix, not refused as a problem with z < 0
+    (RunError, before the water-column check in sim/ds_tracker.py)."""
+    from auvdock.guidance.idvd import IDVD
+    from auvdock.scenarios import load_scenario
+    from auvdock.sim.plan_manager import PlanManager
+
+    scenario = load_scenario("online")
+    true_ds, start = np.asarray(scenario.problem.xf[:3]), np.asarray(scenario.problem.x0[:3])
+    rel = true_ds - start
+    lying = rel + np.array([0.0, 0.0, -23.0])  # the DS at z = 11 - 23 = -12 m
+    good = rel + np.array([0.4, -0.3, 0.05])
+    scripted = iter([lying, good])
+
+    def ping(self, t, transducer):
+        measured = next(scripted)
+        return Fix(t, t, float(np.linalg.norm(rel)), measured, rel, None, measured is lying)
+
+    original = UsblSensor.ping
+    UsblSensor.ping = ping
+    try:
+        pm = PlanManager(scenario, IDVD(30), 6000, 0.02, 0, 6.0, 1.0, nav_sigma=0.1)
+    finally:
+        UsblSensor.ping = original
+    assert pm.ds == pytest.approx(start + good, abs=1e-9)
+    assert [r["outcome"] for r in pm.tracker.log] == ["implausible", "init"]
+    summary = pm.tracker.summary()
+    assert summary["implausible"] == 1 and summary["outliers_rejected"] == 1
+    assert pm.records[0].flown and pm.records[0].perceived_ds == pytest.approx(list(start + good), abs=1e-6)
