@@ -96,15 +96,24 @@ def test_draws_are_per_trial_and_within_the_ranges(short):
     assert [t.command for t in seeds] == [f"auvdock run {short} --seed {s}" for s in (7, 8, 9)]  # hydro off in `seeds`
 
 
-def test_a_trial_that_raises_is_a_failed_row(tmp_path):
-    """No problem to pose (a USBL fix off by thousands of metres puts the DS above the
-    surface): the run raises; the row says so and names the command."""
-    path = tmp_path / "unposable.toml"
+def test_a_trial_that_raises_is_a_failed_row(tmp_path, monkeypatch):
+    """A run that cannot start (RunError: here raised by a stand-in for the simulation, as
+    a real one does when the first DS estimate lies in zones no projection clears): the row
+    says so and names the command. (An out-of-water first USBL fix, the example here once,
+    is now rejected by the tracker, sim/ds_tracker.py.)"""
+    import auvdock.sim.simulation as simulation
+    from auvdock.errors import RunError
+
+    def cannot_start(*args, **kwargs):
+        raise RunError("the first DS estimate [12.0, 2.0, 5.5] lies inside no-fly zones that no projection clears")
+
+    monkeypatch.setattr(simulation, "run", cannot_start)
+    path = tmp_path / "online_short.toml"
     path.write_text(SHORT + "\n[usbl]\nsigma_coeff = 1.0\n")
     trial = trial_list(_campaign(path, set="seeds", trials=1))[0]
     row, extras = run_trial(trial)
     assert row["status"] == "failed" and row["docked"] is False and extras == {}
-    assert row["error"].startswith("RunError: the first USBL fix") and row["drho_m"] is None
+    assert row["error"].startswith("RunError: the first DS estimate") and row["drho_m"] is None
     assert row["command"] == f"auvdock run {path} --seed 7"
 
 
