@@ -92,13 +92,17 @@ class TravelingWaypoint:
                 f = self.frac
                 return (a0 + f * d0, a1 + f * d1, a2 + f * d2)
             break
-        # the path ahead misses the sphere: lead R beyond the nearest point ahead, never back
+        # the path ahead misses the sphere: lead R beyond the vehicle's nearest point, never back
         c = np.array([c0, c1, c2])
         p, self.index, self.frac = self.point_at(max(self._nearest_ahead(c) + self.radius, self.s))
         return p
 
     def _nearest_ahead(self, c: np.ndarray) -> float:
-        lo = self.index
+        """Arclength of the path point nearest `c` from the vehicle's last projection up to
+        the window beyond the WP. Searching from the WP's own segment instead would find the
+        WP's neighbourhood nearest whenever the vehicle trails it just over R off the path,
+        and the WP would run ahead by R at every call (1 m per control tick)."""
+        lo = min(self._near, self.index)
         hi = int(np.searchsorted(self.arclength, self.s + self.window, side="right"))
         hi = min(max(hi, lo + 1), len(self.seg))
         a, d = self.points[lo:hi], self.seg[lo:hi]

@@ -47,6 +47,17 @@ def test_off_path_vehicle_gets_a_point_ahead_of_its_nearest():
     assert p[1] == 0.0 and 4.9 <= p[0] <= 5.1
 
 
+def test_a_vehicle_just_over_R_off_the_path_does_not_send_the_wp_ahead():
+    """1.05 m below the path, advancing 2 cm a tick (1 m/s at 50 Hz): the sphere misses the
+    path at every tick, and the WP must stay R ahead of the vehicle's place, not run away."""
+    wp = TravelingWaypoint(straight(400))
+    for x in np.arange(0.0, 20.0, 0.02):
+        position = [x, 0.0, 1.05]
+        p = wp.update(position)
+        wp.nearest(position)
+        assert p[0] - x <= 1.0 + 0.02 + 1e-9
+
+
 def test_extension_leads_along_the_dock_heading():
     pts = extend_path(straight(11), math.radians(30), 5.0)
     end = pts[-1] - pts[10]
