@@ -9,6 +9,9 @@
   dock by Eq. (67) but are not captured and the reverse, captures over the latch's speed
   limit or the structure's force limit, and per set the box-plot figures of the speed at
   the first contact, of the capture time after T and of the speed at the latch;
+- the USBL's pings, fixes, losses by cause, outliers and the filter's outcomes summed over
+  the trials, the re-plans on bad fixes, and the fault trials' verdicts
+  (auvdock/campaign/failure_counts.py);
 - PNG figures (matplotlib's Agg canvas, no display): fig21_boxplots.png (the paper's
   Fig. 21: final position error, final heading error, computational effectiveness),
   capture_boxplots.png (speed at first contact, capture time after T, speed at the latch),
@@ -34,6 +37,7 @@ import numpy as np
 
 from ..files import atomic_path
 from ..sim.dock import TOLERANCE
+from .failure_counts import fault_summary, summary_lines, usbl_summary
 
 METRICS = (  # column (summary.json keeps its unit, the key's), label, unit shown, scale to it
     ("drho_m", "delta rho", "m", 1.0),
@@ -102,6 +106,8 @@ def summarize(campaign, total: int, rows: list[dict], wall_s: float) -> dict:
         "pass_rate": docked / len(rows) if rows else None,
         "tolerance": {"drho_m": TOLERANCE.position_m, "dpsi_deg": TOLERANCE.heading_deg},
         **capture_summary(rows),
+        "usbl": usbl_summary(rows),
+        "faults": fault_summary(rows),
         "sets": sets,
         "not_docked": [{k: r[k] for k in ("trial", "set", "index", "status", "error", "ended", "message", "drho_m", "dpsi_deg", "command")} for r in misses],
         "wall_time_s": wall_s,
@@ -163,7 +169,8 @@ def summary_table(summary: dict) -> str:
             if w is not None and key != "plan_cpu_max_s":
                 value = "non-finite" if w["value"] is None else f"{w['value'] * scale:.3f} {unit}"
                 worst_lines.append(f"  {name} worst {label}: trial {w['trial']}, {value}: {w['command']}")
-    lines += ["", *_capture_lines(summary), "", "worst trials (re-run alone with):", *worst_lines]
+    failures = summary_lines(summary)
+    lines += ["", *_capture_lines(summary), *(["", *failures] if failures else []), "", "worst trials (re-run alone with):", *worst_lines]
     if summary["not_docked"]:
         lines += ["", "not docked:"]
         for r in summary["not_docked"]:

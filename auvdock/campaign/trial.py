@@ -17,6 +17,7 @@ import numpy as np
 
 from ..scenarios import load_scenario
 from .draws import PLAN_NODES, Trial
+from .failure_counts import fault_columns, usbl_columns
 
 PATH_STEP_S = 0.5  # the trial paths kept for the plan view and campaign.rrd
 RESULT_COLUMNS = (
@@ -77,6 +78,8 @@ def _result_columns(result) -> dict:
     return {
         **out,
         **hazards,
+        **usbl_columns(result),
+        **fault_columns(result),
         "status": "ok",
         "plans": len(cpu),
         "plan_cpu_first_s": cpu[0],
