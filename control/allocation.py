@@ -26,6 +26,7 @@ below 1e-12 of the largest are structural zeros and dropped.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -112,6 +113,25 @@ class ThrustAllocator:
             if s > hi or s < -hi:
                 return self._redistribute(np.asarray(tau, dtype=float))
         return f
+
+    def room(self, tau: Sequence[float], row: int) -> tuple[float, float]:
+        """(lo, hi): what may be added to tau[row] (row: an index into `rows`) with no free
+        thruster of the unsaturated solution past its limit, the other rows as asked; the
+        interval always holds 0, so a thruster the rest already drives past its limit only
+        forbids driving it further."""
+        if self.held:
+            tau = [a - b for a, b in zip(tau, self.offset, strict=True)]
+        lo, hi = -math.inf, math.inf
+        for P_row, lim, s in zip(self._P, self._lim, self._start, strict=True):
+            p = 0.0
+            for j, c in P_row:
+                s += c * tau[j]
+                if j == row:
+                    p = c
+            if p:
+                a, b = (-lim - s) / p, (lim - s) / p
+                lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+        return min(lo, 0.0), max(hi, 0.0)
 
     def _redistribute(self, tau: np.ndarray) -> list[float]:
         """Hold every free thruster past its limit at the limit, solve the rest again; repeat."""

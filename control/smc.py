@@ -3,18 +3,43 @@ roll hold, and the allocation of the wrench to the vehicle's thrusters and fins 
 Sec. 2.1, Fig. 3; the SMC details of its ref. [28] are not given, so this is our design).
 
 Per axis, sliding variable sigma and control = model feed-forward - K sat(sigma / phi):
-- surge:  sigma_u = u - u_d, with u_d = u_ref(t) + k_s (s_ref(t) - s): the reference speed
-  plus a correction of the along-track timing error, so the vehicle is where the plan
-  says at each time and arrives at T;
+- surge:  sigma_u = u - u_d, with u_d = u_ref(t) + e . x_b + k_s (s_ref(t) - s): the
+  reference speed, the ground velocity it does not give (below) and a correction of the
+  along-track timing error, so the vehicle is where the plan says at each time and
+  arrives at T;
 - heave:  sigma_w = w - w_d, with w_d the vertical line-of-sight rate to the traveling WP
   (V_h (z_wp - z) / d_h) plus the buoyancy offset in the feed-forward;
 - yaw:    sigma_r = (r - r_d) + lambda e_psi, with psi_d the plan's heading at the
   vehicle's place along the path (it already holds the crab angle the current needs)
   plus the line-of-sight correction: the angle between the sight line to the WP and
   the path's own chord to it (zero on the path, -atan(e_y / R) off it), weighted;
-- sway:   sigma_y = v + lambda_y e_y, e_y the cross-track error along the body's y axis:
+- sway:   sigma_y = (v - v_d) + lambda_y e_y, e_y the cross-track error along the body's y axis:
   at docking speed the lateral thruster pair corrects the cross-track error directly,
   so the heading need not leave the plan's to do it (the heading at T is judged too).
+Ground velocity the plan's speeds do not give (`Setpoint.extra_velocity`, e, world
+north-east). A plan's speeds and headings are those that give its ground path in the
+current it was posed with, c_p (guidance model, Eqs. 1-2: ground velocity R(psi) [u, 0] +
+c_p). Two things ask the vehicle for another ground velocity than that: the current the
+guidance sees now, c (sim/current_estimator.py; never the truth unless the scenario says
+it is known), when it differs from c_p, which asks for c_p - c; and the terminal
+correction (sim/active_plan.py), whose blended end moves the reference by delta b(t) and
+so asks for delta b'(t) more. So e = delta b'(t) - (c - c_p), and the same ground path
+needs the velocity through the water to change by R(psi)^T e: surge by e . x_b and a sway
+of e . y_b (x_b, y_b the body axes, horizontal). Without that feed-forward the loops take
+e up only through their errors: the timing loop settles with the vehicle (e . x_b) / k_s
+behind the plan (0.4 m for 0.1 m/s at k_s = 0.25 1/s), and the sway loop, whose switching
+gain K_y (6 N) is below the sway drag at 0.1 m/s (8 N at u = 0, 10 N at 0.8 m/s), drifts
+off the path. In online-gusty's final 10 s, where no re-plan is made, gusts of 0.1 m/s left
+the vehicle 0.4-0.6 m behind and up to 0.8 m beside the path at T (seeds 27, 127, 145;
+Eq. 67 allows 0.6 m). So the surge reference takes e . x_b, and the sway loop's sliding
+variable is taken about v_d = e . y_b (at most `v_max`), with the drag and lift that hold it
+fed forward, -(Y_v + Y_vv |v_d| + Y_uv u) v_d, but only within what the thrusters have
+left once the other rows are served (`ThrustAllocator.room`): the lateral pair also turns
+the vehicle (11 N m at most, both at 15 N), and the final turn onto the DS heading needs
+nearly all of it; given sway first, the heading lagged the plan's by 30-40 deg at T (seeds
+87, 145). The heading is left the plan's: Eq. (67) judges it against the DS heading, so the
+change is taken by the speeds, not by crabbing. e is zero (and the law the paper's) for a
+plan flown uncorrected in the current it was posed with.
 With a vertical thruster lost (a fault declared, `declare`), the vehicle changes depth by
 pitching instead: the pitch reference is -asin(w_d / u), at most DEPTH_PITCH_MAX.
 Pitch is held level with the pitch moment of w (Munk moment and lift, M_uw u w) fed
@@ -59,6 +84,9 @@ class ControlModel:
     Nrr: float
     B_minus_W: float
     Muw: float  # pitch moment per u w (Munk, body and fin lift together; destabilising > 0)
+    Yv: float  # sway drag, linear and quadratic, and the sway force per u v (body and fin lift)
+    Yvv: float
+    Yuv: float
     thrusters: ThrustAllocator  # rows X, Y, Z, M, N
     fins: FinAllocator  # rows K, M, per u^2
 
@@ -77,6 +105,7 @@ class ControlModel:
         k_fin = 0.5 * c["Yuudr"]
         # the fins' pitch moment per u w: lift -k u w n_z along each fin's axis n at its point
         fin_Muw = sum(k_fin * n[2] * (r[0] * n[2] - r[2] * n[0]) for r, n in zip(g.fin_pos, g.fin_axis, strict=True))
+        fin_Yuv = -sum(k_fin * n[1] ** 2 for n in g.fin_axis)  # and their sway force per u v: -k u v n_y along n
         return ControlModel(
             m_u=P.m - c["Xudot"],
             m_w=P.m - c["Zwdot"],
@@ -89,6 +118,9 @@ class ControlModel:
             Nrr=c["Nrr"],
             B_minus_W=P.B_minus_W,
             Muw=(c["Xudot"] - c["Zwdot"]) + c["Muwl"] + fin_Muw,
+            Yv=c["Yv"],
+            Yvv=c["Yvv"],
+            Yuv=c["Yuvl"] + fin_Yuv,
             thrusters=ThrustAllocator(g.thruster_pos, g.thruster_axis, [t.max for t in P.thrusters]),
             fins=FinAllocator(g.fin_pos, g.fin_axis, k_fin, P.fins.max),
         )
@@ -116,6 +148,7 @@ class SMCGains:
     k_phi: float = 2.0  # N m/rad, fins (as a moment)
     k_p: float = 0.5  # N m s/rad
     lookahead: float = 1.0  # m, radius of the traveling-WP sphere
+    v_max: float = 0.25  # m/s, largest sway fed forward (the lateral pair's 30 N hold about this at 0.8 m/s)
 
 
 @dataclass(slots=True)
@@ -143,6 +176,7 @@ class Setpoint:
     psi_ref: float  # the plan's heading, rate and rate derivative at the vehicle's place
     r_ref: float
     dr_ref: float
+    extra_velocity: tuple[float, float] = (0.0, 0.0)  # m/s (north, east): ground velocity the plan's speeds do not give
 
 
 class SlidingModeController:
@@ -159,8 +193,13 @@ class SlidingModeController:
         phi, theta, psi = est.euler
         u, v, w, p, q, r = est.nu
         wx, wy, wz = sp.wp
+        # the velocity through the water a changed current asks for (module docstring)
+        en, ee = sp.extra_velocity
+        cpsi, spsi = math.cos(psi), math.sin(psi)
+        u_c = en * cpsi + ee * spsi
+        v_d = max(-g.v_max, min(g.v_max, ee * cpsi - en * spsi))
         # surge: reference speed plus along-track timing correction
-        u_d = sp.u_ref + max(-g.du_max, min(g.du_max, g.k_s * sp.s_error))
+        u_d = sp.u_ref + u_c + max(-g.du_max, min(g.du_max, g.k_s * sp.s_error))
         Tu = m.m_u * sp.du_ref - (m.Xu + m.Xuu * abs(u)) * u - g.K_u * sat((u - u_d) / g.phi_u)
         # heading: the plan's heading plus the line-of-sight correction towards the WP
         dx, dy = wx - x, wy - y
@@ -176,7 +215,8 @@ class SlidingModeController:
         w_d = max(-g.w_max, min(g.w_max, V_h * (wz - z) / d_h))
         Tw = m.B_minus_W - (m.Zw + m.Zww * abs(w)) * w - g.K_w * sat((w - w_d) / g.phi_w)
         # sway: cross-track error with the lateral pair's common mode
-        Ty = -g.K_y * sat((v + g.lam_y * sp.cross) / g.phi_y)
+        Ty = -g.K_y * sat((v - v_d + g.lam_y * sp.cross) / g.phi_y)
+        Ty_ff = -(m.Yv + m.Yvv * abs(v_d) + m.Yuv * u) * v_d  # the sway a changed current asks for: the lowest priority
         # pitch and roll hold; the pitch moment of w (Munk and lift) is fed forward
         theta_d = -math.asin(max(-self.pitch_max, min(self.pitch_max, w_d / max(u, 0.2)))) if self.pitch_max else 0.0
         M_cmd = -m.Muw * u * w - g.k_theta * (theta - theta_d) - g.k_q * q
@@ -186,10 +226,14 @@ class SlidingModeController:
         fins, (_, M_rest) = m.fins.allocate((K_cmd, M_cmd), u2)
         if m.fins.held:  # stuck fins: their force and yaw moment fed forward to the thrusters
             hx, hy, hz, hn = m.fins.held_wrench
-            thrust = m.thrusters.allocate((Tu - u2 * hx, Ty - u2 * hy, Tw - u2 * hz, M_rest, Tr - u2 * hn))
+            wrench = [Tu - u2 * hx, Ty - u2 * hy, Tw - u2 * hz, M_rest, Tr - u2 * hn]
         else:
-            thrust = m.thrusters.allocate((Tu, Ty, Tw, M_rest, Tr))
-        info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "tau": (Tu, Tw, Tr, M_cmd)}
+            wrench = [Tu, Ty, Tw, M_rest, Tr]
+        if Ty_ff:  # within what the thrusters have left once every other row is served
+            lo, hi = m.thrusters.room(wrench, 1)
+            wrench[1] += max(lo, min(hi, Ty_ff))
+        thrust = m.thrusters.allocate(wrench)
+        info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "v_d": v_d, "tau": (Tu, Tw, Tr, M_cmd)}
         return thrust, fins, info
 
     def declare(self, thrusters: dict[int, float], fins: dict[int, float]) -> None:

@@ -14,6 +14,8 @@ of s = (t - t_k) / (T - t_k), and the extension past the DS by delta. A correcti
 would take the reference into a zone's margin is cut short (sim/plan_manager.py). b and b' vanish at t_k
 (the reference does not jump) and b reaches 1 at T with b' = 0 (the plan arrives at the
 estimate along the DS heading). The speed profile and heading are the plan's; the extra
+ground velocity delta * b' goes to the controller as a feed-forward (`extra_velocity`,
+control/smc.py: without it the timing loop lags it by |delta b'| / k_s), and the extra
 acceleration is delta * b'' <= 6 |delta| / (T - t_k)^2 (a 1 m correction over the final
 10 s needs 0.06 m/s^2, 4 N on the heave inertia). So at T the reference ends at the
 latest estimate, and the arrival error is that estimate's error plus tracking, not the
@@ -68,6 +70,9 @@ class ActivePlan:
         self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
         self._du, self._dr = self.du.tolist(), self.dr.tolist()
         self._position = float_rows(self.positions)
+        # the ground velocity the correction adds to the plan's (north, east; zero uncorrected)
+        moved = self.positions[:, :2] - st[:, :2]
+        self._shift_rate = float_rows(np.gradient(moved, self.ref.t, axis=0)) if positions is not None else None
         self.offset = 0.0  # m, the estimated position's distance from the path at the last setpoint
 
     @property
@@ -102,8 +107,12 @@ class ActivePlan:
         p = (self.positions if positions is None else positions)[j:]
         return min(float(np.min(np.linalg.norm(p - np.asarray(z.center), axis=1))) - z.radius - margin for z in zones)
 
-    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, tuple[float, ...]]:
-        """The controller's reference at step k, and the plan's own position then."""
+    def setpoint(self, k: int, est: Estimate, seen=None) -> tuple[Setpoint, tuple[float, ...]]:
+        """The controller's reference at step k, and the plan's own position then. `seen`:
+        the current the guidance sees now (north, east). The setpoint's `extra_velocity` is the
+        ground velocity the reference asks for beyond what the plan's speeds give: the
+        terminal correction's delta b'(t), less the change of the current since the plan was
+        posed (control/smc.py turns it into speeds through the water)."""
         j = min(k - self.k0, self.last)
         pos = x, y, z = est.position
         wp = wx, wy, _ = self.twp.update(pos)
@@ -126,6 +135,11 @@ class ActivePlan:
             r_ref=(1 - fv) * r_n[kv] + fv * r_n[kv + 1] if on_plan else 0.0,
             dr_ref=(1 - fv) * dr_n[kv] + fv * dr_n[kv + 1] if on_plan else 0.0,
         )
+        en, ee = self._shift_rate[j] if self._shift_rate is not None else (0.0, 0.0)
+        if seen is not None:
+            cx, cy = self._args[0].current
+            en, ee = en - (seen[0] - cx), ee - (seen[1] - cy)
+        sp.extra_velocity = (en, ee)
         return sp, self._position[j]
 
     def controls_at(self, k: int) -> np.ndarray:
@@ -152,7 +166,8 @@ class HoldPlan:
     def aim_heading(self) -> float:
         return self.heading
 
-    def setpoint(self, k: int, est: Estimate) -> tuple[Setpoint, tuple[float, ...]]:
+    def setpoint(self, k: int, est: Estimate, seen=None) -> tuple[Setpoint, tuple[float, ...]]:
+        """The hold's reference (`seen` is not used: the loops' feedback holds the point)."""
         x, y, z = est.position
         hx, hy, hz = self.hold
         c, s = math.cos(self.heading), math.sin(self.heading)

@@ -261,7 +261,7 @@ class PlanManager:
             record = self._record(0.0, "start" if f == 1.0 else f"start, aim {f:.0%} of the way", posed, fix, [])
             self._update(record, run, traj, 1)
             if record.admissible:
-                return self._fly(traj, 0, record, 0)
+                return self._fly(traj, posed, 0, record, 0)
             record.status = f"t = 0.0 s: {traj.status}; not clear of the zones"
         self.fallback = "t = 0.0 s: no plan clear of the no-fly zones: holding the start position"
         return HoldPlan(problem.x0[:3], problem.x0[3], 0, self.lookahead)
@@ -304,7 +304,7 @@ class PlanManager:
         new, current = job.record.score, self.current_score()
         if job.record.admissible and job.adopted is not traj and (new < current or (job.adopted is None and new <= current)):
             job.adopted = traj
-            self.current = self._fly(traj, job.k0, job.record, k)
+            self.current = self._fly(traj, job.run.problem, job.k0, job.record, k)
         if job.run.finished or job.run.evaluations >= policy.max_evaluations:
             self._close(job, "")
 
@@ -342,8 +342,9 @@ class PlanManager:
         record.violation, record.final_speed = o.violation.as_dict(), o.final_speed
         record.evaluations, record.ticks, record.admissible = o.evaluations, ticks, o.admissible
 
-    def _fly(self, traj: Trajectory, k0: int, record: PlanRecord, k: int) -> ActivePlan:
-        plan = ActivePlan(traj, k0, self.K, self.problem, self.extension, self.lookahead)
+    def _fly(self, traj: Trajectory, posed: Problem, k0: int, record: PlanRecord, k: int) -> ActivePlan:
+        """Fly `traj`, the plan of `posed` (whose current the controller measures a change from)."""
+        plan = ActivePlan(traj, k0, self.K, posed, self.extension, self.lookahead)
         self._violation = traj.extras["outcome"].violation.bounds
         record.flown, record.adopted_t = True, k * self.dt_c
         self.flown.append((k * self.dt_c, plan.path))

@@ -254,7 +254,7 @@ class Simulation:
             self.plans.on_tick(k, truth, est, self.estimator.position_variance)
             if self.lookout is not None:
                 self.lookout.after(k, est, self.plans)
-            return self.plans.current.setpoint(k, est)
+            return self.plans.current.setpoint(k, est, self.water.seen if self._varying else None)
         return self.terminal.setpoint(k, est), self._ref_T
 
     def _physics(self, n: int) -> None:

@@ -75,6 +75,28 @@ def test_saturation_is_redistributed_over_the_other_thrusters(remus):
     assert np.allclose(alloc.wrench(f)[[0, 2, 3]], tau[[0, 2, 3]])  # surge, heave and pitch unaffected
 
 
+def test_room_is_what_a_row_may_take_before_a_thruster_saturates(remus):
+    """The sway room left by a yaw moment, from the hand-derived lateral split (by_hand)
+    Lf = (N - x_a Ty) / (x_f - x_a), La = (x_f Ty - N) / (x_f - x_a): Lf = f at Ty = (N - f
+    (x_f - x_a)) / x_a and La = f at Ty = (N + f (x_f - x_a)) / x_f. The room ends where the
+    first thruster reaches 15 N; a sway already past what the pair holds only forbids more."""
+    alloc = thrust_allocator(remus)
+    x = dict(zip(remus.thruster_names, (p[0] for p in remus.geometry.thruster_pos), strict=True))
+    lf, la = x["lat_fore"], x["lat_aft"]
+
+    def sway_bounds(N: float) -> tuple[float, float]:
+        at = sorted([(N - f * (lf - la)) / la for f in (-15.0, 15.0)]), sorted([(N + f * (lf - la)) / lf for f in (-15.0, 15.0)])
+        return max(at[0][0], at[1][0]), min(at[0][1], at[1][1])
+
+    low, high = sway_bounds(8.0)
+    assert alloc.room([5.0, 2.0, 3.0, 1.0, 8.0], 1) == pytest.approx((low - 2.0, high - 2.0), abs=1e-9)
+    for Ty in (low, high):  # at each end one lateral thruster is exactly at its limit
+        assert max(abs(v) for v in by_hand(remus, 5.0, Ty, 3.0, 1.0, 8.0)[1:3]) == pytest.approx(15.0, abs=1e-9)
+    low, high = sway_bounds(0.0)  # no yaw: the pair holds |Ty| <= 15 (x_f - x_a) / x_a = 28.1 N (the fore one limits)
+    assert high == pytest.approx(15.0 * (lf - la) / -la, abs=1e-9)
+    assert alloc.room([5.0, 40.0, 3.0, 1.0, 0.0], 1) == pytest.approx((low - 40.0, 0.0), abs=1e-9)  # 40 N: nothing more
+
+
 def test_hydrodynamics_applies_the_allocated_wrench(remus):
     """At rest, thrust f gives the wrench of the allocation's columns (plus the propeller's torque in roll)."""
     h = World().hydro.model

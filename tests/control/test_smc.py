@@ -15,11 +15,11 @@ POSITIONS = [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)
 AXES = [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 1.0)]
 
 
-def model(fin_travel: float = 0.0) -> ControlModel:
+def model(fin_travel: float = 0.0, limits=(100.0,) * 5) -> ControlModel:
     fins = FinAllocator([(-1.0, 0.0, 0.1), (-1.0, 0.0, -0.1)], [(0.0, 0.0, 1.0), (0.0, 0.0, 1.0)], lift=2.0, travel=fin_travel)
     return ControlModel(
         m_u=40.0, m_w=60.0, I_r=10.0, Xu=-2.0, Xuu=-3.0, Zw=-4.0, Zww=-5.0, Nr=-1.0, Nrr=-2.0, B_minus_W=1.5, Muw=3.0,
-        thrusters=ThrustAllocator(POSITIONS, AXES, [100.0] * 5), fins=fins,
+        Yv=-6.0, Yvv=-7.0, Yuv=-8.0, thrusters=ThrustAllocator(POSITIONS, AXES, limits), fins=fins,
     )  # fmt: skip
 
 
@@ -73,6 +73,37 @@ def test_the_line_of_sight_and_the_speed_correction_are_bounded():
     # the sight line is 90 deg off the chord: k_los * pi/2 = 0.157 rad, within los_max (45 deg)
     assert info["psi_d"] == pytest.approx(0.08 + gains.k_los * math.pi / 2, abs=1e-12)
     assert info["w_d"] == 0.0  # the WP at the vehicle's depth
+
+
+def test_a_ground_velocity_the_plan_does_not_give_is_taken_by_surge_and_sway():
+    """extra_velocity e = (0.1, -0.05) m/s (north, east) at heading 0.1 rad: the surge reference
+    takes e . x_b, the sway loop is taken about v_d = e . y_b with the drag and lift that hold
+    v_d fed forward; the heading is left alone."""
+    c, s = math.cos(0.1), math.sin(0.1)
+    u_c = 0.1 * c - 0.05 * s  # e . x_b, x_b = (cos psi, sin psi)
+    v_d = -0.05 * c - 0.1 * s  # e . y_b, y_b = (-sin psi, cos psi): -0.1047
+    ff = -(-6.0 - 7.0 * abs(v_d) - 8.0 * 0.5) * v_d  # -(Yv + Yvv |v_d| + Yuv u) v_d = -1.124 N
+    fb = -6.0 * max(-1.0, min(1.0, (0.01 - v_d + 0.5 * 0.02) / 0.03))  # saturated: -6 N
+    thrust, _, info = SlidingModeController(model()).command(EST, dataclasses.replace(SP, extra_velocity=(0.1, -0.05)))
+    assert info["u_d"] == pytest.approx(U_D + u_c, abs=1e-12) and info["v_d"] == pytest.approx(v_d, abs=1e-12)
+    assert info["psi_d"] == pytest.approx(PSI_D, abs=1e-12)
+    TU_e = 40 * 0.01 - (-2 - 3 * 0.5) * 0.5 + 4.0  # sat((0.5 - (0.51 + 0.0945)) / 0.05 = -2.09) = -1: 6.15 N
+    assert thrust == pytest.approx(by_hand(TU_e, fb + ff, TW, M_CMD, TR), abs=1e-12)
+
+
+def test_the_sway_feed_forward_yields_to_the_yaw_moment():
+    """Lateral thrusters of 4 N: f1 = (Ty + N) / 2, f2 = (Ty - N) / 2 (arm 1 m) with the yaw
+    moment N = -6.535 N m leave |Ty| <= 2 x 4 - |N| = 1.465 N. 0.2 m/s asked along the body y
+    axis (v_d = 0.2, the cross-track error 0.38 m putting the sway loop's sliding variable at
+    0): its feed-forward -(-6 - 7 x 0.2 - 8 x 0.5) x 0.2 = 2.28 N is cut to 1.465 N and the
+    yaw moment is the one asked for."""
+    weak = model(limits=(100.0, 4.0, 4.0, 100.0, 100.0))
+    across = (-0.2 * math.sin(0.1), 0.2 * math.cos(0.1))  # 0.2 m/s along the body y axis: u_d unchanged
+    sp = dataclasses.replace(SP, extra_velocity=across, cross=(0.2 - 0.01) / 0.5)
+    thrust, _, info = SlidingModeController(weak).command(EST, sp)
+    assert info["v_d"] == pytest.approx(0.2, abs=1e-12) and info["u_d"] == pytest.approx(U_D, abs=1e-12)
+    assert thrust == pytest.approx(by_hand(TU, 2 * 4.0 + TR, TW, M_CMD, TR), abs=1e-9)
+    assert max(abs(f) for f in thrust[1:3]) == pytest.approx(4.0, abs=1e-9)
 
 
 def test_trim_holds_level_flight():

@@ -93,3 +93,20 @@ def test_past_the_end_no_turn_is_commanded(plan):
     assert where == pytest.approx((60.0, 0.0, 5.0), abs=1e-9)  # the plan's end
     assert sp.r_ref == 0.0 and sp.dr_ref == 0.0
     assert sp.psi_ref == pytest.approx(PSI_RATE * 60.0, abs=1e-9) and sp.wp[0] == pytest.approx(62.5, abs=1e-6)
+
+
+def test_a_correction_and_a_changed_current_ask_for_ground_velocity(plan):
+    """The end moved 1 m east from t = 60 s: the reference moves by delta b(s), b = 3 s^2 - 2 s^3
+    over the final 60 s, so at s = 0.5 it asks for delta b' = 1 m x 6 s (1 - s) / 60 s = 0.025
+    m/s east more than the plan's speeds give; a current seen 0.05 m/s further north than the
+    plan's own asks for 0.05 m/s less north (control/smc.py turns both into speeds)."""
+    flown_to(plan, 3000)
+    corrected = plan.retarget(plan.corrected(plan.end + np.array([0.0, 1.0, 0.0]), 3000))
+    flown_to(corrected, 4475)
+    cx, cy = PROBLEM.current
+    sp, _ = corrected.setpoint(4500, estimate(45.0))
+    assert sp.extra_velocity == pytest.approx((0.0, 0.025), abs=1e-6)
+    sp, _ = corrected.setpoint(4500, estimate(45.0), seen=(cx + 0.05, cy))
+    assert sp.extra_velocity == pytest.approx((-0.05, 0.025), abs=1e-6)
+    sp, _ = plan.setpoint(4500, estimate(45.0), seen=(cx, cy))  # uncorrected, in its own current: none
+    assert sp.extra_velocity == (0.0, 0.0)
