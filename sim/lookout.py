@@ -81,6 +81,7 @@ class Lookout:
         self._retry_k = 0
         self._conflict_k = 0  # the step at which the blocked plan enters a zone's margin
         self.holds: list[list] = []  # [start, end (None: held to the end)] of every hold, s
+        self._dock_at: Dock | None = None
 
     def due(self, k: int) -> bool:
         return k % self.every == 0
@@ -88,12 +89,19 @@ class Lookout:
     def ping(self, t: float, est: Estimate, ds) -> MapUpdate:
         """One ping at time t from the estimate `est`; the DS estimate `ds` tells the dock apart."""
         p = self.sonar.ping(t, est)
-        update = self.map.update(t, p.points, p.ranges, Dock((float(ds[0]), float(ds[1]), float(ds[2])), self.heading))
+        update = self.map.update(t, p.points, p.ranges, self._dock(ds)) if len(p.points) else MapUpdate()
         self.pings.append(PingLog(t, p.origin.astype(np.float32), p.rotation.astype(np.float32), p.points.astype(np.float32)))
         for k in update.made + update.grown:
             z = self.map.zones[k]
             self.zone_log.append((t, k, [float(v) for v in z.center], z.radius))
         return update
+
+    def _dock(self, ds) -> Dock:
+        """The dock where the DS estimate `ds` puts it (made again only when the estimate moves)."""
+        key = (float(ds[0]), float(ds[1]), float(ds[2]))
+        if self._dock_at is None or self._dock_at.position != key:
+            self._dock_at = Dock(key, self.heading)
+        return self._dock_at
 
     def watch(self, k: int, est: Estimate, plans) -> None:
         """Before the plan manager's tick: ping when one is due, hand it the zones and ask for

@@ -25,10 +25,18 @@ class SonarModel:
 
     def directions(self) -> np.ndarray:
         """Unit rays (beams_h * beams_v, 3) in the sonar's frame (x forward, y starboard, z down)."""
-        az = _spread(self.hfov, self.beams_h)
-        el = _spread(self.vfov, self.beams_v)
-        A, E = np.meshgrid(az, el)
+        A, E = np.meshgrid(self.azimuths, self.elevations)
         return np.stack([np.cos(E) * np.cos(A), np.cos(E) * np.sin(A), np.sin(E)], axis=-1).reshape(-1, 3)
+
+    @property
+    def azimuths(self) -> np.ndarray:
+        """The beams' azimuths (rad, positive to starboard), one per column of the fan."""
+        return _spread(self.hfov, self.beams_h)
+
+    @property
+    def elevations(self) -> np.ndarray:
+        """The beams' elevations (rad, positive down), one per row of the fan."""
+        return _spread(self.vfov, self.beams_v)
 
     @property
     def beam_spacing(self) -> float:

@@ -95,3 +95,41 @@ def test_the_vehicle_never_sees_itself():
     world.set_state(POS, (0.3, -0.4, PSI))  # rolled and pitched: rays graze the hull's sides
     dist, geom = Sonar(world, SonarModel(hfov=math.radians(360.0), vfov=math.radians(180.0), beams_v=33), 0).cast()
     assert not set(geom.tolist()) & world.vehicle_geoms and np.all(dist[geom < 0] == -1)
+
+
+def test_the_bounding_test_drops_no_ray_that_hits():
+    """Sonar.cast casts only the rays its bounding test keeps; here the whole fan is cast by
+    mj_multiRay at 400 poses among a dock, the seabed and hazards of every shape (near, far,
+    pitched down to the seabed, inside a bounding sphere), and both must agree ray for ray
+    on every hit within the range (what a ping keeps; mj_multiRay reports a plane's farther
+    hits too)."""
+    import mujoco
+
+    from auvdock.sim.dock import Dock
+    from auvdock.sim.world import SENSED_GROUP
+
+    hazards = (
+        make_hazard("sphere", (30.0, 5.0, 8.0), {"radius": 1.0}),
+        make_hazard("box", (25.0, -15.0, 10.0), {"length": 8.0, "width": 3.0, "height": 3.0}, yaw=0.7),
+        make_hazard("capsule", (45.0, 0.0, 12.0), {"length": 10.0, "radius": 0.3}, yaw=0.3, pitch=math.pi / 2),
+        make_hazard("sheet", (15.0, 10.0, 9.0), {"length": 12.0, "height": 6.0}, yaw=1.4),
+    )
+    world = World(dock=Dock((60.0, 0.0, 10.0), 0.0), hazards=hazards, seabed_depth=20.0)
+    model = SonarModel()
+    sonar = Sonar(world, model, 0)
+    m, d, site = world.model, world.data, world.model.site(SITE).id
+    mask = np.zeros(6, dtype=np.uint8)
+    mask[SENSED_GROUP] = 1
+    rng = np.random.default_rng(7)
+    geom, dist = np.zeros(len(sonar.rays_body), dtype=np.int32), np.zeros(len(sonar.rays_body))
+    hits = 0
+    for _ in range(400):
+        position = rng.uniform((0.0, -25.0, 2.0), (70.0, 25.0, 18.0))
+        world.set_state(position, (rng.normal(0.0, 0.2), rng.uniform(-0.9, 0.6), rng.uniform(-math.pi, math.pi)))
+        got_dist, got_geom = (a.copy() for a in sonar.cast())
+        rays = sonar.rays_body @ d.xmat[m.site_bodyid[site]].reshape(3, 3).T
+        mujoco.mj_multiRay(m, d, d.site_xpos[site].copy(), rays.ravel(), mask, 1, -1, geom, dist, None, len(rays), model.range)
+        seen, got = (geom >= 0) & (dist <= model.range), (got_geom >= 0) & (got_dist <= model.range)
+        assert np.array_equal(got, seen) and np.array_equal(got_geom[seen], geom[seen]) and np.array_equal(got_dist[seen], dist[seen])
+        hits += int(np.sum(seen))
+    assert hits > 20000  # the poses see plenty (the seabed, the dock and the hazards)
