@@ -74,6 +74,7 @@ class ActivePlan:
         moved = self.positions[:, :2] - st[:, :2]
         self._shift_rate = float_rows(np.gradient(moved, self.ref.t, axis=0)) if positions is not None else None
         self.offset = 0.0  # m, the estimated position's distance from the path at the last setpoint
+        self._off, self._kv = (0.0, 0.0, 0.0), 0  # that offset as a vector, and the node at the vehicle's place
 
     @property
     def aim(self) -> np.ndarray:
@@ -107,6 +108,19 @@ class ActivePlan:
         p = (self.positions if positions is None else positions)[j:]
         return min(float(np.min(np.linalg.norm(p - np.asarray(z.center), axis=1))) - z.radius - margin for z in zones)
 
+    def predicted_conflict(self, zones, clearance: float, nodes: int, every: int = 10) -> int | None:
+        """How many nodes ahead of the vehicle's place the vehicle, offset from the path as it
+        is now (at the last setpoint), first comes within `clearance` of a zone's surface,
+        looking `nodes` ahead at every `every`-th node; None when it does not
+        (sim/plan_manager.py, the tracking guard)."""
+        j = self._kv
+        p = self.positions[j : j + nodes + 1 : every] + np.asarray(self._off)
+        inside = np.zeros(len(p), dtype=bool)
+        for z in zones:
+            inside |= np.linalg.norm(p - np.asarray(z.center), axis=1) < z.radius + clearance
+        hit = np.flatnonzero(inside)
+        return int(hit[0]) * every if len(hit) else None
+
     def setpoint(self, k: int, est: Estimate, seen=None) -> tuple[Setpoint, tuple[float, ...]]:
         """The controller's reference at step k, and the plan's own position then. `seen`:
         the current the guidance sees now (north, east). The setpoint's `extra_velocity` is the
@@ -120,6 +134,7 @@ class ActivePlan:
         self.offset = math.sqrt((x - hx) ** 2 + (y - hy) ** 2 + (z - hz) ** 2)
         s = self._s
         kv = min(max(bisect.bisect_right(s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
+        self._off, self._kv = (x - hx, y - hy, z - hz), kv
         fv = min(max((s_v - s[kv]) / max(s[kv + 1] - s[kv], 1e-12), 0.0), 1.0)
         on_plan = s_v < s[-1]
         psi_n, r_n, dr_n = self._psi, self._r, self._dr
@@ -148,6 +163,15 @@ class ActivePlan:
 
 class HoldPlan:
     """Hold `position` and `heading` from step k0 (the module docstring)."""
+
+    @classmethod
+    def facing_current(cls, position, current, heading: float, k0: int, lookahead: float) -> HoldPlan:
+        """A hold heading into the current (`heading` in still water): so the vehicle keeps a
+        surge speed through the water, the current's, that a re-plan from the hold needs
+        (Eq. 69's start has u > 0, Sec. 2.2)."""
+        if math.hypot(*current) > 0:
+            heading = math.atan2(-current[1], -current[0])
+        return cls(position, heading, k0, lookahead)
 
     def __init__(self, position, heading: float, k0: int, lookahead: float):
         self.k0, self.heading, self.lookahead = k0, float(heading), lookahead

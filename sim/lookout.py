@@ -141,9 +141,7 @@ class Lookout:
             return
         if k < self._conflict_k - int(round(HOLD_AHEAD_S / self.dt_c)):
             return
-        c = plans.problem.current
-        heading = math.atan2(-c[1], -c[0]) if math.hypot(*c) > 0 else est.euler[2]  # into the current: a re-plan needs u above it
-        self.held, self._blocked = HoldPlan(est.position, heading, k, plans.lookahead), None
+        self.held, self._blocked = HoldPlan.facing_current(est.position, plans.problem.current, est.euler[2], k, plans.lookahead), None
         plans.current = self.held
         self.holds.append([k * self.dt_c, None])
         self._retry_k = k

@@ -50,6 +50,23 @@ Decisions:
   90%, 80%, 70% of the way from the start (its score counts the miss; the re-plans on the
   sharper fixes that follow aim at the estimate); only when none of those clears the
   zones does the vehicle hold its start (`HoldPlan`), and the result says so (`fallback`).
+- The tracking guard: the plan in force is also judged on where the vehicle will be,
+  not only on where its reference goes. Every `GUARD_EVERY` ticks the vehicle is
+  predicted to keep its present offset from the path (the vector from its nearest path
+  point to its estimated position) along the path's next `GUARD_HORIZON_S` seconds; where
+  that predicted CG comes within the hull's bounding sphere plus the navigation's 3 sigma
+  of a zone's surface (the planner's margin less its tracking allowance: the measured
+  offset replaces it), the plan in force is made stale (`invalidate`) and a re-plan from
+  the present state is asked for (cause "guard"), once per plan. A conflict less than
+  `GUARD_STOP_S` ahead stops the vehicle: it holds where it is (`HoldPlan`, heading into
+  the current) until an admissible plan arrives; the result says so (`fallback`). The case
+  it exists for: a vehicle that cannot follow its plans (20% more drag and less lift than
+  the guidance model, thrust saturated) keeps a metre or more off the path for tens of
+  seconds, and a plan that passes a zone with its planned margin takes the hull into it.
+  The offset is measured, not modelled, so a transient one makes the guard conservative.
+- While the vehicle holds (the guard's stop, or no admissible first plan), a re-plan
+  from the hold is asked for every `HOLD_RETRY_S` seconds; a hold heads into the
+  current so the re-plan's start has a surge speed through the water (Eq. 69, u > 0).
 - A perceived DS inside a no-fly zone is projected out of it (guidance/zones.py), with
   the margin in force; a fix that no projection clears keeps the previous DS estimate,
   and at t = 0 ends the run (RunError).
@@ -84,6 +101,10 @@ TRACKING_MEMORY_S = 30.0
 MAX_TRACKING_GROWTH_M = 0.5
 CORRECTION_FRACTIONS = (1.0, 0.5, 0.25)  # of the way to a new DS estimate the terminal correction tries
 SHORT_AIMS = (0.9, 0.8, 0.7)  # of the way to the DS estimate: the first plan's aims when none reaching it clears the zones
+GUARD_EVERY = 5  # control ticks between the tracking guard's predictions
+GUARD_HORIZON_S = 20.0  # s of plan ahead the guard looks at
+GUARD_STOP_S = 8.0  # s: a predicted contact this near stops the vehicle
+HOLD_RETRY_S = 5.0  # s between re-plans asked for while holding
 
 
 @dataclass(frozen=True)
@@ -130,9 +151,13 @@ class PlanManager:
         self.nav_margin = NAV_SIGMAS * nav_sigma
         self.tracking_peak, self._forget = 0.0, math.exp(-dt_c / TRACKING_MEMORY_S)
         self.allowance = _allowance(scenario)
+        self.hull = self.problem.vehicle_radius - self.allowance  # the hull's bounding sphere about the CG
+        self._guarded = None  # the plan the guard last made stale
+        self._retry_k = 0
         self.job: _Job | None = None
         self.pending: list[str] = []
         self.fallback: str | None = None
+        self.holds: list[float] = []  # s, when each hold (first plan, tracking guard) began
         self.corrections: list[tuple[float, float]] = []  # (t, fraction of the way) of every terminal correction
         self._violation = math.inf  # the plan in force's bound excess (its score's second term)
         self.current: ActivePlan | HoldPlan = self._first_plan()
@@ -220,6 +245,31 @@ class PlanManager:
         self.pending.clear()
         if self.job is not None:
             self._work(k)
+        if k % GUARD_EVERY == 0:
+            self._guard(k, est)
+
+    def _guard(self, k: int, est: Estimate) -> None:
+        """The tracking guard and the re-plans from a hold (module docstring)."""
+        plan = self.current
+        if isinstance(plan, HoldPlan):
+            if self.job is None and k >= self._retry_k:
+                self.request_replan("hold")
+                self._retry_k = k + int(round(HOLD_RETRY_S / self.dt_c))
+            return
+        zones = self.problem.obstacles
+        ahead = plan.predicted_conflict(zones, self.hull + self.nav_margin, int(GUARD_HORIZON_S / self.dt_c)) if zones else None
+        if ahead is None:
+            return
+        t = k * self.dt_c
+        if plan is not self._guarded:
+            self._guarded = plan
+            self.invalidate("guard")
+        if ahead * self.dt_c < GUARD_STOP_S:
+            self.current = HoldPlan.facing_current(est.position, self.problem.current, est.euler[2], k, self.lookahead)
+            self._retry_k = k + int(round(HOLD_RETRY_S / self.dt_c))
+            self.holds.append(t)
+            if self.fallback is None:
+                self.fallback = f"t = {t:.1f} s: the vehicle, {plan.offset:.2f} m off its plan, would reach a zone's margin in {ahead * self.dt_c:.1f} s: held"
 
     def _take_fixes(self, k: int, truth: Estimate, est: Estimate) -> None:
         """The fixes arrived at tick k through the filter; each accepted one moves the aim,
@@ -264,7 +314,8 @@ class PlanManager:
                 return self._fly(traj, posed, 0, record, 0)
             record.status = f"t = 0.0 s: {traj.status}; not clear of the zones"
         self.fallback = "t = 0.0 s: no plan clear of the no-fly zones: holding the start position"
-        return HoldPlan(problem.x0[:3], problem.x0[3], 0, self.lookahead)
+        self.holds.append(0.0)
+        return HoldPlan.facing_current(problem.x0[:3], problem.current, problem.x0[3], 0, self.lookahead)
 
     def _start(self, k: int, est: Estimate) -> None:
         """Pose a re-plan from the estimated state at step k (superseding one in progress)."""
