@@ -97,6 +97,7 @@ class ActivePlan:
         """The same plan flown along `positions` (from `corrected`), its traveling WP where it was."""
         plan = ActivePlan(self.traj, self.k0, self.K, *self._args, positions=positions, ref=self.ref)
         plan.twp.continue_from(self.twp)
+        plan.offset, plan._off, plan._kv = self.offset, self._off, self._kv
         return plan
 
     def clearance(self, zones, margin: float, k: int, positions=None) -> float:

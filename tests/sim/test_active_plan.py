@@ -110,3 +110,24 @@ def test_a_correction_and_a_changed_current_ask_for_ground_velocity(plan):
     assert sp.extra_velocity == pytest.approx((-0.05, 0.025), abs=1e-6)
     sp, _ = plan.setpoint(4500, estimate(45.0), seen=(cx, cy))  # uncorrected, in its own current: none
     assert sp.extra_velocity == (0.0, 0.0)
+
+
+def test_predicted_conflict_is_where_the_offset_vehicle_first_meets_a_zone():
+    """The tracking guard's prediction (sim/plan_manager.py): the vehicle keeps its present
+    offset from the path. On the straight plan (x = 0.01 m per node) with the vehicle at
+    x = 10 m, offset dy to the side of a zone of radius 1 m centred 3 m off the path at
+    x = 30 m, a clearance of 0.5 m is first lost where (x - 30)^2 + (3 - dy)^2 = 1.5^2."""
+    from auvdock.guidance.problem import Obstacle
+
+    zone = (Obstacle((30.0, 3.0, 5.0), 1.0),)
+    for dy, hit in ((0.0, False), (1.2, False), (1.8, True), (2.5, True), (-1.8, False)):
+        plan = ActivePlan(straight_plan(), 0, K, PROBLEM, 6.0, 1.0)
+        plan.setpoint(1000, estimate(10.0, dy))
+        ahead = plan.predicted_conflict(zone, 0.5, 3000)
+        if not hit:
+            assert ahead is None, dy
+            continue
+        first = 30.0 - math.sqrt(1.5**2 - (3.0 - dy) ** 2) - 10.0  # m ahead of the vehicle
+        assert ahead is not None and 0.0 <= ahead * 0.01 - first < 0.1 + 1e-9, (dy, ahead, first)
+    plan.setpoint(1000, estimate(10.0, 2.5))
+    assert plan.predicted_conflict(zone, 0.5, 1000) is None  # beyond the horizon (18.6 m ahead > 10 m)

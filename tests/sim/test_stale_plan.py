@@ -18,7 +18,7 @@ from auvdock.guidance.scoring import BOUND_WEIGHT, score
 from auvdock.scenarios import load_scenario
 from auvdock.sim.active_plan import ActivePlan, HoldPlan
 from auvdock.sim.dock import TOLERANCE
-from auvdock.sim.plan_manager import MAX_TRACKING_GROWTH_M, NAV_SIGMAS, PlanManager, ReplanPolicy
+from auvdock.sim.plan_manager import GUARD_EVERY, MAX_TRACKING_GROWTH_M, NAV_SIGMAS, PlanManager, ReplanPolicy
 
 DT_C = 0.02
 
@@ -192,6 +192,44 @@ def test_the_margin_grows_with_navigation_noise_and_tracking():
     assert pm.margin() == pytest.approx(base + NAV_SIGMAS * 0.2 + 0.3)
     pm.tracking_peak = pm.allowance + 5.0
     assert pm.margin() == pytest.approx(base + NAV_SIGMAS * 0.2 + MAX_TRACKING_GROWTH_M)  # capped
+
+
+def _offset_towards_zone(plan, zone, k: int, inside: float) -> Estimate:
+    """The vehicle at the plan's step k, offset towards `zone` so that, offset the same where
+    the plan passes the zone, it would come `inside` metres within the zone's surface."""
+    d = np.linalg.norm(plan.positions - np.asarray(zone.center), axis=1)
+    j = int(np.argmin(d))
+    towards = (np.asarray(zone.center) - plan.positions[j]) / d[j]
+    est = on_plan(plan, k)
+    position = tuple(np.asarray(est.position) + towards * (d[j] - zone.radius + inside))
+    return replace(est, position=position)
+
+
+def test_the_tracking_guard_stops_a_vehicle_that_its_offset_takes_into_a_zone():
+    """A vehicle a metre or more off its plan (the hydro-20 stress variant): the plan passes a
+    zone with its planned margin, the vehicle offset the same way would not. A predicted
+    contact less than GUARD_STOP_S ahead makes the plan stale, asks for a re-plan (cause
+    "guard") and holds, heading into the current; the same offset away from the zone does
+    nothing."""
+    scenario = load_scenario("online")
+    for inside, holds in ((0.2, True), (-2.0, False)):
+        pm = manager(scenario, IDVD(30))
+        plan = pm.current
+        zone = min(pm.problem.obstacles, key=lambda z: plan.clearance([z], 0.0, 0))  # the one the plan passes closest
+        d = np.linalg.norm(plan.positions - np.asarray(zone.center), axis=1)
+        k = (int(np.argmin(d)) - int(5.0 / DT_C)) // GUARD_EVERY * GUARD_EVERY  # 5 s before the zone
+        for i in range(k):  # the traveling WP brought along the plan
+            plan.setpoint(i, on_plan(plan, i))
+        est = _offset_towards_zone(plan, zone, k, inside)
+        plan.setpoint(k, est)
+        assert 0.5 < plan.offset < 2.5  # a metre or so off the path, as hydro-20's vehicle
+        pm.on_tick(k, est, est)
+        assert isinstance(pm.current, HoldPlan) is holds
+        assert ("guard" in pm.pending) is holds
+        if holds:
+            c = pm.problem.current
+            assert pm.current.heading == pytest.approx(math.atan2(-c[1], -c[0]))
+            assert pm.fallback and "held" in pm.fallback and pm.holds == [pytest.approx(k * DT_C)]
 
 
 def test_hold_plan_setpoint_corrects_both_offsets():
