@@ -152,7 +152,7 @@ class PlanManager:
         self.tracking_peak, self._forget = 0.0, math.exp(-dt_c / TRACKING_MEMORY_S)
         self.allowance = _allowance(scenario)
         self.hull = self.problem.vehicle_radius - self.allowance  # the hull's bounding sphere about the CG
-        self._guarded = None  # the plan the guard last made stale
+        self._guarded: ActivePlan | None = None  # the plan the guard last made stale
         self._retry_k = 0
         self.job: _Job | None = None
         self.pending: list[str] = []
