@@ -44,10 +44,10 @@ from ..guidance.zones import shrink_to_start
 from .active_plan import ActivePlan, HoldPlan
 from .dock import Dock
 from .hazard_map import HazardMap, MapUpdate
+from .plan_manager import HOLD_RETRY_S  # s between re-plans asked for while holding
 from .sonar import Sonar
 from .world import World
 
-HOLD_RETRY_S = 5.0  # s between hazard re-plans asked for while holding
 HOLD_AHEAD_S = 10.0  # s: a blocked plan is flown (its re-plans retried) until its zone is this near
 
 
