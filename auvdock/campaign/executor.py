@@ -21,6 +21,18 @@ from .draws import Trial
 from .trial import STARTED, failed_row, import_sim, one_line, run_trial
 
 MAX_WORKERS = 4 * (os.cpu_count() or 1)
+# Dask's upkeep on the local cluster, slowed to what a campaign needs (measured by
+# benchmarks/bench_montecarlo.py --engine): the worker's statistical profiler samples every
+# thread's stack each 10 ms, inside the trial's own process time; the event loop's blocked-tick
+# watchdog (20 ms) only warns; the system monitor (500 ms) feeds the dashboard's plots; the
+# memory watch (100 ms) still restarts a worker past its limit, within a second. None of it
+# decides a trial's result.
+LEAN_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 def _quiet_dask() -> None:
@@ -97,8 +109,10 @@ def _workers_stderr() -> Iterator[None]:
 @contextlib.contextmanager
 def dask_client(workers: int, scheduler: str | None) -> Iterator:
     """A Client of the cluster at `scheduler`, or of a new LocalCluster of `workers`
-    processes with one thread each (its dashboard, if bokeh is installed, on a free port).
-    The workers there import the simulator before any trial's clock starts."""
+    processes with one thread each (its dashboard, if bokeh is installed, on a free port,
+    and Dask's upkeep slowed: LEAN_CONFIG). The workers there import the simulator before
+    any trial's clock starts."""
+    import dask
     from distributed import Client, LocalCluster
 
     _quiet_dask()
@@ -111,7 +125,7 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator:
             client.run(import_sim)
             yield client
         return
-    with _workers_stderr():
+    with dask.config.set(LEAN_CONFIG), _workers_stderr():  # the workers take the configuration they are spawned with
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
     with cluster, Client(cluster, set_as_default=False) as client:
         client.register_plugin(_worker_plugin(), name="auvdock-ignore-sigint")
