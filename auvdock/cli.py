@@ -799,6 +799,7 @@ def _add_benchmark(sub) -> None:
     p.add_argument("--scheduler", help="tcp://HOST:PORT of a running `dask scheduler` (or DASK_SCHEDULER_ADDRESS)")
     p.add_argument("--out", help="results directory (default benchmark/<suite>_v<version>_n<seeds>)")
     p.add_argument("--resume", action="store_true", help="keep the trials already in DIR's campaigns")
+    p.add_argument("--campaign-figures", action="store_true", help="also each campaign's figures and campaign.rrd (with --resume: of a finished benchmark)")
     p.set_defaults(func=_command(".benchmark.command", "cmd_benchmark"))
 
 

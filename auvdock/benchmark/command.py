@@ -21,7 +21,7 @@ def cmd_benchmark(args) -> int:
     require_extras("benchmark")
     with fields_as_options():
         bench = Benchmark.create(args.planners, args.suite, args.seeds, args.conditions, args.out)
-        result = run_benchmark(bench, workers=args.workers, scheduler=args.scheduler, resume=args.resume)
+        result = run_benchmark(bench, workers=args.workers, scheduler=args.scheduler, resume=args.resume, campaign_figures=args.campaign_figures)
     table = markdown(bench, result.scores)
     print(table[: table.find("## Every score")].rstrip())
     print(f"\nreport: {bench.out / 'benchmark.md'} ({result.wall_s:.1f} s wall)")

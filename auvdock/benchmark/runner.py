@@ -1,6 +1,9 @@
 """`run_benchmark(Benchmark, ...) -> BenchmarkResult`: every planner on every condition of
 the suite, each pair one campaign (auvdock/campaign/) in DIR/campaigns/PLANNER/CONDITION,
-all of them on one Dask cluster, then the scores and the report.
+all of them on one Dask cluster and one client, then the scores and the report. The
+campaigns write their rows, summary.json and trials.parquet but not their own figures and
+campaign.rrd (a second or more each, in the process that feeds the workers) unless asked
+(`campaign_figures`, `--campaign-figures`): the benchmark's figures are its own.
 
 Everything is checked before any trial runs: the planners (registered, and able to fly:
 guidance/planners.py), the conditions (auvdock/benchmark/suite.py), the seeds, the
@@ -130,9 +133,16 @@ def _campaigns(bench: Benchmark) -> dict[tuple[str, str], Campaign]:
 
 
 def run_benchmark(
-    bench: Benchmark, *, workers: int | None = None, scheduler: str | None = None, resume: bool = False, progress: TextIO | None = sys.stdout
+    bench: Benchmark,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: TextIO | None = sys.stdout,
+    campaign_figures: bool = False,
 ) -> BenchmarkResult:
-    """Run (or resume) every campaign of the benchmark on one cluster; score; write the report."""
+    """Run (or resume) every campaign of the benchmark on one cluster; score; write the
+    report (`campaign_figures`: each campaign's figures and campaign.rrd as well)."""
     from .report import write_report
 
     address = scheduler_address(scheduler, workers)
@@ -142,20 +152,19 @@ def run_benchmark(
     with atomic_path(bench.out / "benchmark.json") as tmp:
         tmp.write_text(json.dumps({**bench.identity(), "planners": list(bench.planners), "conditions": [c.name for c in bench.conditions]}, indent=1))
     wall0 = time.perf_counter()
-    results, stopped = _fly(campaigns, n_workers, address, progress)
+    results, stopped = _fly(campaigns, n_workers, address, progress, campaign_figures)
     scores = [_scored(bench, p, c, results[(p, c.name)]) for c in bench.conditions for p in bench.planners if (p, c.name) in results]
     files = write_report(bench, scores, results)
     return BenchmarkResult(bench, scores, results, stopped, files, time.perf_counter() - wall0)
 
 
-def _fly(campaigns: dict, workers: int, address: str | None, progress: TextIO | None) -> tuple[dict, str | None]:
+def _fly(campaigns: dict, workers: int, address: str | None, progress: TextIO | None, figures: bool) -> tuple[dict, str | None]:
     results: dict[tuple[str, str], CampaignResult] = {}
     try:
         with dask_client(workers, address) as client:
-            shared = client.scheduler.address
             for key, campaign in campaigns.items():
                 t0 = time.perf_counter()
-                result = run_campaign(campaign, scheduler=shared, existing=Existing.RESUME_OR_START, progress=None)
+                result = run_campaign(campaign, existing=Existing.RESUME_OR_START, progress=None, figures=figures, client=client)
                 results[key] = result
                 if progress is not None:
                     done = f"{result.docked} of {len(result.rows)} docked"

@@ -10,6 +10,7 @@ why it stopped, and the same call with `Existing.RESUME` finishes it.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -64,6 +65,8 @@ def run_campaign(
     progress: TextIO | None = None,
     started: float | None = None,
     run_trials: bool = True,
+    figures: bool = True,
+    client=None,
 ) -> CampaignResult:
     """Run the campaign's trials not yet in its folder and write its report.
 
@@ -72,25 +75,29 @@ def run_campaign(
     cluster); `existing`: what to do with a folder that holds a campaign; `progress`:
     where the progress and the status lines go (sys.stdout for a terminal; None: nowhere); `started`: the
     time.perf_counter() the wall time counts from (default: this call); `run_trials`
-    False writes the report of the trials already in the folder and runs none. Bad input
-    raises (FieldError naming the field, ScenarioError) before anything is written."""
+    False writes the report of the trials already in the folder and runs none; `figures`
+    False writes summary.json and trials.parquet but neither the figures nor campaign.rrd
+    (the same call with `run_trials=False` draws them later); `client`: an open Dask Client
+    to run on instead of a cluster of its own (`workers` and `scheduler` unused: the
+    benchmark's campaigns share one). Bad input raises (FieldError naming the field,
+    ScenarioError) before anything is written."""
     started = time.perf_counter() if started is None else started
     say = _Say(progress)
     trials = trial_list(campaign, lambda done, total: say(f"checking the drawn trials: {done} of {total}"))
-    address = scheduler_address(scheduler, workers) if run_trials else None
+    address = scheduler_address(scheduler, workers) if run_trials and client is None else None
     n_workers = check_workers(workers)
     with Store(campaign, existing, trials) as store:  # the folder is locked until the report is written
         reused = len(store.rows)
         if run_trials:
-            stopped = _run(store, trials, n_workers, address, say)
+            stopped = _run(store, trials, n_workers, address, say, client)
         else:
             store.begin(trials)
             stopped = None
-        summary, figures = _report(campaign, trials, store, started, stopped, say)
+        summary, cut = _report(campaign, trials, store, started, stopped, say, figures)
         begun = store.begun
     files = () if summary is None else tuple(Path(f) for f in summary["files"])
-    stopped = stopped or (None if figures else "interrupted")
-    skipped = summary is not None and not figures
+    stopped = stopped or ("interrupted" if cut else None)
+    skipped = summary is not None and stopped == "interrupted"
     return CampaignResult(campaign, len(trials), list(store.rows), summary, reused, stopped, files, figures_skipped=skipped, begun=begun)
 
 
@@ -105,35 +112,39 @@ class _Say:
             print(f"montecarlo: {line}", file=self.stream, flush=True)
 
 
-def _report(campaign: Campaign, trials: list[Trial], store: Store, started: float, stopped: str | None, say: _Say) -> tuple[dict | None, bool]:
-    """Write the report of every finished trial: (the summary, whether the figures were
-    drawn). After Ctrl-C the figures are skipped (they take tens of seconds): summary.json
-    and trials.parquet only; a Ctrl-C while they are drawn does the same."""
+def _report(campaign: Campaign, trials: list[Trial], store: Store, started: float, stopped: str | None, say: _Say, figures: bool) -> tuple[dict | None, bool]:
+    """Write the report of every finished trial: (the summary, whether a Ctrl-C cut it
+    short). Without `figures`, and after Ctrl-C (they take tens of seconds), the figures
+    are skipped: summary.json and trials.parquet only; a Ctrl-C while they are drawn does
+    the same."""
     if not store.begun:
         return None, False
     n = len(store.rows)
-    if stopped == "interrupted":
-        say(f"interrupted: writing summary.json and trials.parquet of the {n} finished trials (the figures are skipped)")
+    if stopped == "interrupted" or not figures:
+        if stopped == "interrupted":
+            say(f"interrupted: writing summary.json and trials.parquet of the {n} finished trials (the figures are skipped)")
         return write_report(campaign, trials, store.rows, store.paths(), started, figures=False), False
     say(f"writing the report of {n} trials: summary.json, trials.parquet, the figures, campaign.rrd")
     try:
-        return write_report(campaign, trials, store.rows, store.paths(), started), True
+        return write_report(campaign, trials, store.rows, store.paths(), started), False
     except KeyboardInterrupt:
         say("interrupted while drawing the figures: writing summary.json and trials.parquet without them")
-        return write_report(campaign, trials, store.rows, store.paths(), started, figures=False), False
+        return write_report(campaign, trials, store.rows, store.paths(), started, figures=False), True
 
 
-def _run(store: Store, trials: list[Trial], workers: int, scheduler: str | None, say: _Say) -> str | None:
-    """Run the trials not yet in the store; None when every one ran, else why it stopped
-    early (Ctrl-C, a lost scheduler); every finished trial is in the store either way."""
+def _run(store: Store, trials: list[Trial], workers: int, scheduler: str | None, say: _Say, client=None) -> str | None:
+    """Run the trials not yet in the store (on `client` when given, else on a cluster of
+    its own); None when every one ran, else why it stopped early (Ctrl-C, a lost
+    scheduler); every finished trial is in the store either way."""
     done = {r["trial"] for r in store.rows}
     todo = [t for t in trials if t.trial not in done]
     if not todo:
         store.begin(trials)
         return None
     try:
-        say(f"connecting to the Dask scheduler at {scheduler}" if scheduler else f"starting a local Dask cluster of {workers} worker processes")
-        with dask_client(workers, scheduler) as client:
+        if client is None:
+            say(f"connecting to the Dask scheduler at {scheduler}" if scheduler else f"starting a local Dask cluster of {workers} worker processes")
+        with dask_client(workers, scheduler) if client is None else contextlib.nullcontext(client) as client:
             store.begin(trials)
             kept = f" ({len(done)} of {len(trials)} kept from an earlier run)" if done else ""
             say(f"{len(client.scheduler_info()['workers'])} workers ready: running {len(todo)} trials{kept}")

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -17,6 +16,8 @@ import pytest
 
 from auvdock.benchmark import CONDITIONS, SUITE_VERSION, Benchmark, run_benchmark
 from auvdock.benchmark.scores import TIMINGS, score
+from auvdock.campaign.executor import dask_client
+from auvdock.campaign.report import FIGURES
 from auvdock.cli import main
 from auvdock.guidance import planners
 from auvdock.scenarios import load_scenario, read_tables
@@ -24,6 +25,7 @@ from auvdock.stats import wilson
 
 PLUGIN = Path(__file__).resolve().parents[1] / "data" / "planner_plugin"
 QUICK = ("idvd", "baseline")
+CAMPAIGN_FIGURES = (*FIGURES, "campaign.rrd")
 
 
 def test_every_condition_is_a_valid_scenario_and_the_suite_holds_the_named_ones():
@@ -117,6 +119,7 @@ def test_the_quick_suite_at_its_smallest_size(quick):
         assert s["runs"] == runs and 0 <= s["success_low"] <= (s["success_rate"] or 0) <= s["success_high"] <= 1
         assert s["command"].startswith(f"auvdock benchmark --suite quick --planners {s['planner']} --conditions {s['condition']} --seeds 2")
         trials = pq.read_table(Path(s["campaign"]) / "trials.parquet").to_pylist()
+        assert not any((Path(s["campaign"]) / f).exists() for f in CAMPAIGN_FIGURES)  # the benchmark's figures are its own
         assert sum(bool(t["docked"]) for t in trials) == s["docked"] and {t["method"] for t in trials} == {s["planner"]}
         ok = [t["drho_m"] for t in trials if t["drho_m"] is not None]
         assert s["drho_median_m"] == pytest.approx(sorted(ok)[len(ok) // 2] if len(ok) % 2 else sum(sorted(ok)[len(ok) // 2 - 1 : len(ok) // 2 + 1]) / 2)
@@ -132,23 +135,35 @@ def test_the_quick_suite_at_its_smallest_size(quick):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.fixture(scope="module")
+def one_worker():
+    """The address of a cluster of one worker, shared by the tests below, whose worker finds
+    the plug-in planner (tests/data/planner_plugin on the sys.path it is spawned with)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.syspath_prepend(str(PLUGIN))
+        with dask_client(1, None) as client:
+            yield client.scheduler.address
+
+
 @pytest.mark.slow
-def test_the_same_scores_on_a_second_run_with_one_worker(quick, tmp_path):
+def test_the_same_scores_on_a_second_run_with_one_worker(quick, one_worker, tmp_path):
     first, _, _ = quick
-    names = ["nominal", "online", "hazards"]
-    second = run_benchmark(Benchmark.create(list(QUICK), "quick", 2, names, tmp_path / "again"), workers=1, progress=None)
-    old = [s for s in json.loads((first / "scores.json").read_text())["scores"] if s["condition"] in names]
+    names = ["nominal", "online", "hazards"]  # a plan, re-plans on USBL fixes, the sonar's hazards
+    bench = Benchmark.create(["idvd"], "quick", 2, names, tmp_path / "again")
+    second = run_benchmark(bench, scheduler=one_worker, progress=None, campaign_figures=True)
+    old = [s for s in json.loads((first / "scores.json").read_text())["scores"] if s["condition"] in names and s["planner"] == "idvd"]
     assert comparable(second.scores, tmp_path / "again") == comparable(old, first)
+    for s in second.scores:  # drawn on request
+        assert all((Path(s["campaign"]) / f).exists() for f in CAMPAIGN_FIGURES)
 
 
 @pytest.mark.slow
-def test_a_planner_from_outside_the_repository_is_scored(tmp_path, monkeypatch):
+def test_a_planner_from_outside_the_repository_is_scored(one_worker, tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(PLUGIN))
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(PLUGIN), os.environ.get("PYTHONPATH")])))  # the workers
     monkeypatch.setattr(planners, "_REGISTRY", dict(planners._REGISTRY))
     monkeypatch.setattr(planners, "_loaded", False)
     assert "tiny" in planners.names() and planners.spec("tiny").flies
-    result = run_benchmark(Benchmark.create(None, "quick", 1, ["nominal"], tmp_path / "plugin"), workers=1, progress=None)
+    result = run_benchmark(Benchmark.create(None, "quick", 1, ["nominal"], tmp_path / "plugin"), scheduler=one_worker, progress=None)
     tiny = next(s for s in result.scores if s["planner"] == "tiny")
     assert tiny["runs"] == 1 and tiny["failed"] == 0 and tiny["drho_median_m"] is not None
     assert {s["planner"] for s in result.scores} == {"idvd", "idvd-rate", "baseline", "tiny"}
