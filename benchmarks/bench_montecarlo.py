@@ -26,6 +26,17 @@ overhead, measured in the same run; with --full also the paper's 400 offline tri
   once each has exited and been waited for) minus the runs' own CPU (the rows'
   cpu_time_s: the trial function's process time on its worker), per trial; and the
   parts of it that the command's own phases report (cluster start, the report).
+- --engine K [--bench-seeds S]: the engine before and after its lean changes, alternated
+  --repeat times in one run, each arm a subprocess whose CPU in all processes is counted
+  (getrusage of it and of every process it started, each waited for): (a) `montecarlo
+  offline --set both --trials K --workers 2` through run_campaign (its report and figures
+  included); (b) with --bench-seeds S, `benchmark --suite quick --seeds S --planners
+  idvd,baseline --workers 2`, every condition. "before" is the engine of 764fa0a
+  reproduced by its three switches: Dask's default upkeep (LEAN_CONFIG emptied), each
+  benchmark campaign its own Client (to the shared scheduler) and its own figures and
+  campaign.rrd. Per arm: wall, CPU, the runs' own CPU (the rows' cpu_time_s) and the rest
+  per trial; the before/after ratios; and whether the rows are the same bit for bit,
+  timing columns aside (a difference fails the script).
 
 Wall times on a shared host are noisy: compare the ratios, not the seconds.
 """
@@ -143,6 +154,71 @@ def overhead(trials: int, out: Path) -> None:
     print(f"  per trial: {total / n:.3f} s CPU, of which the run {own / n:.3f} s and the rest (overhead) {(total - own) / n:.3f} s")
 
 
+TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s", "replan_cpu_s")
+
+
+def arm(before: bool, what: str, size: int, out: Path) -> None:
+    """One arm of --engine, run in a subprocess of its own (see the module docstring)."""
+    from auvdock.campaign import executor, run_campaign
+
+    if before:
+        executor.LEAN_CONFIG = {}
+    if what == "campaign":
+        run_campaign(Campaign.create("offline", "both", size, seed=0, out=out), workers=2)
+        return
+    from auvdock.benchmark import Benchmark, run_benchmark, runner
+
+    bench = Benchmark.create(["idvd", "baseline"], "quick", size, None, out)
+    if before:
+        shared = runner.run_campaign
+
+        def own_client(campaign, *, client, **kw):
+            return shared(campaign, scheduler=client.scheduler.address, **kw)
+
+        runner.run_campaign = own_client  # type: ignore[assignment]
+    run_benchmark(bench, workers=2, progress=None, campaign_figures=before)
+
+
+def _rows(out: Path) -> list[dict]:
+    rows = [json.loads(line) for f in sorted(out.rglob("trials.jsonl")) for line in f.read_text().splitlines()]
+    return [{k: (v.replace(str(out), "DIR") if isinstance(v, str) else v) for k, v in r.items() if k not in TIMING} for r in rows]
+
+
+def engine(what: str, size: int, repeat: int) -> None:
+    """--engine: before and after, alternated, each in a subprocess; CPU in all processes."""
+    import resource
+
+    runs: dict[str, list[tuple[float, float, float, int]]] = {"before": [], "after": []}
+    rows: dict[str, list] = {}
+    for _ in range(repeat):
+        for name in ("before", "after"):
+            out = Path(tempfile.mkdtemp(prefix=f"bench_engine_{name}_")) / what
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, __file__, "--arm", name, "--what", what, "--size", str(size), "--out", str(out)], check=True)
+            wall = time.perf_counter() - t0
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+            mine = [json.loads(line) for f in out.rglob("trials.jsonl") for line in f.read_text().splitlines()]
+            own = sum(r["cpu_time_s"] for r in mine)
+            runs[name].append((wall, cpu, own, len(mine)))
+            rows.setdefault(name, _rows(out))
+            assert _rows(out) == rows[name], f"{name}: the rows differ between repeats"
+            n = len(mine)
+            rest = f"rest {(cpu - own) / n:.3f} s a trial ({n} trials)"
+            print(f"  {name:6s} {what}: {wall:6.1f} s wall, {cpu:6.1f} s CPU in all processes, runs' own {own:6.1f} s, {rest}", flush=True)
+    same = rows["before"] == rows["after"]
+    med = {k: [statistics.median(x[i] for x in v) for i in range(3)] for k, v in runs.items()}
+    n = runs["after"][0][3]
+    (wb, cb, ob), (wa, ca, oa) = med["before"], med["after"]
+    print(f"{what} ({n} trials, medians of {repeat}): CPU {cb:.1f} s -> {ca:.1f} s ({cb / ca:.2f}x); wall {wb:.1f} s -> {wa:.1f} s ({wb / wa:.2f}x)")
+    rest = f"{(cb - ob) / n:.3f} s -> {(ca - oa) / n:.3f} s a trial ({(cb - ob) / (ca - oa):.2f}x)"
+    print(f"  overhead beyond the runs: {rest}; the runs' own {ob / n:.3f} s -> {oa / n:.3f} s a trial")
+    print(f"  rows the same bit for bit (timing columns aside): {same}")
+    if not same:
+        raise SystemExit("the rows differ between before and after")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=12, help="trials of the speed-up campaign")
@@ -150,7 +226,20 @@ def main() -> None:
     ap.add_argument("--full", action="store_true", help="also the 400 offline trials with 2 workers")
     ap.add_argument("--out", default=None, help="--full: results directory (default: a new temporary one)")
     ap.add_argument("--overhead", type=int, metavar="K", help="only the overhead of `montecarlo offline --set both --trials K`")
+    ap.add_argument("--engine", type=int, metavar="K", help="before/after: `montecarlo offline --set both --trials K --workers 2`")
+    ap.add_argument("--bench-seeds", type=int, metavar="S", help="with --engine: also `benchmark --suite quick --seeds S`")
+    ap.add_argument("--arm", choices=("before", "after"), help=argparse.SUPPRESS)  # one arm of --engine
+    ap.add_argument("--what", choices=("campaign", "benchmark"), help=argparse.SUPPRESS)
+    ap.add_argument("--size", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.arm:
+        arm(args.arm == "before", args.what, args.size, Path(args.out))
+        return
+    if args.engine:
+        engine("campaign", args.engine, args.repeat)
+        if args.bench_seeds:
+            engine("benchmark", args.bench_seeds, args.repeat)
+        return
     if args.overhead:
         overhead(args.overhead, Path(tempfile.mkdtemp(prefix="bench_mc_")) / "offline_both")
         return

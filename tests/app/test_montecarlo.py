@@ -135,6 +135,14 @@ def test_one_and_two_workers_give_the_same_rows(short, two_workers, tmp_path):
 
 
 @pytest.mark.slow
+def test_the_engine_gives_the_rows_of_trials_run_in_process(short, two_workers):
+    # the cluster (its Dask configuration, LEAN_CONFIG, its processes) decides nothing: each row is the trial's own
+    trials = trial_list(Campaign.create(str(short), "both", 2, out=two_workers))
+    alone = [json.loads(json.dumps(run_trial(t)[0])) for t in trials]  # through JSON, as trials.jsonl holds them
+    assert comparable(alone, two_workers) == comparable(rows_of(two_workers), two_workers)
+
+
+@pytest.mark.slow
 def test_a_rows_command_reruns_its_trial(two_workers, tmp_path, capsys):
     row = next(r for r in rows_of(two_workers) if r["set"] == "dock" and r["index"] == 1)
     argv = shlex.split(row["command"])
