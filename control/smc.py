@@ -58,6 +58,13 @@ from dataclasses import dataclass, replace
 
 from .allocation import FinAllocator, ThrustAllocator
 
+# With a lateral thruster lost the pair has no common mode left to hold the cross-track
+# (sway), so the line of sight to the traveling WP takes it over, through the heading, as
+# on a torpedo without tunnel thrusters: its weight goes from k_los (0.1) to this (tuned
+# among 0.1, 0.3, 0.5, 1 and 2 on the offline scenario with lat_aft dead at 30 s, seeds
+# 0-5, and lat_fore dead, seeds 0 and 11: 1 and 2 turn a lone stern thruster's runs
+# past Eq. 67's 9 deg, 0.1 leaves a lone bow thruster's 0.3 m off the axis).
+LOS_GAIN_WITHOUT_SWAY = 0.5
 DEPTH_PITCH_MAX = math.radians(15.0)  # with a vertical thruster lost, depth is changed by pitching up to this
 
 
@@ -186,6 +193,7 @@ class SlidingModeController:
         self.m = model
         self.g = gains
         self.pitch_max = 0.0  # sin of the largest pitch taken to change depth (0: pitch held level)
+        self.k_los = gains.k_los  # the line-of-sight heading correction's weight (raised when sway is lost)
 
     def command(self, est: Estimate, sp: Setpoint) -> tuple[list[float], list[float], dict]:
         m, g = self.m, self.g
@@ -204,7 +212,7 @@ class SlidingModeController:
         # heading: the plan's heading plus the line-of-sight correction towards the WP
         dx, dy = wx - x, wy - y
         los = wrap(math.atan2(dy, dx) - sp.chord)
-        psi_d = sp.psi_ref + max(-g.los_max, min(g.los_max, g.k_los * los))
+        psi_d = sp.psi_ref + max(-g.los_max, min(g.los_max, self.k_los * los))
         e_psi = wrap(psi - psi_d)
         s_r = (r - sp.r_ref) + g.lam_psi * e_psi
         Tr = m.I_r * (sp.dr_ref - g.lam_psi * (r - sp.r_ref)) - (m.Nr + m.Nrr * abs(r)) * r - g.K_psi * sat(s_r / g.phi_psi)
@@ -248,6 +256,8 @@ class SlidingModeController:
         )
         if self.m.thrusters.capability(2) < 0.75 * m.thrusters.capability(2):  # heave lost: dive and climb by pitch
             self.pitch_max = math.sin(DEPTH_PITCH_MAX)
+        if self.m.thrusters.capability(1) < 0.75 * m.thrusters.capability(1):  # sway lost: the cross-track by heading
+            self.k_los = LOS_GAIN_WITHOUT_SWAY
 
     def trim(self, Tu: float) -> list[float]:
         """Thrusts holding steady level flight: surge thrust Tu, heave against the net

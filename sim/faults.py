@@ -110,10 +110,25 @@ def reduced_limits(limits: Limits, healthy: ThrustAllocator, degraded: ThrustAll
     """The plan's control bounds the thrusters left can give: each of Tu, Tw, Tr scaled by
     the share of its row's capability (ThrustAllocator.capability) the fault leaves, never
     raised. A dead lateral thruster halves the yaw moment (one thruster at its lever arm
-    instead of two), a dead vertical one the heave force."""
+    instead of two), a dead vertical one the heave force.
+
+    The yaw-rate bound r_max is scaled by the square of the yaw moment's share (decision:
+    the yaw rate a moment holds against the hull's yaw damping grows with the moment,
+    linearly for the linear damping that dominates at 0.4 m/s, so one share is the rate
+    the moment left can hold; the second keeps the same share of that in reserve for the
+    controller, which with a lateral thruster lost also corrects the cross-track through
+    the heading, control/smc.py). Without it a plan within the reduced Tr may still end
+    in a turn at the healthy rate, which the reduced model (Sec. 3.3) finds cheap: with
+    `lat_aft` dead (offline, t = 30 s) the last 3 s of the plan's final turn asked for
+    0.2 rad/s, the one thruster left saturated at 0.165 rad/s, the hull slid 0.3 m
+    sideways into the funnel's rim and the heading at T was 12 deg off (0 of 100 seeds
+    docked). Tuned on seeds 0-5 of that case: one share docks 0 of 6 (3 of 6 with the
+    cross-track by heading), two shares 5 of 6 (6 of 6 with it)."""
     scaled = {}
     for name, row in GUIDANCE_ROWS.items():
         full = healthy.capability(row)
         share = min(1.0, degraded.capability(row) / full) if full > 0 else 1.0
         scaled[name] = getattr(limits, name) * share
+        if name == "Tr_max":
+            scaled["r_max"] = limits.r_max * share * share
     return replace(limits, **scaled)

@@ -121,3 +121,27 @@ def test_the_schedule_declares_each_fault_once_at_its_time():
     assert [f.actuator for f in s.due(10.0)] == ["lat_fore"]
     assert s.due(10.02) == [] and [f.actuator for f in s.due(30.0)] == ["vert_aft"]
     assert [(t, f.actuator) for t, f in s.declared] == [(10.0, "lat_fore"), (30.0, "vert_aft")]
+
+
+def test_a_lost_lateral_thruster_hands_the_cross_track_to_the_heading():
+    """Sway lost (a lateral thruster dead: the pair's common mode halves): the line-of-sight
+    correction's weight goes from k_los = 0.1 to 0.5 (control/smc.py): the heading asked
+    for is the plan's plus half the angle to the traveling WP (here 1 m ahead and 0.2 m to
+    the side: atan(0.2) = 11.3 deg, so 5.65 deg, not 1.13). A vertical thruster lost
+    leaves it."""
+    from auvdock.control.smc import LOS_GAIN_WITHOUT_SWAY, ControlModel, Estimate, Setpoint, SlidingModeController
+
+    fins = FinAllocator(FIN_POS, FIN_AXES, 4.82, math.radians(20.0))
+    model = ControlModel(30.0, 66.0, 10.0, -1.0, -3.0, -5.0, -30.0, -2.0, -1.0, 0.0, 24.0, healthy(), fins)
+    est = Estimate((0.0, 0.0, 5.0), (0.0, 0.0, 0.0), (0.4, 0.0, 0.0, 0.0, 0.0, 0.0), (0.4, 0.0, 0.0))
+    sp = Setpoint((1.0, 0.2, 5.0), 0.0, 0.4, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0)
+
+    def psi_d(declared: dict) -> float:
+        c = SlidingModeController(model)
+        if declared:
+            c.declare(declared, {})
+        return c.command(est, sp)[2]["psi_d"]
+
+    assert psi_d({}) == pytest.approx(0.1 * math.atan(0.2), rel=1e-12)
+    assert LOS_GAIN_WITHOUT_SWAY == 0.5 and psi_d({2: 0.0}) == pytest.approx(0.5 * math.atan(0.2), rel=1e-12)
+    assert psi_d({4: 0.0}) == pytest.approx(0.1 * math.atan(0.2), rel=1e-12)
