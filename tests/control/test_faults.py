@@ -132,7 +132,7 @@ def test_a_lost_lateral_thruster_hands_the_cross_track_to_the_heading():
     from auvdock.control.smc import LOS_GAIN_WITHOUT_SWAY, ControlModel, Estimate, Setpoint, SlidingModeController
 
     fins = FinAllocator(FIN_POS, FIN_AXES, 4.82, math.radians(20.0))
-    model = ControlModel(30.0, 66.0, 10.0, -1.0, -3.0, -5.0, -30.0, -2.0, -1.0, 0.0, 24.0, healthy(), fins)
+    model = ControlModel(30.0, 66.0, 10.0, -1.0, -3.0, -5.0, -30.0, -2.0, -1.0, 0.0, 24.0, -20.0, -30.0, 5.0, healthy(), fins)
     est = Estimate((0.0, 0.0, 5.0), (0.0, 0.0, 0.0), (0.4, 0.0, 0.0, 0.0, 0.0, 0.0), (0.4, 0.0, 0.0))
     sp = Setpoint((1.0, 0.2, 5.0), 0.0, 0.4, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0)
 
