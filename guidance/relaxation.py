@@ -141,9 +141,11 @@ class Outcome:
         return self.rung != "none"
 
 
-def violation(traj: Trajectory, problem: Problem) -> Violation:
+def violation(traj: Trajectory, problem: Problem, clearance_m: float | None = None) -> Violation:
     """How far a plan is outside `problem` (`Violation`); a plan with a non-finite state or
-    control is outside everything."""
+    control is outside everything. `clearance_m`: the path's clearance of the problem's
+    zones when already known (a ladder's stages share zones and margin: the path is not
+    resampled again)."""
     if not (np.all(np.isfinite(traj.states)) and np.all(np.isfinite(traj.controls)) and np.all(np.isfinite(traj.t))):
         return NOT_FINITE
     if np.any(np.diff(traj.t) <= 0.0):
@@ -151,15 +153,17 @@ def violation(traj: Trajectory, problem: Problem) -> Violation:
     lim = problem.limits
     controls = max(0.0, float(np.max(np.max(np.abs(traj.controls), axis=0) / lim.T_max)) - 1.0)
     rate = max(0.0, float(np.max(np.abs(traj.states[:, 6]))) / lim.r_max - 1.0)
-    clear = float(np.min(clearances(traj, problem))) if problem.obstacles else math.inf
-    return Violation(controls, rate, clear)
+    if clearance_m is None:
+        clearance_m = float(np.min(clearances(traj, problem))) if problem.obstacles else math.inf
+    return Violation(controls, rate, clearance_m)
 
 
-def feasible(traj: Trajectory, problem: Problem) -> bool:
-    """The planner's verdict, checked: bounds to 1%, the PCHIP path clear of every zone."""
+def feasible(traj: Trajectory, problem: Problem, clearance_m: float | None = None) -> bool:
+    """The planner's verdict, checked: bounds to 1%, the PCHIP path clear of every zone
+    (`clearance_m` as for `violation`)."""
     if not traj.success:
         return False
-    v = violation(traj, problem)
+    v = violation(traj, problem, clearance_m)
     return v.bounds <= BOUND_TOLERANCE and v.clear
 
 
@@ -222,7 +226,8 @@ class LadderRun:
             n = int(traj.extras.get("evaluations", 1))
             used += n
             self.stages.append((LADDER[i].name, traj.status, n))
-            self.tried.append((i, traj, violation(traj, self.problem), feasible(traj, posed)))
+            v = violation(traj, self.problem)  # posed differs from it only in bounds and final speed
+            self.tried.append((i, traj, v, feasible(traj, posed, v.clearance_m)))
             stopped = bool(traj.extras.get("budget_hit", False)) or bool(traj.extras.get("deadline_hit", False))
             self.cut = (i, traj) if stopped and not self.tried[-1][3] else None
             if self.tried[-1][3]:

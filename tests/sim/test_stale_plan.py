@@ -264,6 +264,21 @@ def test_the_issues_examples_dock_on_the_latest_estimate(variant, seed):
     assert result.min_clearance_m > 0.0 and not result.host_dependent
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize(("variant", "seed", "cause"), [("hydro-20", 50000, "guard"), ("moved-dock", 50017, "hold")])
+def test_the_stress_suites_failures_dock_clear_of_the_zones(variant, seed, cause):
+    """Two runs of the stress suite that failed: hydro-20 seed 50000 (the saturated vehicle
+    1.3 m above a plan that passed under zone 1 flew into it) must dock with the tracking
+    guard's re-plans; moved-dock seed 50017 (no first plan cleared the zones; the hold at the
+    start faced along the current, so no re-plan could be posed) must dock from its hold."""
+    from auvdock.sim.simulation import run
+
+    scenario, config = _stress(variant, seed)
+    result, _ = run(scenario, config)
+    assert result.replans_by_cause.get(cause, 0) >= 1, result.replans_by_cause
+    assert result.docked and result.min_clearance_m > 0.0, (result.drho_m, result.min_clearance_m, result.message)
+
+
 class _Busy(threading.Thread):
     """A thread that burns CPU beside the run (the process's CPU time then runs faster than
     its own work)."""
