@@ -30,7 +30,13 @@ whose PCHIP path cuts more than `CLEAR_TOLERANCE` into a zone's margin is not
 admissible at any rung, least violation included: the least-violation rung chooses only
 among admissible plans, and when there is none the ladder returns the least violating
 plan marked `admissible = False`, which the plan manager never flies (sim/plan_manager.py
-keeps the plan in force or its safe fallback). Feasible means admissible, the planner's
+keeps the plan in force or its safe fallback). `Violation.flyable` adds that the controls
+and yaw rate exceed the problem's bounds by at most `FLYABLE_EXCESS` = 25%, the
+actuators' headroom over the guidance's bounds (the main thruster's 25 N for Tu_max =
+20 N): beyond it the vehicle cannot follow the plan and leaves its path; the plan manager
+puts no other plan in place of one it has voided (found with hazard detours: a
+least-violation plan asking 99 N of heave for a 10 N bound replaced a plan blocked by a
+net, and the vehicle sank into the net it was to pass under). Feasible means admissible, the planner's
 own verdict and, checked here for any planner, the controls and yaw rate within the
 stage's bounds to 1% (the tolerance of IDVD's feasibility test).
 
@@ -65,6 +71,7 @@ from .zones import CLEAR_TOLERANCE, clearances
 FINAL_SPEED_FACTOR = 1.25
 BOUND_FACTOR = 1.10
 BOUND_TOLERANCE = 0.01  # relative, as IDVD's feasibility test (a squared violation of 1e-4)
+FLYABLE_EXCESS = 0.25  # relative bound excess past which a plan is not flown (module docstring)
 RESERVE = 0.05  # of a CPU-time deadline, kept from the planner's for the checks after it
 
 
@@ -113,6 +120,11 @@ class Violation:
     def clear(self) -> bool:
         """Clear of every zone's margin (to `CLEAR_TOLERANCE`): the plan may be flown."""
         return self.clearance_m >= -CLEAR_TOLERANCE
+
+    @property
+    def flyable(self) -> bool:
+        """Clear, and within `FLYABLE_EXCESS` of the bounds: the plan may be flown."""
+        return self.clear and self.bounds <= FLYABLE_EXCESS
 
     def as_dict(self) -> dict:
         return {"controls": self.controls, "yaw_rate": self.yaw_rate, "clearance_m": self.clearance_m}

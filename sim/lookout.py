@@ -18,7 +18,15 @@ Decisions:
   inadmissible (`PlanManager.invalidate`: the first plan clear of the zones replaces it)
   and is flown only while the zone is more than `HOLD_AHEAD_S` = 10 s ahead on it (5 m at
   the route's 0.5 m/s: the re-plan has time, and stopping takes a few seconds); its
-  re-plans are asked for again as each ends without a clear plan. Then the vehicle stops
+  re-plans are asked for again as each ends without a clear plan. How each is posed
+  (`_route`): the direct way to the DS first (IDVD warm-started from the plan in force:
+  a path lifted over or sunk under a zone), then each detour through via points round
+  the blocking zones on a side that is open (guidance/detour.py: IDVD's path cannot swing
+  sideways round a net on its own), shortest first, in turn; while a detour is in force,
+  its own side comes first (its legs warm-start the new ones). Measured on the 8 trials of
+  `montecarlo offline --set hazards --seed 0` (of 200) that held to the end with the
+  direct way alone: all 8 docked with the detours, none closer than 2.5 m to a hazard.
+  Then the vehicle stops
   and holds where it is (`HoldPlan`, sim/active_plan.py), heading into the current (so it
   keeps a surge speed through the water above the current's, which a re-plan from the
   hold needs, Sec. 2.2), and flies a plan as soon as one clears the zones: a hazard
@@ -39,7 +47,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..control.smc import Estimate
-from ..guidance.problem import Obstacle
+from ..guidance.detour import DetourPlanner, detours
+from ..guidance.problem import Obstacle, ProblemError
 from ..guidance.zones import shrink_to_start
 from .active_plan import ActivePlan, HoldPlan
 from .dock import Dock
@@ -82,6 +91,7 @@ class Lookout:
         self._conflict_k = 0  # the step at which the blocked plan enters a zone's margin
         self.holds: list[list] = []  # [start, end (None: held to the end)] of every hold, s
         self._dock_at: Dock | None = None
+        self._attempt = 0  # hazard re-plans asked for since a clear plan was last adopted
 
     def due(self, k: int) -> bool:
         return k % self.every == 0
@@ -121,7 +131,9 @@ class Lookout:
         else:
             ask = bool(changed) and self.blocks(changed, plans.current, plans.margin(), k)
         if ask:
-            plans.invalidate("hazard")
+            side = plans.current.traj.extras.get("detour") if isinstance(plans.current, ActivePlan) else None
+            plans.invalidate("hazard", self._route(self._attempt, side))
+            self._attempt += 1
             if not holding and self._blocked is None:
                 self.triggers.append((t, changed))
                 self._blocked = plans.current
@@ -138,6 +150,8 @@ class Lookout:
             self.holds[-1][1] = k * self.dt_c  # a plan clear of the zones ended the hold
         if self._blocked is None or plans.current is not self._blocked:  # nothing blocked, or a clear plan was adopted
             self._blocked = None
+            if self.held is None or plans.current is not self.held:
+                self._attempt = 0  # the next blockage starts with the direct way again
             return
         if k < self._conflict_k - int(round(HOLD_AHEAD_S / self.dt_c)):
             return
@@ -145,6 +159,28 @@ class Lookout:
         plans.current = self.held
         self.holds.append([k * self.dt_c, None])
         self._retry_k = k
+
+    @staticmethod
+    def _route(attempt: int, side: str | None):
+        """How the `attempt`-th re-plan of a blockage is posed (module docstring): the direct
+        way, then each detour round the blocking zones (guidance/detour.py), shortest first,
+        in turn; while a detour is in force (`side`), that side first."""
+
+        def route(problem, planner):
+            options = detours(problem)
+            kept = [d for d in options if d.side == side]
+            routes = [*kept, None, *(d for d in options if d.side != side)]
+            pick = routes[attempt % len(routes)]
+            if pick is None:
+                return None
+            detour = DetourPlanner(planner, pick)
+            try:
+                detour.legs(problem)
+            except ProblemError:  # a leg that cannot be posed: the direct way
+                return None
+            return detour
+
+        return route
 
     def conflict(self, plan, margin: float, k: int) -> int:
         """The first step from k on at which the plan comes within `margin` of a sonar zone."""

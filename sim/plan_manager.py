@@ -70,6 +70,9 @@ Decisions:
 - A perceived DS inside a no-fly zone is projected out of it (guidance/zones.py), with
   the margin in force; a fix that no projection clears keeps the previous DS estimate,
   and at t = 0 ends the run (RunError).
+- A plan in force that a change voided (`invalidate`, `revise(stale=True)`) is replaced
+  only by a plan within `FLYABLE_EXCESS` of the bounds (guidance/relaxation.py): the first
+  clear plan would otherwise do, however far beyond what the vehicle can follow.
 - A re-plan from inside a zone's margin shrinks that zone for the re-plan to the
   vehicle's present clearance (guidance/zones.py; the record lists `zones_shrunk`).
 - A re-plan from a non-finite estimated state cannot be posed at all: the run ends
@@ -87,7 +90,7 @@ import numpy as np
 from ..control.smc import Estimate
 from ..guidance.errors import RunError
 from ..guidance.problem import Problem, ProblemError
-from ..guidance.relaxation import LadderRun, Outcome, RelaxedPlanner
+from ..guidance.relaxation import LadderRun, Outcome, RelaxedPlanner, Violation
 from ..guidance.scoring import score
 from ..guidance.trajectory import Trajectory
 from ..guidance.zones import CLEAR_TOLERANCE, project_out, shrink_to_start
@@ -156,6 +159,7 @@ class PlanManager:
         self._retry_k = 0
         self.job: _Job | None = None
         self.pending: list[str] = []
+        self._route = None  # the next re-plan's planner, from `invalidate`
         self.fallback: str | None = None
         self.holds: list[float] = []  # s, when each hold (first plan, tracking guard) began
         self.corrections: list[tuple[float, float]] = []  # (t, fraction of the way) of every terminal correction
@@ -178,10 +182,14 @@ class PlanManager:
             self._violation = math.inf
         self.request_replan(cause)
 
-    def invalidate(self, cause: str) -> None:
+    def invalidate(self, cause: str, route=None) -> None:
         """The plan in force may no longer be flown (a zone found across it): it scores as
-        nothing finite, so the first admissible candidate replaces it; a re-plan is asked for."""
+        nothing finite, so the first admissible candidate replaces it; a re-plan is asked for.
+        `route(problem, planner)`, given the problem as posed and the run's planner, may
+        return another planner to solve this re-plan with (a detour through via points,
+        guidance/detour.py), or None for the run's own."""
         self._violation = math.inf
+        self._route = route
         self.request_replan(cause)
 
     def set_ds_estimate(self, position, k: int, cause: str = "fix", replan: bool = True) -> None:
@@ -320,7 +328,7 @@ class PlanManager:
     def _start(self, k: int, est: Estimate) -> None:
         """Pose a re-plan from the estimated state at step k (superseding one in progress)."""
         t = k * self.dt_c
-        cause = "+".join(self.pending)
+        cause, route, self._route = "+".join(self.pending), self._route, None
         if self.job is not None:
             self._close(self.job, f"superseded at t = {t:.1f} s by a {cause} re-plan")
         x0 = (*est.position, est.euler[2], est.nu[0], est.v_ground[2], est.nu[5])
@@ -341,7 +349,8 @@ class PlanManager:
         warm = self.current.traj if isinstance(self.current, ActivePlan) else None
         if self.tracker is not None:
             self.tracker.planned(self.ds)
-        run = self.ladder.start(problem, warm, self.policy.cpu_deadline_s)
+        planner = route(problem, self.ladder.planner) if route is not None else None
+        run = (self.ladder if planner is None else RelaxedPlanner(planner)).start(problem, warm, self.policy.cpu_deadline_s)
         self.job = _Job(run, k, self._record(t, cause, problem, fix, shrunk))
 
     def _work(self, k: int) -> None:
@@ -353,7 +362,9 @@ class PlanManager:
         traj = job.run.best()
         self._update(job.record, job.run, traj, job.ticks)
         new, current = job.record.score, self.current_score()
-        if job.record.admissible and job.adopted is not traj and (new < current or (job.adopted is None and new <= current)):
+        # a voided plan's successor only within the bounds' headroom (module docstring)
+        flyable = job.record.admissible and (math.isfinite(current) or Violation(**job.record.violation).flyable)
+        if flyable and job.adopted is not traj and (new < current or (job.adopted is None and new <= current)):
             job.adopted = traj
             self.current = self._fly(traj, job.run.problem, job.k0, job.record, k)
         if job.run.finished or job.run.evaluations >= policy.max_evaluations:
@@ -367,8 +378,8 @@ class PlanManager:
             return self._end(job)
         if why:
             reason = why
-        elif not r.admissible:
-            reason = "not clear of the zones" if math.isfinite(r.violation.get("clearance_m", 0.0)) else "nothing finite to fly"
+        elif not r.admissible or not (math.isfinite(r.kept_score) or Violation(**r.violation).flyable):
+            reason = _inadmissible(r.violation)
         else:
             reason = f"scores {r.score:.3g} against the plan in force's {r.kept_score:.3g}"
         r.status = f"t = {t:.1f} s: re-plan not flown ({reason}; {r.status}); previous plan kept"
@@ -400,6 +411,14 @@ class PlanManager:
         record.flown, record.adopted_t = True, k * self.dt_c
         self.flown.append((k * self.dt_c, plan.path))
         return plan
+
+
+def _inadmissible(violation: dict) -> str:
+    """Why a re-plan's best plan may not be flown (guidance/relaxation.py's rule)."""
+    v = Violation(**violation)
+    if v.clearance_m == -math.inf:
+        return "nothing finite to fly"
+    return "not clear of the zones" if not v.clear else f"{v.bounds:.0%} beyond the bounds, in place of a voided plan"
 
 
 def _allowance(scenario) -> float:

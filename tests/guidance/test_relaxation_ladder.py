@@ -122,3 +122,16 @@ def test_a_warm_start_from_a_relaxed_stage_starts_there():
     o = RelaxedPlanner(stub).solve(PROBLEM, warm).extras["outcome"]
     assert [c[0].limits.Tu_max for c in stub.calls] == pytest.approx([22.0, 20.0, 20.0])
     assert stub.calls[0][1] is warm and o.rung == "wider bounds"
+
+
+def test_a_plan_far_beyond_its_bounds_is_not_flyable():
+    """A clear plan asking 30 N of a 20 N bound (50% over, past the actuators' 25% headroom)
+    is the least violation, admissible but not flyable (the plan manager never puts it in
+    place of a voided plan); one 24 N (20% over) is both."""
+    stub = Stub(lambda p: plan(30.0, success=False))
+    o = RelaxedPlanner(stub).solve(PROBLEM).extras["outcome"]
+    assert o.admissible and not o.violation.flyable and o.violation.controls == pytest.approx(0.5)
+    answers = iter([plan(30.0, success=False), plan(24.0, success=False), plan(30.0, success=False)])
+    stub = Stub(lambda p: next(answers))
+    o = RelaxedPlanner(stub).solve(PROBLEM).extras["outcome"]
+    assert (o.rung, o.admissible, o.violation.flyable) == (LEAST_VIOLATION, True, True) and o.violation.controls == pytest.approx(0.2)
