@@ -17,7 +17,6 @@ import math
 from operator import add
 
 import numpy as np
-from scipy.signal import lfilter
 
 from ..control.smc import Estimate
 from ..control.traveling_wp import float_rows
@@ -101,14 +100,24 @@ class Estimator:
             return truth, _estimate(row) if self.dead_reckoning is not None else truth
         if self._next == len(self._block):
             w = self.rng.normal(0.0, 1.0, (1000, 15))
-            if self._a:  # e_k = a e_{k-1} + sqrt(1 - a^2) w_k: unit variance, correlated
-                w, _ = lfilter([math.sqrt(1.0 - self._a**2)], [1.0, -self._a], w, axis=0, zi=self._a * self._state[None, :])
-                self._state = w[-1]
+            if self._a:
+                self._state = gauss_markov(w, self._a, self._state)
             self._block = float_rows(w * self.sigma + self.offset)
             self._next = 0
         e = self._block[self._next]
         self._next += 1
         return truth, _estimate(tuple(map(add, row, e)))
+
+
+def gauss_markov(w: np.ndarray, a: float, state: np.ndarray) -> np.ndarray:
+    """Unit white draws w (K, n) made first-order Gauss-Markov in place, e_k = a e_(k-1) +
+    sqrt(1 - a^2) w_k (unit variance, correlated), from the state e_(-1); returns e_(K-1).
+    A loop over the K rows (scipy.signal.lfilter gives the same numbers bit for bit, at
+    0.4 s of import in every process that flies a run)."""
+    b = math.sqrt(1.0 - a**2)
+    for k in range(len(w)):
+        state = w[k] = b * w[k] + a * state
+    return state
 
 
 def _estimate(row: tuple[float, ...]) -> Estimate:
