@@ -275,11 +275,15 @@ def test_too_many_trials_is_a_clear_refusal(tmp_path, capsys):
     assert not (tmp_path / "mc").exists()
 
 
-def test_checking_many_draws_says_how_far_it_is(scenario):
-    c = Campaign.create(str(scenario), "both", trials=2500, seed=0, out="/nonexistent/mc")
+def test_checking_many_draws_says_how_far_it_is(scenario, monkeypatch):
+    """A line every CHECK_STEP trials validated (2000; 20 here, so that 100 draws show it)."""
+    from auvdock.campaign import draws
+
+    monkeypatch.setattr(draws, "CHECK_STEP", 20)
+    c = Campaign.create(str(scenario), "both", trials=50, seed=0, out="/nonexistent/mc")
     seen = []
     trials = trial_list(c, lambda done, total: seen.append((done, total)))
-    assert len(trials) == 5000 and seen == [(2000, 5000), (4000, 5000)]
+    assert len(trials) == 100 and seen == [(20, 100), (40, 100), (60, 100), (80, 100)]
 
 
 def test_an_empty_out_is_refused(capsys):

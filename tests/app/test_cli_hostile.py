@@ -71,17 +71,24 @@ def usual_mode() -> int:
 
 # ---------------------------------------------------------------- refused before any work: exit 2
 # (id, arguments, what the one line must say); {corpus}, {dir} (a folder), {file} (a file)
-# The issue's table and the cases of the older tests, as a user runs them:
+# Four cases as a user runs them, a Python start-up each (a refusal by the loader, by an output's
+# check, by the default recording's folder and by the campaign's seed rule):
 REFUSED = [
     ("plan --out is the scenario", ["plan", OFFLINE_PATH, "--out", OFFLINE_PATH], "is the scenario file itself"),
+    ("montecarlo --seed past int64", ["montecarlo", "offline", "--trials", "1", "--seed", str(2**63)], "--seed: must lie in [0, 2**63)"),
+    ("T = 1e6", ["plan", "{corpus}/range_T_1e6.toml"], "would need 150 GB"),
+    ("default runs/ cannot be written", ["run", "offline"], "runs is not a folder"),
+]
+# The rest of the issue's table and the cases of the older tests in-process: the same checks
+# (exit 2, one line, nothing printed, nothing written in the case's working folder), without a
+# Python start-up each.
+REFUSED_IN_PROCESS = [
     ("run --json is the scenario", ["run", OFFLINE_PATH, "--no-record", "--json", OFFLINE_PATH], "is the scenario file itself"),
     ("montecarlo --workers huge", ["montecarlo", "offline", "--trials", "1", "--workers", "100000"], "--workers: must lie in"),
-    ("montecarlo --seed past int64", ["montecarlo", "offline", "--trials", "1", "--seed", str(2**63)], "--seed: must lie in [0, 2**63)"),
     ("montecarlo --out unwritable", ["montecarlo", "offline", "--trials", "1", "--out", "/proc/auvdock-x"], "--out: cannot write"),
     ("reproduce --out unwritable", ["reproduce", "--quick", "--out", "/proc/auvdock-x"], "--out: cannot write"),
     ("binary scenario", ["plan", "{corpus}/binary_png.toml"], "not UTF-8 text"),
     ("folder as scenario", ["run", "{corpus}/a_folder.toml"], "is a folder"),
-    ("T = 1e6", ["plan", "{corpus}/range_T_1e6.toml"], "would need 150 GB"),
     ("T = 1e9", ["run", "{corpus}/range_T_1e9.toml"], "T: must lie in [1, 3600] s"),
     ("plan --nodes 3", ["plan", "offline", "--nodes", "3"], "--nodes: method idvd needs 5 to 400 nodes, got 3"),
     ("run --nodes 3", ["run", "offline", "--nodes", "3"], "--nodes: method idvd needs 5"),
@@ -89,7 +96,6 @@ REFUSED = [
     ("run --seed -1", ["run", "offline", "--seed", "-1"], "--seed: must lie in [0, 2**63)"),
     ("start equal to the dock", ["plan", "{corpus}/contra_start_is_dock.toml"], "dock: lies 0 m from the start"),
     ("--uncertainty added_mass=inf", ["run", "offline", "--uncertainty", "added_mass=inf"], "added_mass factor must lie in [0.5, 2]"),
-    ("default runs/ cannot be written", ["run", "offline"], "runs is not a folder"),
     ("--rrd cannot be replaced (a folder)", ["run", "offline", "--rrd", "{dir}"], "--rrd: cannot write"),
     ("--rrd cannot be replaced (a device)", ["run", "offline", "--rrd", "/dev/null"], "not a regular file"),
     ("compare --methods ,", ["compare", "offline", "--methods", ","], "--methods: needs at least one value"),
@@ -102,9 +108,6 @@ REFUSED = [
     ("--json is a folder", ["run", "offline", "--json", "{dir}"], "--json: cannot write"),
     ("montecarlo --trials 0", ["montecarlo", "offline", "--trials", "0"], "--trials: must lie in [1, 10000]"),
     ("montecarlo: a bad [montecarlo] value", ["montecarlo", "{corpus}/range_montecarlo_huge.toml"], "montecarlo.x: must lie in [0, 100000] m"),
-]
-# More of the same, in-process (the same checks, without a Python start-up each):
-REFUSED_IN_PROCESS = [
     ("device as scenario", ["plan", "/dev/zero"], "not a regular file"),
     ("compare lglps10 below its minimum", ["compare", "offline", "--methods", "idvd,lglps10", "--nodes", "25,7"], "method lglps10 needs 8"),
     ("run --seed 2**63", ["run", "offline", "--seed", str(2**63)], "--seed"),
@@ -202,24 +205,22 @@ def short(tmp_path) -> Path:
     return path
 
 
-FAILING_RECORDING = """import sys
-import auvdock.recording
-def full(*args):
-    raise OSError(28, "No space left on device")
-auvdock.recording.log_time_series = full  # fails half-way through the write
-from auvdock.cli import main
-sys.exit(main(sys.argv[1:]))
-"""
-
-
 @pytest.mark.slow
-def test_a_failed_recording_costs_the_recording_only(tmp_path, short):
+def test_a_failed_recording_costs_the_recording_only(tmp_path, short, monkeypatch, capsys):
     """The recording write fails half-way (as a full disk would): the table and the JSON
     are out, the exit status is the docking's, one line says the recording failed, the old
     file at --rrd is kept, no temporary file is left."""
+    import auvdock.recording
+
+    def full(*args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(auvdock.recording, "log_time_series", full)  # fails half-way through the write
+    monkeypatch.chdir(tmp_path)
     (tmp_path / "old.rrd").write_bytes(b"RRF2 an earlier recording")
     for rrd in ([], ["--rrd", "old.rrd"]):
-        code, out, err = finished(auvdock("run", str(short), "--json", "r.json", *rrd, cwd=tmp_path, code=FAILING_RECORDING))
+        code = main(["run", str(short), "--json", "r.json", *rrd])
+        out, err = capsys.readouterr()
         assert code == 0, err  # docked: the recording's failure does not change it
         line = one_line(err)
         assert "not written" in line and "No space left on device" in line and "the result is in r.json" in line
@@ -266,20 +267,24 @@ def test_plan_and_compare_files_have_the_usual_mode(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_a_run_that_cannot_be_posed_is_one_line_exit_1_and_leaves_nothing(tmp_path):
+def test_a_run_that_cannot_be_posed_is_one_line_exit_1_and_leaves_nothing(tmp_path, monkeypatch, capsys):
     """A USBL fix off by kilometres puts the DS above the surface: no problem to pose."""
     scenario, work = tmp_path / "unposable.toml", tmp_path / "work"
     scenario.write_text(SHORT + "[usbl]\nsigma_coeff = 1.0\n")
     work.mkdir()
-    code, out, err = finished(auvdock("run", str(scenario), "--json", "r.json", cwd=work))
+    monkeypatch.chdir(work)
+    code = main(["run", str(scenario), "--json", "r.json"])
+    out, err = capsys.readouterr()
     assert code == 1 and "cannot be posed" in one_line(err) and out == ""
     assert list(work.iterdir()) == [work / "runs"] and not list((work / "runs").iterdir())
 
 
 @pytest.mark.slow
-def test_a_run_that_no_plan_reaches_flies_the_least_violating_one(tmp_path):
+def test_a_run_that_no_plan_reaches_flies_the_least_violating_one(tmp_path, monkeypatch, capsys):
     """A plan is always flown: the dock 9 km away is not reached, the run says so (exit 1)."""
-    code, out, err = finished(auvdock("run", str(CORPUS / "huge_far_apart.toml"), "--no-record", cwd=tmp_path))
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", str(CORPUS / "huge_far_apart.toml"), "--no-record"])
+    out, err = capsys.readouterr()
     assert code == 1 and "not docked" in one_line(err) and "least violation" in out
 
 

@@ -124,12 +124,13 @@ def test_default_set_is_seeds_online_and_both_offline():
 
 
 @pytest.mark.slow
-def test_one_and_two_workers_give_the_same_rows(short, two_workers, tmp_path):
-    out = tmp_path / "one"
-    assert main(flags(short, out, "--workers", "1")) == 0
-    one, two = rows_of(out), rows_of(two_workers)
-    assert sorted(r["trial"] for r in one) == [0, 1, 2, 3]
-    assert comparable(one, out) == comparable(two, two_workers)  # floats through repr: bit for bit
+def test_two_workers_give_the_rows_of_each_trial_run_alone(short, two_workers):
+    """The campaign's rows on two workers are those of its trials run one by one in this
+    process, without Dask (the same draws, seeds and results, whichever worker ran which)."""
+    two = rows_of(two_workers)
+    assert sorted(r["trial"] for r in two) == [0, 1, 2, 3]
+    alone = [json.loads(json.dumps(run_trial(t)[0])) for t in trial_list(Campaign.create(str(short), "both", trials=2, out=two_workers))]
+    assert comparable(alone, two_workers) == comparable(two, two_workers)  # floats through repr: bit for bit
     assert all(r["status"] == "ok" and r["docked"] for r in two)
     assert len({r["worker"] for r in two}) == 2 and len({r["drho_m"] for r in two}) == 4
 
@@ -220,9 +221,9 @@ def _wait_for_rows(out: Path, n: int, proc, seconds: float = 60.0) -> None:
 
 
 @pytest.mark.slow
-def test_interrupted_then_resumed_keeps_every_trial_once(short, tmp_path):
+def test_interrupted_then_resumed_keeps_every_trial_once(short, two_workers, tmp_path):
     out = tmp_path / "interrupted"
-    argv = flags(short, out, "--workers", "1", trials=4)
+    argv = flags(short, out, "--workers", "1")
     proc = subprocess.Popen([str(BIN / "auvdock"), *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         _wait_for_rows(out, 2, proc)
@@ -236,7 +237,7 @@ def test_interrupted_then_resumed_keeps_every_trial_once(short, tmp_path):
     assert "the figures were skipped: the same command with --report draws them" in err
     before = (out / "trials.jsonl").read_bytes()
     kept = len(before.splitlines())
-    assert 2 <= kept < 8
+    assert 2 <= kept < 4
     assert f"montecarlo: interrupted: writing summary.json and trials.parquet of the {kept} finished trials (the figures are skipped)" in printed
     summary = json.loads((out / "summary.json").read_text())
     assert summary["done"] == kept and (out / "trials.parquet").exists() and not (out / "fig21_boxplots.png").exists()
@@ -245,7 +246,8 @@ def test_interrupted_then_resumed_keeps_every_trial_once(short, tmp_path):
     assert main([*argv, "--resume"]) == 0
     after = (out / "trials.jsonl").read_bytes()
     assert after.startswith(before)  # the earlier rows unchanged
-    assert sorted(r["trial"] for r in rows_of(out)) == list(range(8))
+    assert sorted(r["trial"] for r in rows_of(out)) == list(range(4))
+    assert comparable(rows_of(out), out) == comparable(rows_of(two_workers), two_workers)  # interrupted and resumed: the same rows
 
 
 def _free_port() -> int:
@@ -254,9 +256,20 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+LEAN_DASK = {
+    "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False",
+    "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s",
+    "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL": "5s",
+    "DASK_DISTRIBUTED__WORKER__MEMORY__MONITOR_INTERVAL": "1s",
+}
+
+
 @pytest.fixture(scope="module")
 def dask_cluster():
-    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1."""
+    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1, without nannies
+    (a killed worker stays dead: the other runs what it held) and with Dask's idle upkeep
+    slowed (no stack profiler every 10 ms, the event loop's watchdog and the monitors at
+    seconds), which decides nothing of a trial."""
     from distributed import Client
 
     dask = shutil.which("dask", path=str(BIN))
@@ -264,9 +277,9 @@ def dask_cluster():
         pytest.skip("no dask command in this environment")
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True, "env": {**os.environ, **LEAN_DASK}}
     procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet)]
-    worker = [dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"]
+    worker = [dask, "worker", address, "--no-nanny", "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"]
     procs += [subprocess.Popen(worker, **quiet) for _ in range(2)]
     try:
         with Client(address, timeout="30s") as client:
@@ -307,13 +320,13 @@ def _workers(address: str) -> set[str]:
 
 
 @pytest.mark.slow
-def test_a_killed_worker_loses_no_trial(dask_cluster, short, tmp_path):
+def test_a_killed_worker_loses_no_trial(dask_cluster, short, two_workers, tmp_path):
     """SIGKILL a worker while it holds a trial: the scheduler retries it on the other."""
     from distributed import Client
 
     out = tmp_path / "killed"
     env = {**os.environ, "DASK_SCHEDULER_ADDRESS": dask_cluster}
-    proc = subprocess.Popen([str(BIN / "auvdock"), *flags(short, out, trials=3)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([str(BIN / "auvdock"), *flags(short, out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         with Client(dask_cluster, timeout="30s") as client:
             client.wait_for_workers(2, timeout=60)
@@ -331,9 +344,9 @@ def test_a_killed_worker_loses_no_trial(dask_cluster, short, tmp_path):
             proc.kill()
     assert proc.returncode == 0, err
     rows = rows_of(out)
-    assert sorted(r["trial"] for r in rows) == list(range(6))  # every trial, exactly once
+    assert sorted(r["trial"] for r in rows) == list(range(4))  # every trial, exactly once
     assert "started again on tcp://" in printed and "the worker running it was lost" in printed
-    assert all(r["status"] == "ok" for r in rows)
+    assert comparable(rows, out) == comparable(rows_of(two_workers), two_workers)  # the retried trial's row too
     assert "Traceback" not in err
 
 
