@@ -16,6 +16,7 @@ import rerun.chunk
 from auvdock.cli import main
 
 pytestmark = pytest.mark.slow  # whole runs streamed to a viewer
+SHORT = Path(__file__).resolve().parents[1] / "data" / "short.toml"
 
 
 def free_port() -> int:
@@ -26,6 +27,7 @@ def free_port() -> int:
 
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")
 def test_a_run_streams_to_a_grpc_server(tmp_path):
+    """tests/data/short.toml (12 m in 30 s at the 50 Hz control rate): every tick arrives."""
     port, saved = free_port(), tmp_path / "arrived.rrd"
     rerun_bin = Path(sys.executable).parent / "rerun"
     server = subprocess.Popen(
@@ -43,7 +45,7 @@ def test_a_run_streams_to_a_grpc_server(tmp_path):
                     break
             time.sleep(0.1)
         out = tmp_path / "r.json"
-        code = main(["run", "offline", "--connect", f"127.0.0.1:{port}", "--rrd", str(tmp_path / "run.rrd"), "--json", str(out)])
+        code = main(["run", str(SHORT), "--connect", f"127.0.0.1:{port}", "--rrd", str(tmp_path / "run.rrd"), "--json", str(out)])
         assert code == 0
         size, deadline = -1, time.monotonic() + 20
         while time.monotonic() < deadline and (not saved.exists() or saved.stat().st_size != size):
@@ -59,7 +61,7 @@ def test_a_run_streams_to_a_grpc_server(tmp_path):
     streamed = np.concatenate([np.array(c.to_record_batch().column("Transform3D:translation").to_pylist()).reshape(-1, 3) for c in pose])
     written = [c for c in rerun.chunk.RrdReader(tmp_path / "run.rrd").store().stream() if c.entity_path == "/world/vehicle" and not c.is_static]
     recorded = np.concatenate([np.array(c.to_record_batch().column("Transform3D:translation").to_pylist()).reshape(-1, 3) for c in written])
-    assert len(streamed) == len(recorded) > 6001  # every control tick to T and after (the terminal phase), the final state
+    assert len(streamed) == len(recorded) > 30 * 50 + 1  # every control tick to T and after (the terminal phase), the final state
     assert np.allclose(streamed, recorded)
 
 

@@ -46,8 +46,8 @@ def readme_commands() -> list[str]:
 RUN_AS_WRITTEN = ("auvdock run offline", "auvdock replay")
 
 
-def test_readme_commands_parse_and_the_quick_ones_run(tmp_path):
-    from auvdock.cli import build_parser
+def test_readme_commands_parse_and_the_quick_ones_run(tmp_path, monkeypatch, capsys):
+    from auvdock.cli import build_parser, main
     from auvdock.scenarios import builtin_scenarios, load_scenario
 
     commands = readme_commands()
@@ -57,7 +57,9 @@ def test_readme_commands_parse_and_the_quick_ones_run(tmp_path):
         args = build_parser().parse_args(command.split()[1:])
         if getattr(args, "scenario", None) in builtin_scenarios():
             load_scenario(args.scenario)
+    monkeypatch.chdir(tmp_path)  # in-process: the same argv, the same exit rule (auvdock.cli.main)
     for command in run:
-        proc = subprocess.run([sys.executable, "-m", "auvdock.cli", *command.split()[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300)
-        expected = (1,) if command.startswith("auvdock replay") else (0,)  # no display here: replay says how
-        assert proc.returncode in expected and "Traceback" not in proc.stderr, (command, proc.stderr)
+        code = main(command.split()[1:])
+        err = capsys.readouterr().err
+        expected = 1 if command.startswith("auvdock replay") else 0  # no display here: replay says how
+        assert code == expected and "Traceback" not in err, (command, err)

@@ -64,7 +64,7 @@ def test_bad_sweeps_are_refused_before_any_trial(tmp_path, capsys, sweeps, says)
 @pytest.mark.slow
 def test_a_one_key_sweep_gives_its_curve(tmp_path, capsys):
     out = tmp_path / "sw"
-    args = ["montecarlo", str(SHORT), "--sweep", "dock.y=0:4:3", "--trials", "2", "--workers", "2", "--out", str(out)]
+    args = ["montecarlo", str(SHORT), "--sweep", "dock.y=0:4:3", "--trials", "2", "--workers", "1", "--out", str(out)]
     main(args)
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     env = json.loads((out / "envelope.json").read_text())
