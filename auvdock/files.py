@@ -201,3 +201,13 @@ def reserve(path: str | Path, option: str = "--rrd") -> Path:
     except OSError as err:
         raise OptionError(option, f"cannot write the default {path}: {err.strerror or err}; give --rrd PATH or --no-record") from None
     raise OptionError(option, f"999 files named like {path} exist already; give --rrd PATH")
+
+
+def write_result(path, obj) -> OSError | None:
+    """Write a result file before anything is printed; a fault (a full disk) is returned,
+    to be raised after the output: the printed table is then the only copy of the result."""
+    try:
+        write_json_atomic(path, obj)
+    except OSError as err:
+        return OSError(err.errno, f"{err.strerror or err}; the result is printed above", err.filename)
+    return None

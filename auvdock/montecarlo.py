@@ -1,7 +1,7 @@
 """`auvdock montecarlo`: the command line of a Monte Carlo campaign, a thin layer over
 `auvdock.campaign.run_campaign` (the draws, the executor on Dask, the store, the progress
 and the report are the package's; its docstrings say what each does). Its options are
-declared in auvdock/cli.py, which imports this module only when the command runs.
+declared in auvdock/cli_options.py, which names this module; it is imported only when the command runs.
 
 The command maps the API's fields to its flags (`trials` -> `--trials`, `resume` ->
 `--resume`), prints the summary table, and exits 0 when every trial docked, 1 when one

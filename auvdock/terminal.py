@@ -7,6 +7,7 @@
   a full device is remembered, never raised into the work (results are written anyway).
 - `standard_streams()`: a standard descriptor the caller closed gets /dev/null, so no
   output file takes its number.
+- `say`, `one_line`, `shortened`: the command line's messages, one line each.
 auvdock/cli.py's `main` applies them; docs/cli.md lists the statuses.
 """
 
@@ -15,10 +16,30 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 
 SIGNALS = {"SIGINT": "interrupted", "SIGTERM": "terminated", "SIGHUP": "hung up"}
 """The signals that stop a command as Ctrl-C does (temporaries removed, results kept):
 exit 128 + the signal's number (130, 143, 129)."""
+
+
+CALLER_ENV = frozenset(os.environ)  # the variables the caller set (auvdock.cli.main adds RUST_LOG)
+
+
+def say(message: str) -> None:
+    """One line on stderr, prefixed like every message of the command line."""
+    print(f"auvdock: {message}", file=sys.stderr, flush=True)
+
+
+def one_line(err: BaseException) -> str:
+    """An error's text on one line of at most 300 characters."""
+    text = " ".join(str(err).split())
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
+def shortened(text: str, limit: int = 40) -> str:
+    """`text` cut to `limit` characters (an echoed value in a message)."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class Signals:

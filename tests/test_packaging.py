@@ -132,7 +132,8 @@ def test_the_parser_and_refused_flags_import_no_numerics():
         "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'scipy', 'matplotlib', 'distributed', 'mujoco', 'rerun', 'casadi', 'numba'})\n"
         "ours = sorted(m for m in sys.modules if m.startswith('auvdock.'))\n"
         "assert not heavy, heavy\n"
-        "commands = ('auvdock.sim', 'auvdock.campaign', 'auvdock.scenarios', 'auvdock.guidance.planners', 'auvdock.reproduce', 'auvdock.montecarlo')\n"
+        "commands = ('auvdock.sim', 'auvdock.campaign', 'auvdock.scenarios', 'auvdock.guidance.planners', 'auvdock.reproduce', 'auvdock.montecarlo',\n"
+        "            'auvdock.plan_commands', 'auvdock.run_command', 'auvdock.replay_command')\n"
         "assert not [m for m in ours if m.startswith(commands)], ours\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd="/")

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from auvdock import cli
+from auvdock import cli_options
 from auvdock.cli import main
 from auvdock.models import models_dir
 
@@ -293,7 +293,7 @@ def test_a_diverging_run_keeps_mujocos_warnings_out_of_the_working_folder(tmp_pa
     """Past the factor range (allowed here by hand) the physics diverges: the run ends,
     exit 1 with one line, MuJoCo's warnings are in the result JSON, no MUJOCO_LOG.TXT."""
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(cli, "_uncertainty", lambda text: {"added_mass": math.inf})
+    monkeypatch.setattr(cli_options, "_uncertainty", lambda text: {"added_mass": math.inf})
     assert main(["run", str(short), "--uncertainty", "added_mass=inf", "--no-record", "--json", "r.json"]) == 1
     line = one_line(capsys.readouterr().err)
     assert "not docked: physics diverged" in line

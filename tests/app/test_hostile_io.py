@@ -350,7 +350,7 @@ def test_a_folder_named_like_a_builtin_does_not_shadow_it(tmp_path, monkeypatch,
 
 def test_a_plan_with_a_nonfinite_figure_is_infeasible(tmp_path, monkeypatch, capsys):
     """A feasible solve whose open loop is NaN (as `m = 0.001` once gave) says infeasible."""
-    from auvdock import cli
+    from auvdock import plan_commands
     from auvdock.guidance.propagate import ArrivalError
 
     out = tmp_path / "p.json"
@@ -358,7 +358,7 @@ def test_a_plan_with_a_nonfinite_figure_is_infeasible(tmp_path, monkeypatch, cap
     assert "not finite: open loop (diverged)" in one_line(capsys.readouterr().err)
     assert json.loads(out.read_text())["success"] is False
     nan = float("nan")
-    monkeypatch.setattr(cli, "open_loop", lambda traj, problem: ArrivalError(drho_m=nan, dpsi_deg=0.1))
+    monkeypatch.setattr(plan_commands, "open_loop", lambda traj, problem: ArrivalError(drho_m=nan, dpsi_deg=0.1))
     assert main(["plan", "offline", "--nodes", "10", "--out", str(out)]) == 1
     assert "not finite: drho_m (feasible" in one_line(capsys.readouterr().err)
     assert json.loads(out.read_text())["success"] is False
