@@ -267,15 +267,25 @@ def test_plan_and_compare_files_have_the_usual_mode(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_a_run_that_cannot_be_posed_is_one_line_exit_1_and_leaves_nothing(tmp_path, monkeypatch, capsys):
-    """A USBL fix off by kilometres puts the DS above the surface: no problem to pose."""
-    scenario, work = tmp_path / "unposable.toml", tmp_path / "work"
-    scenario.write_text(SHORT + "[usbl]\nsigma_coeff = 1.0\n")
+def test_a_run_that_cannot_be_posed_is_one_line_exit_1_and_leaves_nothing(tmp_path, short, monkeypatch, capsys):
+    """A run that cannot start raises RunError (sim/plan_manager.py: a first plan that cannot
+    be posed, a first DS estimate in zones no projection clears); here a stand-in for the
+    simulation raises it (the example once used, an out-of-water first USBL fix, is now
+    rejected by the tracker). One line, exit 1, no result and the reserved recording name
+    released."""
+    import auvdock.sim.simulation as simulation
+    from auvdock.errors import RunError
+
+    def cannot_start(*args, **kwargs):
+        raise RunError("the first USBL fix gives a problem that cannot be posed: dock: lies above the surface")
+
+    monkeypatch.setattr(simulation, "run", cannot_start)
+    work = tmp_path / "work"
     work.mkdir()
     monkeypatch.chdir(work)
-    code = main(["run", str(scenario), "--json", "r.json"])
+    code = main(["run", str(tmp_path / "short.toml"), "--json", "r.json"])
     out, err = capsys.readouterr()
-    assert code == 1 and "cannot be posed" in one_line(err) and out == ""
+    assert code == 1 and "short: the first USBL fix gives a problem that cannot be posed" in one_line(err) and out == ""
     assert list(work.iterdir()) == [work / "runs"] and not list((work / "runs").iterdir())
 
 

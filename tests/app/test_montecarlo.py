@@ -26,7 +26,7 @@ import pytest
 
 from auvdock.campaign import Campaign
 from auvdock.campaign.draws import BC_KEYS, trial_list
-from auvdock.campaign.trial import PATH_STEP_S, run_trial
+from auvdock.campaign.trial import PATH_STEP_S, STARTED, run_trial
 from auvdock.cli import main
 from auvdock.sim.vehicle import GROUPS
 
@@ -321,27 +321,31 @@ def _workers(address: str) -> set[str]:
 
 @pytest.mark.slow
 def test_a_killed_worker_loses_no_trial(dask_cluster, short, two_workers, tmp_path):
-    """SIGKILL a worker while it holds a trial: the scheduler retries it on the other."""
+    """SIGKILL a worker while it runs a trial (its start announced to the scheduler, the
+    trial still in its hands): the scheduler retries it on the other, the campaign says so."""
     from distributed import Client
 
     out = tmp_path / "killed"
     env = {**os.environ, "DASK_SCHEDULER_ADDRESS": dask_cluster}
-    proc = subprocess.Popen([str(BIN / "auvdock"), *flags(short, out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        with Client(dask_cluster, timeout="30s") as client:
-            client.wait_for_workers(2, timeout=60)
-            pids = client.run(os.getpid)
+    with Client(dask_cluster, timeout="30s") as client:
+        client.wait_for_workers(2, timeout=60)
+        pids = client.run(os.getpid)
+        earlier = len(client.get_events(STARTED))  # the starts of the campaigns before this one
+        proc = subprocess.Popen([str(BIN / "auvdock"), *flags(short, out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
             deadline, victim = time.monotonic() + 60, None
             while victim is None and time.monotonic() < deadline and proc.poll() is None:
-                busy = [w for w, keys in client.processing().items() if w in pids and any("auvdock-trial" in str(k) for k in keys)]
-                victim = busy[0] if busy else None
+                started = [m for _, m in client.get_events(STARTED)[earlier:]]
+                held = client.processing()
+                running = [m["worker"] for m in started if any(str(k).endswith(f"-{m['trial']}") for k in held.get(m["worker"], ()))]
+                victim = running[0] if running else None
                 time.sleep(0.02)
             assert victim is not None, "no worker was seen running a trial"
             os.kill(pids[victim], signal.SIGKILL)
-        printed, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+            printed, err = proc.communicate(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
     assert proc.returncode == 0, err
     rows = rows_of(out)
     assert sorted(r["trial"] for r in rows) == list(range(4))  # every trial, exactly once

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import rerun
 
-from auvdock.cli import run_report
 from auvdock.recording import write_recording
+from auvdock.run_command import run_report
 from auvdock.scenarios import load_scenario
 from auvdock.sim.homing import HomingModel, HomingSensor
 from auvdock.sim.simulation import RunConfig, run
