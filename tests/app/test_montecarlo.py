@@ -26,6 +26,7 @@ import pytest
 
 from auvdock.campaign import Campaign
 from auvdock.campaign.draws import BC_KEYS, trial_list
+from auvdock.campaign.executor import LEAN_CONFIG
 from auvdock.campaign.trial import PATH_STEP_S, STARTED, run_trial
 from auvdock.cli import main
 from auvdock.sim.vehicle import GROUPS
@@ -124,23 +125,16 @@ def test_default_set_is_seeds_online_and_both_offline():
 
 
 @pytest.mark.slow
-def test_two_workers_give_the_rows_of_each_trial_run_alone(short, two_workers):
-    """The campaign's rows on two workers are those of its trials run one by one in this
-    process, without Dask (the same draws, seeds and results, whichever worker ran which)."""
+def test_the_engine_gives_the_rows_of_trials_run_in_process(short, two_workers):
+    # the cluster (its Dask configuration, LEAN_CONFIG, its processes) decides nothing: each row is the trial's own
+    # (and so one worker or two give the same rows, whichever worker ran which trial)
     two = rows_of(two_workers)
     assert sorted(r["trial"] for r in two) == [0, 1, 2, 3]
-    alone = [json.loads(json.dumps(run_trial(t)[0])) for t in trial_list(Campaign.create(str(short), "both", trials=2, out=two_workers))]
+    trials = trial_list(Campaign.create(str(short), "both", 2, out=two_workers))
+    alone = [json.loads(json.dumps(run_trial(t)[0])) for t in trials]  # through JSON, as trials.jsonl holds them
     assert comparable(alone, two_workers) == comparable(two, two_workers)  # floats through repr: bit for bit
     assert all(r["status"] == "ok" and r["docked"] for r in two)
     assert len({r["worker"] for r in two}) == 2 and len({r["drho_m"] for r in two}) == 4
-
-
-@pytest.mark.slow
-def test_the_engine_gives_the_rows_of_trials_run_in_process(short, two_workers):
-    # the cluster (its Dask configuration, LEAN_CONFIG, its processes) decides nothing: each row is the trial's own
-    trials = trial_list(Campaign.create(str(short), "both", 2, out=two_workers))
-    alone = [json.loads(json.dumps(run_trial(t)[0])) for t in trials]  # through JSON, as trials.jsonl holds them
-    assert comparable(alone, two_workers) == comparable(rows_of(two_workers), two_workers)
 
 
 @pytest.mark.slow
@@ -256,20 +250,14 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-LEAN_DASK = {
-    "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False",
-    "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s",
-    "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL": "5s",
-    "DASK_DISTRIBUTED__WORKER__MEMORY__MONITOR_INTERVAL": "1s",
-}
+LEAN_DASK = {"DASK_" + key.upper().replace(".", "__").replace("-", "_"): str(value) for key, value in LEAN_CONFIG.items()}  # as environment variables
 
 
 @pytest.fixture(scope="module")
 def dask_cluster():
     """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1, without nannies
-    (a killed worker stays dead: the other runs what it held) and with Dask's idle upkeep
-    slowed (no stack profiler every 10 ms, the event loop's watchdog and the monitors at
-    seconds), which decides nothing of a trial."""
+    (a killed worker stays dead: the other runs what it held) and with Dask's upkeep slowed
+    as the local cluster's (auvdock/campaign/executor.py, LEAN_CONFIG)."""
     from distributed import Client
 
     dask = shutil.which("dask", path=str(BIN))
