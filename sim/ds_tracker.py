@@ -26,6 +26,27 @@ is worth a re-plan (sim/plan_manager.py asks this module every control tick).
   rejected before the filter (`implausible`), whatever the filter's state: at the start it
   does not start the filter (the vehicle waits for the next ping), later it never reaches
   the gate. A DS estimate is therefore always one the plan can be posed for.
+- Line of sight (decision: the guidance does not plan for it; measured on online-harsh,
+  whose zones block sound, at the seeds that got no fix all run, 5, 62, 159 and 178 of
+  0-199, and checked on 0-49). Every ping of the wait at the start is blocked (the line
+  from the start to the DS crosses the first zone), so every run sets out on the charted
+  DS (5 m one-sigma). A guidance that knows its chart can predict which pings of its plan
+  the zones will block, and keep its plan out of their acoustic shadows (cones from the
+  DS tangent to each zone, covered by spheres added to the plan's keep-out zones). Tried:
+  (a) the shadows inside the final 30-50 m, padded by the estimate's sigma, asked for
+  when fewer than 3 of the plan's pings there would see the DS: it fired at t = 0 in
+  every run and recovered none of the four (seeds 0-49: 48 of 50 docked with and
+  without); the DS's 5 m uncertainty turns the shadow of a zone 10-15 m from it by
+  +-25 deg, and the shadow computed from the prior lies across the approach while the
+  true one lies where the vehicle flies (seeds 5, 178: the zone at (165, 73)). (b) The
+  shadows of the whole route (about 60 spheres) and (c) those of the next four pings:
+  no plan clear of them at any re-plan (IDVD's least violation, penalties 0.3-40), and
+  the stale plan they left put the vehicle on a hold. Seeds 62 and 159 fly a prior
+  3-4 sigma off (16-20 m): the one fix that comes, at 25-45 m, cannot be flown in the
+  time left (or is gated out against the prior). What would open the acoustic path is a
+  transponder above the zones (a mast), a chart better than 5 m or a planner with via
+  points; the runs that fly on the prior are counted in the campaign summary
+  (auvdock/campaign/failure_counts.py, `trials_without_fix`), so none is silent.
 - The accounting a campaign summarises (`summary`): pings, fixes, losses by cause, the
   filter's outcomes, outliers, and the outliers more than 5 sigma off that the filter
   let through and that made a re-plan (the issue's "re-plans on a fix the filter should

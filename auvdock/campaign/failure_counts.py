@@ -48,14 +48,15 @@ def fault_columns(result) -> dict:
 
 def usbl_summary(rows: list[dict]) -> dict | None:
     """The campaign's sums of the USBL columns, the trials with a re-plan on a bad fix and
-    those that flew on the charted prior; None when no row has a USBL account."""
+    those that set out on the charted prior and never had a fix accepted (`trials_without_fix`);
+    None when no row has a USBL account."""
     mine = [r for r in rows if r.get("usbl_pings") is not None]
     if not mine:
         return None
     keys = [f"usbl_{k}" for k in COUNTS] + [f"usbl_lost_{c}" for c in LOSS_CAUSES] + ["usbl_replans"]
     out: dict = {"trials": len(mine), **{k.removeprefix("usbl_"): sum(int(r[k] or 0) for r in mine) for k in keys}}
     out["trials_replanned_on_bad_fixes"] = [r["trial"] for r in mine if r["usbl_replans_on_bad_fixes"]]
-    out["trials_on_prior"] = [r["trial"] for r in mine if r["usbl_prior"]]
+    out["trials_without_fix"] = [r["trial"] for r in mine if r["usbl_prior"] and not (r["usbl_accepted"] or r["usbl_reset"])]
     return out
 
 
@@ -78,7 +79,8 @@ def summary_lines(summary: dict) -> list[str]:
         lines += [
             f"usbl      {u['pings']} pings, {u['fixes']} fixes; lost: {lost or 'none'}",
             f"          outliers {u['outliers']} ({u['outliers_rejected']} rejected); filter: accepted {u['accepted']}, rejected {u['rejected']}, "
-            f"reset {u['reset']}, implausible {u['implausible']}; flown on the charted prior: {len(u['trials_on_prior'])} trials",
+            f"reset {u['reset']}, implausible {u['implausible']}; set out on the charted prior: {u['prior']} trials, "
+            f"no fix accepted all run: {len(u['trials_without_fix'])}{_trials(u['trials_without_fix'])}",
             f"          re-plans on fixes {u['replans']}; bad fixes (outliers > 5 sigma) accepted {u['bad_fixes_accepted']}, "
             f"re-plans on them {u['replans_on_bad_fixes']}{_trials(u['trials_replanned_on_bad_fixes'])}",
         ]

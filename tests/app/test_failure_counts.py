@@ -19,7 +19,7 @@ def account(pings, zone, dropout, outliers, rejected, bad_replans, prior=0):
     fixes = pings - zone - dropout
     return {
         "pings": pings, "fixes": fixes, "outliers": outliers, "lost": lost, "prior": prior, "init": 1 - prior,
-        "accepted": fixes - 1 - rejected, "rejected": rejected, "reset": 0, "implausible": 0,
+        "accepted": max(fixes - (1 - prior) - rejected, 0), "rejected": rejected, "reset": 0, "implausible": 0,
         "outliers_rejected": outliers - bad_replans, "bad_fixes_accepted": bad_replans,
         "replans_on_bad_fixes": bad_replans, "replans_asked": 4,
     }  # fmt: skip
@@ -37,10 +37,12 @@ def test_the_campaign_sums_every_trials_losses_outliers_and_bad_replans():
     assert s is not None
     assert (s["trials"], s["pings"], s["fixes"], s["lost_zone"], s["lost_dropout"], s["lost_range"]) == (3, 39, 19, 14, 6, 0)
     assert (s["outliers"], s["outliers_rejected"], s["replans_on_bad_fixes"], s["replans"]) == (3, 2, 1, 12)
-    assert s["trials_replanned_on_bad_fixes"] == [2] and s["trials_on_prior"] == [1]
+    assert s["trials_replanned_on_bad_fixes"] == [2] and s["prior"] == 1 and s["trials_without_fix"] == [1]
     text = "\n".join(summary_lines({"usbl": s, "faults": None}))
     assert "39 pings, 19 fixes; lost: zone 14, dropout 6" in text
-    assert "re-plans on them 1 (trials 2)" in text and "charted prior: 1 trials" in text
+    assert "re-plans on them 1 (trials 2)" in text and "charted prior: 1 trials, no fix accepted all run: 1 (trials 1)" in text
+    sighted = row(3, account(13, 2, 0, 0, 0, 0, prior=1))  # on the prior at the start, fixes later
+    assert sighted["usbl_accepted"] == 11 and usbl_summary([*rows, sighted])["trials_without_fix"] == [1]
 
 
 def test_fault_trials_missed_without_a_verdict_are_named():
