@@ -63,6 +63,8 @@ def test_a_built_wheel_imports_and_carries_the_data(tmp_path):
     wheel = next(tmp_path.glob("auvdock-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     assert "auvdock/guidance/idvd.py" in names and "auvdock/models/scenarios/offline.toml" in names
+    subpackages = [f"auvdock/{init.parent.name}/__init__.py" for init in sorted((ROOT / "auvdock").glob("*/__init__.py"))]
+    assert len(subpackages) >= 3 and not [p for p in subpackages if p not in names]  # campaign/, benchmark/, reproduce/, ...
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
     code = (

@@ -194,6 +194,7 @@ class Store:
         for n, row in _lines(self.rows_file):
             key = row.get("trial") if isinstance(row, dict) else None
             trial = self.trials.get(key) if isinstance(key, int) and not isinstance(key, bool) else None
+            why: str | None
             if isinstance(row, dict) and trial is None:
                 why = f"trial {repr(key)[:40]} is not one of this campaign's 0 to {len(self.trials) - 1}"
             else:
@@ -202,7 +203,8 @@ class Store:
                 why = f"trial {key} is there twice (first on an earlier line)"
             if why:
                 raise InputError(str(self.rows_file), f"line {n}", f"{why}; delete the line to run its trial again")
-            rows[key] = row
+            assert trial is not None  # a row of no trial has a why
+            rows[trial.trial] = row
         self.paths()  # checked now, before any work
         return list(rows.values())
 
@@ -241,7 +243,7 @@ class Store:
         for n, line in _lines(self.paths_file):
             trial = line.get("trial") if isinstance(line, dict) else None
             xyz = line.get("xyz") if isinstance(line, dict) else None
-            if trial not in self.trials or isinstance(trial, bool) or not _points(xyz):
+            if trial not in self.trials or isinstance(trial, bool) or xyz is None or not _points(xyz):
                 raise InputError(str(self.paths_file), f"line {n}", f"not a path of this campaign's trials ({PATH_FORM}); delete the line")
             out[trial] = xyz
         return out

@@ -1,6 +1,8 @@
 """`auvdock reproduce` at the test's sizes: every figure the report links exists, every table
 has the paper's column beside ours, and bad options are refused before anything is written."""
 
+import contextlib
+import io
 import json
 import re
 from pathlib import Path
@@ -15,7 +17,10 @@ pytestmark = pytest.mark.slow  # the whole evaluation at the test sizes
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce") / "report"
-    assert main(["reproduce", "--tiny", "--out", str(out)]) == 0
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["reproduce", "--tiny", "--workers", "1", "--out", str(out)]) == 0
+    (out.parent / "stdout.txt").write_text(printed.getvalue())
     return out
 
 
@@ -57,6 +62,13 @@ def test_the_campaigns_are_auvdock_montecarlos_and_their_worst_trials_rerun(repo
     for match in commands:
         scenario_file = match.group(1).split()[2]
         assert Path(scenario_file).is_file()  # the trial's own scenario, beside the campaign's rows
+
+
+def test_both_campaigns_run_on_one_cluster(report):
+    lines = (report.parent / "stdout.txt").read_text().splitlines()
+    assert [line for line in lines if "Dask cluster" in line] == ["reproduce: starting a local Dask cluster of 1 worker processes (both campaigns run on it)"]
+    ready = [line for line in lines if "workers ready" in line]
+    assert ready == ["montecarlo: 1 workers ready: running 2 trials", "montecarlo: 1 workers ready: running 1 trials"]  # offline's 2 x 1, online's 1
 
 
 def test_report_records_provenance_and_sizes(report):

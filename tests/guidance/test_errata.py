@@ -7,7 +7,7 @@ import numpy as np
 
 from auvdock.guidance.errata import IDVD_DECISIONS, Decision
 from auvdock.guidance.idvd import _basis
-from auvdock.reproduce import errata
+from auvdock.reproduce.writer import errata
 
 
 def test_every_entry_names_its_equations_and_kind():
