@@ -31,7 +31,7 @@ its result, `--debug` shows the others. docs/cli.md lists the limits and the cas
 Here: `main` and the rule. The options of every subcommand are in auvdock/cli_options.py,
 the subcommands in auvdock/plan_commands.py (plan, compare), auvdock/run_command.py (run),
 auvdock/replay_command.py (replay), auvdock/montecarlo.py, auvdock/benchmark/command.py and
-auvdock/reproduce.py. This module and the parser import only the standard library and
+auvdock/reproduce/. This module and the parser import only the standard library and
 auvdock.errors at load time: numpy, the planners, MuJoCo and Rerun are imported by the
 subcommand that needs them, when it runs.
 """
