@@ -125,7 +125,7 @@ class Lookout:
             changed = update.made + update.grown
         if changed:
             plans.problem = replace(plans.problem, obstacles=self.zones_for(plans.problem, plans.ds, plans.margin()))
-        holding = self.held is not None and plans.current is self.held
+        holding = isinstance(plans.current, HoldPlan)  # this watch's hold or the plan manager's (its tracking guard, sim/plan_manager.py)
         if holding or self._blocked is not None:  # a re-plan on a change or when the last one ended, never superseding one
             ask = plans.job is None and (bool(changed) or k >= self._retry_k)
         else:
