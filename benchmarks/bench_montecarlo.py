@@ -26,11 +26,11 @@ overhead, measured in the same run; with --full also the paper's 400 offline tri
   once each has exited and been waited for) minus the runs' own CPU (the rows'
   cpu_time_s: the trial function's process time on its worker), per trial; and the
   parts of it that the command's own phases report (cluster start, the report).
-- --engine K [--bench-seeds S]: the engine before and after its lean changes, alternated
+- --engine K, --bench-seeds S (either or both): the engine before and after its lean changes, alternated
   --repeat times in one run, each arm a subprocess whose CPU in all processes is counted
   (getrusage of it and of every process it started, each waited for): (a) `montecarlo
   offline --set both --trials K --workers 2` through run_campaign (its report and figures
-  included); (b) with --bench-seeds S, `benchmark --suite quick --seeds S --planners
+  included); (b) --bench-seeds S: `benchmark --suite quick --seeds S --planners
   idvd,baseline --workers 2`, every condition. "before" is the engine of 764fa0a
   reproduced by its three switches: Dask's default upkeep (LEAN_CONFIG emptied), each
   benchmark campaign its own Client (to the shared scheduler) and its own figures and
@@ -154,7 +154,7 @@ def overhead(trials: int, out: Path) -> None:
     print(f"  per trial: {total / n:.3f} s CPU, of which the run {own / n:.3f} s and the rest (overhead) {(total - own) / n:.3f} s")
 
 
-TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s", "replan_cpu_s")
+TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s", "replan_cpu_s", "hazard_replan_cpu_s")
 
 
 def arm(before: bool, what: str, size: int, out: Path) -> None:
@@ -180,7 +180,11 @@ def arm(before: bool, what: str, size: int, out: Path) -> None:
 
 
 def _rows(out: Path) -> list[dict]:
-    rows = [json.loads(line) for f in sorted(out.rglob("trials.jsonl")) for line in f.read_text().splitlines()]
+    """Every campaign's rows in trial order (trials.jsonl holds them as they finished), the
+    timing columns left out, the folder made neutral."""
+    rows: list[dict] = []
+    for f in sorted(out.rglob("trials.jsonl")):
+        rows += sorted((json.loads(line) for line in f.read_text().splitlines()), key=lambda r: r["trial"])
     return [{k: (v.replace(str(out), "DIR") if isinstance(v, str) else v) for k, v in r.items() if k not in TIMING} for r in rows]
 
 
@@ -227,7 +231,7 @@ def main() -> None:
     ap.add_argument("--out", default=None, help="--full: results directory (default: a new temporary one)")
     ap.add_argument("--overhead", type=int, metavar="K", help="only the overhead of `montecarlo offline --set both --trials K`")
     ap.add_argument("--engine", type=int, metavar="K", help="before/after: `montecarlo offline --set both --trials K --workers 2`")
-    ap.add_argument("--bench-seeds", type=int, metavar="S", help="with --engine: also `benchmark --suite quick --seeds S`")
+    ap.add_argument("--bench-seeds", type=int, metavar="S", help="before/after: `benchmark --suite quick --seeds S --workers 2`")
     ap.add_argument("--arm", choices=("before", "after"), help=argparse.SUPPRESS)  # one arm of --engine
     ap.add_argument("--what", choices=("campaign", "benchmark"), help=argparse.SUPPRESS)
     ap.add_argument("--size", type=int, help=argparse.SUPPRESS)
@@ -235,8 +239,9 @@ def main() -> None:
     if args.arm:
         arm(args.arm == "before", args.what, args.size, Path(args.out))
         return
-    if args.engine:
-        engine("campaign", args.engine, args.repeat)
+    if args.engine or args.bench_seeds:
+        if args.engine:
+            engine("campaign", args.engine, args.repeat)
         if args.bench_seeds:
             engine("benchmark", args.bench_seeds, args.repeat)
         return
