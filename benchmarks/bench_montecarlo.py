@@ -26,6 +26,7 @@ overhead, measured in the same run; with --full also the paper's 400 offline tri
   once each has exited and been waited for) minus the runs' own CPU (the rows'
   cpu_time_s: the trial function's process time on its worker), per trial; and the
   parts of it that the command's own phases report (cluster start, the report).
+  --overhead-of "ARGS" does the same for `auvdock montecarlo ARGS --workers 2` (a sweep, say).
 - --engine K, --bench-seeds S (either or both): the engine before and after its lean changes, alternated
   --repeat times in one run, each arm a subprocess whose CPU in all processes is counted
   (getrusage of it and of every process it started, each waited for): (a) `montecarlo
@@ -46,6 +47,8 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import os
+import shlex
 import statistics
 import subprocess
 import sys
@@ -136,11 +139,11 @@ def full(out: Path) -> None:
     print(f"full campaign: {summary['docked']} of {summary['done']} docked, {wall:.1f} s wall for the whole command (exit {proc.returncode}), results in {out}")
 
 
-def overhead(trials: int, out: Path) -> None:
+def overhead(campaign_args: list[str], out: Path) -> None:
     """The campaign's CPU beyond its runs' own, per trial (the module docstring)."""
     import resource
 
-    cmd = [str(Path(sys.executable).parent / "auvdock"), "montecarlo", "offline", "--set", "both", "--trials", str(trials), "--workers", "2", "--out", str(out)]
+    cmd = [str(Path(sys.executable).parent / "auvdock"), "montecarlo", *campaign_args, "--workers", "2", "--out", str(out)]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL)
@@ -151,7 +154,8 @@ def overhead(trials: int, out: Path) -> None:
     own = sum(r["cpu_time_s"] for r in rows)
     n = len(rows)
     print(f"campaign {' '.join(cmd[1:-2])}: {wall:.1f} s wall, {total:.1f} s CPU in all processes, the runs' own {own:.1f} s")
-    print(f"  per trial: {total / n:.3f} s CPU, of which the run {own / n:.3f} s and the rest (overhead) {(total - own) / n:.3f} s")
+    print(f"  per trial: {total / n:.3f} s CPU, of which the run {own / n:.3f} s and the rest (overhead) {(total - own) / n:.3f} s ({n} trials)")
+    print(f"  load average (1, 5, 15 min) at the end: {', '.join(f'{x:.1f}' for x in os.getloadavg())}; results in {out}")
 
 
 TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s", "replan_cpu_s", "hazard_replan_cpu_s")
@@ -230,6 +234,7 @@ def main() -> None:
     ap.add_argument("--full", action="store_true", help="also the 400 offline trials with 2 workers")
     ap.add_argument("--out", default=None, help="--full: results directory (default: a new temporary one)")
     ap.add_argument("--overhead", type=int, metavar="K", help="only the overhead of `montecarlo offline --set both --trials K`")
+    ap.add_argument("--overhead-of", metavar="ARGS", help="only the overhead of `montecarlo ARGS --workers 2` (ARGS quoted, e.g. a sweep)")
     ap.add_argument("--engine", type=int, metavar="K", help="before/after: `montecarlo offline --set both --trials K --workers 2`")
     ap.add_argument("--bench-seeds", type=int, metavar="S", help="before/after: `benchmark --suite quick --seeds S --workers 2`")
     ap.add_argument("--arm", choices=("before", "after"), help=argparse.SUPPRESS)  # one arm of --engine
@@ -245,8 +250,9 @@ def main() -> None:
         if args.bench_seeds:
             engine("benchmark", args.bench_seeds, args.repeat)
         return
-    if args.overhead:
-        overhead(args.overhead, Path(tempfile.mkdtemp(prefix="bench_mc_")) / "offline_both")
+    if args.overhead or args.overhead_of:
+        campaign_args = shlex.split(args.overhead_of) if args.overhead_of else ["offline", "--set", "both", "--trials", str(args.overhead)]
+        overhead(campaign_args, Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_mc_")) / "campaign")
         return
     speedup(args.trials, args.repeat)
     if args.full:

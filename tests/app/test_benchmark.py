@@ -50,6 +50,8 @@ def test_wilson_interval_against_its_closed_form():
     assert lo == pytest.approx(0.0624, abs=5e-5) and hi == pytest.approx(0.1605, abs=5e-5)
     lo, hi = wilson(10, 10)
     assert hi == pytest.approx(1.0) and lo == pytest.approx(10 / (10 + z * z))
+    for n in range(1, 60):  # the interval holds k / n, also where rounding would put a bound past it (k = n)
+        assert all(0.0 <= wilson(k, n)[0] <= k / n <= wilson(k, n)[1] <= 1.0 for k in range(n + 1)), n
 
 
 def test_scores_of_rows_written_by_hand():
