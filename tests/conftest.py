@@ -1,5 +1,6 @@
 """Shared fixtures: scenarios and solved IDVD trajectories (solved once per session)."""
 
+import os
 import tempfile
 from pathlib import Path
 
@@ -10,10 +11,12 @@ from hypothesis.configuration import set_hypothesis_home_dir
 from auvdock.guidance.idvd import IDVD
 from auvdock.scenarios import load_scenario
 
-# Hypothesis writes nothing into the checkout (.hypothesis/): no example database (the
+# Nothing is written into the checkout. Hypothesis (.hypothesis/): no example database (the
 # tests' examples are reproducible from their seeds, derandomize where a test asks), and
 # its other files (the constants it caches from the source) in the system's temporary folder.
 set_hypothesis_home_dir(Path(tempfile.gettempdir()) / "auvdock-hypothesis")
+# pytest's own cache (--lf, --ff) there too: pyproject's cache_dir names this variable.
+os.environ.setdefault("AUVDOCK_PYTEST_CACHE", str(Path(tempfile.gettempdir()) / "auvdock-pytest-cache"))
 settings.register_profile("auvdock", database=None)
 settings.load_profile("auvdock")
 
