@@ -1,7 +1,11 @@
-"""Shared fixtures: scenarios and solved IDVD trajectories (solved once per session)."""
+"""Shared fixtures: scenarios and solved IDVD trajectories (solved once per session); and
+`--cpu-top N`: where the suite's CPU goes (each test's CPU with its fixtures' set-up,
+this process's and its waited children's, as /usr/bin/time counts them; per file too)."""
 
 import os
+import resource
 import tempfile
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -30,3 +34,44 @@ def offline():
 def idvd_offline(offline):
     """IDVD solutions of the offline scenario, keyed by node count."""
     return {n: IDVD(n).solve(offline) for n in (25, 50, 75)}
+
+
+# ---------------------------------------------------------------- --cpu-top N
+def pytest_addoption(parser):
+    parser.addoption("--cpu-top", type=int, default=0, metavar="N", help="list the N tests and files that took the most CPU (children included)")
+
+
+def _cpu_s() -> float:
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+_CPU: dict[str, float] = {}
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """A test's CPU with its set-up and tear-down (a module fixture's on its first test; a
+    child's when it is waited for, e.g. a cluster's workers when the cluster closes)."""
+    if not item.config.getoption("--cpu-top"):
+        yield
+        return
+    start = _cpu_s()
+    yield
+    _CPU[item.nodeid] = _cpu_s() - start
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    top = config.getoption("--cpu-top")
+    if not top or not _CPU:
+        return
+    files = Counter()
+    for nodeid, cpu in _CPU.items():
+        files[nodeid.split("::")[0]] += cpu
+    write = terminalreporter.write_line
+    terminalreporter.section(f"CPU (user + system, children waited for): {sum(_CPU.values()):.1f} s in {len(_CPU)} tests")
+    for name, cpu in files.most_common(top):
+        write(f"{cpu:8.1f} s  {name}")
+    write("")
+    for nodeid, cpu in sorted(_CPU.items(), key=lambda kv: -kv[1])[:top]:
+        write(f"{cpu:8.1f} s  {nodeid}")

@@ -307,5 +307,6 @@ def test_sigterm_during_a_campaign_keeps_its_trials_and_says_how_to_resume(tmp_p
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143
     assert one_line(err).startswith("auvdock: terminated (SIGTERM); ") and "--resume finishes the campaign" in err
-    result = run_campaign(Campaign.create(str(scenario), "dock", trials=4, seed=0, out=out), workers=1, existing=Existing.RESUME, progress=None)
-    assert sorted(r["trial"] for r in result.rows) == [0, 1, 2, 3]
+    resumed = Campaign.create(str(scenario), "dock", trials=4, seed=0, out=out)
+    result = run_campaign(resumed, workers=1, existing=Existing.RESUME, progress=None, figures=False)  # the rows are the claim here
+    assert sorted(r["trial"] for r in result.rows) == [0, 1, 2, 3] and result.complete
