@@ -162,6 +162,19 @@ def _stratified(file: str, c: dict, data: dict) -> dict:
     return dict(law=law, exponent=c["exponent"], roughness=c["roughness"], seabed=seabed)
 
 
+def anchored(tables: dict, folder: Path) -> dict:
+    """The tables with a relative `[current] file` made absolute against `folder` (the
+    scenario file's): tables handed on without their file (a campaign's trials, written to
+    and read from another folder) then read the grid the file meant, not one in the
+    working folder."""
+    current = tables.get("current")
+    if not isinstance(current, dict) or not isinstance(current.get("file"), str) or not current["file"]:
+        return tables
+    if Path(current["file"]).is_absolute():
+        return tables
+    return {**tables, "current": {**current, "file": str((folder / current["file"]).resolve())}}
+
+
 def _grid(file: str, path: Path | None, c: dict, data: dict) -> tuple:
     from .sim.current import grid_covers, read_grid
 

@@ -50,6 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..current_table import anchored
 from ..errors import FieldError, ScenarioError
 from ..guidance.planners import check_nodes
 from ..scenarios import load_scenario, read_tables
@@ -201,6 +202,7 @@ class Campaign:
             raise FieldError("campaign", "hydro", f"must lie in [0, 1), got {hydro}")
         assert sc.path is not None  # a scenario loaded from a name or path names its file
         _, text, tables = read_tables(sc.path)
+        tables = anchored(tables, sc.path.parent)  # a trial's tables are read with no file beside them
         if out is not None and str(out) == "":
             raise FieldError("campaign", "out", "needs a folder name, got ''")
         check_axes(str(scenario), tables, sweep)

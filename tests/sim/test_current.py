@@ -137,3 +137,27 @@ def test_montecarlo_currents_set_draws_the_mean_speed_and_direction(tmp_path):
         assert t.tables["current"]["model"] == "gauss_markov" and t.seed == c.seed + t.index
         drawn.append((x, y))
     assert len(set(drawn)) == 20
+
+
+def test_a_campaigns_trials_read_the_grid_beside_the_scenario_file(tmp_path, monkeypatch):
+    """A grid file named relative to its scenario file is read from there by every trial (whose
+    tables are loaded with no file), whatever the working folder; the grid's values reach the
+    trial's current (a field of 0.1 m/s north everywhere, against covers_route.csv's)."""
+    from auvdock.campaign import Campaign
+    from auvdock.campaign.draws import trial_list
+
+    base = (Path(__file__).resolve().parents[2] / "models" / "scenarios" / "offline.toml").read_text()
+    head, rest = base.split("[current]")
+    folder = tmp_path / "site"
+    folder.mkdir()
+    rows = ["x,y,z,vn,ve,vd"] + [f"{x},{y},{z},0.1,0.0,0.0" for x in (0.0, 300.0) for y in (0.0, 300.0) for z in (0.0, 40.0)]
+    (folder / "uniform.csv").write_text("\n".join(rows) + "\n")
+    (folder / "site.toml").write_text(head + '[current]\nmodel = "grid"\nfile = "uniform.csv"\n\n' + rest[rest.index("[limits]") :])
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # no uniform.csv here
+    c = Campaign.create(str(folder / "site.toml"), set="start", trials=2, out=tmp_path / "mc")
+    for t in trial_list(c):
+        assert Path(t.tables["current"]["file"]) == (folder / "uniform.csv").resolve()
+        s = load_scenario(t.tables, t.scenario_name)
+        assert np.allclose(s.water.nominal(s.problem.x0[:3]), (0.1, 0.0))
