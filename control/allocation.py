@@ -103,6 +103,11 @@ class ThrustAllocator:
 
     def allocate(self, tau: Sequence[float]) -> list[float]:
         """Thrusts for the wrench `tau` (one value per row), each within its limit."""
+        f = self.unsaturated(tau)
+        return f if f is not None else self._redistribute(np.asarray(tau, dtype=float))
+
+    def unsaturated(self, tau: Sequence[float]) -> list[float] | None:
+        """The thrusts for `tau` when none is past its limit, else None."""
         if self.held:
             tau = [a - b for a, b in zip(tau, self.offset, strict=True)]
         f = []
@@ -111,7 +116,7 @@ class ThrustAllocator:
                 s += c * tau[j]
             f.append(s)
             if s > hi or s < -hi:
-                return self._redistribute(np.asarray(tau, dtype=float))
+                return None
         return f
 
     def room(self, tau: Sequence[float], row: int) -> tuple[float, float]:

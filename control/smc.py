@@ -237,10 +237,11 @@ class SlidingModeController:
             wrench = [Tu - u2 * hx, Ty - u2 * hy, Tw - u2 * hz, M_rest, Tr - u2 * hn]
         else:
             wrench = [Tu, Ty, Tw, M_rest, Tr]
-        if Ty_ff:  # within what the thrusters have left once every other row is served
-            lo, hi = m.thrusters.room(wrench, 1)
+        thrust = m.thrusters.unsaturated([wrench[0], wrench[1] + Ty_ff, *wrench[2:]]) if Ty_ff else None
+        if thrust is None:  # the feed-forward only within what the thrusters have left once every other row is served
+            lo, hi = m.thrusters.room(wrench, 1) if Ty_ff else (0.0, 0.0)
             wrench[1] += max(lo, min(hi, Ty_ff))
-        thrust = m.thrusters.allocate(wrench)
+            thrust = m.thrusters.allocate(wrench)
         info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "v_d": v_d, "tau": (Tu, Tw, Tr, M_cmd)}
         return thrust, fins, info
 
