@@ -75,9 +75,7 @@ class Estimator:
 
     def _truth(self) -> tuple[float, ...]:
         if self._field is not None:
-            q = self._qpos
-            current_at(*self._field, q[0], q[1], q[2], self._data.time, self._water)
-            self._frame[3:] = self._water[:3]
+            return true_state_in_field(self._qpos, self._qvel, self._xipos, self._frame, *self._field, self._data.time, self._water)
         return true_state_row(self._qpos, self._qvel, self._xipos, self._frame)
 
     @property
@@ -122,6 +120,15 @@ def gauss_markov(w: np.ndarray, a: float, state: np.ndarray) -> np.ndarray:
 
 def _estimate(row: tuple[float, ...]) -> Estimate:
     return Estimate(row[:3], row[3:6], row[6:12], row[12:])
+
+
+@compiled
+def true_state_in_field(qpos, qvel, xipos, frame, spec, series, profile, grid, t, water) -> tuple:
+    """`true_state_row` in a current that varies: the field sampled at the CB at time t into
+    `water` (sim/current.py's 15) and `frame`'s current first, in the same compiled call."""
+    current_at(spec, series, profile, grid, qpos[0], qpos[1], qpos[2], t, water)
+    frame[3], frame[4], frame[5] = water[0], water[1], water[2]
+    return true_state_row(qpos, qvel, xipos, frame)
 
 
 @compiled
