@@ -21,8 +21,10 @@ noise, the returns to zones, the ping's log) timed inside the same run.
 
 Wall time is wall time (time.perf_counter); CPU time (time.process_time) is printed
 beside it because the host is shared. The repeats are interleaved (run, recording,
-bare physics) so the three see the same load. The once-per-process costs of the compiled
-routines (sim/jit.py) are printed apart: numba's import and the first run's extra time.
+bare physics) so the three see the same load; the constant, Gauss-Markov and grid runs
+take turns at going first, and their ratio is also given as the median of each repeat's.
+The once-per-process costs of the compiled routines (sim/jit.py) are printed apart:
+numba's import and the first run's extra time.
 """
 
 import argparse
@@ -91,12 +93,13 @@ def main():
     rows = {"run to T": [], "run with terminal phase": [], "run with recording": [], "bare physics": [], **{f"run {k}": [] for k in currents}}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
-            for name, varied in currents.items():
-                wall, cpu, (r, _) = timed(run, varied, to_T)
-                rows[f"run {name}"].append((wall, cpu))
-            wall, cpu, (result, log) = timed(run, scenario, to_T)
-            assert abs(r.drho_m - result.drho_m) < 1e-6, "the varying currents must fly the same run"
-            rows["run to T"].append((wall, cpu))
+            runs = [("run to T", scenario), *((f"run {name}", varied) for name, varied in currents.items())]
+            flown = {}
+            for name, case in runs[i % len(runs) :] + runs[: i % len(runs)]:  # each first in turn: no case always after the same work
+                wall, cpu, flown[name] = timed(run, case, to_T)
+                rows[name].append((wall, cpu))
+            result, log = flown["run to T"]
+            assert all(abs(r.drho_m - result.drho_m) < 1e-6 for r, _ in flown.values()), "the varying currents must fly the same run"
             wall, cpu, (terminal, tlog) = timed(run, scenario, config)
             rows["run with terminal phase"].append((wall, cpu))
             w2, c2, _ = timed(write_recording, Path(tmp) / f"r{i}.rrd", scenario, terminal, tlog)
@@ -108,8 +111,10 @@ def main():
     print(f"120 s offline run, median of {args.repeat}, one core (wall s, CPU s, real-time factor by wall, ratio to the bare physics by CPU)")
     for name, (wall, cpu) in med.items():
         print(f"  {name:<33} {wall:7.3f} s wall {cpu:7.3f} s CPU {T / wall:6.0f}x real time  {cpu / med['bare physics'][1]:5.2f}x bare")
+    constant = np.array(rows["run to T"])[:, 1]
     for name in currents:
-        print(f"  run {name}: {med[f'run {name}'][1] / med['run to T'][1]:.3f}x the constant current's CPU")
+        paired = float(np.median(np.array(rows[f"run {name}"])[:, 1] / constant))
+        print(f"  run {name}: {med[f'run {name}'][1] / med['run to T'][1]:.3f}x the constant current's CPU (median of the paired ratios {paired:.3f}x)")
     extra = med["run with terminal phase"][1] / med["run to T"][1] - 1.0
     print(f"the terminal phase ({terminal.outcome}, {terminal.t_final_s - T:.2f} s after T): {100 * extra:+.1f}% CPU over the run to T")
     print(f"  bare physics per physics step: {1e6 * med['bare physics'][1] / steps:.1f} us CPU ({steps} steps)")
