@@ -1,5 +1,16 @@
 """Actuator commands: slew-rate limits and saturation on the commanded thrusts and fin
-angles, and the thrust-to-command map (force, or propeller speed n with T = k n|n|).
+angles, and the thrust-to-command map (force, or propeller speed n).
+
+In `speed` mode a thruster gives T = kT n|n| - kTa |n| u_a (sim/hydrodynamics.py: the
+thrust falls with the advance speed u_a through the water along its axis), so the shaft
+speed for a thrust T is the root of that quadratic on the side of T's sign, u_a taken from
+the navigation's velocity through the water (`apply(..., nu)`; the vehicle's own knowledge,
+never the truth): with b = kTa u_a, n = (b + sqrt(b^2 + 4 kT T)) / (2 kT) for T >= 0 and
+n = -(sqrt(b^2 - 4 kT T) - b) / (2 kT) for T < 0 (b = 0: the static n = sign(T) sqrt(|T| / kT)).
+Decision: a propeller is never asked to windmill (0 < n < b / kT, where it gives a small
+drag instead of thrust); a small negative thrust is made by reversing it. Without that
+inversion the SMC's surge feedback took up the loss (REMUS's propeller loses about 10% of
+its thrust at 0.5 m/s).
 
 The first-order lags themselves are the MuJoCo actuators' filter dynamics (their
 activation is the lagged command; see the vehicle's MJCF and sim/hydrodynamics.py).
@@ -28,6 +39,10 @@ class ActuatorCommander:
         self.max = np.array([t.max for t in P.thrusters] + [P.fins.max] * n_fins)
         self.rate = np.array([t.rate for t in P.thrusters] + [P.fins.rate] * n_fins)
         self.k = np.array([t.kT for t in P.thrusters])
+        # per thruster kTa times its axis (body frame): b = kTa u_a = this . (u, v, w)
+        axes = np.asarray(P.geometry.thruster_axis, dtype=float).reshape(-1, 3) if P.geometry is not None else np.zeros((n, 3))
+        self._advance = np.array([t.kTa for t in P.thrusters])[:, None] * axes
+        self._b = np.zeros(n)
         self.speed_mode = world.thrust_mode == "speed"
         self.last = [0.0] * (n + n_fins)  # the command in force (thrusts N, fins rad)
         self.saturated = np.zeros(n + n_fins, dtype=np.int64)  # control steps at a limit
@@ -39,28 +54,38 @@ class ActuatorCommander:
         self.held: dict[int, float] = {}  # faulted actuators: index -> the value they are held at
         self._act = world.data.act
 
-    def start_from(self, thrust) -> None:
-        """Start with these thrusts already delivered (steady motion at t = 0): commands and lags."""
+    def start_from(self, thrust, nu=None) -> None:
+        """Start with these thrusts already delivered (steady motion at t = 0, `nu` the
+        velocity through the water then, as in `apply`): commands and lags."""
         n = self.n_thrusters
         self.last[:n] = [float(f) for f in thrust]
         self._last[:] = self.last
         act = np.asarray(thrust, dtype=float)
         if self.speed_mode:
-            act = np.sign(act) * np.sqrt(np.abs(act) / self.k)
+            self._advance_of(nu)
+            act = np.array([shaft_speed(float(T), float(k), float(b)) for T, k, b in zip(act, self.k, self._b, strict=True)])
         self._act[:n] = act
         self._ctrl[:n] = act
+
+    def _advance_of(self, nu) -> None:
+        """b = kTa u_a per thruster for the velocity through the water `nu` (None: 0, the static map)."""
+        self._b[:] = self._advance @ np.asarray(nu[:3], dtype=float) if nu is not None else 0.0
 
     def hold(self, index: int, value: float) -> None:
         """Actuator `index` no longer follows commands: it is driven to `value` (N or rad) at
         its own slew limit and stays there (a fault: sim/faults.py)."""
         self.held[index] = float(value)
 
-    def apply(self, thrust, fins) -> list[float]:
-        """Rate-limit and saturate, write data.ctrl; returns the limited command (thrusts N, fins rad)."""
+    def apply(self, thrust, fins, nu=None) -> list[float]:
+        """Rate-limit and saturate, write data.ctrl; returns the limited command (thrusts N, fins
+        rad). `nu`: the estimated velocity through the water (u, v, w, ...), for the shaft
+        speeds of `speed` mode (module docstring; None: the static map)."""
         desired = (*thrust, *fins)
         if self.held:
             desired = tuple(self.held.get(i, v) for i, v in enumerate(desired))
-        limit_commands(desired, self._last, self._limits, self.saturated, self._ctrl, self._k_speed)
+        if self.speed_mode:
+            self._advance_of(nu)
+        limit_commands(desired, self._last, self._limits, self.saturated, self._ctrl, self._k_speed, self._b)
         self.last = self._last.tolist()
         return self.last
 
@@ -70,11 +95,12 @@ class ActuatorCommander:
 
 
 @compiled
-def limit_commands(desired, last, limits, saturated, ctrl, k_speed) -> None:
+def limit_commands(desired, last, limits, saturated, ctrl, k_speed, b) -> None:
     """Each actuator's command moved from `last` towards `desired` by at most its slew per
     step and held within its limit (`limits` rows: slew, limit, saturation edge), in place;
     counts the steps at a limit and writes the MuJoCo controls: the command, or for a
-    thruster with kT in `k_speed` the shaft speed n = sign(T) sqrt(|T| / kT)."""
+    thruster with kT in `k_speed` the shaft speed that gives it at b = kTa u_a (the module
+    docstring)."""
     for i in range(len(last)):
         w, c = desired[i], last[i]
         step, hi, edge = limits[i, 0], limits[i, 1], limits[i, 2]
@@ -83,4 +109,12 @@ def limit_commands(desired, last, limits, saturated, ctrl, k_speed) -> None:
         if c >= edge or c <= -edge:
             saturated[i] += 1
         last[i] = c
-        ctrl[i] = math.copysign(math.sqrt(abs(c) / k_speed[i]), c) if i < len(k_speed) else c
+        ctrl[i] = shaft_speed(c, k_speed[i], b[i]) if i < len(k_speed) else c
+
+
+@compiled
+def shaft_speed(T, kT, b) -> float:
+    """The shaft speed n giving thrust T = kT n|n| - kTa |n| u_a, b = kTa u_a (module docstring)."""
+    if T >= 0.0:
+        return (b + math.sqrt(b * b + 4.0 * kT * T)) / (2.0 * kT)
+    return -(math.sqrt(b * b - 4.0 * kT * T) - b) / (2.0 * kT)

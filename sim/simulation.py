@@ -155,7 +155,8 @@ class Simulation:
 
     def _start_motion(self) -> None:
         """The plan's steady motion at t = 0 (placed by `_place`): its thrusts delivered."""
-        self.commander.start_from(self.controller.trim(float(self.plans.current.controls_at(0)[0])))
+        x0 = self.scenario.problem.x0
+        self.commander.start_from(self.controller.trim(float(self.plans.current.controls_at(0)[0])), (x0[4], 0.0, x0[5]))
 
     @property
     def t(self) -> float:
@@ -180,7 +181,7 @@ class Simulation:
         sp, ref_pos = self._guidance(k, truth, est)
         self._wp = sp.wp
         thrust, fins, _ = self.controller.command(est, sp)
-        cmd = self.commander.apply(thrust, fins)
+        cmd = self.commander.apply(thrust, fins, est.nu)
         self._record(k * self.dt_c, truth, ref_pos, cmd)
         n = self.n_sub if self.terminal is not None else min(self.n_sub, self.n_phys - self.steps_done)
         self._physics(n)

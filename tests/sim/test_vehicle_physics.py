@@ -309,3 +309,25 @@ def test_commands_are_slew_limited_and_saturated(mode):
     k = [t.kT for t in P.thrusters] if mode == "speed" else [1.0] * 5
     thrust_ctrl = [math.copysign(math.sqrt(abs(c) / kT), c) if mode == "speed" else c for c, kT in zip(last[:5], k, strict=True)]
     assert world.data.ctrl.tolist() == pytest.approx(thrust_ctrl + last[5:])
+
+
+def test_speed_mode_asks_for_the_shaft_speed_that_gives_the_thrust_at_the_advance_speed():
+    """`speed` mode: the commander's shaft speed n for a thrust T solves T = kT n|n| - kTa |n|
+    u_a (sim/hydrodynamics.py's propeller), u_a = the thruster's axis . (u, v, w) through the
+    water, on the side of T's sign; with no velocity given, the static n = sign(T) sqrt(|T| / kT)."""
+    from auvdock.sim.actuators import ActuatorCommander
+
+    world = World(thrust_mode="speed")
+    P, cmd = world.params, ActuatorCommander(world, 0.02)
+    axes = P.geometry.thruster_axis
+    nu = (0.5, 0.04, -0.03)
+    assert P.thrusters[0].kTa > 0.0  # the propeller loses thrust with its advance
+    for T in (8.0, 0.3, -0.3, -8.0):
+        thrust = [T, 0.5 * T, -0.5 * T, 0.25 * T, T]
+        cmd.start_from(thrust, nu)
+        for i, th in enumerate(P.thrusters):
+            n, u_a = float(world.data.ctrl[i]), float(np.dot(axes[i], nu[:3]))
+            assert th.kT * n * abs(n) - th.kTa * abs(n) * u_a == pytest.approx(thrust[i], abs=1e-9)
+            assert math.copysign(1.0, n) == math.copysign(1.0, thrust[i])
+        cmd.start_from(thrust)  # no velocity: the static map
+        assert world.data.ctrl[0] == pytest.approx(math.copysign(math.sqrt(abs(T) / P.thrusters[0].kT), T), abs=1e-12)
