@@ -18,6 +18,11 @@ the DS frame: x along the axis from the mouth, its distance from the axis):
 - `bounced`: it touched the dock (sim/contact.py) and then backed out by `abort_m`;
 - `timeout`: none of these within `timeout_s` after T (stuck against the cone, say).
 A nose already past the latch at T (the vehicle ran ahead of its plan) is judged at T.
+A nose farther from the funnel's mouth at T than the phase can travel (`approach_speed`
+x `timeout_s`, 10 m) is `missed` at T, without homing: the homing law steers straight for
+the DS and knows no no-fly zone, and from that far it would cross water no plan cleared
+(a vehicle 20 m off at T, narrow-gap stress variant seed 50064, came within 1 mm of a
+zone's hull clearance homing for 20 s) for a capture it could not make in time.
 """
 
 from __future__ import annotations
@@ -101,6 +106,9 @@ class TerminalPhase:
         x_prev, self.x_prev = self.x_prev, x
         self.deepest = max(self.deepest, x)
         after = t - self.t0
+        reach = self.config.approach_speed * self.config.timeout
+        if after == 0.0 and math.hypot(x, radial) > reach:
+            return self._decide("missed", f"t = {t:.2f} s: the nose {math.hypot(x, radial):.1f} m from the funnel's mouth at T, beyond the terminal phase's reach ({reach:g} m): not homed")
         if x >= f.latch_x and (x_prev < f.latch_x or after == 0.0):
             if radial > f.throat_radius:
                 return self._decide("missed", f"t = {t:.2f} s: the nose passed the latch plane outside the tube ({radial:.2f} m off the axis)")

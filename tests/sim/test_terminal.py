@@ -57,6 +57,17 @@ def test_a_plan_aimed_beside_the_funnel_is_not_captured():
     assert result.ended == "terminal" and result.outcome in ("missed", "bounced", "timeout") and not result.captured
 
 
+def test_a_vehicle_beyond_the_terminal_phases_reach_at_T_is_missed_without_homing():
+    """The plan aimed 15 m beside the DS: at T the nose is farther from the funnel's mouth
+    than approach_speed x timeout; the phase judges it missed at T and never homes (the
+    homing law knows no no-fly zone)."""
+    result, _ = run(aimed_off(15.0), RunConfig(seed=1))
+    cg_off = np.linalg.norm(np.asarray(result.position_at_T) - np.asarray(SHORT.dock.position))  # the DS frame's origin: the mouth
+    assert cg_off > SHORT.terminal.approach_speed * SHORT.terminal.timeout + 2.0  # the nose is within 2 m of the CG
+    assert result.ended == "terminal" and result.outcome == "missed" and "reach" in result.message
+    assert result.t_final_s == pytest.approx(SHORT.problem.T, abs=0.02) and result.homing_frames == 0
+
+
 def test_the_table_and_the_recording_show_the_capture_and_the_contacts(tmp_path, off_axis_run):
     result, log = off_axis_run
     table = run_report(result)
