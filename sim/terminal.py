@@ -109,7 +109,7 @@ class TerminalPhase:
         reach = self.config.approach_speed * self.config.timeout
         off = math.hypot(x, radial)
         if after == 0.0 and off > reach:
-            return self._decide("missed", f"t = {t:.2f} s: the nose {off:.1f} m from the funnel's mouth at T, beyond the phase's reach ({reach:g} m): not homed")
+            return self._decide("missed", f"t = {t:.2f} s: the nose {off:.1f} m from the funnel's mouth at T, past the phase's reach ({reach:g} m): not homed")
         if x >= f.latch_x and (x_prev < f.latch_x or after == 0.0):
             if radial > f.throat_radius:
                 return self._decide("missed", f"t = {t:.2f} s: the nose passed the latch plane outside the tube ({radial:.2f} m off the axis)")
