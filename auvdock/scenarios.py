@@ -35,8 +35,7 @@ from .sim.hazards import SHAPES, Hazard, make_hazard, size_keys
 from .sim.hull import TRACKING_ALLOWANCE, cross_radius, planner_margin
 from .sim.navigation import NavigationDrift
 from .sim.noise import EstimatorNoise
-from .sim.plan_manager import ReplanPolicy
-from .sim.scenario import MonteCarloRanges, Scenario
+from .sim.scenario import MonteCarloRanges, ReplanPolicy, Scenario
 from .sim.sonar_model import SonarModel
 from .sim.terminal import TerminalConfig
 from .sim.usbl import USBL_ERRORS, UsblModel

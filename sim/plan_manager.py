@@ -98,6 +98,7 @@ from .active_plan import ActivePlan, HoldPlan
 from .ds_tracker import DsTracker
 from .hull import planner_margin
 from .results import PlanRecord
+from .scenario import ReplanPolicy  # the [replan] table, data of the scenario
 
 NAV_SIGMAS = 3.0
 TRACKING_MEMORY_S = 30.0
@@ -108,16 +109,6 @@ GUARD_EVERY = 5  # control ticks between the tracking guard's predictions
 GUARD_HORIZON_S = 20.0  # s of plan ahead the guard looks at
 GUARD_STOP_S = 8.0  # s: a predicted contact this near stops the vehicle
 HOLD_RETRY_S = 5.0  # s between re-plans asked for while holding
-
-
-@dataclass(frozen=True)
-class ReplanPolicy:
-    """How re-plans are made (scenario table `[replan]`, docs/scenarios.md)."""
-
-    slice_evaluations: int = 25  # planner evaluations per control tick
-    max_evaluations: int = 1000  # planner evaluations per re-plan, all ticks
-    min_remaining: float = 10.0  # s: no re-plan closer to T than this (the terminal correction does the rest)
-    cpu_deadline_s: float | None = None  # optional CPU seconds per re-plan (the outcome then depends on the host)
 
 
 @dataclass

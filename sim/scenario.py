@@ -14,7 +14,6 @@ from .faults import Fault
 from .hazards import Hazard
 from .navigation import NavigationDrift
 from .noise import EstimatorNoise
-from .plan_manager import ReplanPolicy
 from .sonar_model import SonarModel
 from .terminal import TerminalConfig
 from .usbl import UsblModel
@@ -22,6 +21,18 @@ from .vehicle import DEFAULT_VEHICLE
 
 if TYPE_CHECKING:  # sim/current.py compiles with numba: imported when a run asks for the water
     from .current import CurrentSpec
+
+
+@dataclass(frozen=True)
+class ReplanPolicy:
+    """How re-plans are made (scenario table `[replan]`, docs/scenarios.md; sim/plan_manager.py
+    makes them). Here, beside the scenario's other tables as data, so that loading a scenario
+    imports no planner (a refused scenario stays fast, benchmarks/bench_startup.py)."""
+
+    slice_evaluations: int = 25  # planner evaluations per control tick
+    max_evaluations: int = 1000  # planner evaluations per re-plan, all ticks
+    min_remaining: float = 10.0  # s: no re-plan closer to T than this (the terminal correction does the rest)
+    cpu_deadline_s: float | None = None  # optional CPU seconds per re-plan (the outcome then depends on the host)
 
 
 @dataclass(frozen=True)

@@ -139,3 +139,19 @@ def test_the_parser_and_refused_flags_import_no_numerics():
         "assert not [m for m in ours if m.startswith(commands)], ours\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd="/")
+
+
+def test_a_refused_scenario_and_campaign_import_no_planner_numerics():
+    """Loading a scenario (to refuse it, or a campaign's flags) needs numpy only: no scipy,
+    numba, MuJoCo, Dask or matplotlib (the refusal stays a fraction of a second,
+    benchmarks/bench_startup.py; a planner's class imported by the loader once cost 0.35 s)."""
+    code = (
+        "import sys, contextlib, io\n"
+        "from auvdock.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        "    assert main(['plan', 'no_such_scenario']) == 2 and main(['plan', 'missing.toml']) == 2\n"
+        "    assert main(['montecarlo', 'offline', '--trials', '0']) == 2\n"
+        "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'matplotlib', 'distributed', 'mujoco', 'rerun', 'casadi', 'numba'})\n"
+        "assert not heavy, heavy\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd="/", capture_output=True)
