@@ -11,13 +11,14 @@ what the varying current's machinery costs (the field sampled at the vehicle eve
 physics step, the truth and the current estimator every control tick, the re-plan
 trigger), not a different flight or its re-plans.
 
-    python benchmarks/bench_run.py [--repeat 7]
+    python benchmarks/bench_run.py [--repeat 7] [--sonar]
 
 Then the forward-looking sonar's cost at its default rate (sim/sonar.py, 5 Hz): the
 offline run without and with a `[sonar]` (no hazards: the same flight, so the difference
 is the sonar's pings and the zone map's work on the dock's and seabed's returns), and the
 built-in `hazards` run with the CPU of the sonar watch itself (`Lookout.ping`: ray casting,
-noise, the returns to zones, the ping's log) timed inside the same run.
+noise, the returns to zones, the ping's log) timed inside the same run. `--sonar` prints
+only these.
 
 Wall time is wall time (time.perf_counter); CPU time (time.process_time) is printed
 beside it because the host is shared. The repeats are interleaved (run, recording,
@@ -85,7 +86,10 @@ def timed(f, *args):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--sonar", action="store_true", help="only the sonar's share of a run's CPU")
     args = ap.parse_args()
+    if args.sonar:
+        return sonar_share(args.repeat)
     scenario = load_scenario("offline")
     config, to_T = RunConfig(), RunConfig(terminal=False)
     first = timed(run, scenario, config)[1]  # warm caches: numba loads (or compiles) its routines here
