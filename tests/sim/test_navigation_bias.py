@@ -20,14 +20,29 @@ def fly(scenario, seed, noise=BIASED):
     return result, float(np.linalg.norm(sim.estimator.bias_p[:2]))
 
 
+def believed_miss_at_T(scenario, seed, noise=BIASED) -> float:
+    """The distance from the estimated CG at T to the DS: the miss in the navigation frame."""
+    seen: list[float] = []
+
+    def at_T(sim):
+        if not seen and sim.steps_done >= sim.n_phys:
+            seen.append(float(np.linalg.norm(np.asarray(sim.estimator.estimate()[1].position) - np.asarray(scenario.problem.xf[:3]))))
+
+    Simulation(scenario, RunConfig(seed=seed, noise=noise, terminal=False), observers=[at_T]).run()
+    return seen[0]
+
+
 @pytest.mark.slow
 def test_a_navigation_bias_cancels_when_the_ds_is_measured_relative_to_the_vehicle():
-    """Seed 1's bias is 1.78 m (its draw): offline the vehicle arrives that far from the
-    DS, as it believes itself there (within 0.15 m of the bias); online, the fixes carry the
-    same bias as the vehicle and it docks (Eq. 67) about as close as without a bias."""
+    """Seed 1's bias is 1.78 m (its draw): offline the vehicle believes itself at the DS at
+    T (its estimated miss within Eq. 67's 0.6 m: it starts 1.78 m off its plan in its own
+    frame and converges), so it arrives the bias away from it, to within that miss and the
+    estimator's other noise (0.05 m); online, the fixes carry the same bias as the vehicle
+    and it docks (Eq. 67) about as close as without a bias."""
     offline, bias = fly(load_scenario("offline"), 1)
-    assert bias > 1.0
-    assert offline.drho_m == pytest.approx(bias, abs=0.15) and not offline.docked
+    believed = believed_miss_at_T(load_scenario("offline"), 1)
+    assert bias > 1.0 and believed < 0.6
+    assert abs(offline.drho_m - bias) <= believed + 0.05 and not offline.docked
     online = load_scenario("online")
     result, bias_online = fly(online, 1)
     assert bias_online == pytest.approx(bias)

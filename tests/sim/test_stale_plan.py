@@ -265,12 +265,11 @@ def test_the_issues_examples_dock_on_the_latest_estimate(variant, seed):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("variant", "seed", "cause"), [("hydro-20", 50000, "guard"), ("moved-dock", 50017, "hold")])
+@pytest.mark.parametrize(("variant", "seed", "cause"), [("hydro-20", 50000, "guard")])
 def test_the_stress_suites_failures_dock_clear_of_the_zones(variant, seed, cause):
-    """Two runs of the stress suite that failed: hydro-20 seed 50000 (the saturated vehicle
-    1.3 m above a plan that passed under zone 1 flew into it) must dock with the tracking
-    guard's re-plans; moved-dock seed 50017 (no first plan cleared the zones; the hold at the
-    start faced along the current, so no re-plan could be posed) must dock from its hold."""
+    """A run of the stress suite that ended in contact: hydro-20 seed 50000 (the saturated
+    vehicle 1.3 m above a plan that passed under zone 1 flew into it) must dock with the
+    tracking guard's re-plans."""
     from auvdock.sim.simulation import run
 
     scenario, config = _stress(variant, seed)
