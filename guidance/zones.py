@@ -47,6 +47,15 @@ def clearances(traj: Trajectory, problem: Problem, samples: int = SAMPLES) -> np
     return np.array([np.min(np.linalg.norm(path - ob.center, axis=1)) - ob.radius - problem.vehicle_radius for ob in problem.obstacles])
 
 
+def first_inside(points: np.ndarray, obstacles, margin: float) -> int | None:
+    """The index of the first of `points` (n, 3) within `margin` of a zone's surface, or None."""
+    inside = np.zeros(len(points), dtype=bool)
+    for ob in obstacles:
+        inside |= np.linalg.norm(points - np.asarray(ob.center), axis=1) < ob.radius + margin
+    hit = np.flatnonzero(inside)
+    return int(hit[0]) if len(hit) else None
+
+
 def shrink_to_start(start, obstacles: tuple[Obstacle, ...], margin: float) -> tuple[tuple[Obstacle, ...], list[int]]:
     """The zones with those whose inflated sphere holds `start` shrunk to put it on the
     surface (radius at least 1 mm), and the indices of the zones shrunk."""

@@ -41,6 +41,7 @@ from ..control.traveling_wp import TravelingWaypoint, extend_path, float_rows
 from ..guidance.interpolate import resample
 from ..guidance.problem import Problem
 from ..guidance.trajectory import Trajectory
+from ..guidance.zones import first_inside
 
 
 def smoothstep(s: np.ndarray) -> np.ndarray:
@@ -115,12 +116,8 @@ class ActivePlan:
         looking `nodes` ahead at every `every`-th node; None when it does not
         (sim/plan_manager.py, the tracking guard)."""
         j = self._kv
-        p = self.positions[j : j + nodes + 1 : every] + np.asarray(self._off)
-        inside = np.zeros(len(p), dtype=bool)
-        for z in zones:
-            inside |= np.linalg.norm(p - np.asarray(z.center), axis=1) < z.radius + clearance
-        hit = np.flatnonzero(inside)
-        return int(hit[0]) * every if len(hit) else None
+        hit = first_inside(self.positions[j : j + nodes + 1 : every] + np.asarray(self._off), zones, clearance)
+        return None if hit is None else hit * every
 
     def setpoint(self, k: int, est: Estimate, seen=None) -> tuple[Setpoint, tuple[float, ...]]:
         """The controller's reference at step k, and the plan's own position then. `seen`:

@@ -49,7 +49,7 @@ import numpy as np
 from ..control.smc import Estimate
 from ..guidance.detour import DetourPlanner, detours
 from ..guidance.problem import Obstacle, ProblemError
-from ..guidance.zones import shrink_to_start
+from ..guidance.zones import first_inside, shrink_to_start
 from .active_plan import ActivePlan, HoldPlan
 from .dock import Dock
 from .hazard_map import HazardMap, MapUpdate
@@ -187,11 +187,8 @@ class Lookout:
         zones = self.map.obstacles()
         j0 = min(max(k - plan.k0, 0), plan.last)
         p = plan.positions[j0:]
-        inside = np.zeros(len(p), dtype=bool)
-        for z in zones:
-            inside |= np.linalg.norm(p - np.asarray(z.center), axis=1) < z.radius + margin
-        hit = np.flatnonzero(inside)
-        return k + int(hit[0]) if len(hit) else k + len(p)
+        hit = first_inside(p, zones, margin)
+        return k + (len(p) if hit is None else hit)
 
     def zones_for(self, problem, ds, margin: float) -> tuple[Obstacle, ...]:
         """The charted zones and the sonar's, shrunk off the start and the DS (module docstring)."""

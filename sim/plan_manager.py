@@ -147,7 +147,7 @@ class PlanManager:
         self.allowance = _allowance(scenario)
         self.hull = self.problem.vehicle_radius - self.allowance  # the hull's bounding sphere about the CG
         self._guarded: ActivePlan | None = None  # the plan the guard last made stale
-        self._retry_k = 0
+        self._retry_k, self._retry_steps = 0, int(round(HOLD_RETRY_S / dt_c))  # the next re-plan from a hold, and the period
         self.job: _Job | None = None
         self.pending: list[str] = []
         self._route = None  # the next re-plan's planner, from `invalidate`
@@ -253,7 +253,7 @@ class PlanManager:
         if isinstance(plan, HoldPlan):
             if self.job is None and k >= self._retry_k:
                 self.request_replan("hold")
-                self._retry_k = k + int(round(HOLD_RETRY_S / self.dt_c))
+                self._retry_k = k + self._retry_steps
             return
         zones = self.problem.obstacles
         ahead = plan.predicted_conflict(zones, self.hull + self.nav_margin, int(GUARD_HORIZON_S / self.dt_c)) if zones else None
@@ -265,7 +265,7 @@ class PlanManager:
             self.invalidate("guard")
         if ahead * self.dt_c < GUARD_STOP_S:
             self.current = HoldPlan.facing_current(est.position, self.problem.current, est.euler[2], k, self.lookahead)
-            self._retry_k = k + int(round(HOLD_RETRY_S / self.dt_c))
+            self._retry_k = k + self._retry_steps
             self.holds.append(t)
             if self.fallback is None:
                 self.fallback = f"t = {t:.1f} s: the vehicle, {plan.offset:.2f} m off its plan, would reach a zone's margin in {ahead * self.dt_c:.1f} s: held"
