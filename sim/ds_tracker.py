@@ -7,19 +7,31 @@ is worth a re-plan (sim/plan_manager.py asks this module every control tick).
   tick and adds the fix to the navigated position at the ping, not to the one at arrival
   (0.4 m/s x 0.7 s = 0.28 m of error otherwise at 130 m).
 - Each fix's covariance is the error model's at the range the filter believes (the
-  estimate's, from the navigated transducer) plus the navigation's own variance at the
-  ping; between fixes the filter's covariance grows by the navigation variance gained
-  meanwhile (dead reckoning, sim/navigation.py).
+  estimate's, from the navigated transducer) plus the navigation's fast noise at the ping
+  (the estimator's Gauss-Markov noise, correlated over 1 s, so independent from one ping
+  to the next 10 s later). The rest of the navigation error is not the fix's: its bias is
+  common to the fixes and the vehicle (the filter's DS lives in the navigation frame, and
+  the bias cancels in the arrival), and its dead-reckoning drift moves that frame, so
+  between fixes the filter's covariance grows by the navigation variance gained meanwhile
+  (sim/navigation.py). (Before, each fix carried the navigation's whole variance, bias
+  included: with a 2 m bias every fix claimed 2 m, and the 0.1 m fix at 11 m was averaged
+  with the far ones.)
 - Re-plan rule (decision): a fix the filter accepts re-plans when the estimate has moved
   more than `UsblModel.replan_shift` (0.1 m, a sixth of Eq. 67's 0.6 m) from the DS the
   plan in force was made for, or when the estimate's worst one-sigma has fallen below
   `replan_sharpen` (half) of what it was then; a restart of the filter always re-plans; a
   rejected fix never does. Every accepted fix still moves the aim (the plan manager's
   terminal correction), whatever the rule says.
-- No fix before the start (every ping of the wait lost: a zone between the start and the
-  DS, say): the first plan aims at the DS's charted position, known to `prior_sigma`
-  (5 m by default) per horizontal axis and a tenth of it in depth, and the filter starts
-  from it with that covariance.
+- The chart (decision): the filter starts from the DS's charted position, known to
+  `prior_sigma` (5 m by default) per horizontal axis and a tenth of it in depth (the
+  operator laid the dock from a ship with GNSS), and every fix, the first one too, is
+  gated and fused against it. Without it the first fix would start the filter alone, and
+  Eq. (68)'s sigma(D) = k D^2 evaluated at a fix that came out short is too small (the
+  filter was over-confident at the first far fixes, average NEES up to 4.4 against 3;
+  usbl-2x seed 50104's first fix, 76 m short, then locked every good fix out). The
+  vehicle waits up to 20 pings for a fix the filter takes before the mission clock
+  starts; when none comes (every ping of the wait lost: a zone between the start and the
+  DS, say), the first plan aims at the chart (`prior` in the summary).
 - A fix that places the DS outside the water column (above the surface, z < 0, or below
   the deepest water the problem allows, z > z_max: a multipath outlier turned by tens of
   degrees at 130 m can put it 12 m above the surface) is physically impossible and is
@@ -79,11 +91,14 @@ class DsUpdate:
 
 
 class DsTracker:
-    def __init__(self, model: UsblModel, true_ds, seed: int, steps: int, dt_c: float, world=None, z_max: float = math.inf):
+    def __init__(self, model: UsblModel, true_ds, seed: int, steps: int, dt_c: float, world=None, z_max: float = math.inf, nav_noise_var: float = 0.0):
         """`z_max` (m): the deepest a DS can lie (the problem's depth limit); a fix placing it
-        deeper, or above the surface, is rejected as implausible."""
+        deeper, or above the surface, is rejected as implausible. `nav_noise_var` (m^2 per
+        axis): the navigation's fast noise at a ping, each fix's own share of the navigation
+        error (see the module's docstring)."""
         self.model = model
         self.z_max = z_max
+        self.nav_noise_var = nav_noise_var
         self.sensor = UsblSensor(model, np.asarray(true_ds, dtype=float), seed, world)
         self.filter = DsFilter(model.gate)
         self.dt_c = dt_c
@@ -93,29 +108,38 @@ class DsTracker:
         self._planned_ds: np.ndarray | None = None  # the estimate the plan in force was made for
         self._planned_sigma = math.inf
         self._var_at_update = 0.0
+        self.chart: tuple[np.ndarray, np.ndarray] | None = None  # the charted DS and its covariance
+        self.set_out_on_chart = False  # no fix taken before the start: the first plan aimed at the chart
 
     def planned(self, ds) -> None:
         """The plan manager made a plan for this DS estimate (the reference of the re-plan rule)."""
         self._planned_ds, self._planned_sigma = np.asarray(ds, dtype=float), self.filter.sigma
 
     def first(self, truth_position, nav_position, nav_var: float) -> DsUpdate:
-        """The fix the vehicle waits for before the mission clock starts (up to FIRST_FIX_TRIES
-        pings); when none comes (the line of sight blocked at the start), the DS's charted
-        position: the true one off by N(0, prior_sigma^2) per axis, drawn once per run."""
+        """The filter starts from the DS's charted position (the true one off by
+        N(0, prior_sigma^2) per axis, a tenth of it in depth, drawn once per run); the vehicle
+        then waits up to FIRST_FIX_TRIES pings for a fix the filter accepts before the
+        mission clock starts. When none comes (the line of sight blocked at the start), the
+        first plan aims at the chart."""
         self.nav[0], self.nav_var[0] = nav_position, nav_var
+        self._var_at_update = nav_var  # the drift is counted from the start on
+        sigma = self.model.prior_sigma * np.array([1.0, 1.0, PRIOR_DEPTH_SHARE])
+        chart = self.sensor.ds + np.random.default_rng([self.sensor.seed, 3]).normal(0.0, 1.0, 3) * sigma
+        # the chart is in the world, the filter in the navigation frame: the chart there is
+        # off by the navigation's error too (its bias included, sim/estimator.py)
+        self.chart = (chart, np.diag(sigma**2 + np.array([nav_var, nav_var, 0.0])))
+        self.filter.start(*self.chart)
+        self.log.append(
+            {"t_ping": 0.0, "t": 0.0, "range_m": math.nan, "outcome": "chart", "d2": 0.0, "outlier": False, "bad": False, "error_m": math.nan, "replan": False}
+        )
         for _ in range(FIRST_FIX_TRIES):
             fix = self.sensor.ping(0.0, truth_position)
             if fix.relative is not None:
                 update = self._take(fix, 0)
-                if update is not None:  # the first plausible fix starts the filter
+                if update is not None:  # the first fix the filter takes
                     return update
-        sigma = self.model.prior_sigma * np.array([1.0, 1.0, PRIOR_DEPTH_SHARE])
-        prior = self.sensor.ds + np.random.default_rng([self.sensor.seed, 3]).normal(0.0, 1.0, 3) * sigma
-        self.filter.update(prior, np.diag(sigma**2))
-        self.log.append(
-            {"t_ping": 0.0, "t": 0.0, "range_m": math.nan, "outcome": "prior", "d2": 0.0, "outlier": False, "bad": False, "error_m": math.nan, "replan": False}
-        )
-        return DsUpdate(prior, False, "", None)
+        self.set_out_on_chart = True
+        return DsUpdate(chart, False, "", None)
 
     def tick(self, k: int, truth_position, nav_position, nav_var: float) -> list[DsUpdate]:
         """Record the navigation at tick k, ping when due; the updates of the fixes arrived."""
@@ -136,11 +160,15 @@ class DsTracker:
             return None
         f = self.filter
         self._predict(var)
-        x, P = (z, np.zeros((3, 3))) if f.x is None else (f.x, f.P)
-        R = self.model.covariance(x, P, p, var)
+        assert f.x is not None and f.P is not None  # started from the chart
+
+        def cov(ds: np.ndarray, P: np.ndarray) -> np.ndarray:
+            return self.model.covariance(ds, P, p, self.nav_noise_var, fix=z)
+
+        R = cov(f.x, f.P)
         e = fix.relative - fix.true_relative  # the fix's own error (the simulation's accounting)
-        row["bad"] = fix.outlier and _mahalanobis2(e, P + R) > BAD_FIX_SIGMAS**2
-        step = f.update(z, R)
+        row["bad"] = fix.outlier and _mahalanobis2(e, f.P + R) > BAD_FIX_SIGMAS**2
+        step = f.update(z, cov)
         row.update(outcome=step.outcome, d2=step.d2)
         if step.outcome == "rejected":
             return None
@@ -156,8 +184,8 @@ class DsTracker:
 
     def _cause(self, outcome: str, x: np.ndarray, sigma: float) -> str | None:
         """The re-plan cause of an accepted fix (the plan record's `cause`), or None."""
-        if outcome == "init":
-            return None  # the first fix: the first plan aims at it
+        if self._planned_ds is None:
+            return None  # before the first plan: it aims at the estimate
         if outcome == "reset":
             return "fix reset"
         moved = math.inf if self._planned_ds is None else float(np.linalg.norm(x - self._planned_ds))
@@ -172,7 +200,8 @@ class DsTracker:
         """For the run JSON: the sensor's counts and what the filter and the guidance did with the fixes."""
         out = self.sensor.summary()
         outcomes = [r["outcome"] for r in self.log]
-        out.update({k: outcomes.count(k) for k in ("prior", "init", "accepted", "rejected", "reset", "implausible")})
+        out.update({k: outcomes.count(k) for k in ("accepted", "rejected", "reset", "implausible")})
+        out["prior"] = int(self.set_out_on_chart)
         out["outliers_rejected"] = sum(r["outlier"] and r["outcome"] in ("rejected", "implausible") for r in self.log)
         out["bad_fixes_accepted"] = sum(r["bad"] and r["outcome"] != "rejected" for r in self.log)
         out["replans_on_bad_fixes"] = sum(r["bad"] and r["replan"] for r in self.log)

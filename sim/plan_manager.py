@@ -125,8 +125,21 @@ class _Job:
 class PlanManager:
     """The first plan, the DS estimate, the re-plans and the plan in force."""
 
-    def __init__(self, scenario, planner, steps: int, dt_c: float, seed: int, extension: float, lookahead: float, nav_sigma: float = 0.0, world=None):
-        """`world` (the run's MuJoCo scene) lets the USBL cast its line of sight (sim/usbl.py)."""
+    def __init__(
+        self,
+        scenario,
+        planner,
+        steps: int,
+        dt_c: float,
+        seed: int,
+        extension: float,
+        lookahead: float,
+        nav_sigma: float = 0.0,
+        world=None,
+        nav_noise: float = 0.0,
+    ):
+        """`world` (the run's MuJoCo scene) lets the USBL cast its line of sight (sim/usbl.py);
+        `nav_noise` (m): the navigation's fast noise, each USBL fix's own share of it (sim/ds_tracker.py)."""
         self.problem: Problem = scenario.problem
         self.tolerance = scenario.dock.tolerance  # Eq. (67): the scores' units
         self.policy: ReplanPolicy = scenario.replan
@@ -135,7 +148,8 @@ class PlanManager:
         self.extension, self.lookahead = extension, lookahead
         model = scenario.usbl
         # the USBL fixes through the DS filter (sim/ds_tracker.py); the true DS is the scenario's
-        self.tracker = DsTracker(model, self.problem.xf[:3], seed + 7919, steps, dt_c, world, self.problem.limits.z_max) if model is not None else None
+        z_max = self.problem.limits.z_max
+        self.tracker = DsTracker(model, self.problem.xf[:3], seed + 7919, steps, dt_c, world, z_max, nav_noise**2) if model is not None else None
         self.nav_var = nav_sigma**2  # the navigation's variance per horizontal axis (on_tick updates it)
         self.last_replan = steps - int(math.ceil(self.policy.min_remaining / dt_c))
         self.records: list[PlanRecord] = []

@@ -118,7 +118,8 @@ class Simulation:
             self.water.seen = (float(problem.current[0]), float(problem.current[1]))
         first = replace(scenario, problem=replace(problem, current=self._see_current_at_start())) if self._varying else scenario
         sigma = math.hypot(self.estimator.noise.position, self.estimator.noise.position_bias)
-        self.plans = PlanManager(first, planner, self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead, sigma, self.world)
+        plans = (self.K, self.dt_c, config.seed, config.extension, config.gains.lookahead, sigma, self.world, self.estimator.noise.position)
+        self.plans = PlanManager(first, planner, *plans)
         self.water.plan_made(0.0)
         self.controller = controller if controller is not None else SlidingModeController(ControlModel.from_vehicle(self.world.params.nominal()), config.gains)
         self.commander = ActuatorCommander(self.world, self.dt_c)

@@ -89,24 +89,32 @@ class UsblModel:
         """s from a ping to its fix: the two-way travel time plus processing (0 without latency)."""
         return 2.0 * slant_range / self.sound_speed + self.processing_delay if self.latency else 0.0
 
-    def covariance(self, ds, ds_cov, transducer, nav_var: float) -> np.ndarray:
+    def covariance(self, ds, ds_cov, transducer, nav_var: float, fix=None) -> np.ndarray:
         """3 x 3 covariance of a fix (the DS in world NED) about a DS believed at `ds` with
-        covariance `ds_cov` from the transducer at `transducer` (the range and the line of
-        sight are the believed ones: a noisy fix's own range would bias sigma(D) = k D^2
-        upwards by Jensen's inequality), `nav_var` (m^2 per axis)
-        the navigation's variance at the ping (the fix is added to the navigated position):
-        Eq. (68)'s delta x DS has E[delta^2 DS DS^T] = sigma^2 (ds ds^T + P) (scalar) or its
-        diagonal (per_axis); range_bearing: (range_sigma D)^2 along the line of sight and
-        (bearing_sigma D)^2 across."""
-        rel = np.asarray(ds, dtype=float) - np.asarray(transducer, dtype=float)
+        covariance `ds_cov` from the transducer at `transducer` (the range is the believed
+        one: a noisy fix's own range would make sigma(D) = k D^2 too small for a fix that
+        came out short), `nav_var` (m^2 per axis) the navigation's variance at the ping (the
+        fix is added to the navigated position). Eq. (68)'s error delta x DS has
+        E[delta^2 |DS|^2] = sigma^2 (|ds|^2 + tr P); `scalar`: all of it along the ray from
+        the NED origin through the fix `fix` (the scaled DS lies exactly on the true DS's
+        ray; the believed DS's ray, used when no fix is given, is off it by the estimate's
+        error, which the product delta x (DS - ds) turns into a heavy-tailed error across it,
+        several times the covariance's there: the over-confidence at the far fixes);
+        `per_axis`: sigma^2 diag(ds_i^2 + P_ii); `range_bearing`: (range_sigma D)^2 along
+        the line of sight and (bearing_sigma D)^2 across."""
+        ds, ds_cov = np.asarray(ds, dtype=float), np.asarray(ds_cov, dtype=float)
+        rel = ds - np.asarray(transducer, dtype=float)
         D = float(np.linalg.norm(rel))
         if self.error == "range_bearing":
             u = rel / max(D, 1e-9)
             along = np.outer(u, u)
             sensor = (self.range_sigma * D) ** 2 * along + (self.bearing_sigma * D) ** 2 * (np.eye(3) - along)
+        elif self.error == "scalar":
+            ray = ds if fix is None else np.asarray(fix, dtype=float)
+            u = ray / max(float(np.linalg.norm(ray)), 1e-9)
+            sensor = (self.sigma_coeff * D * D) ** 2 * (float(ds @ ds) + float(np.trace(ds_cov))) * np.outer(u, u)
         else:
-            second = np.outer(ds, ds) + np.asarray(ds_cov, dtype=float)
-            sensor = (self.sigma_coeff * D * D) ** 2 * (second if self.error == "scalar" else np.diag(np.diag(second)))
+            sensor = (self.sigma_coeff * D * D) ** 2 * np.diag(ds * ds + np.diag(ds_cov))
         return sensor + nav_var * np.eye(3)
 
 

@@ -23,40 +23,61 @@ def approach(n_fixes: int = 12) -> np.ndarray:
     return START + np.linspace(0.0, 1.0, n_fixes)[:, None] * (end - START)
 
 
+CHART_SIGMA = np.array([5.0, 5.0, 0.5])  # the chart's one-sigma per axis (sim/ds_tracker.py's default)
+
+
+def cov_at(model: UsblModel, p, z):
+    """The fix z's covariance function for the filter (as sim/ds_tracker.py builds it)."""
+    return lambda ds, P: model.covariance(ds, P, p, NAV_SIGMA**2, fix=z)
+
+
 def fly(model: UsblModel, rng, draws: int):
-    """Per draw and fix: the filter's error and covariance; fixes as the sensor gives them
-    (the DS relative to the transducer, plus the navigation's error at the ping)."""
+    """Per draw and fix: the filter's error, covariance and outcome; the filter starts from a
+    chart drawn about the truth, fixes as the sensor gives them (the DS relative to the
+    transducer, plus the navigation's error at the ping)."""
     path = approach()
     errors, covs = np.zeros((draws, len(path), 3)), np.zeros((draws, len(path), 3, 3))
+    rejected = np.zeros((draws, len(path)), dtype=bool)
     for i in range(draws):
         usbl, f = Usbl(model, TRUE_DS, rng), DsFilter()
+        f.start(TRUE_DS + rng.normal(0.0, 1.0, 3) * CHART_SIGMA, np.diag(CHART_SIGMA**2))
         for j, p in enumerate(path):
             nav_error = rng.normal(0.0, NAV_SIGMA, 3)
             z = p + nav_error + (usbl.fix(p) - p)
-            ds, P = (z, np.zeros((3, 3))) if f.x is None else (f.x, f.P)
-            f.update(z, model.covariance(ds, P, p + nav_error, NAV_SIGMA**2))
-            errors[i, j], covs[i, j] = f.x - (TRUE_DS + 0.0), f.P
-    return errors, covs
+            rejected[i, j] = f.update(z, cov_at(model, p + nav_error, z)).outcome == "rejected"
+            errors[i, j], covs[i, j] = f.x - TRUE_DS, f.P
+    return errors, covs, rejected
+
+
+@pytest.fixture(scope="module", params=["range_bearing", "per_axis", "scalar"])
+def flights(request):
+    """1000 draws of the approach per error model (shared by the NEES and the gate-rate tests)."""
+    return request.param, fly(UsblModel(error=request.param), np.random.default_rng(20), 1000)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("error, consistent_from", [("range_bearing", 0), ("per_axis", 7), ("scalar", 8)])
-def test_nees_over_1000_draws_lies_within_the_chi_square_bounds(error, consistent_from):
+def test_nees_over_1000_draws_lies_within_the_chi_square_bounds(flights):
     """The average NEES over N = 1000 draws at each fix, times N, is chi-square with 3N
-    degrees of freedom for a consistent filter: inside its two-sided 99% interval (the
-    navigation error is part of each fix: the truth is the world DS). The range-bearing
-    model is linear enough at every fix. Eq. (68)'s errors of 7% at the first fix (131 m)
-    make sigma(D) = k D^2 evaluated at the first fix's own range a heavy-tailed guess (a
-    short fix claims too small a sigma): the filter is over-confident by at most 1.45x at
-    the first fixes and consistent from the 8th (per axis; 66 m) and 9th (scalar; 55 m)."""
-    draws = 1000
-    model = UsblModel(error=error)
-    e, P = fly(model, np.random.default_rng(20), draws)
+    degrees of freedom for a consistent filter: inside its two-sided 99% interval at every
+    fix (the navigation error is part of each fix: the truth is the world DS). Before the
+    chart start and the scalar model's error along the fix's own ray, Eq. (68)'s first
+    fixes gave an average NEES up to 4.4 (scalar) against these bounds of 2.7-3.3."""
+    error, (e, P, _) = flights
+    draws = e.shape[0]
     nees = np.einsum("dki,dkij,dkj->dk", e, np.linalg.inv(P), e).mean(axis=0)
     lo, hi = stats.chi2.ppf([0.005, 0.995], 3 * draws) / draws
-    late = nees[consistent_from:]
-    assert np.all((lo < late) & (late < hi)), (error, nees.round(3), lo, hi)
-    assert np.all(nees < 1.45 * 3.0), nees.round(3)
+    assert np.all((lo < nees) & (nees < hi)), (error, nees.round(3), lo, hi)
+
+
+@pytest.mark.slow
+def test_the_gate_refuses_good_fixes_at_its_nominal_rate(flights):
+    """Every fix here is good (no outlier): the gate at the chi-square 99.9% quantile must
+    refuse 0.1% of them, so over 12000 fixes the count lies inside the binomial's 99.9%
+    interval (before: 0.4-0.6% of the good fixes of online-harsh were refused)."""
+    error, (_, _, rejected) = flights
+    n = rejected.size
+    lo, hi = stats.binom.ppf([0.0005, 0.9995], n, 0.001)
+    assert lo <= rejected.sum() <= hi, (error, int(rejected.sum()), lo, hi, rejected.sum(axis=0))
 
 
 def test_the_gate_is_the_chi_square_quantile():
@@ -77,11 +98,11 @@ def test_an_injected_20_m_outlier_never_moves_the_estimate(error, ranges):
         usbl, f = Usbl(model, TRUE_DS, rng), DsFilter()
         for _ in range(3):
             z = usbl.fix(p)
-            f.update(z, model.covariance(z if f.x is None else f.x, np.zeros((3, 3)) if f.P is None else f.P, p, NAV_SIGMA**2))
+            f.update(z, cov_at(model, p, z))
         x, P = f.x.copy(), f.P.copy()
         v = rng.normal(size=3)
         bad = TRUE_DS + 20.0 * v / np.linalg.norm(v)
-        step = f.update(bad, model.covariance(f.x, f.P, p, NAV_SIGMA**2))
+        step = f.update(bad, cov_at(model, p, bad))
         assert step.outcome == "rejected" and step.moved == 0.0
         assert np.array_equal(f.x, x) and np.array_equal(f.P, P)
 
@@ -94,11 +115,11 @@ def test_a_first_fix_that_lied_is_dropped_after_two_good_fixes_agree():
     rng = np.random.default_rng(5)
     usbl, f = Usbl(model, TRUE_DS, rng), DsFilter()
     liar = TRUE_DS + np.array([0.0, 30.0, 0.0])
-    f.update(liar, model.covariance(liar, np.zeros((3, 3)), p, NAV_SIGMA**2))
+    f.update(liar, cov_at(model, p, liar))
     outcomes = []
     for _ in range(4):
         z = usbl.fix(p)
-        outcomes.append(f.update(z, model.covariance(f.x, f.P, p, NAV_SIGMA**2)).outcome)
+        outcomes.append(f.update(z, cov_at(model, p, z)).outcome)
     assert outcomes[:2] == ["rejected", "reset"] and outcomes[2:] == ["accepted", "accepted"]
     e = f.x - TRUE_DS
     assert float(e @ np.linalg.solve(f.P, e)) < stats.chi2.ppf(0.999, 3)
@@ -106,7 +127,31 @@ def test_a_first_fix_that_lied_is_dropped_after_two_good_fixes_agree():
 
 def test_predict_adds_the_navigation_drift_to_the_horizontal_axes_only():
     f = DsFilter()
-    f.update(TRUE_DS, np.eye(3) * 0.04)
+    f.start(TRUE_DS, np.eye(3) * 0.04)
     f.predict(0.25)
     assert np.allclose(np.diag(f.P), [0.29, 0.29, 0.04])
     assert f.sigma == pytest.approx(math.sqrt(0.29))
+
+
+def test_a_first_fix_far_short_cannot_lock_the_gate_out():
+    """usbl-2x seed 50104's case, with no chart: Eq. (68) at twice its coefficient, the
+    first fix 76 m short (delta = -0.39, 2.8 sigma at 131 m) starts the filter with a sigma
+    evaluated at its own short range, and every good fix after it is refused by the gate.
+    Two refused good fixes agree with each other under their covariance at their own mean,
+    so the filter restarts from them by the third fix and is consistent afterwards (before,
+    their agreement was judged at the wrong estimate's range and all 11 were refused)."""
+    model = UsblModel(sigma_coeff=8.2e-6)
+    path = approach()
+    rng = np.random.default_rng(50104)
+    for _ in range(50):
+        usbl, f = Usbl(model, TRUE_DS, rng), DsFilter()
+        liar = TRUE_DS * (1.0 - 76.0 / np.linalg.norm(TRUE_DS))
+        f.update(liar, cov_at(model, path[0], liar))
+        outcomes = []
+        for p in path[1:]:
+            z = usbl.fix(p)
+            outcomes.append(f.update(z, cov_at(model, p, z)).outcome)
+        assert "reset" in outcomes[:3], outcomes
+        assert outcomes.count("rejected") <= 3, outcomes
+        e = f.x - TRUE_DS
+        assert float(e @ np.linalg.solve(f.P, e)) < CHI2_3DOF_999, (e, outcomes)

@@ -74,7 +74,9 @@ def test_a_stale_plan_loses_to_a_new_plan_slightly_over_a_bound():
     beats infeasible, on bounds alone) kept the stale plan."""
     scenario = load_scenario("online")
     planner = Counting(excess=0.02, T=scenario.problem.T)
-    pm = manager(scenario, planner)
+    # seed 0: seed 3's first estimate (the chart fused with its first fix) puts the moved
+    # DS where IDVD's budget ends 0.0015 of a penalty inside a zone margin
+    pm = manager(scenario, planner, seed=0)
     before = pm.current
     k = round(scenario.usbl.period / pm.dt_c) // 2  # between the start's fix and the next
     moved = pm.ds + np.array([3.0, 0.0, 0.0])
@@ -265,11 +267,13 @@ def test_the_issues_examples_dock_on_the_latest_estimate(variant, seed):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("variant", "seed", "cause"), [("hydro-20", 50000, "guard")])
+@pytest.mark.parametrize(("variant", "seed", "cause"), [("hydro-20", 50043, "guard")])
 def test_the_stress_suites_failures_dock_clear_of_the_zones(variant, seed, cause):
-    """A run of the stress suite that ended in contact: hydro-20 seed 50000 (the saturated
-    vehicle 1.3 m above a plan that passed under zone 1 flew into it) must dock with the
-    tracking guard's re-plans."""
+    """A run of the stress suite where the tracking guard re-plans must dock clear of the
+    zones. The example was hydro-20 seed 50000 (it ended in contact before the guard: the
+    saturated vehicle 1.3 m above a plan that passed under zone 1 flew into it); since the
+    DS filter starts from the chart (sim/ds_tracker.py) that run docks with no guard
+    re-plan, and seed 50043 is the first of 50000-50059 where the guard fires."""
     from auvdock.sim.simulation import run
 
     scenario, config = _stress(variant, seed)

@@ -171,8 +171,9 @@ def test_the_tracker_places_a_late_fix_at_the_navigated_position_of_its_ping():
 def test_a_first_fix_above_the_surface_is_rejected_and_the_first_plan_aims_at_the_next():
     """A multipath outlier that puts the DS 12 m above the surface (a bearing turned by 20
     deg at 130 m: online-harsh with transparent zones, seed 41) must not reach the
-    filter: the first plan is posed for the next fix, not refused as a problem with z < 0
-    (RunError, before the water-column check in sim/ds_tracker.py)."""
+    filter: the first plan is posed for the chart fused with the next fix alone, not refused
+    as a problem with z < 0 (RunError, before the water-column check in sim/ds_tracker.py)."""
+    from auvdock.guidance.ds_filter import DsFilter
     from auvdock.guidance.idvd import IDVD
     from auvdock.scenarios import load_scenario
     from auvdock.sim.plan_manager import PlanManager
@@ -194,8 +195,11 @@ def test_a_first_fix_above_the_surface_is_rejected_and_the_first_plan_aims_at_th
         pm = PlanManager(scenario, IDVD(30), 6000, 0.02, 0, 6.0, 1.0, nav_sigma=0.1)
     finally:
         UsblSensor.ping = original
-    assert pm.ds == pytest.approx(start + good, abs=1e-9)
-    assert [r["outcome"] for r in pm.tracker.log] == ["implausible", "init"]
+    alone = DsFilter()
+    alone.start(*pm.tracker.chart)
+    alone.update(start + good, lambda ds, P: scenario.usbl.covariance(ds, P, start, pm.tracker.nav_noise_var, fix=start + good))
+    assert pm.ds == pytest.approx(alone.x, abs=1e-9)
+    assert [r["outcome"] for r in pm.tracker.log] == ["chart", "implausible", "accepted"]
     summary = pm.tracker.summary()
     assert summary["implausible"] == 1 and summary["outliers_rejected"] == 1
-    assert pm.records[0].flown and pm.records[0].perceived_ds == pytest.approx(list(start + good), abs=1e-6)
+    assert pm.records[0].flown and pm.records[0].perceived_ds == pytest.approx(list(alone.x), abs=1e-6)
