@@ -106,10 +106,9 @@ class CurrentKnowledge:
         self.planned_t = -math.inf
 
     def update(self, truth: tuple[float, float], est: Estimate) -> tuple[float, float]:
-        """This tick's current as the guidance sees it (the estimator runs either way: its
-        error is recorded)."""
-        estimate = self.estimator.update(est)
-        self.seen = (float(truth[0]), float(truth[1])) if self.known else estimate
+        """This tick's current as the guidance sees it: the truth when it is known (the
+        estimator then does not run: nothing would read it), else the estimate."""
+        self.seen = (truth[0], truth[1]) if self.known else self.estimator.update(est)
         return self.seen
 
     def plan_made(self, t: float) -> None:

@@ -58,6 +58,8 @@ class Estimator:
         self._field = None if world.field.uniform else world.field.arrays()
         self._water = world.field.sample(0.0, d.qpos[:3])
         self._frame = np.array([*self.rg, *self._water[:3]])
+        w = self._water
+        self.true_current = (float(w[0]), float(w[1]), float(w[2]))  # the water at the CB as of the last state read (world, m/s)
         self.exact = noise == EstimatorNoise.none()
         # one-sigma per channel: position (3), euler (3), nu (6), ground velocity (3)
         self.sigma = np.array([n.position, n.position, n.depth, n.attitude, n.attitude, n.heading] + [n.velocity] * 3 + [n.rate] * 3 + [n.velocity] * 3)
@@ -75,13 +77,10 @@ class Estimator:
 
     def _truth(self) -> tuple[float, ...]:
         if self._field is not None:
-            return true_state_in_field(self._qpos, self._qvel, self._xipos, self._frame, *self._field, self._data.time, self._water)
+            row = true_state_in_field(self._qpos, self._qvel, self._xipos, self._frame, *self._field, self._data.time, self._water)
+            self.true_current = row[15], row[16], row[17]
+            return row
         return true_state_row(self._qpos, self._qvel, self._xipos, self._frame)
-
-    @property
-    def true_current(self) -> tuple[float, float, float]:
-        """The water's velocity at the CB as of the last state read (world, m/s)."""
-        return float(self._frame[3]), float(self._frame[4]), float(self._frame[5])
 
     def true_state(self) -> Estimate:
         return _estimate(self._truth())
@@ -119,16 +118,17 @@ def gauss_markov(w: np.ndarray, a: float, state: np.ndarray) -> np.ndarray:
 
 
 def _estimate(row: tuple[float, ...]) -> Estimate:
-    return Estimate(row[:3], row[3:6], row[6:12], row[12:])
+    return Estimate(row[:3], row[3:6], row[6:12], row[12:15])
 
 
 @compiled
 def true_state_in_field(qpos, qvel, xipos, frame, spec, series, profile, grid, t, water) -> tuple:
-    """`true_state_row` in a current that varies: the field sampled at the CB at time t into
-    `water` (sim/current.py's 15) and `frame`'s current first, in the same compiled call."""
+    """`true_state_row` in a current that varies, followed by the water's velocity at the CB
+    (18 floats): the field sampled at the CB at time t into `water` (sim/current.py's 15)
+    and `frame`'s current first, in the same compiled call."""
     current_at(spec, series, profile, grid, qpos[0], qpos[1], qpos[2], t, water)
     frame[3], frame[4], frame[5] = water[0], water[1], water[2]
-    return true_state_row(qpos, qvel, xipos, frame)
+    return (*true_state_row(qpos, qvel, xipos, frame), water[0], water[1], water[2])
 
 
 @compiled
