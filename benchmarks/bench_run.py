@@ -11,14 +11,16 @@ what the varying current's machinery costs (the field sampled at the vehicle eve
 physics step, the truth and the current estimator every control tick, the re-plan
 trigger), not a different flight or its re-plans.
 
-    python benchmarks/bench_run.py [--repeat 7] [--sonar]
+    python benchmarks/bench_run.py [--repeat 7] [--sonar | --currents]
 
 Then the forward-looking sonar's cost at its default rate (sim/sonar.py, 5 Hz): the
 offline run without and with a `[sonar]` (no hazards: the same flight, so the difference
 is the sonar's pings and the zone map's work on the dock's and seabed's returns), and the
 built-in `hazards` run with the CPU of the sonar watch itself (`Lookout.ping`: ray casting,
 noise, the returns to zones, the ping's log) timed inside the same run. `--sonar` prints
-only these.
+only these. `--currents` prints only the varying currents' CPU beside the constant's (the
+three runs alone, each first in turn: many repeats at little cost, the ratio's noise on a
+loaded host being the runs' own).
 
 Wall time is wall time (time.perf_counter); CPU time (time.process_time) is printed
 beside it because the host is shared. The repeats are interleaved (run, recording,
@@ -87,23 +89,22 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--sonar", action="store_true", help="only the sonar's share of a run's CPU")
+    ap.add_argument("--currents", action="store_true", help="only the varying currents' CPU beside the constant current's")
     args = ap.parse_args()
     if args.sonar:
         return sonar_share(args.repeat)
+    if args.currents:
+        return currents_only(args.repeat)
     scenario = load_scenario("offline")
     config, to_T = RunConfig(), RunConfig(terminal=False)
     first = timed(run, scenario, config)[1]  # warm caches: numba loads (or compiles) its routines here
     currents = varying_currents(scenario)
+    for case in currents.values():
+        run(case, to_T)  # and each field's routines
     rows = {"run to T": [], "run with terminal phase": [], "run with recording": [], "bare physics": [], **{f"run {k}": [] for k in currents}}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
-            runs = [("run to T", scenario), *((f"run {name}", varied) for name, varied in currents.items())]
-            flown = {}
-            for name, case in runs[i % len(runs) :] + runs[: i % len(runs)]:  # each first in turn: no case always after the same work
-                wall, cpu, flown[name] = timed(run, case, to_T)
-                rows[name].append((wall, cpu))
-            result, log = flown["run to T"]
-            assert all(abs(r.drho_m - result.drho_m) < 1e-6 for r, _ in flown.values()), "the varying currents must fly the same run"
+            result, log = fly_currents(i, scenario, currents, to_T, rows)
             wall, cpu, (terminal, tlog) = timed(run, scenario, config)
             rows["run with terminal phase"].append((wall, cpu))
             w2, c2, _ = timed(write_recording, Path(tmp) / f"r{i}.rrd", scenario, terminal, tlog)
@@ -115,10 +116,7 @@ def main():
     print(f"120 s offline run, median of {args.repeat}, one core (wall s, CPU s, real-time factor by wall, ratio to the bare physics by CPU)")
     for name, (wall, cpu) in med.items():
         print(f"  {name:<33} {wall:7.3f} s wall {cpu:7.3f} s CPU {T / wall:6.0f}x real time  {cpu / med['bare physics'][1]:5.2f}x bare")
-    constant = np.array(rows["run to T"])[:, 1]
-    for name in currents:
-        paired = float(np.median(np.array(rows[f"run {name}"])[:, 1] / constant))
-        print(f"  run {name}: {med[f'run {name}'][1] / med['run to T'][1]:.3f}x the constant current's CPU (median of the paired ratios {paired:.3f}x)")
+    current_ratios(rows, currents)
     extra = med["run with terminal phase"][1] / med["run to T"][1] - 1.0
     print(f"the terminal phase ({terminal.outcome}, {terminal.t_final_s - T:.2f} s after T): {100 * extra:+.1f}% CPU over the run to T")
     print(f"  bare physics per physics step: {1e6 * med['bare physics'][1] / steps:.1f} us CPU ({steps} steps)")
@@ -131,6 +129,42 @@ def main():
         f"bare replay ends {1e3 * float(np.linalg.norm(final - log.position[-1])):.3f} mm from the run's final position"
     )
     sonar_share(args.repeat)
+
+
+def fly_currents(i: int, scenario, currents: dict, to_T: RunConfig, rows: dict):
+    """Repeat i of the run to T in the constant current and in each varying one, each first in
+    turn (no case always after the same work); the constant run's (result, log)."""
+    runs = [("run to T", scenario), *((f"run {name}", varied) for name, varied in currents.items())]
+    flown = {}
+    for name, case in runs[i % len(runs) :] + runs[: i % len(runs)]:
+        wall, cpu, flown[name] = timed(run, case, to_T)
+        rows[name].append((wall, cpu))
+    result, log = flown["run to T"]
+    assert all(abs(r.drho_m - result.drho_m) < 1e-6 for r, _ in flown.values()), "the varying currents must fly the same run"
+    return result, log
+
+
+def current_ratios(rows: dict, currents: dict) -> None:
+    """Each varying current's CPU over the constant current's: of the medians, and the median
+    of the paired (same repeat) ratios."""
+    constant = np.array(rows["run to T"])[:, 1]
+    for name in currents:
+        cpu = np.array(rows[f"run {name}"])[:, 1]
+        paired = float(np.median(cpu / constant))
+        print(f"  run {name}: {np.median(cpu) / np.median(constant):.3f}x the constant current's CPU (median of the paired ratios {paired:.3f}x)")
+
+
+def currents_only(repeat: int) -> None:
+    """Only the varying currents' CPU beside the constant current's (the module docstring)."""
+    scenario, to_T = load_scenario("offline"), RunConfig(terminal=False)
+    currents = varying_currents(scenario)
+    for case in (scenario, *currents.values()):
+        run(case, to_T)  # warm caches: numba loads each field's routines
+    rows = {"run to T": [], **{f"run {k}": [] for k in currents}}
+    for i in range(repeat):
+        fly_currents(i, scenario, currents, to_T, rows)
+    print(f"the 120 s offline run to T, {repeat} repeats, one core, CPU s median: constant {np.median(np.array(rows['run to T'])[:, 1]):.3f}")
+    current_ratios(rows, currents)
 
 
 def sonar_share(repeat: int) -> None:
