@@ -20,7 +20,8 @@ built-in `hazards` run with the CPU of the sonar watch itself (`Lookout.ping`: r
 noise, the returns to zones, the ping's log) timed inside the same run. `--sonar` prints
 only these. `--currents` prints only the varying currents' CPU beside the constant's (the
 three runs alone, each first in turn: many repeats at little cost, the ratio's noise on a
-loaded host being the runs' own).
+loaded host being the runs' own), and the Gauss-Markov run with its current unknown to the
+guidance (the current estimator on: the same plan, a flight 2 cm different at T).
 
 Wall time is wall time (time.perf_counter); CPU time (time.process_time) is printed
 beside it because the host is shared. The repeats are interleaved (run, recording,
@@ -131,16 +132,19 @@ def main():
     sonar_share(args.repeat)
 
 
-def fly_currents(i: int, scenario, currents: dict, to_T: RunConfig, rows: dict):
-    """Repeat i of the run to T in the constant current and in each varying one, each first in
-    turn (no case always after the same work); the constant run's (result, log)."""
-    runs = [("run to T", scenario), *((f"run {name}", varied) for name, varied in currents.items())]
+def fly_currents(i: int, scenario, currents: dict, to_T: RunConfig, rows: dict, others: dict | None = None):
+    """Repeat i of the run to T in the constant current and in each varying one (and in the
+    `others`, whose flight may differ), each first in turn (no case always after the same
+    work); the constant run's (result, log)."""
+    cases = {**currents, **(others or {})}
+    runs = [("run to T", scenario), *((f"run {name}", varied) for name, varied in cases.items())]
     flown = {}
     for name, case in runs[i % len(runs) :] + runs[: i % len(runs)]:
         wall, cpu, flown[name] = timed(run, case, to_T)
         rows[name].append((wall, cpu))
     result, log = flown["run to T"]
-    assert all(abs(r.drho_m - result.drho_m) < 1e-6 for r, _ in flown.values()), "the varying currents must fly the same run"
+    same = [flown[f"run {name}"][0] for name in currents]
+    assert all(abs(r.drho_m - result.drho_m) < 1e-6 for r in same), "the varying currents must fly the same run"
     return result, log
 
 
@@ -155,16 +159,20 @@ def current_ratios(rows: dict, currents: dict) -> None:
 
 
 def currents_only(repeat: int) -> None:
-    """Only the varying currents' CPU beside the constant current's (the module docstring)."""
+    """Only the varying currents' CPU beside the constant current's (the module docstring),
+    and the Gauss-Markov current unknown to the guidance: its estimator on, the same plan,
+    a flight that differs by the estimate's noise fed forward."""
     scenario, to_T = load_scenario("offline"), RunConfig(terminal=False)
     currents = varying_currents(scenario)
-    for case in (scenario, *currents.values()):
+    gm = currents["in a gauss_markov current"]
+    others = {"in a gauss_markov current, estimated": dataclasses.replace(gm, current=dataclasses.replace(gm.current, known=False))}
+    for case in (scenario, *currents.values(), *others.values()):
         run(case, to_T)  # warm caches: numba loads each field's routines
-    rows = {"run to T": [], **{f"run {k}": [] for k in currents}}
+    rows = {"run to T": [], **{f"run {k}": [] for k in {**currents, **others}}}
     for i in range(repeat):
-        fly_currents(i, scenario, currents, to_T, rows)
+        fly_currents(i, scenario, currents, to_T, rows, others)
     print(f"the 120 s offline run to T, {repeat} repeats, one core, CPU s median: constant {np.median(np.array(rows['run to T'])[:, 1]):.3f}")
-    current_ratios(rows, currents)
+    current_ratios(rows, {**currents, **others})
 
 
 def sonar_share(repeat: int) -> None:
