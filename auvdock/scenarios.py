@@ -113,6 +113,7 @@ RANGES: dict[str, tuple] = {
     "usbl.prior_sigma": (0.0, 1e4, "m", ""),
     "usbl.replan_shift": (0.0, 1e4, "m", ""),
     "usbl.replan_sharpen": (0.0, 1.0, "", "a share of the plan's sigma"),
+    "usbl.retries": (0.0, 10.0, "", "re-interrogations per scheduled ping"),
     **{f"estimator.{k}": (0.0, 100.0, "m", "") for k in ("position", "depth", "position_bias")},
     "estimator.velocity": (0.0, 10.0, "m/s", ""),
     **{f"estimator.{k}": (0.0, 180.0, "deg", "") for k in ("attitude_deg", "heading_deg", "heading_bias_deg")},
@@ -182,6 +183,7 @@ SCHEMA: dict[str, Any] = {
         "gate": _USBL.gate,
         "replan_shift": _USBL.replan_shift,
         "replan_sharpen": _USBL.replan_sharpen,
+        "retries": _USBL.retries,
     },
     # how re-plans are made (sim/plan_manager.py): work per control tick and per re-plan in
     # planner evaluations (host-independent), no re-plan in the final min_remaining_s, and an
@@ -574,6 +576,8 @@ def _usbl_model(file: str, u: dict, T: float) -> UsblModel:
     for key in ("sound_speed", "max_range", "gate", "replan_sharpen", "prior_sigma"):
         if not u[key] > 0:
             raise ScenarioError(file, f"usbl.{key}", f"must be > 0, got {u[key]}")
+    if isinstance(u["retries"], bool) or not isinstance(u["retries"], (int, float)) or not float(u["retries"]).is_integer():
+        raise ScenarioError(file, "usbl.retries", f"must be a whole number of re-interrogations, got {u['retries']!r}")
     if not u["jitter_s"] < u["period_s"] / 2:
         raise ScenarioError(file, "usbl.jitter_s", f"must be below half of usbl.period_s ({u['period_s'] / 2:g} s): pings would swap, got {u['jitter_s']}")
     rad = math.radians
@@ -584,6 +588,7 @@ def _usbl_model(file: str, u: dict, T: float) -> UsblModel:
         outlier=u["outlier"], outlier_range=u["outlier_range"], outlier_bearing=rad(u["outlier_bearing_deg"]),
         line_of_sight=u["line_of_sight"], zones_opaque=u["zones_opaque"],
         prior_sigma=u["prior_sigma"], gate=u["gate"], replan_shift=u["replan_shift"], replan_sharpen=u["replan_sharpen"],
+        retries=int(u["retries"]),
     )  # fmt: skip
 
 

@@ -157,6 +157,7 @@ class DsTracker:
         row.update(outlier=fix.outlier, bad=False, error_m=fix.error, replan=False)
         self.log.append(row)
         if not 0.0 < z[2] <= self.z_max:  # outside the water column: never into the filter
+            self.sensor.request(k * self.dt_c)  # a refused fix: ask again (sim/usbl.py's retries)
             return None
         f = self.filter
         self._predict(var)
@@ -171,6 +172,7 @@ class DsTracker:
         step = f.update(z, cov)
         row.update(outcome=step.outcome, d2=step.d2)
         if step.outcome == "rejected":
+            self.sensor.request(k * self.dt_c)
             return None
         assert f.x is not None
         cause = self._cause(step.outcome, f.x, f.sigma)

@@ -39,6 +39,14 @@ The sensor (`UsblSensor`), decisions:
   reflection off the surface or the seabed is always longer), the other half the true
   range on a bearing turned by U(-`outlier_bearing_deg`, +`outlier_bearing_deg`) about a
   random axis normal to the line of sight.
+- Re-interrogation (`retries`, 0 by default): the transceiver knows a ping is lost when no
+  reply has come by the end of its listen window (a reply from `max_range`: 2 max_range /
+  sound_speed + processing_delay_s, 1.83 s at 1000 m), and it knows a fix was refused
+  when the guidance says so (`request`); it then pings again, up to `retries` times per
+  scheduled ping, as long as the retry falls before the next scheduled ping. A retry is a
+  ping like any other (the same loss, outlier and noise draws), counted in `retries`.
+  Without it a lost last ping (t = 110 s, 11 m out, a quarter of the runs of online-harsh)
+  leaves the run on the fix from 22 m (0.38 m one-sigma against Eq. 67's 0.6 m).
 - Eq. (68)'s draws come from the run's USBL generator, the timing, loss and outlier
   draws from a second one, so switching dropouts or outliers on keeps the noise of every
   fix that survives; with `latency = false`, no jitter, no loss and no outliers the sensor
@@ -75,6 +83,7 @@ class UsblModel:
     outlier_range: float = 30.0  # m, the largest extra path of a range outlier
     outlier_bearing: float = math.radians(30.0)  # rad, the largest bearing error of a bearing outlier
     line_of_sight: bool = False  # a ping whose ray meets a geom is lost
+    retries: int = 0  # re-interrogations after a scheduled ping is lost or its fix refused, before the next one
     zones_opaque: bool = True  # with line_of_sight: a no-fly zone blocks sound (False: only matter does: dock, seabed, hazards)
     prior_sigma: float = 5.0  # m per horizontal axis (a tenth in depth): the DS's charted position, flown to when no fix comes before the start
     gate: float = 16.27  # the DS filter's chi-square gate, 3 degrees of freedom (16.27: 99.9%)
@@ -84,6 +93,10 @@ class UsblModel:
     def __post_init__(self):
         if self.error not in USBL_ERRORS:
             raise ValueError(f"USBL error model {self.error!r} is not one of {', '.join(USBL_ERRORS)}")
+
+    def listen_window(self) -> float:
+        """s after a ping by which a reply from `max_range` has arrived: later, the ping is lost."""
+        return 2.0 * self.max_range / self.sound_speed + self.processing_delay
 
     def delay(self, slant_range: float) -> float:
         """s from a ping to its fix: the two-way travel time plus processing (0 without latency)."""
@@ -204,6 +217,8 @@ class UsblSensor:
         self.n = 1  # the next scheduled ping (ping 0 is the one before the mission)
         self.next_ping = self._schedule(1)
         self.in_flight: list[Fix] = []
+        self.retries_left, self.retry_at = 0, math.inf  # re-interrogations left for this scheduled ping, and when the next is due
+        self.retries = 0  # retry pings sent
         if self.world is not None and self.model.line_of_sight:
             from .world import ZONE_GROUP  # MuJoCo's scene: imported only when there is one
 
@@ -218,22 +233,40 @@ class UsblSensor:
         return n * self.model.period + (float(self.events.uniform(-j, j)) if j > 0 else 0.0)
 
     def tick(self, t: float, transducer) -> list[Fix]:
-        """Ping if due at t; the fixes (not lost) that have arrived by t, oldest first."""
+        """Ping if due at t (on the schedule, or a retry); the fixes (not lost) that have arrived by t, oldest first."""
         if t >= self.next_ping:
             self.n += 1
             self.next_ping = self._schedule(self.n)
-            fix = self.ping(t, transducer)
-            if fix.lost is None:
-                self.in_flight.append(fix)
+            self.retries_left, self.retry_at = self.model.retries, math.inf
+            self._send(t, transducer)
+        elif t >= self.retry_at:
+            self.retries_left -= 1
+            self.retry_at = math.inf
+            self.retries += 1
+            self._send(t, transducer)
         if not self.in_flight or self.in_flight[0].t_arrival > t:
             return []
         arrived = [f for f in self.in_flight if f.t_arrival <= t]
         self.in_flight = self.in_flight[len(arrived) :]
         return arrived
 
+    def _send(self, t: float, transducer) -> None:
+        fix = self.ping(t, transducer)
+        if fix.lost is None:
+            self.in_flight.append(fix)
+        else:
+            self.request(t + self.model.listen_window())
+
+    def request(self, t: float) -> None:
+        """Ping again at t (a lost ping's listen window has closed, or the guidance refused a
+        fix), if a retry is left and t falls before the next scheduled ping."""
+        if self.retries_left > 0 and t < self.next_ping:
+            self.retry_at = min(self.retry_at, t)
+
     def may_deliver(self, t: float) -> bool:
         """A fix may come at t: a ping due without latency, or one in flight whose time has come."""
-        return (t >= self.next_ping and not self.model.latency) or bool(self.in_flight and self.in_flight[0].t_arrival <= t)
+        due = t >= self.next_ping or t >= self.retry_at
+        return (due and not self.model.latency) or bool(self.in_flight and self.in_flight[0].t_arrival <= t)
 
     def ping(self, t: float, transducer) -> Fix:
         """One ping from the transducer's true position now: a fix, or a loss and its cause."""
@@ -282,4 +315,4 @@ class UsblSensor:
     def summary(self) -> dict:
         """Counts for the run JSON: pings, fixes delivered, outliers, losses by cause."""
         sent = [f for f in self.pings if f.lost is None]
-        return {"pings": len(self.pings), "fixes": len(sent), "outliers": sum(f.outlier for f in sent), "lost": dict(self.lost)}
+        return {"pings": len(self.pings), "retries": self.retries, "fixes": len(sent), "outliers": sum(f.outlier for f in sent), "lost": dict(self.lost)}

@@ -4,12 +4,14 @@ and their sums over the campaign for summary.json and the printed table
 (`usbl_summary`, `summary_lines`).
 
 The row columns of a run with a USBL, each a count over the run:
-- `usbl_pings`, `usbl_fixes` (pings that gave a fix), `usbl_lost_<cause>` for each of
+- `usbl_pings` (retries included), `usbl_retries` (re-interrogations after a lost ping or
+  a refused fix), `usbl_fixes` (pings that gave a fix), `usbl_lost_<cause>` for each of
   sim/usbl.py's LOSS_CAUSES (range, zone, uncharted, seabed, dock, other, dropout);
 - `usbl_outliers` (fixes the sensor replaced by a multipath outlier),
   `usbl_outliers_rejected` (by the filter's gate or as outside the water column);
 - the filter's outcomes `usbl_accepted`, `usbl_rejected`, `usbl_reset`,
-  `usbl_implausible`, and `usbl_prior` (1: no fix before the start, the charted DS flown);
+  `usbl_implausible`, and `usbl_prior` (1: no fix taken before the start, the first plan
+  aimed at the charted DS);
 - `usbl_bad_fixes_accepted` (outliers more than 5 sigma off that the filter let through)
   and `usbl_replans_on_bad_fixes` (those that asked for a re-plan: the issue's figure
   that must be 0), `usbl_replans` (re-plans the fixes asked for, every cause).
@@ -22,7 +24,7 @@ from __future__ import annotations
 from ..sim.usbl import LOSS_CAUSES
 
 COUNTS = (
-    "pings", "fixes", "outliers", "outliers_rejected", "accepted", "rejected", "reset", "implausible", "prior",
+    "pings", "retries", "fixes", "outliers", "outliers_rejected", "accepted", "rejected", "reset", "implausible", "prior",
     "bad_fixes_accepted", "replans_on_bad_fixes",
 )  # fmt: skip
 FIX_CAUSES = ("fix moved", "fix sharpened", "fix reset")
@@ -77,7 +79,7 @@ def summary_lines(summary: dict) -> list[str]:
     if u:
         lost = ", ".join(f"{c} {u['lost_' + c]}" for c in LOSS_CAUSES if u["lost_" + c])
         lines += [
-            f"usbl      {u['pings']} pings, {u['fixes']} fixes; lost: {lost or 'none'}",
+            f"usbl      {u['pings']} pings ({u['retries']} retries), {u['fixes']} fixes; lost: {lost or 'none'}",
             f"          outliers {u['outliers']} ({u['outliers_rejected']} rejected); filter: accepted {u['accepted']}, rejected {u['rejected']}, "
             f"reset {u['reset']}, implausible {u['implausible']}; set out on the charted prior: {u['prior']} trials, "
             f"no fix accepted all run: {len(u['trials_without_fix'])}{_trials(u['trials_without_fix'])}",

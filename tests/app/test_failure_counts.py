@@ -14,11 +14,11 @@ from auvdock.sim.usbl import LOSS_CAUSES
 SHORT = (Path(__file__).resolve().parents[1] / "data" / "short.toml").read_text()
 
 
-def account(pings, zone, dropout, outliers, rejected, bad_replans, prior=0):
+def account(pings, zone, dropout, outliers, rejected, bad_replans, prior=0, retries=0):
     lost = dict.fromkeys(LOSS_CAUSES, 0) | {"zone": zone, "dropout": dropout}
     fixes = pings - zone - dropout
     return {
-        "pings": pings, "fixes": fixes, "outliers": outliers, "lost": lost, "prior": prior, "init": 1 - prior,
+        "pings": pings, "retries": retries, "fixes": fixes, "outliers": outliers, "lost": lost, "prior": prior, "init": 1 - prior,
         "accepted": max(fixes - (1 - prior) - rejected, 0), "rejected": rejected, "reset": 0, "implausible": 0,
         "outliers_rejected": outliers - bad_replans, "bad_fixes_accepted": bad_replans,
         "replans_on_bad_fixes": bad_replans, "replans_asked": 4,
@@ -31,7 +31,7 @@ def row(trial, usbl, docked=True, faults=(), verdict=None):
 
 
 def test_the_campaign_sums_every_trials_losses_outliers_and_bad_replans():
-    rows = [row(0, account(13, 2, 3, 1, 1, 0)), row(1, account(13, 12, 1, 0, 0, 0, prior=1), docked=False), row(2, account(13, 0, 2, 2, 1, 1))]
+    rows = [row(0, account(13, 2, 3, 1, 1, 0)), row(1, account(13, 12, 1, 0, 0, 0, prior=1), docked=False), row(2, account(13, 0, 2, 2, 1, 1, retries=3))]
     assert rows[0]["usbl_lost_zone"] == 2 and rows[0]["usbl_lost_dropout"] == 3 and rows[0]["usbl_fixes"] == 8
     s = usbl_summary(rows)
     assert s is not None
@@ -39,7 +39,7 @@ def test_the_campaign_sums_every_trials_losses_outliers_and_bad_replans():
     assert (s["outliers"], s["outliers_rejected"], s["replans_on_bad_fixes"], s["replans"]) == (3, 2, 1, 12)
     assert s["trials_replanned_on_bad_fixes"] == [2] and s["prior"] == 1 and s["trials_without_fix"] == [1]
     text = "\n".join(summary_lines({"usbl": s, "faults": None}))
-    assert "39 pings, 19 fixes; lost: zone 14, dropout 6" in text
+    assert s["retries"] == 3 and "39 pings (3 retries), 19 fixes; lost: zone 14, dropout 6" in text
     assert "re-plans on them 1 (trials 2)" in text and "charted prior: 1 trials, no fix accepted all run: 1 (trials 1)" in text
     sighted = row(3, account(13, 2, 0, 0, 0, 0, prior=1))  # on the prior at the start, fixes later
     assert sighted["usbl_accepted"] == 11 and usbl_summary([*rows, sighted])["trials_without_fix"] == [1]

@@ -43,6 +43,31 @@ def test_a_fix_arrives_after_the_two_way_travel_time_plus_processing_and_refers_
     assert [(round(t, 9), round(f.t_ping, 9)) for t, f in no_latency] == [(10.0, 10.0), (20.0, 20.0), (30.0, 30.0)]
 
 
+def test_a_lost_ping_is_asked_again_when_its_listen_window_closes():
+    """Every ping lost (dropout 1), two retries: the ping at 10 s is asked again when a reply
+    from max_range = 1000 m would have come, 2 x 1000 / 1500 + 0.5 = 1.8333 s later (the
+    first tick after, 11.84 s), and that one again at 11.84 + 1.8333 (13.68 s); then the
+    schedule (20 s). With max_range = 9000 m the window (12.5 s) ends past the next
+    scheduled ping: no retry. A fix the guidance refuses is asked again at the next tick."""
+    model = UsblModel(period=10.0, **EXACT, dropout=1.0, retries=2)
+    start, v = DS - np.array([150.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
+    sensor = UsblSensor(model, DS, seed=1)
+    fly_past(sensor, start, v, 25.0)
+    assert [round(f.t_ping, 9) for f in sensor.pings] == [10.0, 11.84, 13.68, 20.0, 21.84, 23.68]
+    assert sensor.summary()["retries"] == 4 and sensor.lost["dropout"] == 6
+    far = UsblSensor(UsblModel(period=10.0, **EXACT, dropout=1.0, retries=2, max_range=9000.0), DS, seed=1)
+    fly_past(far, start, v, 25.0)
+    assert [round(f.t_ping, 9) for f in far.pings] == [10.0, 20.0]
+    asked = UsblSensor(UsblModel(period=10.0, **EXACT, retries=1), DS, seed=1)
+    got = []
+    for k in range(int(round(25.0 / 0.02)) + 1):
+        t = k * 0.02
+        for fix in asked.tick(t, start + v * t):
+            got.append(fix)
+            asked.request(t)  # refused: ask again now (one retry per scheduled ping)
+    assert [round(f.t_ping, 9) for f in asked.pings] == [10.0, 10.72, 20.0, 20.7]  # the tick after each arrival (10.70, 20.68 s)
+
+
 def test_jittered_pings_stay_within_their_window_and_keep_the_schedule():
     model = UsblModel(period=10.0, jitter=2.0, **EXACT)
     sensor = UsblSensor(model, DS, seed=4)
