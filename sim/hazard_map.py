@@ -19,7 +19,14 @@ Each ping's returns (world frame, sim/sonar.py) go through four steps:
 3. **Grown.** A return within `LINK` of an existing zone's surface joins it: the zone
    becomes the smallest sphere holding both the old sphere and the new returns'
    spheres, so a zone never shrinks below what has been seen; unless that would make it
-   larger than `MAX_RADIUS`, and then the returns start zones of their own.
+   larger than `MAX_RADIUS`: then as many of them as fit (the nearest first) join it, and
+   the rest try the next-nearest zone within `LINK`, and so on; only returns no zone
+   within `LINK` can take start zones of their own. Decision: before, the returns a full
+   zone could not take always started new zones, and since that full zone stayed the
+   nearest of the next ping's returns there, each ping at a net's edge made more zones of
+   a few returns each (a trial of `montecarlo offline --set hazards --seed 2000`, trial
+   seed 2035: 89 zones, most under 1 m; each zone is a constraint of every planner
+   evaluation, and its hazard re-plans cost 2.4 s of CPU).
 4. **New.** The rest are clustered by single linkage (returns closer than `LINK` are
    one cluster); each cluster becomes the bounding sphere of its returns, split in two
    along its longest extent until each part fits in `MAX_RADIUS` (a net becomes a row
@@ -133,19 +140,36 @@ class HazardMap:
         if not len(pts):
             return pts, infl
         gap = np.sqrt(d2[fresh]) - radii[None]
-        nearest = np.argmin(gap, axis=1)
-        near = gap[np.arange(len(pts)), nearest] < self.link
-        left = ~near
-        for k in np.unique(nearest[near]).tolist():
-            mine = near & (nearest == k)
-            z = self.zones[k]
-            c, r = _enclose(z.center, z.radius, *_bounding_sphere(pts[mine], infl[mine]))
-            if r <= max(MAX_RADIUS, z.radius):
-                z.center, z.radius, z.t_grown, z.returns = c, r, t, z.returns + int(mine.sum())
-                out.grown.append(k)
-            else:
-                left |= mine
+        order = np.argsort(gap, axis=1, kind="stable")  # each return's zones, nearest surface first
+        left = np.ones(len(pts), dtype=bool)
+        for rank in range(len(self.zones)):  # a zone full up passes its returns to the next-nearest
+            k_rank = order[:, rank]
+            near = left & (gap[np.arange(len(pts)), k_rank] < self.link)
+            if not near.any():
+                break
+            for k in np.unique(k_rank[near]).tolist():
+                taken = self._take(self.zones[k], pts, infl, np.flatnonzero(near & (k_rank == k)), t)
+                if len(taken):
+                    left[taken] = False
+                    if k not in out.grown:
+                        out.grown.append(k)
         return pts[left], infl[left]
+
+    @staticmethod
+    def _take(z: Zone, pts: np.ndarray, infl: np.ndarray, mine: np.ndarray, t: float) -> np.ndarray:
+        """Grow zone z by as many of the returns `mine` as keep it within MAX_RADIUS (the
+        nearest first: halved until they fit); the returns taken."""
+        limit = max(MAX_RADIUS, z.radius)
+        reach = np.linalg.norm(pts[mine] - z.center, axis=1) + infl[mine]  # the far side of each return's ball
+        fits = reach <= 2.0 * limit - z.radius  # each alone: the sphere holding z and its ball is within the limit
+        mine = mine[fits][np.argsort(reach[fits], kind="stable")]
+        while len(mine):
+            c, r = _enclose(z.center, z.radius, *_bounding_sphere(pts[mine], infl[mine]))
+            if r <= limit:
+                z.center, z.radius, z.t_grown, z.returns = c, r, t, z.returns + len(mine)
+                return mine
+            mine = mine[: len(mine) // 2]
+        return mine
 
     def obstacles(self) -> tuple[Obstacle, ...]:
         """The zones as the planner's no-fly zones."""

@@ -76,7 +76,11 @@ def test_zones_never_shrink_and_hold_every_return():
         for z in hmap.zones:
             covered |= z.covers(pts, infl - 1e-9)
         assert covered.all(), f"ping {i}: {np.sum(~covered)} returns outside every zone"
-    assert 2 <= len(hmap.zones) <= 30  # a few zones per hazard, not one per return
+    # a few zones per hazard, not one per return: the net's 16 x 8 m face needs 4 spheres of
+    # MAX_RADIUS at least, the wreck 1-2; at most about twice that. Zones full up at the net's
+    # edge that made a new zone of every ping's few returns there (the next-nearest zone not
+    # tried) gave 23 here (11-12 with the other ping seeds 0-7)
+    assert 5 <= len(hmap.zones) <= 14
     assert all(z.radius <= 5.0 + 1e-9 for z in hmap.zones)
 
 
