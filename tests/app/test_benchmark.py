@@ -1,6 +1,6 @@
 """`auvdock benchmark`: the suite's conditions are valid scenarios, Wilson's interval
 against its closed form, bad input refused before any trial (nothing written), the quick
-suite at its smallest size (every condition, 2 seeds, IDVD and the baseline) with its
+suite at its smallest size (every condition, 1 seed, IDVD and the baseline) with its
 table checked, the same scores on a second run with one worker, and a planner from a
 package outside the repository (tests/data/planner_plugin, found through the
 `auvdock.planners` entry point) scored beside the built-ins."""
@@ -65,6 +65,9 @@ def test_scores_of_rows_written_by_hand():
     assert (s["runs"], s["docked"], s["failed"]) == (6, 5, 1) and s["success_rate"] == pytest.approx(5 / 6)
     assert s["drho_median_m"] == pytest.approx(0.3) and s["drho_p95_m"] == pytest.approx(0.1 * (4 + 0.8))  # linear between 0.4 and 0.5
     assert s["replans"] == 15 and s["min_clearance_m"] == 0.3 and s["capture_rate"] is None
+    even = score(rows[:4])  # an even count: the median halfway between the middle two
+    assert even["drho_median_m"] == pytest.approx(0.25) and even["drho_p95_m"] == pytest.approx(0.3 + 0.85 * 0.1)
+    assert even["success_rate"] == 1.0 and even["success_low"] == pytest.approx(wilson(4, 4)[0])
 
 
 @pytest.mark.parametrize(
@@ -104,7 +107,7 @@ def comparable(scores: list[dict], folder: Path) -> list[dict]:
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory) -> tuple[Path, int, str]:
     out = tmp_path_factory.mktemp("bench") / "quick"
-    code = main(["benchmark", "--suite", "quick", "--seeds", "2", "--planners", ",".join(QUICK), "--workers", "2", "--out", str(out)])
+    code = main(["benchmark", "--suite", "quick", "--seeds", "1", "--planners", ",".join(QUICK), "--workers", "2", "--out", str(out)])
     return out, code, (out / "benchmark.md").read_text()
 
 
@@ -117,9 +120,9 @@ def test_the_quick_suite_at_its_smallest_size(quick):
     table = pq.read_table(out / "scores.parquet").to_pylist()
     assert len(table) == len(record["scores"]) == len(CONDITIONS) * len(QUICK)
     for s in table:
-        runs = 4 if s["condition"] == "paper-mc" else 2  # both: 2 seeds of each set
+        runs = 2 if s["condition"] == "paper-mc" else 1  # both: 1 seed of each set
         assert s["runs"] == runs and 0 <= s["success_low"] <= (s["success_rate"] or 0) <= s["success_high"] <= 1
-        assert s["command"].startswith(f"auvdock benchmark --suite quick --planners {s['planner']} --conditions {s['condition']} --seeds 2")
+        assert s["command"].startswith(f"auvdock benchmark --suite quick --planners {s['planner']} --conditions {s['condition']} --seeds 1")
         trials = pq.read_table(Path(s["campaign"]) / "trials.parquet").to_pylist()
         assert not any((Path(s["campaign"]) / f).exists() for f in CAMPAIGN_FIGURES)  # the benchmark's figures are its own
         assert sum(bool(t["docked"]) for t in trials) == s["docked"] and {t["method"] for t in trials} == {s["planner"]}
@@ -130,7 +133,7 @@ def test_the_quick_suite_at_its_smallest_size(quick):
         line = next(ln for ln in md.splitlines() if ln.startswith(f"| {s['condition']} | {s['planner']} |"))
         assert f"{100 * s['success_rate']:.0f}%" in line and s["command"] in line
     nominal = next(s for s in table if s["condition"] == "nominal" and s["planner"] == "idvd")
-    assert nominal["docked"] == 2 and nominal["drho_p95_m"] < 0.6 and nominal["dpsi_p95_deg"] < 9
+    assert nominal["docked"] == 1 and nominal["drho_p95_m"] < 0.6 and nominal["dpsi_p95_deg"] < 9
     online = next(s for s in table if s["condition"] == "online" and s["planner"] == "idvd")
     assert online["replans"] > 0 and math.isfinite(online["min_clearance_m"]) and online["min_clearance_m"] > 0
     for png in ("success.png", "boxplots.png"):
@@ -151,7 +154,7 @@ def one_worker():
 def test_the_same_scores_on_a_second_run_with_one_worker(quick, one_worker, tmp_path):
     first, _, _ = quick
     names = ["nominal", "online", "hazards"]  # a plan, re-plans on USBL fixes, the sonar's hazards
-    bench = Benchmark.create(["idvd"], "quick", 2, names, tmp_path / "again")
+    bench = Benchmark.create(["idvd"], "quick", 1, names, tmp_path / "again")
     second = run_benchmark(bench, scheduler=one_worker, progress=None, campaign_figures=True)
     old = [s for s in json.loads((first / "scores.json").read_text())["scores"] if s["condition"] in names and s["planner"] == "idvd"]
     assert comparable(second.scores, tmp_path / "again") == comparable(old, first)

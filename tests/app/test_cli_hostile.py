@@ -363,19 +363,19 @@ def test_ctrl_c_is_exit_130_with_one_line(tmp_path, args, library, after):
 
 @pytest.mark.slow
 def test_ctrl_c_inside_ipopt_is_not_swallowed(offline):
-    """CasADi catches Ctrl-C inside IPOPT and ends the solve; the planner raises it again."""
-    import threading
-
+    """CasADi catches Ctrl-C inside IPOPT and ends the solve; the planner raises it again. The
+    signal comes from another process: a thread of this one needs the GIL to send it, and
+    IPOPT may hold the GIL to the end of the solve (then it came too late: seen failing)."""
     from auvdock.guidance.planners import make_planner
 
     planner, _ = make_planner("lglps10", 60, offline, cold=True)  # a solve of about 0.6 s of CPU
-    timer = threading.Timer(0.15, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
+    killer = subprocess.Popen(["/bin/sh", "-c", f"sleep 0.15 && kill -INT {os.getpid()}"])
     try:
         with pytest.raises(KeyboardInterrupt) as caught:
             planner.solve(offline)
     finally:
-        timer.cancel()
+        killer.kill()
+        killer.wait()
     assert "raise KeyboardInterrupt" in str(caught.traceback[-1].statement)
 
 

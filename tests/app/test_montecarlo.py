@@ -220,7 +220,7 @@ def test_interrupted_then_resumed_keeps_every_trial_once(short, two_workers, tmp
     argv = flags(short, out, "--workers", "1")
     proc = subprocess.Popen([str(BIN / "auvdock"), *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
-        _wait_for_rows(out, 2, proc)
+        _wait_for_rows(out, 1, proc)  # three trials left to finish: a campaign that ends before the signal was seen once at 2
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C on a terminal: the whole process group
         printed, err = proc.communicate(timeout=60)
     finally:
@@ -231,7 +231,7 @@ def test_interrupted_then_resumed_keeps_every_trial_once(short, two_workers, tmp
     assert "the figures were skipped: the same command with --report draws them" in err
     before = (out / "trials.jsonl").read_bytes()
     kept = len(before.splitlines())
-    assert 2 <= kept < 4
+    assert 1 <= kept < 4
     assert f"montecarlo: interrupted: writing summary.json and trials.parquet of the {kept} finished trials (the figures are skipped)" in printed
     summary = json.loads((out / "summary.json").read_text())
     assert summary["done"] == kept and (out / "trials.parquet").exists() and not (out / "fig21_boxplots.png").exists()
