@@ -168,8 +168,10 @@ def test_a_planner_from_outside_the_repository_is_scored(one_worker, tmp_path, m
     monkeypatch.setattr(planners, "_REGISTRY", dict(planners._REGISTRY))
     monkeypatch.setattr(planners, "_loaded", False)
     assert "tiny" in planners.names() and planners.spec("tiny").flies
-    result = run_benchmark(Benchmark.create(None, "quick", 1, ["nominal"], tmp_path / "plugin"), scheduler=one_worker, progress=None)
+    assert set(Benchmark.create(None, "quick", 1, ["nominal"]).planners) == {"idvd", "idvd-rate", "baseline", "tiny"}  # the default: every flying one
+    result = run_benchmark(Benchmark.create(["idvd", "tiny"], "quick", 1, ["nominal"], tmp_path / "plugin"), scheduler=one_worker, progress=None)
     tiny = next(s for s in result.scores if s["planner"] == "tiny")
     assert tiny["runs"] == 1 and tiny["failed"] == 0 and tiny["drho_median_m"] is not None
-    assert {s["planner"] for s in result.scores} == {"idvd", "idvd-rate", "baseline", "tiny"}
-    assert "| nominal | tiny |" in (tmp_path / "plugin" / "benchmark.md").read_text()
+    assert {s["planner"] for s in result.scores} == {"idvd", "tiny"}  # scored beside a built-in
+    md = (tmp_path / "plugin" / "benchmark.md").read_text()
+    assert "| nominal | tiny |" in md and "| nominal | idvd |" in md
