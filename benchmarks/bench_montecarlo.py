@@ -27,17 +27,21 @@ overhead, measured in the same run; with --full also the paper's 400 offline tri
   cpu_time_s: the trial function's process time on its worker), per trial; and the
   parts of it that the command's own phases report (cluster start, the report).
   --overhead-of "ARGS" does the same for `auvdock montecarlo ARGS --workers 2` (a sweep, say).
-- --engine K, --bench-seeds S (either or both): the engine before and after its lean changes, alternated
-  --repeat times in one run, each arm a subprocess whose CPU in all processes is counted
-  (getrusage of it and of every process it started, each waited for): (a) `montecarlo
-  offline --set both --trials K --workers 2` through run_campaign (its report and figures
-  included); (b) --bench-seeds S: `benchmark --suite quick --seeds S --planners
-  idvd,baseline --workers 2`, every condition. "before" is the engine of 764fa0a
-  reproduced by its three switches: Dask's default upkeep (LEAN_CONFIG emptied), each
-  benchmark campaign its own Client (to the shared scheduler) and its own figures and
-  campaign.rrd. Per arm: wall, CPU, the runs' own CPU (the rows' cpu_time_s) and the rest
-  per trial; the before/after ratios; and whether the rows are the same bit for bit,
-  timing columns aside (a difference fails the script).
+- --engine K, --bench-seeds S (either or both): the engine as it was and as it is, its arms
+  alternated --repeat times in one run, each arm a subprocess whose CPU in all processes is
+  counted (getrusage of it and of every process it started, each waited for): (a)
+  `montecarlo offline --set both --trials K --workers 2` through run_campaign (its report
+  and figures included); (b) --bench-seeds S: `benchmark --suite quick --seeds S --planners
+  idvd,baseline --workers 2`, every condition. The arms (--arms, default all three), each
+  the engine of a commit reproduced by switches on today's code (the simulator is today's
+  in every arm): "wave" is 764fa0a's (Dask's default upkeep: LEAN_CONFIG emptied; each
+  benchmark campaign its own Client to the shared scheduler and its own figures and
+  campaign.rrd; workers spawned, each importing the simulator: FORK_CONFIG emptied and the
+  old preparation); "session" is 34b1baf's (the lean upkeep and one client, workers
+  spawned as in "wave"); "after" is the code as it is (workers forked from the warm server,
+  auvdock/campaign/preload.py). Per arm: wall, CPU, the runs' own CPU (the rows'
+  cpu_time_s) and the rest per trial; each arm's ratio to "after"; and whether the rows
+  are the same bit for bit, timing columns aside (a difference fails the script).
 
 Wall times on a shared host are noisy: compare the ratios, not the seconds.
 """
@@ -161,10 +165,22 @@ def overhead(campaign_args: list[str], out: Path) -> None:
 TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s", "replan_cpu_s", "hazard_replan_cpu_s")
 
 
-def arm(before: bool, what: str, size: int, out: Path) -> None:
+ARMS = ("wave", "session", "after")
+
+
+def _import_only() -> None:
+    """A worker's preparation before the warm server: the simulator imported, nothing flown."""
+    import auvdock.sim.simulation  # noqa: F401
+
+
+def arm(name: str, what: str, size: int, out: Path) -> None:
     """One arm of --engine, run in a subprocess of its own (see the module docstring)."""
     from auvdock.campaign import executor, run_campaign
 
+    before = name == "wave"
+    if name in ("wave", "session"):
+        executor.FORK_CONFIG = {}
+        executor.import_sim = _import_only  # type: ignore[assignment]
     if before:
         executor.LEAN_CONFIG = {}
     if what == "campaign":
@@ -192,14 +208,14 @@ def _rows(out: Path) -> list[dict]:
     return [{k: (v.replace(str(out), "DIR") if isinstance(v, str) else v) for k, v in r.items() if k not in TIMING} for r in rows]
 
 
-def engine(what: str, size: int, repeat: int) -> None:
-    """--engine: before and after, alternated, each in a subprocess; CPU in all processes."""
+def engine(what: str, size: int, repeat: int, arms: tuple[str, ...]) -> None:
+    """--engine: the arms alternated, each in a subprocess; CPU in all processes."""
     import resource
 
-    runs: dict[str, list[tuple[float, float, float, int]]] = {"before": [], "after": []}
+    runs: dict[str, list[tuple[float, float, float, int]]] = {name: [] for name in arms}
     rows: dict[str, list] = {}
     for _ in range(repeat):
-        for name in ("before", "after"):
+        for name in arms:
             out = Path(tempfile.mkdtemp(prefix=f"bench_engine_{name}_")) / what
             r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
@@ -215,16 +231,20 @@ def engine(what: str, size: int, repeat: int) -> None:
             n = len(mine)
             rest = f"rest {(cpu - own) / n:.3f} s a trial ({n} trials)"
             print(f"  {name:6s} {what}: {wall:6.1f} s wall, {cpu:6.1f} s CPU in all processes, runs' own {own:6.1f} s, {rest}", flush=True)
-    same = rows["before"] == rows["after"]
     med = {k: [statistics.median(x[i] for x in v) for i in range(3)] for k, v in runs.items()}
-    n = runs["after"][0][3]
-    (wb, cb, ob), (wa, ca, oa) = med["before"], med["after"]
-    print(f"{what} ({n} trials, medians of {repeat}): CPU {cb:.1f} s -> {ca:.1f} s ({cb / ca:.2f}x); wall {wb:.1f} s -> {wa:.1f} s ({wb / wa:.2f}x)")
-    rest = f"{(cb - ob) / n:.3f} s -> {(ca - oa) / n:.3f} s a trial ({(cb - ob) / (ca - oa):.2f}x)"
-    print(f"  overhead beyond the runs: {rest}; the runs' own {ob / n:.3f} s -> {oa / n:.3f} s a trial")
-    print(f"  rows the same bit for bit (timing columns aside): {same}")
+    last = arms[-1]
+    n = runs[last][0][3]
+    wa, ca, oa = med[last]
+    for name in arms[:-1]:
+        wb, cb, ob = med[name]
+        cpu = f"CPU {cb:.1f} s -> {ca:.1f} s ({cb / ca:.2f}x); wall {wb:.1f} s -> {wa:.1f} s ({wb / wa:.2f}x)"
+        print(f"{what} ({n} trials, medians of {repeat}), {name} -> {last}: {cpu}")
+        rest = f"{(cb - ob) / n:.3f} s -> {(ca - oa) / n:.3f} s a trial ({(cb - ob) / (ca - oa):.2f}x)"
+        print(f"  overhead beyond the runs: {rest}; the runs' own {ob / n:.3f} s -> {oa / n:.3f} s a trial")
+    same = all(rows[name] == rows[last] for name in arms)
+    print(f"  rows the same bit for bit in every arm (timing columns aside): {same}")
     if not same:
-        raise SystemExit("the rows differ between before and after")
+        raise SystemExit("the rows differ between the arms")
 
 
 def main() -> None:
@@ -237,18 +257,22 @@ def main() -> None:
     ap.add_argument("--overhead-of", metavar="ARGS", help="only the overhead of `montecarlo ARGS --workers 2` (ARGS quoted, e.g. a sweep)")
     ap.add_argument("--engine", type=int, metavar="K", help="before/after: `montecarlo offline --set both --trials K --workers 2`")
     ap.add_argument("--bench-seeds", type=int, metavar="S", help="before/after: `benchmark --suite quick --seeds S --workers 2`")
-    ap.add_argument("--arm", choices=("before", "after"), help=argparse.SUPPRESS)  # one arm of --engine
+    ap.add_argument("--arms", default=",".join(ARMS), help=f"--engine's arms, in order, the last the one compared with (of {', '.join(ARMS)})")
+    ap.add_argument("--arm", choices=ARMS, help=argparse.SUPPRESS)  # one arm of --engine
     ap.add_argument("--what", choices=("campaign", "benchmark"), help=argparse.SUPPRESS)
     ap.add_argument("--size", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.arm:
-        arm(args.arm == "before", args.what, args.size, Path(args.out))
+        arm(args.arm, args.what, args.size, Path(args.out))
         return
     if args.engine or args.bench_seeds:
+        arms = tuple(args.arms.split(","))
+        if not set(arms) <= set(ARMS) or len(arms) < 2:
+            ap.error(f"--arms: two or more of {', '.join(ARMS)}, got {args.arms!r}")
         if args.engine:
-            engine("campaign", args.engine, args.repeat)
+            engine("campaign", args.engine, args.repeat, arms)
         if args.bench_seeds:
-            engine("benchmark", args.bench_seeds, args.repeat)
+            engine("benchmark", args.bench_seeds, args.repeat, arms)
         return
     if args.overhead or args.overhead_of:
         campaign_args = shlex.split(args.overhead_of) if args.overhead_of else ["offline", "--set", "both", "--trials", str(args.overhead)]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import multiprocessing
 import os
 import signal
 import sys
@@ -33,6 +34,47 @@ LEAN_CONFIG = {
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
 }
+
+
+# The local workers are forked from one server process that has imported the simulator and
+# loaded numba's compiled routines (auvdock/campaign/preload.py) rather than spawned, each
+# importing them itself (0.9-1.1 s of CPU) and loading them on its first trial (0.3-0.4 s).
+# A worker the nanny restarts later is spawned (Dask's default), as before. Where the
+# platform has no fork server, every worker is spawned.
+FORK_CONFIG = {"distributed.worker.multiprocessing-method": "forkserver"} if "forkserver" in multiprocessing.get_all_start_methods() else {}
+PRELOAD = ("distributed", "auvdock.campaign.preload")
+_open_clusters = 0  # local clusters of this process open now (they share the one fork server)
+
+
+@contextlib.contextmanager
+def _fork_server() -> Iterator[None]:
+    """The fork server's life: started (by multiprocessing, with PRELOAD) for the first local
+    cluster of this process, stopped and waited for when the last one has closed. Its
+    workers are its children: stopped, its CPU and theirs count in this process's children
+    (getrusage) as spawned workers' do; left running, it would end unwaited at exit.
+    multiprocessing stops it only through a private call (`ForkServer._stop`, which its own
+    tests use); without that call it lives, idle, until this process exits."""
+    global _open_clusters
+    if not FORK_CONFIG:
+        yield
+        return
+    if _open_clusters == 0:
+        import dask
+        from distributed.utils import get_mp_context
+
+        with dask.config.set(FORK_CONFIG):
+            get_mp_context().set_forkserver_preload(list(PRELOAD))  # after Dask's own, which it sets once
+    _open_clusters += 1
+    try:
+        yield
+    finally:
+        _open_clusters -= 1
+        if _open_clusters == 0:
+            from multiprocessing import forkserver
+
+            stop = getattr(forkserver._forkserver, "_stop", None)
+            if stop is not None:
+                stop()  # returns once every worker it forked has exited (they hold its "alive" pipe)
 
 
 def _quiet_dask() -> None:
@@ -125,12 +167,13 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator:
             client.run(import_sim)
             yield client
         return
-    with dask.config.set(LEAN_CONFIG), _workers_stderr():  # the workers take the configuration they are spawned with
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
-    with cluster, Client(cluster, set_as_default=False) as client:
-        client.register_plugin(_worker_plugin(), name="auvdock-ignore-sigint")
-        client.run(import_sim)
-        yield client
+    with _fork_server():
+        with dask.config.set({**LEAN_CONFIG, **FORK_CONFIG}), _workers_stderr():  # the workers take the configuration they are spawned with
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
+        with cluster, Client(cluster, set_as_default=False) as client:
+            client.register_plugin(_worker_plugin(), name="auvdock-ignore-sigint")
+            client.run(import_sim)  # nothing left to do on a worker forked from the warm server
+            yield client
 
 
 def execute(client, trials: list[Trial], on_done: Callable[[Trial, dict, dict], None], on_retry: Callable[[int, str], None] | None = None) -> None:

@@ -40,8 +40,32 @@ def failed_row(trial: Trial, err: BaseException) -> dict:
 
 
 def import_sim() -> None:
-    """Run on each worker before any trial's clock starts."""
-    import auvdock.sim.simulation  # noqa: F401
+    """Run on each worker (or once, in the local cluster's fork server:
+    auvdock/campaign/preload.py) before any trial's clock starts: the simulator and the
+    built-in planners imported, and numba's compiled routines loaded from its cache by a
+    few control ticks of the offline scenario (0.3-0.4 s of CPU that a worker's first trial
+    paid otherwise). The flight is a worker's own: it shares nothing with a trial but what
+    every earlier trial on the worker leaves (imports, numba's loaded code). The planner
+    registry is not read here (IDVD is built directly): a worker reads it, with its
+    entry points, on the sys.path it is started with. Once a process: a worker forked from
+    the warm server finds it done."""
+    global _warm
+    if _warm:
+        return
+    from ..guidance import baseline, idvd, lglps  # noqa: F401  (the built-in planners' modules)
+    from ..sim.simulation import RunConfig, Simulation
+
+    scenario = load_scenario("offline")
+    sim = Simulation(scenario, RunConfig(noise=scenario.estimator, terminal=False), planner=idvd.IDVD(PLAN_NODES))
+    for _ in range(WARM_TICKS):
+        sim.step()
+    _warm = True
+
+
+_warm = False  # this process has flown the warm-up (or was forked from one that had)
+
+
+WARM_TICKS = 5  # enough to call every compiled routine of an offline flight once
 
 
 def run_trial(trial: Trial) -> tuple[dict, dict]:

@@ -138,6 +138,32 @@ def test_the_engine_gives_the_rows_of_trials_run_in_process(short, two_workers):
 
 
 @pytest.mark.slow
+def test_local_workers_are_forked_warm_from_one_server_stopped_with_the_last_cluster():
+    # the local workers start with the simulator imported and numba's code loaded, forked from
+    # one server (auvdock/campaign/preload.py), which stops once no local cluster is open
+    from multiprocessing import forkserver
+
+    from auvdock.campaign.executor import dask_client
+
+    def facts():
+        import os
+
+        from auvdock.sim.hydrodynamics import passive_force
+
+        return os.getppid(), len(passive_force.signatures) > 0
+
+    server = forkserver._forkserver
+    with dask_client(1, None) as outer:
+        pid = server._forkserver_pid
+        assert pid is not None and pid != os.getpid()
+        assert list(outer.run(facts).values()) == [(pid, True)]
+        with dask_client(1, None) as inner:  # a second cluster of this process shares the server
+            assert list(inner.run(facts).values()) == [(pid, True)]
+        assert server._forkserver_pid == pid  # still serving the first cluster
+    assert server._forkserver_pid is None  # stopped and waited for: its workers' CPU counts in this process's children
+
+
+@pytest.mark.slow
 def test_a_rows_command_reruns_its_trial(two_workers, tmp_path, capsys):
     row = next(r for r in rows_of(two_workers) if r["set"] == "dock" and r["index"] == 1)
     argv = shlex.split(row["command"])
