@@ -46,35 +46,56 @@ PRELOAD = ("distributed", "auvdock.campaign.preload")
 _open_clusters = 0  # local clusters of this process open now (they share the one fork server)
 
 
-@contextlib.contextmanager
-def _fork_server() -> Iterator[None]:
-    """The fork server's life: started (by multiprocessing, with PRELOAD) for the first local
-    cluster of this process, stopped and waited for when the last one has closed. Its
-    workers are its children: stopped, its CPU and theirs count in this process's children
-    (getrusage) as spawned workers' do; left running, it would end unwaited at exit.
-    multiprocessing stops it only through a private call (`ForkServer._stop`, which its own
-    tests use); without that call it lives, idle, until this process exits."""
+def _hold_fork_server() -> None:
+    """A local cluster is starting: the fork server started (with PRELOAD) if no other local
+    cluster of this process holds it."""
     global _open_clusters
-    if not FORK_CONFIG:
-        yield
-        return
-    if _open_clusters == 0:
-        import dask
-        from distributed.utils import get_mp_context
-
-        with dask.config.set(FORK_CONFIG):
-            get_mp_context().set_forkserver_preload(list(PRELOAD))  # after Dask's own, which it sets once
     _open_clusters += 1
-    try:
-        yield
-    finally:
-        _open_clusters -= 1
-        if _open_clusters == 0:
-            from multiprocessing import forkserver
+    if FORK_CONFIG and _open_clusters == 1:
+        _start_fork_server()
 
-            stop = getattr(forkserver._forkserver, "_stop", None)
-            if stop is not None:
-                stop()  # returns once every worker it forked has exited (they hold its "alive" pipe)
+
+def _release_fork_server(closed: bool) -> None:
+    """A local cluster has ended; `closed`: its workers were closed and have exited. When no
+    local cluster holds the server, it is stopped and waited for: its workers are its
+    children, so their CPU and its own then count in this process's children (getrusage)
+    as spawned workers' do; left running, it would end unwaited at exit. The wait returns
+    once every process it forked has exited (each holds its "alive" pipe), so a cluster
+    whose start was interrupted (its workers left to end on their own) does not wait.
+    multiprocessing stops its server only through a private call (`ForkServer._stop`,
+    which its own tests use); without that call the server lives, idle, until this
+    process exits."""
+    global _open_clusters
+    _open_clusters -= 1
+    if FORK_CONFIG and _open_clusters == 0 and closed:
+        from multiprocessing import forkserver
+
+        stop = getattr(forkserver._forkserver, "_stop", None)
+        if stop is not None:
+            stop()
+
+
+def _start_fork_server() -> None:
+    """The server started with PRELOAD, and with SIGINT ignored from its first instruction
+    (a disposition the server inherits, and each worker it forks inherits from it): a
+    Ctrl-C to the process group while the server imports would kill it, and the cluster's
+    start with a traceback. The campaign alone decides what a Ctrl-C stops."""
+    import threading
+    from multiprocessing import forkserver
+
+    import dask
+    from distributed.utils import get_mp_context
+
+    with dask.config.set(FORK_CONFIG):
+        get_mp_context().set_forkserver_preload(list(PRELOAD))  # after Dask's own, which it sets once
+    if threading.current_thread() is not threading.main_thread():  # signal handlers are the main thread's
+        forkserver.ensure_running()
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()  # the server's process started (its imports run in it, not here)
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _quiet_dask() -> None:
@@ -167,13 +188,20 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator:
             client.run(import_sim)
             yield client
         return
-    with _fork_server():
+    try:
         with dask.config.set({**LEAN_CONFIG, **FORK_CONFIG}), _workers_stderr():  # the workers take the configuration they are spawned with
+            _hold_fork_server()  # the server, started here, has the workers' standard error
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
+    except BaseException:
+        _release_fork_server(closed=False)
+        raise
+    try:
         with cluster, Client(cluster, set_as_default=False) as client:
             client.register_plugin(_worker_plugin(), name="auvdock-ignore-sigint")
             client.run(import_sim)  # nothing left to do on a worker forked from the warm server
             yield client
+    finally:
+        _release_fork_server(closed=True)
 
 
 def execute(client, trials: list[Trial], on_done: Callable[[Trial, dict, dict], None], on_retry: Callable[[int, str], None] | None = None) -> None:
