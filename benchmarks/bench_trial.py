@@ -95,6 +95,8 @@ def main() -> None:
     prepared = child_cpu("import distributed\nfrom auvdock.campaign.trial import import_sim\nimport_sim()")
     print(f"a worker's start (fresh interpreters, exit included): Python with distributed {bare:.2f} s CPU; with the preparation {prepared:.2f} s")
     print(f"  (a spawned worker pays {prepared - bare:.2f} s beyond distributed; one forked from the warm server pays neither)")
+    import distributed  # noqa: F401  (a worker has it: run_trial's announcement imports it otherwise)
+
     import_sim()
     trials = trial_list(Campaign.create(args.scenario, args.set, args.trials, seed=0, out="/nonexistent/bench_trial"))
     shares: dict[str, list[float]] = {p: [] for p in PARTS}
