@@ -50,6 +50,11 @@ Decisions:
   90%, 80%, 70% of the way from the start (its score counts the miss; the re-plans on the
   sharper fixes that follow aim at the estimate); only when none of those clears the
   zones does the vehicle hold its start (`HoldPlan`), and the result says so (`fallback`).
+- A re-plan is posed from the estimated surge speed, at least `MIN_POSED_SURGE` = 0.05
+  m/s (Eq. 69's start needs u > 0): a vehicle pushed backwards through the water (a
+  plan that slows to a crawl in a current, the loops lagging behind its turn) had its
+  re-plans refused at every tick for 20 s (`montecarlo offline --set hazards` trial seed
+  2110: 986 not posed, then held to the end); the loops take up the difference.
 - The tracking guard: the plan in force is also judged on where the vehicle will be,
   not only on where its reference goes. Every `GUARD_EVERY` ticks the vehicle is
   predicted to keep its present offset from the path (the vector from its nearest path
@@ -109,6 +114,7 @@ GUARD_EVERY = 5  # control ticks between the tracking guard's predictions
 GUARD_HORIZON_S = 20.0  # s of plan ahead the guard looks at
 GUARD_STOP_S = 8.0  # s: a predicted contact this near stops the vehicle
 HOLD_RETRY_S = 5.0  # s between re-plans asked for while holding
+MIN_POSED_SURGE = 0.05  # m/s: a re-plan is posed from at least this surge speed (Eq. 69's start needs u > 0)
 
 
 @dataclass
@@ -336,7 +342,7 @@ class PlanManager:
         cause, route, self._route = "+".join(self.pending), self._route, None
         if self.job is not None:
             self._close(self.job, f"superseded at t = {t:.1f} s by a {cause} re-plan")
-        x0 = (*est.position, est.euler[2], est.nu[0], est.v_ground[2], est.nu[5])
+        x0 = (*est.position, est.euler[2], max(est.nu[0], MIN_POSED_SURGE), est.v_ground[2], est.nu[5])
         if not all(math.isfinite(v) for v in x0):
             raise RunError(f"t = {t:.1f} s: the estimated state is not finite, no re-plan can be posed")
         margin = self.margin()
