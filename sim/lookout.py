@@ -16,9 +16,14 @@ Decisions:
   nothing.
 - Never flying through a zone silently: the plan in force that a zone blocks is made
   inadmissible (`PlanManager.invalidate`: the first plan clear of the zones replaces it)
-  and is flown only while the zone is more than `HOLD_AHEAD_S` = 10 s ahead on it (5 m at
-  the route's 0.5 m/s: the re-plan has time, and stopping takes a few seconds); its
-  re-plans are asked for again as each ends without a clear plan. How each is posed
+  and is flown only while the zone is more than `HOLD_AHEAD_S` = 20 s ahead on it (10 m at
+  the route's 0.5 m/s: the re-plan has time, stopping takes a few seconds, and a hold
+  begun there leaves a detour room to step aside: a 5 m zone's reach, the margin and the
+  slack are about 8 m aside, which a via point may take only as far ahead,
+  guidance/detour.py's steepness rule); its re-plans are asked for again as each ends
+  without a clear plan. Measured (tuning seeds of `montecarlo offline --set hazards`,
+  2035, 2166 and 192, held to the end at 10 s): with 20 s all three dock, and trials
+  2000-2039 and 160-199 (benchmarks/bench_hazards.py) lost none. How each is posed
   (`_route`): the direct way to the DS first (IDVD warm-started from the plan in force:
   a path lifted over or sunk under a zone), then each detour through via points round
   the blocking zones on a side that is open (guidance/detour.py: IDVD's path cannot swing
@@ -57,7 +62,7 @@ from .plan_manager import HOLD_RETRY_S  # s between re-plans asked for while hol
 from .sonar import Sonar
 from .world import World
 
-HOLD_AHEAD_S = 10.0  # s: a blocked plan is flown (its re-plans retried) until its zone is this near
+HOLD_AHEAD_S = 20.0  # s: a blocked plan is flown (its re-plans retried) until its zone is this near
 
 
 @dataclass(frozen=True)

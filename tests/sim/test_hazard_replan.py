@@ -80,4 +80,4 @@ def test_a_net_close_ahead_is_passed_by_a_detour(index):
     assert result.docked and result.ended == "terminal", result.message
     assert min(result.hazard_clearance_m) > 0.5  # MuJoCo's hull-to-geom distance
     detours = [p for p in result.plans if p["flown"] and "detour" in p["status"]]
-    assert detours and all(p["cause"] == "hazard" for p in detours)
+    assert detours and all("hazard" in p["cause"].split("+") for p in detours)  # a hazard re-plan (with a hold's retry, "hold+hazard")
