@@ -11,8 +11,9 @@ SITL run), Fig. 21 (the Monte Carlo campaign, both sets, 10% hydrodynamics) and
 Figs. 23-25 (one online realisation and the online campaign's success rate).
 
 Sizes: the full run (the paper's 200 + 200 trials), `--quick` (one solve per Table 1
-cell, a few trials; the same figures) and a test-only `--tiny` (two node counts, one
-trial per set: a check that the pipeline works, not a reproduction; the report says so).
+cell, a few trials; the same figures) and a test-only `--tiny` (two node counts, 25-node
+references, one trial per set: a check that the pipeline works, not a reproduction; the
+report says so).
 Numbers are deterministic for a seed; timings are not. The report's files are written to
 a staging folder first and moved into DIR at the end, so a failure leaves them as they
 were; the campaigns run through the campaign API (`auvdock.campaign.run_campaign`, what

@@ -1,5 +1,5 @@
 """The evaluation's data, each piece computed once, when a section first asks for it
-(`Context`): the 50-node solutions, `auvdock compare`'s rows, IDVD's node times, the SITL
+(`Context`): the references' solutions (50 nodes, the paper's), `auvdock compare`'s rows, IDVD's node times, the SITL
 runs of Table 3, the two campaigns (through the campaign API, `run_campaign`, on one Dask
 cluster for both) and one online realisation with every plan it flew."""
 
@@ -36,12 +36,13 @@ class Sizes:
     node_counts: tuple[int, ...]
     trials: int  # Monte Carlo trials per set (start, dock)
     online_seeds: int  # online realisations for the success rate
+    nodes: int = NODES  # the references' node count (Figs. 4-15, 19-20, Table 3)
 
 
 SIZES = {
     "full": Sizes("full", 5, (15, 25, 50, 75), 200, 100),
     "quick": Sizes("quick", 1, (15, 25, 50, 75), 10, 6),
-    "tiny": Sizes("tiny", 1, (15, 25), 1, 1),  # the test's; not a reproduction
+    "tiny": Sizes("tiny", 1, (15, 25), 1, 1, nodes=25),  # the test's; not a reproduction (25-node LGLPS: a sixth of the 50-node solves' CPU)
 }
 
 
@@ -115,16 +116,18 @@ class Context:
 
     @cached_property
     def solutions(self) -> dict[str, Trajectory]:
-        """The 50-node IDVD solution and both LGLPS solutions started from it (Fig. 7)."""
+        """The IDVD solution at the sizes' node count (the paper's 50) and both LGLPS solutions
+        started from it (Fig. 7)."""
+        n = self.sizes.nodes
 
         def solve():
             problem = self.offline.problem
-            out = {"idvd": make_planner("idvd", NODES, problem)[0].solve(problem)}
+            out = {"idvd": make_planner("idvd", n, problem)[0].solve(problem)}
             for m in ("lglps7", "lglps10"):
-                out[m] = make_planner(m, NODES, problem)[0].solve(problem, out["idvd"])
+                out[m] = make_planner(m, n, problem)[0].solve(problem, out["idvd"])
             return out
 
-        return self.timed("50-node solutions (Figs. 4-15)", solve)
+        return self.timed(f"{n}-node solutions (Figs. 4-15)", solve)
 
     @cached_property
     def benchmark(self) -> list[dict]:
@@ -143,12 +146,13 @@ class Context:
         return out
 
     def sitl(self, method: str) -> tuple:
-        """(RunResult, RunLog) of the SITL run flying `method`'s 50-node reference (Table 3;
+        """(RunResult, RunLog) of the SITL run flying `method`'s reference (Table 3;
         Figs. 19-20 for IDVD): RunConfig's defaults and the seed."""
         from ..sim.simulation import RunConfig, run
 
         if method not in self._sitl:
-            self._sitl[method] = self.timed(f"Table 3 ({method} run)", lambda: run(self.offline, RunConfig(method=method, nodes=NODES, seed=self.seed)))
+            config = RunConfig(method=method, nodes=self.sizes.nodes, seed=self.seed)
+            self._sitl[method] = self.timed(f"Table 3 ({method} run)", lambda: run(self.offline, config))
         return self._sitl[method]
 
     @cached_property

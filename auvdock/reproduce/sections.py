@@ -34,7 +34,7 @@ def section_lglps(ctx: Context, w: Writer) -> None:
     sol, sc = ctx.solutions, ctx.offline
     p, l7, l10 = sc.problem, sol["lglps7"], sol["lglps10"]
     w.text(
-        f"Both solved with IPOPT (CasADi, exact sparse derivatives) on {NODES} LGL nodes, started from "
+        f"Both solved with IPOPT (CasADi, exact sparse derivatives) on {ctx.sizes.nodes} LGL nodes, started from "
         f"the IDVD solution: 7-state {l7.status}, J = {l7.J:.4f}, {l7.extras['iterations']} iterations; "
         f"10-state {l10.status}, J = {l10.J:.4f}, {l10.extras['iterations']} iterations. The paper used "
         "MATLAB's fmincon. Co-states are the KKT multipliers of the collocation defects over the LGL weights."
@@ -49,14 +49,14 @@ def section_lglps(ctx: Context, w: Writer) -> None:
 
 
 def section_idvd(ctx: Context, w: Writer) -> None:
-    """Sec. 4 / 5.1: the IDVD solution beside both LGLPS solutions at 50 nodes."""
+    """Sec. 4 / 5.1: the IDVD solution beside both LGLPS solutions at the references' node count (the paper's 50)."""
     from .. import figures as F
 
     sol, sc = ctx.solutions, ctx.offline
     p = sc.problem
     trajs = [sol[m] for m in BENCHMARKS]
     if w.tables_wanted:
-        table_j(sol, w)
+        table_j(sol, ctx.sizes.nodes, w)
     w.figure(11, lambda: F.fig_paths_3d(trajs, p, sc.dock))
     w.figure(12, lambda: F.fig_velocities(trajs, p))
     w.figure(13, lambda: F.fig_controls(trajs, p))
@@ -64,12 +64,12 @@ def section_idvd(ctx: Context, w: Writer) -> None:
     w.figure(15, lambda: F.fig_speed_factor(sol["idvd"]))
 
 
-def table_j(sol: dict[str, Trajectory], w: Writer) -> None:
-    """J at 50 nodes beside the paper's one figure of it (IDVD about 24% above the 10-state J)."""
+def table_j(sol: dict[str, Trajectory], nodes: int, w: Writer) -> None:
+    """J at `nodes` (the paper's 50) beside the paper's one figure of it (IDVD about 24% above the 10-state J)."""
     gap10, gap7 = sol["idvd"].J / sol["lglps10"].J - 1.0, sol["idvd"].J / sol["lglps7"].J - 1.0
     w.table(
-        "J_50",
-        f"J (Eq. 16) at {NODES} nodes, each method's own quadrature",
+        f"J_{nodes}",
+        f"J (Eq. 16) at {nodes} nodes, each method's own quadrature",
         ["quantity", "paper", "ours", "difference"],
         [
             ["IDVD J above the 10-state LGLPS J", f"{100 * PAPER_J_GAP:.0f}%", f"{100 * gap10:+.1f}%", f"{100 * (gap10 - PAPER_J_GAP):+.1f} pp"],
@@ -174,7 +174,7 @@ def section_open_loop(ctx: Context, w: Writer) -> None:
 
 
 def section_closed_loop(ctx: Context, w: Writer) -> None:
-    """Table 3 and Figs. 19-20: the 50-node references flown in the SITL loop."""
+    """Table 3 and Figs. 19-20: the references (the paper's 50 nodes) flown in the SITL loop."""
     from .. import figures as F
 
     sc, plan = ctx.offline, ctx.solutions["idvd"]
@@ -195,7 +195,7 @@ def table_3(ctx: Context, w: Writer) -> None:
         table.append([m, *errors, "yes" if res.docked else "NO", f"{100 * res.saturation_fraction:.2f}%"])
     w.table(
         "table3",
-        f"Table 3: arrival errors of the {NODES}-node references in the SITL loop (6-DOF vehicle, estimator noise seed {ctx.seed})",
+        f"Table 3: arrival errors of the {ctx.sizes.nodes}-node references in the SITL loop (6-DOF vehicle, estimator noise seed {ctx.seed})",
         TABLE3_HEADER,
         table,
         "the vehicle and the loop: ours is Prestero's REMUS-100 coefficients with the paper's linear damping in MuJoCo (the paper's "
