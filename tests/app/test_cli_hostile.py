@@ -363,12 +363,15 @@ def test_ctrl_c_is_exit_130_with_one_line(tmp_path, args, library, after):
 
 @pytest.mark.slow
 def test_ctrl_c_inside_ipopt_is_not_swallowed(offline):
-    """CasADi catches Ctrl-C inside IPOPT and ends the solve; the planner raises it again. The
-    signal comes from another process: a thread of this one needs the GIL to send it, and
-    IPOPT may hold the GIL to the end of the solve (then it came too late: seen failing)."""
+    """CasADi catches Ctrl-C inside IPOPT and ends the solve; the planner raises it again. Python's
+    own SIGINT handler is set for the test, as in a process a shell starts: a runner started in
+    the background inherits SIGINT ignored, and an in-process `main` leaves it at the default
+    action, and CasADi then never sees the interrupt (the test failed so in whole-suite runs).
+    The signal comes from another process (a thread of this one would need the GIL to send it)."""
     from auvdock.guidance.planners import make_planner
 
     planner, _ = make_planner("lglps10", 60, offline, cold=True)  # a solve of about 0.6 s of CPU
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     killer = subprocess.Popen(["/bin/sh", "-c", f"sleep 0.15 && kill -INT {os.getpid()}"])
     try:
         with pytest.raises(KeyboardInterrupt) as caught:
@@ -376,6 +379,7 @@ def test_ctrl_c_inside_ipopt_is_not_swallowed(offline):
     finally:
         killer.kill()
         killer.wait()
+        signal.signal(signal.SIGINT, previous)
     assert "raise KeyboardInterrupt" in str(caught.traceback[-1].statement)
 
 

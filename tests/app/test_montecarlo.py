@@ -244,9 +244,18 @@ def _wait_for_rows(out: Path, n: int, proc, seconds: float = 60.0) -> None:
 def test_interrupted_then_resumed_keeps_every_trial_once(short, two_workers, tmp_path):
     out = tmp_path / "interrupted"
     argv = flags(short, out, "--workers", "1")
-    proc = subprocess.Popen([str(BIN / "auvdock"), *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    # SIGINT at its default action in the child, as a shell starts it: a runner in the background
+    # inherits it ignored, and the campaign then ignored the Ctrl-C and finished (seen failing)
+    proc = subprocess.Popen(
+        [str(BIN / "auvdock"), *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
-        _wait_for_rows(out, 1, proc)  # three trials left to finish: a campaign that ends before the signal was seen once at 2
+        _wait_for_rows(out, 1, proc)  # three trials left to finish
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C on a terminal: the whole process group
         printed, err = proc.communicate(timeout=60)
     finally:
