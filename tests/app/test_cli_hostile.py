@@ -365,8 +365,8 @@ def test_ctrl_c_is_exit_130_with_one_line(tmp_path, args, library, after):
 def test_ctrl_c_inside_ipopt_is_not_swallowed(offline):
     """CasADi catches Ctrl-C inside IPOPT and ends the solve; the planner raises it again. Python's
     own SIGINT handler is set for the test, as in a process a shell starts: a runner started in
-    the background inherits SIGINT ignored, and an in-process `main` leaves it at the default
-    action, and CasADi then never sees the interrupt (the test failed so in whole-suite runs).
+    the background inherits SIGINT ignored, and CasADi then never sees the interrupt (the test
+    failed so in whole-suite runs started in the background).
     The signal comes from another process (a thread of this one would need the GIL to send it)."""
     from auvdock.guidance.planners import make_planner
 
