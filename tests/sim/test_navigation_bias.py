@@ -15,21 +15,18 @@ BIASED = EstimatorNoise(position_bias=2.0)  # one-sigma 2 m per horizontal axis,
 
 
 def fly(scenario, seed, noise=BIASED):
-    sim = Simulation(scenario, RunConfig(seed=seed, noise=noise))
-    result = sim.run()
-    return result, float(np.linalg.norm(sim.estimator.bias_p[:2]))
-
-
-def believed_miss_at_T(scenario, seed, noise=BIASED) -> float:
-    """The distance from the estimated CG at T to the DS: the miss in the navigation frame."""
+    """(result, the bias's horizontal size, the miss in the navigation frame at T: the
+    estimated CG's distance to the DS). The estimate is read after the step that reaches T,
+    so Eq. (67)'s figures at T are those of the run without the reading."""
     seen: list[float] = []
 
     def at_T(sim):
         if not seen and sim.steps_done >= sim.n_phys:
             seen.append(float(np.linalg.norm(np.asarray(sim.estimator.estimate()[1].position) - np.asarray(scenario.problem.xf[:3]))))
 
-    Simulation(scenario, RunConfig(seed=seed, noise=noise, terminal=False), observers=[at_T]).run()
-    return seen[0]
+    sim = Simulation(scenario, RunConfig(seed=seed, noise=noise), observers=[at_T])
+    result = sim.run()
+    return result, float(np.linalg.norm(sim.estimator.bias_p[:2])), seen[0]
 
 
 @pytest.mark.slow
@@ -39,13 +36,12 @@ def test_a_navigation_bias_cancels_when_the_ds_is_measured_relative_to_the_vehic
     frame and converges), so it arrives the bias away from it, to within that miss and the
     estimator's other noise (0.05 m); online, the fixes carry the same bias as the vehicle
     and it docks (Eq. 67) about as close as without a bias."""
-    offline, bias = fly(load_scenario("offline"), 1)
-    believed = believed_miss_at_T(load_scenario("offline"), 1)
+    offline, bias, believed = fly(load_scenario("offline"), 1)
     assert bias > 1.0 and believed < 0.6
     assert abs(offline.drho_m - bias) <= believed + 0.05 and not offline.docked
     online = load_scenario("online")
-    result, bias_online = fly(online, 1)
+    result, bias_online, _ = fly(online, 1)
     assert bias_online == pytest.approx(bias)
     assert result.docked and result.drho_m < 0.3, result.drho_m
-    unbiased, _ = fly(online, 1, EstimatorNoise())
+    unbiased, _, _ = fly(online, 1, EstimatorNoise())
     assert abs(result.drho_m - unbiased.drho_m) < 0.2
