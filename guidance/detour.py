@@ -39,7 +39,7 @@ The via points (`detours`, from the problem as posed):
 plan it is given (a detour in force re-posed from a later state), and joins them; it
 takes the budget in evaluations like any planner (sim/plan_manager.py's slices): the
 legs are solved one after the other, a leg solved whole is kept when its problem has not
-changed, and a slice that ends before the last leg returns the legs so far with the rest
+changed (one cut short goes on where it stopped, guidance/idvd.py's `resume`), and a slice that ends before the last leg returns the legs so far with the rest
 solved from their first guess and `budget_hit` set, to be resumed. The joined plan's
 controls are continuous at each via point (each leg ends and the next starts in steady
 motion, Eqs. 11-12). The relaxation ladder (guidance/relaxation.py) checks it as any
@@ -185,7 +185,7 @@ class DetourPlanner:
         self.planner, self.detour = planner, detour
         self.name, self.nodes = f"{getattr(planner, 'name', 'planner')} via {detour.side}", getattr(planner, "nodes", 0)
         params = inspect.signature(planner.solve).parameters
-        self._counts, self._deadline = "max_evaluations" in params, "deadline_s" in params
+        self._counts, self._deadline, self._resumes = "max_evaluations" in params, "deadline_s" in params, "resume" in params
 
     def legs(self, problem: Problem) -> list[Problem]:
         """The problem as a chain of legs through the via points."""
@@ -203,18 +203,22 @@ class DetourPlanner:
         solved, used, stopped = [], 0, False
         for i, leg in enumerate(legs):
             w = before[i] if i < len(before) else None
-            if w is not None and i < len(posed) and posed[i] == leg and not w.extras.get("budget_hit", False):
+            same = w is not None and i < len(posed) and posed[i] == leg
+            if same and not w.extras.get("budget_hit", False):
                 solved.append(w)  # solved whole before, for the same leg
                 continue
             left = None if max_evaluations is None else max(max_evaluations - used, 1)
-            traj = self._solve(leg, w, left if not stopped else 1, deadline_s)
+            resume = w.extras.get("resume") if same and self._resumes and not stopped else None  # the same leg cut short: go on with it
+            traj = self._solve(leg, w, left if not stopped else 1, deadline_s, resume)
             used += int(traj.extras.get("evaluations", 1))
             stopped = stopped or bool(traj.extras.get("budget_hit", False)) or (max_evaluations is not None and used >= max_evaluations)
             solved.append(traj)
         return self._join(problem, legs, solved, used, stopped)
 
-    def _solve(self, leg: Problem, warm: Trajectory | None, left: int | None, deadline_s: float | None) -> Trajectory:
+    def _solve(self, leg: Problem, warm: Trajectory | None, left: int | None, deadline_s: float | None, resume) -> Trajectory:
         kw: dict = {}
+        if resume is not None:
+            kw["resume"] = resume
         if self._counts and left is not None:
             kw["max_evaluations"] = left
         if self._deadline and deadline_s is not None:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial import Legendre, Polynomial
@@ -88,6 +89,45 @@ def _heading(V: np.ndarray, psi0: float) -> np.ndarray:
 def _turns(V: np.ndarray) -> np.ndarray:
     """The heading change from each node to the next, in (-pi, pi], of velocities V = v_x + i v_y."""
     return np.angle(V[1:] * V[:-1].conj())
+
+
+@dataclass
+class _Search:
+    """Where an IDVD solve is (IDVD.solve): the starting points, the one being worked on and
+    the index of its penalty weight, where its last finished weight ended, the solver's
+    state in a weight a budget cut short, and the best finished start and the latest
+    result of the one in progress, each as (rank, levmar result, evaluation)."""
+
+    starts: list
+    start: int = 0
+    weight: int = 0
+    point: np.ndarray | None = None
+    lm: levmar.State | None = None
+    best: tuple | None = None
+    latest: tuple | None = None
+    finished: bool = False
+
+    def advance(self, res: levmar.Result, ev: dict, cut: bool, last_weight: bool) -> None:
+        """After one weight's optimisation: resumed if `cut`, else the next weight, or the
+        start ranked when it was its last; the starts after a feasible one are not tried."""
+        rank = (not ev["penalty"] < _FEASIBLE, ev["J"] + _PENALTY_WEIGHT * ev["penalty"])
+        self.latest = (rank, res, ev)
+        if cut:
+            self.lm = res.state
+            return
+        self.lm, self.point = None, res.x
+        if not last_weight:
+            self.weight += 1
+            return
+        if self.best is None or rank < self.best[0]:
+            self.best = self.latest
+        self.start, self.weight, self.point, self.latest = self.start + 1, 0, None, None
+        self.finished = not rank[0] or self.start == len(self.starts)
+
+    def result(self) -> tuple:
+        """The best so far: of the finished starts and the one in progress."""
+        options = [c for c in (self.best, self.latest) if c is not None]
+        return min(options, key=lambda c: c[0])
 
 
 class IDVD:
@@ -338,18 +378,22 @@ class IDVD:
             out[1:, hit] = -np.einsum("rhk,hk->rh", X[1:, point], slope)
         return out
 
-    def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float, deadline: float | None = None):
-        """Least squares on the residuals with their exact Jacobian (guidance/levmar.py); returns
-        the solver's result and the evaluation at its point (kept from the solve, not redone)."""
-        seen = {}
+    def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float, deadline: float | None, resume: levmar.State | None):
+        """Least squares on the residuals with their exact Jacobian (guidance/levmar.py), or
+        the rest of one its budget stopped (`resume`); returns the solver's result and the
+        evaluation at its point (kept from the solve, not redone)."""
+        seen = {} if resume is None else {resume.x.tobytes(): resume.ev}
 
         def fun(p):
             ev = seen[p.tobytes()] = self.evaluate(problem, p, weight=weight, full=False, jac=True)
             return ev["residuals"][0], ev["residuals"][1:]
 
         lo, hi = np.array(self.bounds).T
-        res = levmar.solve(fun, p0, lo, hi, max_nfev=maxiter, ftol=tol, xtol=tol, gtol=tol, deadline=deadline)
-        return res, seen[res.x.tobytes()]
+        res = levmar.solve(fun, p0, lo, hi, max_nfev=maxiter, ftol=tol, xtol=tol, gtol=tol, deadline=deadline, state=resume)
+        ev = seen[res.x.tobytes()]
+        assert res.state is not None
+        res.state.ev = ev  # the evaluation at the point, for a resumption
+        return res, ev
 
     # ------------------------------------------------------------------ solve
     def starts(self, problem: Problem) -> list[np.ndarray]:
@@ -373,44 +417,54 @@ class IDVD:
         tol: float = 3e-5,
         deadline_s: float | None = None,
         max_evaluations: int | None = None,
+        resume: _Search | None = None,
     ) -> Trajectory:
         """Optimise the IDVD parameters; `warm` (an earlier IDVD solution) is tried first.
 
         Starting points are tried in turn until one ends feasible; the best is kept (feasible
         first, then the lowest cost). Two budgets bound a solve, and past either the best
         iterate so far is returned with extras["budget_hit"] True (it can still be feasible):
-        `max_evaluations`, the residual-and-Jacobian evaluations of the whole solve (every
-        start and penalty weight; a count, so the outcome is the same on every host), and
+        `max_evaluations`, the residual-and-Jacobian evaluations of this call (every start
+        and penalty weight; a count, so the outcome is the same on every host), and
         `deadline_s`, its CPU time (time.process_time; an option for hardware-in-the-loop
         use: the outcome then depends on the host, and extras["deadline_hit"] says when it
-        decided). extras["evaluations"] is the count used.
+        decided). extras["evaluations"] is the count used. A solve its evaluation budget
+        stopped leaves where it was in extras["resume"]; given back as `resume` (with the
+        same problem), the solve goes on from there: the start, the penalty weight, and the
+        solver's own state (damping, secant term), so a solve cut into slices of any size
+        makes the same steps as one left to run (sim/plan_manager.py's anytime re-plans).
         """
         start = time.process_time()
         deadline = None if deadline_s is None else start + deadline_s
+        search = resume if resume is not None else _Search(self._starts_with(problem, warm))
+        schedule = _RATE_SCHEDULE if self.rate_limit else _SCHEDULE
+        tol = min(tol, 1e-6) if self.rate_limit else tol
+        left = math.inf if max_evaluations is None else max(int(max_evaluations), 1)
+        nfev, stopped, deadline_hit = 0, False, False
+        while not stopped and not search.finished:
+            lm = search.lm
+            p0 = search.point if search.point is not None else search.starts[search.start]
+            cap = int(min(maxiter, (0 if lm is None else lm.nfev) + left - nfev))  # the weight's total, its earlier slices included
+            res, ev = self._optimise(problem, p0, cap, tol, schedule[search.weight], deadline, lm)
+            nfev += res.nfev
+            deadline_hit = res.deadline_hit
+            stopped = deadline_hit or nfev >= left
+            cut = res.message == levmar.BUDGET and res.state is not None and res.state.nfev < maxiter
+            last_weight = search.weight + 1 == len(schedule) or not np.any(res.f[3 * self.nodes :])  # no penalty term is active: a stiffer weight has the same minimum here
+            search.advance(res, ev, cut, last_weight or deadline_hit)
+        best = search.result()
+        traj = self._trajectory(problem, best[1], best[2], nfev, time.process_time() - start)
+        traj.extras["budget_hit"] = stopped
+        if stopped and not deadline_hit and not search.finished:
+            traj.extras["resume"] = search
+        return traj
+
+    def _starts_with(self, problem: Problem, warm: Trajectory | None) -> list[np.ndarray]:
+        """The starting points: `warm`'s parameters first (an IDVD solution), then the cold ones."""
         starts = self.starts(problem)
         if warm is not None and warm.params is not None and warm.params.size == self.n_params:
             starts.insert(0, np.clip(warm.params, *np.array(self.bounds).T))
-        schedule = _RATE_SCHEDULE if self.rate_limit else _SCHEDULE
-        left = math.inf if max_evaluations is None else max(int(max_evaluations), 1)
-        best: tuple | None = None
-        nfev, stopped = 0, False
-        for p0 in starts:
-            for weight in schedule:
-                cap = int(min(maxiter, left - nfev))
-                res, ev = self._optimise(problem, p0, cap, min(tol, 1e-6) if self.rate_limit else tol, weight, deadline)
-                p0, nfev = res.x, nfev + res.nfev
-                stopped = res.deadline_hit or nfev >= left
-                if stopped or not np.any(res.f[3 * self.nodes :]):
-                    break  # no penalty term is active: a stiffer weight has the same minimum here
-            rank = (not ev["penalty"] < _FEASIBLE, ev["J"] + _PENALTY_WEIGHT * ev["penalty"])
-            if best is None or rank < best[0]:
-                best = (rank, res, ev)
-            if not rank[0] or stopped:
-                break  # the next start is only a fallback for an infeasible first one
-        assert best is not None
-        traj = self._trajectory(problem, best[1], best[2], nfev, time.process_time() - start)
-        traj.extras["budget_hit"] = stopped
-        return traj
+        return starts
 
     def _trajectory(self, problem: Problem, res: levmar.Result, ev: dict, nfev: int, cpu: float) -> Trajectory:
         penalty = ev["penalty"]

@@ -22,23 +22,46 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.linalg.lapack import dposv
 
 _MU0 = 10.0  # the first damping, relative to the scaling D: a short first step
 DEADLINE = "CPU time deadline reached"
+BUDGET = "evaluation budget used up"
 
+
+@dataclass
+class State:
+    """Where the solver is: its point with the residuals and transposed Jacobian there, the
+    model (A = J^T J, g = J^T f, the secant term S, the scaling D), the damping (mu, nu)
+    and the evaluations so far. A solve stopped by its evaluation budget returns it, and a
+    solve given it goes on exactly as the one that was stopped would have (`solve`)."""
+
+    x: np.ndarray
+    f: np.ndarray
+    Jt: np.ndarray
+    cost: float
+    A: np.ndarray
+    g: np.ndarray
+    S: np.ndarray
+    D: np.ndarray
+    mu: float = _MU0
+    nu: float = 2.0
+    fresh: bool = False  # the model has just been rebuilt at an accepted point
+    nfev: int = 1
+    ev: dict | None = None  # the caller's evaluation at x, kept for a resumption
 
 @dataclass
 class Result:
     x: np.ndarray
     f: np.ndarray  # the residuals at x
     cost: float  # 0.5 * f @ f
-    nfev: int
+    nfev: int  # evaluations made by this call
     message: str
     deadline_hit: bool = False
+    state: State | None = None  # where it stopped (resumable when the budget stopped it)
 
 
 def solve(
@@ -51,58 +74,67 @@ def solve(
     xtol: float = 1e-8,
     gtol: float = 1e-10,
     deadline: float | None = None,
+    state: State | None = None,
 ) -> Result:
     """Minimise 0.5 |f(x)|^2 over lower <= x <= upper; `fun(x)` returns (f, J^T): the
     residuals (m,) and the transposed Jacobian (n, m).
 
-    `deadline` is a time.process_time() value: past it the solver returns the best point so
-    far (the last accepted one) with `deadline_hit` set. Residuals that are not finite count
-    as a rejected step."""
-    x = np.minimum(np.maximum(np.asarray(x0, dtype=float), lower), upper)
-    f, Jt = fun(x)
-    nfev, cost = 1, 0.5 * float(f @ f)
-    if not math.isfinite(cost):
-        return Result(x, f, cost, nfev, "residuals not finite at the starting point")
-    A, g = Jt @ Jt.T, Jt @ f
-    S = np.zeros_like(A)
-    D = np.maximum(np.diag(A), 1e-12)
-    mu, nu = _MU0, 2.0
-    fresh = False  # the model has just been rebuilt at an accepted point
+    `state` resumes a solve its budget stopped (x0 is then ignored); `max_nfev` counts
+    the evaluations of the whole solve, the stopped call's included, so a solve stopped
+    and resumed any number of times makes the same steps as one left to run. `deadline`
+    is a time.process_time() value: past it the solver returns the best point so far (the
+    last accepted one) with `deadline_hit` set. Residuals that are not finite count as a
+    rejected step."""
+    s = replace(state) if state is not None else _initial(fun, np.minimum(np.maximum(np.asarray(x0, dtype=float), lower), upper))
+    entry = 0 if state is None else state.nfev
+
+    def result(message: str) -> Result:
+        return Result(s.x, s.f, s.cost, s.nfev - entry, message, deadline_hit=message == DEADLINE, state=s)
+
+    if not math.isfinite(s.cost):
+        return result("residuals not finite at the starting point")
     while True:
-        stop = _stop(g, cost, nfev, max_nfev, gtol, deadline)
+        stop = _stop(s.g, s.cost, s.nfev, max_nfev, gtol, deadline)
         if stop:
-            return Result(x, f, cost, nfev, stop, deadline_hit=stop == DEADLINE)
-        h, predicted = _step(A + S, g, mu * D, x, lower, upper)
+            return result(stop)
+        h, predicted = _step(s.A + s.S, s.g, s.mu * s.D, s.x, lower, upper)
         if predicted <= 0.0:  # no descent on the model at this damping: damp more, no evaluation
-            mu, nu, fresh = mu * nu, 2.0 * nu, False
+            s.mu, s.nu, s.fresh = s.mu * s.nu, 2.0 * s.nu, False
             continue
-        if math.sqrt(h @ h) <= xtol * (math.sqrt(x @ x) + xtol):
-            return Result(x, f, cost, nfev, "step below xtol")
-        if fresh and predicted <= ftol * cost:
-            return Result(x, f, cost, nfev, "predicted relative decrease below ftol")
-        f_new, Jt_new = fun(x + h)
-        nfev += 1
+        if math.sqrt(h @ h) <= xtol * (math.sqrt(s.x @ s.x) + xtol):
+            return result("step below xtol")
+        if s.fresh and predicted <= ftol * s.cost:
+            return result("predicted relative decrease below ftol")
+        f_new, Jt_new = fun(s.x + h)
+        s.nfev += 1
         new_cost = 0.5 * float(f_new @ f_new)
-        rho = (cost - new_cost) / predicted
+        rho = (s.cost - new_cost) / predicted
         if not (math.isfinite(new_cost) and rho > 0):
-            mu, nu, fresh = mu * nu, 2.0 * nu, False
+            s.mu, s.nu, s.fresh = s.mu * s.nu, 2.0 * s.nu, False
             continue
-        small = cost - new_cost <= ftol * cost
+        small = s.cost - new_cost <= ftol * s.cost
         g_new = Jt_new @ f_new
-        S = _secant(S, h, g_new - g, g_new - Jt @ f_new)
-        x, f, Jt, cost = x + h, f_new, Jt_new, new_cost
-        A, g = Jt @ Jt.T, g_new
-        D = np.maximum(D, np.diag(A))
-        mu, nu, fresh = mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), 2.0, True
+        s.S = _secant(s.S, h, g_new - s.g, g_new - s.Jt @ f_new)
+        s.x, s.f, s.Jt, s.cost = s.x + h, f_new, Jt_new, new_cost
+        s.A, s.g = s.Jt @ s.Jt.T, g_new
+        s.D = np.maximum(s.D, np.diag(s.A))
+        s.mu, s.nu, s.fresh = s.mu * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), 2.0, True
         if small:
-            return Result(x, f, cost, nfev, "relative cost decrease below ftol")
+            return result("relative cost decrease below ftol")
+
+
+def _initial(fun, x: np.ndarray) -> State:
+    """The solver's state at its starting point (one evaluation)."""
+    f, Jt = fun(x)
+    A = Jt @ Jt.T
+    return State(x, f, Jt, 0.5 * float(f @ f), A, Jt @ f, np.zeros_like(A), np.maximum(np.diag(A), 1e-12))
 
 
 def _stop(g: np.ndarray, cost: float, nfev: int, max_nfev: int, gtol: float, deadline: float | None) -> str:
     if np.max(np.abs(g)) <= gtol * math.sqrt(cost):
         return "gradient below gtol"
     if nfev >= max_nfev:
-        return "evaluation budget used up"
+        return BUDGET
     if deadline is not None and time.process_time() > deadline:
         return DEADLINE
     return ""

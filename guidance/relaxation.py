@@ -190,6 +190,7 @@ class RelaxedPlanner:
         self.name, self.nodes = getattr(planner, "name", "planner"), getattr(planner, "nodes", 0)
         params = inspect.signature(planner.solve).parameters
         self.counts, self.takes_deadline = "max_evaluations" in params, "deadline_s" in params
+        self.resumes = "resume" in params  # a solve its budget cut short goes on from where it stopped (guidance/idvd.py)
 
     def start(self, problem: Problem, warm: Trajectory | None = None, deadline_s: float | None = None) -> LadderRun:
         return LadderRun(self, problem, warm, deadline_s)
@@ -202,8 +203,9 @@ class RelaxedPlanner:
 
 class LadderRun:
     """The ladder for one problem, advanced a slice of evaluations at a time: `advance(n)`
-    works until n evaluations are spent (a stage cut short resumes from its own iterate on
-    the next call) or the ladder is finished; `best()` is the plan so far (the tightest
+    works until n evaluations are spent (a stage cut short goes on from where it stopped on
+    the next call: the planner's own state when it takes `resume`, else its iterate as the
+    warm start) or the ladder is finished; `best()` is the plan so far (the tightest
     feasible, else the least violating admissible, else the least violating). The total
     CPU time of all slices is held to `deadline_s` when given."""
 
@@ -233,22 +235,30 @@ class LadderRun:
                 self.deadline_hit = True
                 break
             i, warm = self.cut if self.cut is not None else (self.order.pop(0), _warm(self.tried, self.warm))
+            resume = warm.extras.get("resume") if self.cut is not None and warm is not None else None
             posed = relaxed(self.problem, LADDER[i])
-            traj = self._solve(posed, warm, left, self.cpu_s + time.process_time() - c0)
+            traj = self._solve(posed, warm, left, self.cpu_s + time.process_time() - c0, resume)
             n = int(traj.extras.get("evaluations", 1))
             used += n
             self.stages.append((LADDER[i].name, traj.status, n))
             v = violation(traj, self.problem)  # posed differs from it only in bounds and final speed
-            self.tried.append((i, traj, v, feasible(traj, posed, v.clearance_m)))
+            entry = (i, traj, v, feasible(traj, posed, v.clearance_m))
+            if resume is not None:
+                self.tried[-1] = entry  # the same solve, further on
+            else:
+                self.tried.append(entry)
             stopped = bool(traj.extras.get("budget_hit", False)) or bool(traj.extras.get("deadline_hit", False))
-            self.cut = (i, traj) if stopped and not self.tried[-1][3] else None
+            resumable = self.ladder.resumes and "resume" in traj.extras
+            self.cut = (i, traj) if stopped and (resumable or not entry[3]) else None
             if self.tried[-1][3]:
                 self.order = [j for j in self.order if j < i]  # only tighter stages after a feasible one
         self.evaluations += used
         self.cpu_s += time.process_time() - c0
 
-    def _solve(self, problem: Problem, warm: Trajectory | None, left: int | None, cpu_used: float) -> Trajectory:
+    def _solve(self, problem: Problem, warm: Trajectory | None, left: int | None, cpu_used: float, resume) -> Trajectory:
         kw: dict = {}
+        if resume is not None and self.ladder.resumes:
+            kw["resume"] = resume
         if self.ladder.counts and left is not None:
             kw["max_evaluations"] = left
         if self.ladder.takes_deadline and self.deadline_s is not None:
