@@ -39,8 +39,9 @@ The via points (`detours`, from the problem as posed):
 plan it is given (a detour in force re-posed from a later state), and joins them; it
 takes the budget in evaluations like any planner (sim/plan_manager.py's slices): the
 legs are solved one after the other, a leg solved whole is kept when its problem has not
-changed (one cut short goes on where it stopped, guidance/idvd.py's `resume`), and a slice that ends before the last leg returns the legs so far with the rest
-solved from their first guess and `budget_hit` set, to be resumed. The joined plan's
+changed (one cut short goes on where it stopped: guidance/idvd.py's `resume`), and a
+slice that ends before the last leg returns the legs so far with the rest solved from
+their first guess and `budget_hit` set, to be resumed. The joined plan's
 controls are continuous at each via point (each leg ends and the next starts in steady
 motion, Eqs. 11-12). The relaxation ladder (guidance/relaxation.py) checks it as any
 plan: bounds, and the whole path clear of every zone's margin.

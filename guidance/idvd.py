@@ -450,7 +450,8 @@ class IDVD:
             deadline_hit = res.deadline_hit
             stopped = deadline_hit or nfev >= left
             cut = res.message == levmar.BUDGET and res.state is not None and res.state.nfev < maxiter
-            last_weight = search.weight + 1 == len(schedule) or not np.any(res.f[3 * self.nodes :])  # no penalty term is active: a stiffer weight has the same minimum here
+            # the last weight, or no penalty term is active: a stiffer weight has the same minimum here
+            last_weight = search.weight + 1 == len(schedule) or not np.any(res.f[3 * self.nodes :])
             search.advance(res, ev, cut, last_weight or deadline_hit)
         best = search.result()
         traj = self._trajectory(problem, best[1], best[2], nfev, time.process_time() - start)

@@ -53,6 +53,7 @@ class State:
     nfev: int = 1
     ev: dict | None = None  # the caller's evaluation at x, kept for a resumption
 
+
 @dataclass
 class Result:
     x: np.ndarray
