@@ -201,15 +201,16 @@ class DetourPlanner:
         legs = self.legs(problem)
         before = warm.extras.get("legs", ()) if warm is not None else ()
         posed = warm.extras.get("leg_problems", ()) if warm is not None else ()
-        solved, used, stopped = [], 0, False
+        solved: list[Trajectory] = []
+        used, stopped = 0, False
         for i, leg in enumerate(legs):
-            w = before[i] if i < len(before) else None
+            w: Trajectory | None = before[i] if i < len(before) else None
             same = w is not None and i < len(posed) and posed[i] == leg
-            if same and not w.extras.get("budget_hit", False):
+            if w is not None and same and not w.extras.get("budget_hit", False):
                 solved.append(w)  # solved whole before, for the same leg
                 continue
             left = None if max_evaluations is None else max(max_evaluations - used, 1)
-            resume = w.extras.get("resume") if same and self._resumes and not stopped else None  # the same leg cut short: go on with it
+            resume = w.extras.get("resume") if w is not None and same and self._resumes and not stopped else None  # the same leg cut short: go on with it
             traj = self._solve(leg, w, left if not stopped else 1, deadline_s, resume)
             used += int(traj.extras.get("evaluations", 1))
             stopped = stopped or bool(traj.extras.get("budget_hit", False)) or (max_evaluations is not None and used >= max_evaluations)
