@@ -64,7 +64,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .planners import Planner
-from .problem import Problem
+from .problem import Problem, wrap_angle
 from .trajectory import Trajectory
 from .zones import CLEAR_TOLERANCE, clearances
 
@@ -164,10 +164,21 @@ def violation(traj: Trajectory, problem: Problem, clearance_m: float | None = No
         return NOT_FINITE  # node times out of order: no interpolant, nothing to fly
     lim = problem.limits
     controls = max(0.0, float(np.max(np.max(np.abs(traj.controls), axis=0) / lim.T_max)) - 1.0)
-    rate = max(0.0, float(np.max(np.abs(traj.states[:, 6]))) / lim.r_max - 1.0)
+    rate = max(0.0, _yaw_rate(traj) / lim.r_max - 1.0)
     if clearance_m is None:
         clearance_m = float(np.min(clearances(traj, problem))) if problem.obstacles else math.inf
     return Violation(controls, rate, clearance_m)
+
+
+def _yaw_rate(traj: Trajectory) -> float:
+    """rad/s, the plan's largest yaw rate: at the nodes (its r) and from node to node (the
+    heading's turn over the time between them). The second catches a cusp between nodes: a
+    path that slows to a near stop and doubles back turns its heading (the direction of
+    its velocity through the water, Eq. 38) by pi between two nodes while r at both is
+    small; measured on a hazard re-plan from 0.17 m/s, a 3.1 rad turn in 0.84 s with
+    |r| <= 0.26 rad/s at every node, and the vehicle 10-15 m off that plan to the end."""
+    turn = np.abs(wrap_angle(np.diff(traj.states[:, 3]))) / np.diff(traj.t)
+    return float(max(np.max(np.abs(traj.states[:, 6])), np.max(turn, initial=0.0)))
 
 
 def feasible(traj: Trajectory, problem: Problem, clearance_m: float | None = None) -> bool:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from auvdock.guidance.problem import Limits, Obstacle, Problem, ReducedModel
-from auvdock.guidance.relaxation import BOUND_FACTOR, FINAL_SPEED_FACTOR, LADDER, LEAST_VIOLATION, RelaxedPlanner
+from auvdock.guidance.relaxation import BOUND_FACTOR, FINAL_SPEED_FACTOR, LADDER, LEAST_VIOLATION, RelaxedPlanner, violation
 from auvdock.guidance.trajectory import Trajectory
 
 PROBLEM = Problem(
@@ -135,3 +135,19 @@ def test_a_plan_far_beyond_its_bounds_is_not_flyable():
     stub = Stub(lambda p: next(answers))
     o = RelaxedPlanner(stub).solve(PROBLEM).extras["outcome"]
     assert (o.rung, o.admissible, o.violation.flyable) == (LEAST_VIOLATION, True, True) and o.violation.controls == pytest.approx(0.2)
+
+
+def test_a_cusp_between_nodes_is_a_yaw_rate_violation():
+    """A path that doubles back between two nodes turns its heading by pi there while r at
+    every node is small: the heading's node-to-node turn counts as yaw rate. A smooth turn
+    at the bound, r_max at every node and the heading following it, is within the bound."""
+    smooth = plan(10.0)
+    t = smooth.t
+    states = smooth.states.copy()
+    states[:, 6] = PROBLEM.limits.r_max
+    states[:, 3] = PROBLEM.limits.r_max * t
+    assert violation(dataclasses.replace(smooth, states=states), PROBLEM).yaw_rate == 0.0
+    cusp = smooth.states.copy()
+    cusp[1:, 3] = np.pi  # heading reversed from the second node on (12 s later), r zero everywhere
+    rate = violation(dataclasses.replace(smooth, states=cusp), PROBLEM).yaw_rate
+    assert rate == pytest.approx(np.pi / (t[1] - t[0]) / PROBLEM.limits.r_max - 1.0)

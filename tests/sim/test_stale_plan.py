@@ -267,19 +267,21 @@ def test_the_issues_examples_dock_on_the_latest_estimate(variant, seed):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("variant", "seed", "cause"), [("hydro-20", 50043, "guard")])
-def test_the_stress_suites_failures_dock_clear_of_the_zones(variant, seed, cause):
-    """A run of the stress suite where the tracking guard re-plans must dock clear of the
-    zones. The example was hydro-20 seed 50000 (it ended in contact before the guard: the
-    saturated vehicle 1.3 m above a plan that passed under zone 1 flew into it); since the
-    DS filter starts from the chart (sim/ds_tracker.py) that run docks with no guard
-    re-plan, and seed 50043 is the first of 50000-50059 where the guard fires."""
+@pytest.mark.parametrize(("variant", "seed"), [("hydro-20", 50000), ("hydro-20", 50043), ("narrow-gap", 50064)])
+def test_the_stress_suites_failures_dock_clear_of_the_zones(variant, seed):
+    """Runs of the stress suite that failed: hydro-20 seed 50000 ended in contact (the
+    saturated vehicle 1.3 m above a plan that passed under zone 1 flew into it; the tracking
+    guard's re-plans then kept it clear); 50043, where the guard fired once the DS filter
+    started from the chart; narrow-gap seed 50064 missed by 20.8 m (a first fix 30 m short,
+    and no re-plan through the 4 m gap ever clear of the zones while they were solved in
+    slices that each restarted the solver). Each must dock, clear. (The guard's own test:
+    test_the_tracking_guard_stops_a_vehicle_that_its_offset_takes_into_a_zone.)"""
     from auvdock.sim.simulation import run
 
     scenario, config = _stress(variant, seed)
     result, _ = run(scenario, config)
-    assert result.replans_by_cause.get(cause, 0) >= 1, result.replans_by_cause
     assert result.docked and result.min_clearance_m > 0.0, (result.drho_m, result.min_clearance_m, result.message)
+    assert result.aim_error_m < 1.0
 
 
 class _Busy(threading.Thread):
