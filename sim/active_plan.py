@@ -110,6 +110,11 @@ class ActivePlan:
         p = (self.positions if positions is None else positions)[j:]
         return min(float(np.min(np.linalg.norm(p - np.asarray(z.center), axis=1))) - z.radius - margin for z in zones)
 
+    @property
+    def posed(self) -> Problem:
+        """The problem the plan solves (its start, zones and margin as posed)."""
+        return self._args[0]
+
     def predicted_conflict(self, zones, clearance: float, nodes: int, every: int = 10) -> int | None:
         """How many nodes ahead of the vehicle's place the vehicle, offset from the path as it
         is now (at the last setpoint), first comes within `clearance` of a zone's surface,
@@ -150,7 +155,7 @@ class ActivePlan:
         )
         en, ee = self._shift_rate[j] if self._shift_rate is not None else (0.0, 0.0)
         if seen is not None:
-            cx, cy = self._args[0].current
+            cx, cy = self.posed.current
             en, ee = en - (seen[0] - cx), ee - (seen[1] - cy)
         sp.extra_velocity = (en, ee)
         return sp, self._position[j]

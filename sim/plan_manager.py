@@ -61,7 +61,12 @@ Decisions:
   point to its estimated position) along the path's next `GUARD_HORIZON_S` seconds; where
   that predicted CG comes within the hull's bounding sphere plus the navigation's 3 sigma
   of a zone's surface (the planner's margin less its tracking allowance: the measured
-  offset replaces it), the plan in force is made stale (`invalidate`) and a re-plan from
+  offset replaces it; each zone as the plan was posed, shrunk for a re-plan from inside
+  its margin, and one the vehicle is already that near counted from where the vehicle
+  is: only a path deeper into it is a conflict, else every plan from there would be made
+  stale at once and each re-plan from a little deeper would let the vehicle creep in: a
+  hazards trial reached a wreck so, in 144 guard re-plans over 20 s), the plan in force
+  is made stale (`invalidate`) and a re-plan from
   the present state is asked for (cause "guard"), once per plan. A conflict less than
   `GUARD_STOP_S` ahead stops the vehicle: it holds where it is (`HoldPlan`, heading into
   the current) until an admissible plan arrives; the result says so (`fallback`). The case
@@ -275,8 +280,10 @@ class PlanManager:
                 self.request_replan("hold")
                 self._retry_k = k + self._retry_steps
             return
-        zones = self.problem.obstacles
-        ahead = plan.predicted_conflict(zones, self.hull + self.nav_margin, int(GUARD_HORIZON_S / self.dt_c)) if zones else None
+        clearance, posed = self.hull + self.nav_margin, plan.posed
+        zones, _ = shrink_to_start(posed.x0[:3], self.problem.obstacles, posed.vehicle_radius)  # as the plan was posed
+        zones, _ = shrink_to_start(est.position, zones, clearance)  # deeper than the vehicle is, not where it is
+        ahead = plan.predicted_conflict(zones, clearance, int(GUARD_HORIZON_S / self.dt_c)) if zones else None
         if ahead is None:
             return
         t = k * self.dt_c

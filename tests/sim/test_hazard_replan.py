@@ -63,21 +63,37 @@ def test_the_recording_has_the_fan_returns_zones_and_replans(hazards_run, tmp_pa
     assert {"hazards_detected", "zones_made", "replans_by_cause", "hazard_clearance_m"} <= set(j)
 
 
-@pytest.mark.parametrize("index", [121, 11])
-def test_a_net_close_ahead_is_passed_by_a_detour(index):
-    """Trials of `auvdock montecarlo offline --set hazards --seed 0` that held clear to the end
-    with the direct way alone: 121 (a net 15 m across the route from the start, 9.5 m tall
-    from 2.3 m deep: IDVD's path cannot swing round it), 11 (a wreck beside the final
-    approach, where the tracking guard also stops the vehicle). A detour through via points
-    is flown and the vehicle docks without touching any hazard."""
+def _hazard_trial(index: int):
+    """Trial `index` of `auvdock montecarlo offline --set hazards --seed 0`, flown."""
     from auvdock.campaign import hazard_draw  # noqa: F401  (registers the set)
     from auvdock.campaign.draws import PLAN_NODES, Campaign, draw_trial
 
     trial = draw_trial(Campaign.create("offline", set="hazards", trials=200, seed=0), "hazards", index, index)
     scenario = load_scenario(trial.tables, trial.scenario_name)
     sim = Simulation(scenario, RunConfig(nodes=PLAN_NODES, seed=trial.seed, noise=scenario.estimator, uncertainty=dict(trial.factors)))
-    result = sim.run()
+    return sim.run()
+
+
+def test_a_net_close_ahead_is_passed_by_a_detour():
+    """Trial 121 held clear to the end with the direct way alone (a net 15 m across the
+    route from the start, 9.5 m tall from 2.3 m deep: IDVD's path cannot swing round it).
+    A detour through via points is flown and the vehicle docks without touching any hazard."""
+    result = _hazard_trial(121)
     assert result.docked and result.ended == "terminal", result.message
     assert min(result.hazard_clearance_m) > 0.5  # MuJoCo's hull-to-geom distance
     detours = [p for p in result.plans if p["flown"] and "detour" in p["status"]]
     assert detours and all("hazard" in p["cause"].split("+") for p in detours)  # a hazard re-plan (with a hold's retry, "hold+hazard")
+
+
+@pytest.mark.parametrize("index", [11, 46, 64])
+def test_hazard_trials_that_went_wrong_dock_clear(index):
+    """Trials that failed on the way to today's guidance: 11 (a wreck beside the final
+    approach, held clear to the end with the direct way alone), 46 (a re-plan from 0.17 m/s
+    that doubled back in a cusp between two nodes, flown as feasible: a 34 m miss), 64 (the
+    tracking guard making every plan from inside a zone's margin stale at once: the
+    vehicle crept into a wreck over 144 guard re-plans). Each docks, 0.5 m clear of every
+    hazard, without a guard re-plan storm."""
+    result = _hazard_trial(index)
+    assert result.docked and result.ended == "terminal", result.message
+    assert min(result.hazard_clearance_m) > 0.5
+    assert result.replans_by_cause.get("guard", 0) <= 5, result.replans_by_cause
