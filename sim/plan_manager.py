@@ -74,9 +74,14 @@ Decisions:
   the guidance model, thrust saturated) keeps a metre or more off the path for tens of
   seconds, and a plan that passes a zone with its planned margin takes the hull into it.
   The offset is measured, not modelled, so a transient one makes the guard conservative.
-- While the vehicle holds (the guard's stop, or no admissible first plan), a re-plan
-  from the hold is asked for every `HOLD_RETRY_S` seconds; a hold heads into the
-  current so the re-plan's start has a surge speed through the water (Eq. 69, u > 0).
+- While the plan in force does not aim at the DS estimate (its end more than
+  `AIM_TOLERANCE_M` = 1 m from it): a hold (the guard's stop, or no admissible first
+  plan), a short first aim, a terminal correction that could not go the whole way, a
+  re-plan from the present state is asked for every `HOLD_RETRY_S` seconds (cause
+  "hold" from a hold, else "aim"); without it a short first aim with no fix after it
+  (the zones hiding the DS from the USBL) was flown to its end, 37.8 m short. A hold
+  heads into the current so the re-plan's start has a surge speed through the water
+  (Eq. 69, u > 0).
 - A perceived DS inside a no-fly zone is projected out of it (guidance/zones.py), with
   the margin in force; a fix that no projection clears keeps the previous DS estimate,
   and at t = 0 ends the run (RunError).
@@ -118,7 +123,8 @@ SHORT_AIMS = (0.9, 0.8, 0.7)  # of the way to the DS estimate: the first plan's 
 GUARD_EVERY = 5  # control ticks between the tracking guard's predictions
 GUARD_HORIZON_S = 20.0  # s of plan ahead the guard looks at
 GUARD_STOP_S = 8.0  # s: a predicted contact this near stops the vehicle
-HOLD_RETRY_S = 5.0  # s between re-plans asked for while holding
+HOLD_RETRY_S = 5.0  # s between re-plans asked for while the plan in force does not aim at the DS estimate
+AIM_TOLERANCE_M = 1.0  # m: a plan in force ending farther than this from the DS estimate is re-planned
 MIN_POSED_SURGE = 0.05  # m/s: a re-plan is posed from at least this surge speed (Eq. 69's start needs u > 0)
 
 
@@ -172,7 +178,8 @@ class PlanManager:
         self.allowance = _allowance(scenario)
         self.hull = self.problem.vehicle_radius - self.allowance  # the hull's bounding sphere about the CG
         self._guarded: ActivePlan | None = None  # the plan the guard last made stale
-        self._retry_k, self._retry_steps = 0, int(round(HOLD_RETRY_S / dt_c))  # the next re-plan from a hold, and the period
+        self._retry_steps = int(round(HOLD_RETRY_S / dt_c))
+        self._retry_k = self._retry_steps  # the next re-plan asked for a plan that does not aim at the DS estimate (the first plan was just made)
         self.job: _Job | None = None
         self.pending: list[str] = []
         self._route = None  # the next re-plan's planner, from `invalidate`
@@ -275,10 +282,10 @@ class PlanManager:
     def _guard(self, k: int, est: Estimate) -> None:
         """The tracking guard and the re-plans from a hold (module docstring)."""
         plan = self.current
+        if self.job is None and k >= self._retry_k and self.aim_error > AIM_TOLERANCE_M:
+            self.request_replan("hold" if isinstance(plan, HoldPlan) else "aim")
+            self._retry_k = k + self._retry_steps
         if isinstance(plan, HoldPlan):
-            if self.job is None and k >= self._retry_k:
-                self.request_replan("hold")
-                self._retry_k = k + self._retry_steps
             return
         clearance, posed = self.hull + self.nav_margin, plan.posed
         zones, _ = shrink_to_start(posed.x0[:3], self.problem.obstacles, posed.vehicle_radius)  # as the plan was posed

@@ -18,7 +18,7 @@ from auvdock.guidance.scoring import BOUND_WEIGHT, score
 from auvdock.scenarios import load_scenario
 from auvdock.sim.active_plan import ActivePlan, HoldPlan
 from auvdock.sim.dock import TOLERANCE
-from auvdock.sim.plan_manager import GUARD_EVERY, MAX_TRACKING_GROWTH_M, NAV_SIGMAS, PlanManager, ReplanPolicy
+from auvdock.sim.plan_manager import AIM_TOLERANCE_M, GUARD_EVERY, HOLD_RETRY_S, MAX_TRACKING_GROWTH_M, NAV_SIGMAS, PlanManager, ReplanPolicy
 
 DT_C = 0.02
 
@@ -232,6 +232,24 @@ def test_the_tracking_guard_stops_a_vehicle_that_its_offset_takes_into_a_zone():
             c = pm.problem.current
             assert pm.current.heading == pytest.approx(math.atan2(-c[1], -c[0]))
             assert pm.fallback and "held" in pm.fallback and pm.holds == [pytest.approx(k * DT_C)]
+
+
+def test_a_plan_that_does_not_aim_at_the_estimate_is_replanned_every_retry_period():
+    """A plan in force ending more than AIM_TOLERANCE_M from the DS estimate (a short first
+    aim, and no fix after it to move it: the zones hiding the DS from the USBL) asks for a
+    re-plan (cause "aim") every HOLD_RETRY_S; one within it asks for nothing."""
+    scenario = load_scenario("online")
+    k = round(HOLD_RETRY_S / DT_C)  # the first retry, between the start's fix and the next
+    assert k % GUARD_EVERY == 0 and k * DT_C < scenario.usbl.period
+    for moved, asks in ((3.0, True), (0.5, False)):
+        pm = manager(scenario, IDVD(30))
+        pm.ds = pm.current.end + np.array([moved, 0.0, 0.0])  # the estimate moved, the plan not corrected
+        est = on_plan(pm.current, k - 1)
+        pm.on_tick(k - GUARD_EVERY, est, est)
+        assert not pm.pending  # not before the retry period
+        pm.on_tick(k, est, est)
+        assert pm.aim_error == pytest.approx(moved) and (moved > AIM_TOLERANCE_M) is asks
+        assert ("aim" in pm.pending) is asks
 
 
 def test_hold_plan_setpoint_corrects_both_offsets():
