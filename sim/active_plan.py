@@ -174,10 +174,11 @@ class HoldPlan:
         (Eq. 69's start has u > 0, Sec. 2.2)."""
         if math.hypot(*current) > 0:
             heading = math.atan2(-current[1], -current[0])
-        return cls(position, heading, k0, lookahead)
+        return cls(position, heading, k0, lookahead, current)
 
-    def __init__(self, position, heading: float, k0: int, lookahead: float):
+    def __init__(self, position, heading: float, k0: int, lookahead: float, current=(0.0, 0.0)):
         self.k0, self.heading, self.lookahead = k0, float(heading), lookahead
+        self.current = (float(current[0]), float(current[1]))  # (north, east) m/s, as the guidance knew it
         self.hold = tuple(float(v) for v in position)
         axis = np.array([math.cos(heading), math.sin(heading), 0.0])
         self.path = np.vstack([self.hold, np.asarray(self.hold) + lookahead * axis])
@@ -194,16 +195,22 @@ class HoldPlan:
         return self.heading
 
     def setpoint(self, k: int, est: Estimate, seen=None) -> tuple[Setpoint, tuple[float, ...]]:
-        """The hold's reference (`seen` is not used: the loops' feedback holds the point)."""
+        """The hold's reference: the surge through the water that keeps the point over the
+        ground, the current's component against the heading (`seen`, the current the guidance
+        sees now, else the one it knew when the hold began), and the loops' feedback on the
+        offsets. With a surge reference of 0 the vehicle drifted downstream at about
+        0.1 m/s in a 0.35 m/s current (the timing loop adds at most 0.25 m/s)."""
         x, y, z = est.position
         hx, hy, hz = self.hold
         c, s = math.cos(self.heading), math.sin(self.heading)
+        cx, cy = seen if seen is not None else self.current
+        u_ref = max(0.0, -(cx * c + cy * s))
         along = (hx - x) * c + (hy - y) * s  # > 0: the vehicle is short of the hold point
         self.offset = math.sqrt((x - hx) ** 2 + (y - hy) ** 2 + (z - hz) ** 2)
         wp = (x + self.lookahead * c, y + self.lookahead * s, hz)
         psi = est.euler[2]
         cross = (y - hy) * math.cos(psi) - (x - hx) * math.sin(psi)
-        sp = Setpoint(wp=wp, chord=self.heading, u_ref=0.0, du_ref=0.0, s_error=along, cross=cross, psi_ref=self.heading, r_ref=0.0, dr_ref=0.0)
+        sp = Setpoint(wp=wp, chord=self.heading, u_ref=u_ref, du_ref=0.0, s_error=along, cross=cross, psi_ref=self.heading, r_ref=0.0, dr_ref=0.0)
         return sp, self.hold
 
     def controls_at(self, k: int) -> np.ndarray:

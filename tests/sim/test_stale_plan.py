@@ -181,7 +181,7 @@ def test_no_plan_that_enters_a_zone_is_ever_flown_at_t0_the_vehicle_holds():
     assert isinstance(pm.current, HoldPlan) and pm.fallback and "holding" in pm.fallback
     assert not pm.records[0].flown and not pm.records[0].admissible
     sp, hold = pm.current.setpoint(0, Estimate(tuple(p.x0[:3]), (0.0, 0.0, p.x0[3]), (0.3, 0, 0, 0, 0, 0), (0, 0, 0)))
-    assert sp.u_ref == 0.0 and hold == tuple(p.x0[:3]) and sp.s_error == pytest.approx(0.0)
+    assert sp.u_ref == pytest.approx(math.hypot(*p.current)) and hold == tuple(p.x0[:3]) and sp.s_error == pytest.approx(0.0)  # stemming the current
 
 
 def test_the_margin_grows_with_navigation_noise_and_tracking():
@@ -256,6 +256,18 @@ def test_hold_plan_setpoint_corrects_both_offsets():
     hold = HoldPlan((10.0, 0.0, 5.0), 0.0, 0, 1.0)
     sp, _ = hold.setpoint(0, Estimate((9.0, 0.5, 5.0), (0.0, 0.0, 0.0), (0, 0, 0, 0, 0, 0), (0, 0, 0)))
     assert sp.s_error == pytest.approx(1.0) and sp.cross == pytest.approx(0.5) and sp.u_ref == 0.0
+
+
+def test_a_hold_in_a_current_asks_the_surge_that_stems_it():
+    """Facing into a 0.3 m/s current the hold's surge reference is the current's speed (the
+    vehicle still over the ground); a current seen now replaces the one known at the start;
+    a current from astern asks for no surge (the feedback holds the point)."""
+    hold = HoldPlan.facing_current((10.0, 0.0, 5.0), (0.0, -0.3), 0.0, 0, 1.0)
+    assert hold.heading == pytest.approx(math.pi / 2)
+    est = Estimate((10.0, 0.0, 5.0), (0.0, 0.0, math.pi / 2), (0, 0, 0, 0, 0, 0), (0, 0, 0))
+    assert hold.setpoint(0, est)[0].u_ref == pytest.approx(0.3)
+    assert hold.setpoint(0, est, seen=(0.1, -0.2))[0].u_ref == pytest.approx(0.2)
+    assert hold.setpoint(0, est, seen=(0.0, 0.3))[0].u_ref == 0.0
 
 
 def _stress(name: str, seed: int):
