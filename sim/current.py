@@ -306,13 +306,27 @@ def series_field(samples, step: float, model: str = "series") -> CurrentField:
     return CurrentField(model, _spec(step=step), np.asarray(samples, dtype=float).reshape(-1, 2), _EMPTY3, _EMPTY_GRID)
 
 
+MAX_GRID_BYTES = 16 << 20  # a grid current file's largest size
+
+
 def read_grid(path) -> tuple[tuple, tuple, np.ndarray]:
     """A grid file: CSV with a header naming the columns x, y, z, vn, ve, vd (any order),
     one row per sample of a regular grid (each axis's values evenly spaced, every
     combination once). Returns (origin, spacing, samples (nx, ny, nz, 3)); raises
-    ValueError with the reason (the loader adds the file and the key)."""
+    ValueError with the reason (the loader adds the file and the key). A regular file of at
+    most MAX_GRID_BYTES (16 MiB: about 300 000 samples), so a device or a huge file is
+    refused before it is read (/dev/zero filled the memory)."""
     import csv
+    import os
+    import stat
 
+    mode = os.stat(path).st_mode  # FileNotFoundError for a missing file: the loader says so
+    if stat.S_ISDIR(mode):
+        raise ValueError("is a folder, not a grid file")
+    if not stat.S_ISREG(mode):
+        raise ValueError("is not a regular file")
+    if os.stat(path).st_size > MAX_GRID_BYTES:
+        raise ValueError(f"larger than {MAX_GRID_BYTES >> 20} MiB: not a grid current (at most about 300 000 samples)")
     with open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
     if not rows:

@@ -338,7 +338,7 @@ class Simulation:
             max_pitch_deg=float(np.degrees(np.max(np.abs(log.euler[:, 1])))),
             control_energy=self.monitor.energy,
             dock_contacts=self.contacts.count,
-            replans=len(self.plans.flown) - 1,
+            replans=max(len(self.plans.flown) - 1, 0),  # the first plan is not a re-plan (none flown: a hold from the start)
             plan_cpu_time_s=[r.cpu_time_s for r in self.plans.records if r.posed],
             plan_status=[r.status for r in self.plans.records],
             dock_fixes=[[t, *(float(v) for v in p)] for t, p in self.plans.fixes],

@@ -59,7 +59,9 @@ class Benchmark:
                 raise FieldError("benchmark", "planners", f"planner {name!r} cannot fly a closed loop (have: {', '.join(flying_planners())})")
         n = seeds_for(suite, seeds)
         chosen = select(list(conditions) if conditions else None)
-        return Benchmark(names, chosen, suite, n, Path(out) if out else Path("benchmark") / f"{suite}_v{SUITE_VERSION}_n{n}")
+        if out is not None and str(out) == "":
+            raise FieldError("benchmark", "out", "needs a folder name, got ''")
+        return Benchmark(names, chosen, suite, n, Path(out) if out is not None else Path("benchmark") / f"{suite}_v{SUITE_VERSION}_n{n}")
 
     def identity(self) -> dict:
         return {"suite_version": SUITE_VERSION, "suite": self.suite, "seeds": self.seeds}

@@ -286,9 +286,12 @@ def test_checking_many_draws_says_how_far_it_is(scenario, monkeypatch):
     assert len(trials) == 100 and seen == [(20, 100), (40, 100), (60, 100), (80, 100)]
 
 
-def test_an_empty_out_is_refused(capsys):
-    assert main(["montecarlo", "offline", "--trials", "1", "--out", ""]) == 2
+@pytest.mark.parametrize("command", [["montecarlo", "offline", "--trials", "1"], ["benchmark", "--seeds", "1", "--conditions", "nominal"]])
+def test_an_empty_out_is_refused(command, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the benchmark took "" for its default folder here
+    assert main([*command, "--out", ""]) == 2
     assert "--out: needs a folder name, got ''" in one_line(capsys.readouterr().err)
+    assert not any(tmp_path.iterdir())
 
 
 @pytest.mark.slow

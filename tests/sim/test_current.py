@@ -161,3 +161,15 @@ def test_a_campaigns_trials_read_the_grid_beside_the_scenario_file(tmp_path, mon
         assert Path(t.tables["current"]["file"]) == (folder / "uniform.csv").resolve()
         s = load_scenario(t.tables, t.scenario_name)
         assert np.allclose(s.water.nominal(s.problem.x0[:3]), (0.1, 0.0))
+
+
+def test_a_grid_file_over_the_size_cap_is_refused_before_it_is_read(monkeypatch):
+    """A grid file is read whole: one larger than MAX_GRID_BYTES (or a device, or a folder:
+    the bad-scenario corpus) is refused by its size, not read into memory."""
+    from auvdock.sim import current
+
+    grid = Path(__file__).resolve().parents[1] / "data" / "current_grids" / "covers_route.csv"
+    current.read_grid(grid)  # within the cap
+    monkeypatch.setattr(current, "MAX_GRID_BYTES", grid.stat().st_size - 1)
+    with pytest.raises(ValueError, match="larger than"):
+        current.read_grid(grid)
