@@ -246,7 +246,7 @@ class LadderRun:
                 self.deadline_hit = True
                 break
             i, warm = self.cut if self.cut is not None else (self.order.pop(0), _warm(self.tried, self.warm))
-            resume = warm.extras.get("resume") if self.cut is not None and warm is not None else None
+            resume = warm.extras.get("resume") if self.cut is not None and warm is not None and self.ladder.resumes else None
             posed = relaxed(self.problem, LADDER[i])
             traj = self._solve(posed, warm, left, self.cpu_s + time.process_time() - c0, resume)
             n = int(traj.extras.get("evaluations", 1))
@@ -268,7 +268,7 @@ class LadderRun:
 
     def _solve(self, problem: Problem, warm: Trajectory | None, left: int | None, cpu_used: float, resume) -> Trajectory:
         kw: dict = {}
-        if resume is not None and self.ladder.resumes:
+        if resume is not None:
             kw["resume"] = resume
         if self.ladder.counts and left is not None:
             kw["max_evaluations"] = left

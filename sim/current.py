@@ -320,12 +320,12 @@ def read_grid(path) -> tuple[tuple, tuple, np.ndarray]:
     import os
     import stat
 
-    mode = os.stat(path).st_mode  # FileNotFoundError for a missing file: the loader says so
-    if stat.S_ISDIR(mode):
+    info = os.stat(path)  # FileNotFoundError for a missing file: the loader says so
+    if stat.S_ISDIR(info.st_mode):
         raise ValueError("is a folder, not a grid file")
-    if not stat.S_ISREG(mode):
+    if not stat.S_ISREG(info.st_mode):
         raise ValueError("is not a regular file")
-    if os.stat(path).st_size > MAX_GRID_BYTES:
+    if info.st_size > MAX_GRID_BYTES:
         raise ValueError(f"larger than {MAX_GRID_BYTES >> 20} MiB: not a grid current (at most about 300 000 samples)")
     with open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
