@@ -46,7 +46,8 @@ def run_report(result, notes=(), tolerance=None) -> str:
         ("max |thrust|", f"{result.max_abs_thrust:.2f} N   (saturated {100 * result.saturation_fraction:.2f}% of the run)"),
         ("max roll, pitch", f"{result.max_roll_deg:.2f} deg, {result.max_pitch_deg:.2f} deg"),
         ("control energy", f"{result.control_energy:.0f} N^2 s"),
-        ("plans", f"{1 + result.replans}, CPU {', '.join(f'{1e3 * t:.1f} ms' for t in result.plan_cpu_time_s)}"),
+        ("plans", f"{sum(p['flown'] for p in result.plans)} flown of {len(result.plans)} made, CPU {_ms(result.plan_cpu_time_s)}"),
+        *([("held", result.fallback)] if result.fallback else []),  # the vehicle held instead of flying a plan
         *[("plan not flown", p["status"]) for p in result.plans if not p["flown"]],  # the plan in force stayed (its status says why)
         *[("plan relaxed", _relaxed(p)) for p in result.plans if p["flown"] and p["relaxation"] != "none"],
         *([("hazards", _hazard_line(result))] if result.hazard_clearance_m else []),
@@ -56,6 +57,10 @@ def run_report(result, notes=(), tolerance=None) -> str:
         *([("warnings", f"{len(notes)} (in the result JSON), the first: {_short(notes[0], 100)}")] if notes else []),
     ]
     return "\n".join(f"{k:<20}{v}" for k, v in rows)
+
+
+def _ms(seconds) -> str:
+    return ", ".join(f"{1e3 * t:.1f} ms" for t in seconds)
 
 
 def _capture_rows(result) -> list[tuple[str, str]]:
@@ -192,7 +197,8 @@ def cmd_run(args) -> int:
             if result.ended != "arrival time"
             else f"delta rho {result.drho_m:.2f} m, delta psi {result.dpsi_deg:.1f} deg at T (Eq. 67: {scenario.dock.tolerance})"
         )
-        raise RunError(f"{scenario.name}: not docked: {what}" + (f"; {lost}" if lost else ""))
+        held = f"; held: {result.fallback}" if result.fallback else ""
+        raise RunError(f"{scenario.name}: not docked: {what}{held}" + (f"; {lost}" if lost else ""))
     if lost:
         say(lost)
     return 0

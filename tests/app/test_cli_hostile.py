@@ -299,6 +299,22 @@ def test_a_run_that_no_plan_reaches_flies_the_least_violating_one(tmp_path, monk
 
 
 @pytest.mark.slow
+def test_a_run_that_holds_from_its_start_says_so_in_its_line_and_table(tmp_path, monkeypatch, capsys):
+    """A zone across the whole route (no plan clears it): the vehicle holds its start to T,
+    and the one-line miss and the table name the hold, not only the geometric miss."""
+    path = tmp_path / "walled.toml"
+    path.write_text(SHORT + "\n[[obstacles]]\nx = 6.0\ny = 1.0\nz = 5.2\nradius = 4.5\n")  # clear of the start and the funnel, not of any route
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", str(path), "--no-record"])
+    out, err = capsys.readouterr()
+    line = one_line(err)
+    assert code == 1 and "walled: not docked: " in line and line.endswith("held: t = 0.0 s: no plan clear of the no-fly zones: holding the start position")
+    rows = {row[:20].strip(): row[20:] for row in out.splitlines()}
+    assert rows["held"] == "t = 0.0 s: no plan clear of the no-fly zones: holding the start position"
+    assert rows["plans"].startswith("0 flown of ") and rows["docked (Eq. 67)"] == "NO"
+
+
+@pytest.mark.slow
 def test_a_diverging_run_keeps_mujocos_warnings_out_of_the_working_folder(tmp_path, short, monkeypatch, capsys):
     """Past the factor range (allowed here by hand) the physics diverges: the run ends,
     exit 1 with one line, MuJoCo's warnings are in the result JSON, no MUJOCO_LOG.TXT."""
