@@ -184,6 +184,7 @@ SCHEMA: dict[str, Any] = {
         "replan_shift": _USBL.replan_shift,
         "replan_sharpen": _USBL.replan_sharpen,
         "retries": _USBL.retries,
+        "seek": _USBL.seek,
     },
     # how re-plans are made (sim/plan_manager.py): work per control tick and per re-plan in
     # planner evaluations (host-independent), no re-plan in the final min_remaining_s, and an
@@ -588,7 +589,7 @@ def _usbl_model(file: str, u: dict, T: float) -> UsblModel:
         outlier=u["outlier"], outlier_range=u["outlier_range"], outlier_bearing=rad(u["outlier_bearing_deg"]),
         line_of_sight=u["line_of_sight"], zones_opaque=u["zones_opaque"],
         prior_sigma=u["prior_sigma"], gate=u["gate"], replan_shift=u["replan_shift"], replan_sharpen=u["replan_sharpen"],
-        retries=int(u["retries"]),
+        retries=int(u["retries"]), seek=u["seek"],
     )  # fmt: skip
 
 

@@ -32,6 +32,23 @@ Decisions:
   agree with each other are far rarer than one. Their agreement is judged with each
   fix's covariance evaluated at the pair's own mean, not at the estimate they disagree
   with (a wrong estimate's range gives Eq. 68 a wrong sigma: the lock-out of seed 50104).
+- A fix the estimate cannot tell from a liar (decision): a fix far sharper than the
+  estimate moves it almost all the way to itself (K near I), so a lie that passes the
+  gate is then believed at the fix's own sigma, and the gate refuses the good fixes
+  after it until two of them agree (the restart above). When an accepted fix lies beyond
+  the gate judged by its own covariance alone (nu^T R^-1 nu > gate: the estimate and the
+  fix cannot both be as good as they claim), the step says so (`tentative`), and the
+  tracker asks for a confirming ping at once (sim/ds_tracker.py): if the fix lied, the
+  next two good fixes are refused and agree, and the filter restarts from them within
+  a second or two, not at the next scheduled ping. The case it is for: online-harsh
+  seed 88, a bearing outlier 1.66 m off at 9 m (its own sigma 0.09 m) accepted at
+  d2 = 6.2 against an estimate known to 0.67 m along the Eq. (68) ray, which the gate
+  cannot refuse (no honest gate does at 2.5 sigma: the gate's covariance was right, the
+  estimate 1.1 m off, 1.6 sigma). Tried and dropped: keeping the state from before a
+  tentative fix and going back to it when a later refused fix fits it better; at the
+  far fixes, where the chart is poor across the Eq. (68) ray and the fixes sharp across
+  it, a range outlier fits the chart as well as a good first fix does, and the estimate
+  went back to a lie claimed at 0.03 m.
 
 Consistency (tests/guidance/test_ds_filter.py, 1000 draws of an approach from 131 m to
 11 m, a fix every 10 s, from a chart 5 m off): the average normalised estimation error
@@ -59,6 +76,7 @@ class FilterStep:
     outcome: str
     d2: float  # the fix's squared Mahalanobis distance from the estimate (0 at init)
     moved: float  # m the estimate moved
+    tentative: bool = False  # accepted, but beyond the gate by the fix's own covariance (the module's docstring)
 
 
 class DsFilter:
@@ -106,9 +124,11 @@ class DsFilter:
         if d2 > self.gate:
             return self._reject(z, cov, d2)
         x_old = self.x
+        nu = z - x_old
+        tentative = float(nu @ np.linalg.solve(R, nu)) > self.gate
         self._fuse(z, R)
         self._rejected.clear()
-        return self._step("accepted", d2, float(np.linalg.norm(self.x - x_old)))
+        return self._step("accepted", d2, float(np.linalg.norm(self.x - x_old)), tentative)
 
     def _fuse(self, z: np.ndarray, R: np.ndarray) -> None:
         assert self.x is not None and self.P is not None
@@ -134,8 +154,8 @@ class DsFilter:
                 return self._step("reset", d2, float(np.linalg.norm(self.x - x_old)))
         return self._step("rejected", d2, 0.0)
 
-    def _step(self, outcome: str, d2: float, moved: float) -> FilterStep:
-        step = FilterStep(outcome, d2, moved)
+    def _step(self, outcome: str, d2: float, moved: float, tentative: bool = False) -> FilterStep:
+        step = FilterStep(outcome, d2, moved, tentative)
         self.steps.append(step)
         return step
 

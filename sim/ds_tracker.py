@@ -59,6 +59,19 @@ is worth a re-plan (sim/plan_manager.py asks this module every control tick).
   transponder above the zones (a mast), a chart better than 5 m or a planner with via
   points; the runs that fly on the prior are counted in the campaign summary
   (auvdock/campaign/failure_counts.py, `trials_without_fix`), so none is silent.
+- A tentative fix (guidance/ds_filter.py: accepted, but beyond the gate by its own
+  covariance) asks for a confirming ping at once (a retry, sim/usbl.py's `request`): a
+  lie is then refused twice and the filter restarts within a second or two.
+- Seeking a fix (with `[usbl] seek`, sim/usbl.py): while the estimate's worst one-sigma
+  exceeds `need_sigma`, the one-sigma the guidance needs to dock (the plan manager hands
+  in Eq. 67's position tolerance, 0.6 m), the vehicle cannot dock on what it knows, and
+  the sensor's retries have no cap until a fix comes. This is what the guidance does
+  about the acoustic shadows above, rather than planning around them: they are not
+  known well enough to plan around, but their gaps are found by asking often enough
+  (seeds 5 and 178 of online-harsh 0-199: a chart 10 m off, no fix until 13-15 m out,
+  5-7 m misses; with it each gets a fix in a 2-4 s gap at 55-57 s, 75 m out, and docks).
+  The filter's covariance already grows between fixes with the navigation's drift, so
+  a long dropout of the fixes also makes the vehicle seek.
 - The accounting a campaign summarises (`summary`): pings, fixes, losses by cause, the
   filter's outcomes, outliers, and the outliers more than 5 sigma off that the filter
   let through and that made a re-plan (the issue's "re-plans on a fix the filter should
@@ -91,12 +104,25 @@ class DsUpdate:
 
 
 class DsTracker:
-    def __init__(self, model: UsblModel, true_ds, seed: int, steps: int, dt_c: float, world=None, z_max: float = math.inf, nav_noise_var: float = 0.0):
+    def __init__(
+        self,
+        model: UsblModel,
+        true_ds,
+        seed: int,
+        steps: int,
+        dt_c: float,
+        world=None,
+        z_max: float = math.inf,
+        nav_noise_var: float = 0.0,
+        need_sigma: float = math.inf,
+    ):
         """`z_max` (m): the deepest a DS can lie (the problem's depth limit); a fix placing it
         deeper, or above the surface, is rejected as implausible. `nav_noise_var` (m^2 per
         axis): the navigation's fast noise at a ping, each fix's own share of the navigation
-        error (see the module's docstring)."""
+        error (see the module's docstring). `need_sigma` (m): the estimate's one-sigma the
+        guidance needs to dock; above it the sensor seeks a fix (`[usbl] seek`)."""
         self.model = model
+        self.need_sigma = need_sigma
         self.z_max = z_max
         self.nav_noise_var = nav_noise_var
         self.sensor = UsblSensor(model, np.asarray(true_ds, dtype=float), seed, world)
@@ -144,6 +170,7 @@ class DsTracker:
     def tick(self, k: int, truth_position, nav_position, nav_var: float) -> list[DsUpdate]:
         """Record the navigation at tick k, ping when due; the updates of the fixes arrived."""
         self.nav[k], self.nav_var[k] = nav_position, nav_var
+        self.sensor.seeking = self.filter.sigma > self.need_sigma
         return [u for u in (self._take(f, k) for f in self.sensor.tick(k * self.dt_c, truth_position)) if u is not None]
 
     def _take(self, fix: Fix, k: int) -> DsUpdate | None:
@@ -171,8 +198,10 @@ class DsTracker:
         row["bad"] = fix.outlier and _mahalanobis2(e, f.P + R) > BAD_FIX_SIGMAS**2
         step = f.update(z, cov)
         row.update(outcome=step.outcome, d2=step.d2)
-        if step.outcome == "rejected":
+        row["tentative"] = step.tentative
+        if step.outcome == "rejected" or step.tentative:  # a refused fix, or one on probation: ask again (a confirming ping)
             self.sensor.request(k * self.dt_c)
+        if step.outcome == "rejected":
             return None
         assert f.x is not None
         cause = self._cause(step.outcome, f.x, f.sigma)
@@ -203,6 +232,7 @@ class DsTracker:
         out = self.sensor.summary()
         outcomes = [r["outcome"] for r in self.log]
         out.update({k: outcomes.count(k) for k in ("accepted", "rejected", "reset", "implausible")})
+        out["tentative"] = sum(bool(r.get("tentative")) for r in self.log)
         out["prior"] = int(self.set_out_on_chart)
         out["outliers_rejected"] = sum(r["outlier"] and r["outcome"] in ("rejected", "implausible") for r in self.log)
         out["bad_fixes_accepted"] = sum(r["bad"] and r["outcome"] != "rejected" for r in self.log)

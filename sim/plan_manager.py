@@ -166,7 +166,8 @@ class PlanManager:
         model = scenario.usbl
         # the USBL fixes through the DS filter (sim/ds_tracker.py); the true DS is the scenario's
         z_max = self.problem.limits.z_max
-        self.tracker = DsTracker(model, self.problem.xf[:3], seed + 7919, steps, dt_c, world, z_max, nav_noise**2) if model is not None else None
+        need = self.tolerance.position_m  # the estimate's one-sigma below which the vehicle can dock on it
+        self.tracker = DsTracker(model, self.problem.xf[:3], seed + 7919, steps, dt_c, world, z_max, nav_noise**2, need) if model is not None else None
         self.nav_var = nav_sigma**2  # the navigation's variance per horizontal axis (on_tick updates it)
         self.last_replan = steps - int(math.ceil(self.policy.min_remaining / dt_c))
         self.records: list[PlanRecord] = []

@@ -47,6 +47,18 @@ The sensor (`UsblSensor`), decisions:
   ping like any other (the same loss, outlier and noise draws), counted in `retries`.
   Without it a lost last ping (t = 110 s, 11 m out, a quarter of the runs of online-harsh)
   leaves the run on the fix from 22 m (0.38 m one-sigma against Eq. 67's 0.6 m).
+- Seeking a fix (`seek`, false by default; decision): while the guidance says it cannot
+  dock on its DS estimate (`seeking`, set by sim/ds_tracker.py: the estimate's worst
+  one-sigma above Eq. 67's position tolerance), the retries have no cap: a lost ping is
+  asked again each time its listen window closes and a refused fix at once, until a fix
+  comes (the cap `retries` holds again once the estimate is good enough). A transceiver's
+  interrogation rate is bounded by its listen window, not by the nominal schedule, and a
+  vehicle that cannot dock on what it knows has nothing better to spend the acoustic
+  channel on. The case it is for: zones that hide the DS (online-harsh's lie on the
+  route's line to it) leave short gaps of clear sight as the vehicle rounds them, 2-5 s
+  long; three tries per 10 s period missed them (seeds 5 and 178 of 0-199: no fix until
+  13-15 m out, on a chart 10 m off, 5-7 m misses), an interrogation every 1.83 s finds
+  them (both dock).
 - Eq. (68)'s draws come from the run's USBL generator, the timing, loss and outlier
   draws from a second one, so switching dropouts or outliers on keeps the noise of every
   fix that survives; with `latency = false`, no jitter, no loss and no outliers the sensor
@@ -84,6 +96,7 @@ class UsblModel:
     outlier_bearing: float = math.radians(30.0)  # rad, the largest bearing error of a bearing outlier
     line_of_sight: bool = False  # a ping whose ray meets a geom is lost
     retries: int = 0  # re-interrogations after a scheduled ping is lost or its fix refused, before the next one
+    seek: bool = False  # while the guidance is seeking a fix (UsblSensor.seeking), retries have no cap
     zones_opaque: bool = True  # with line_of_sight: a no-fly zone blocks sound (False: only matter does: dock, seabed, hazards)
     prior_sigma: float = 5.0  # m per horizontal axis (a tenth in depth): the DS's charted position, flown to when no fix comes before the start
     gate: float = 16.27  # the DS filter's chi-square gate, 3 degrees of freedom (16.27: 99.9%)
@@ -201,7 +214,8 @@ class UsblSensor:
     `tick(t, transducer)` at every control tick pings when one is due and returns the fixes
     that have arrived by t; `ping(t, transducer)` makes one ping now (the first fix, taken
     before the mission clock starts). `world` (a sim.world.World) is needed for the
-    line-of-sight rule only."""
+    line-of-sight rule only. `seeking` (set by the guidance, sim/ds_tracker.py): it cannot
+    dock on its DS estimate; with `UsblModel.seek`, retries then have no cap."""
 
     model: UsblModel
     ds: np.ndarray
@@ -219,6 +233,7 @@ class UsblSensor:
         self.in_flight: list[Fix] = []
         self.retries_left, self.retry_at = 0, math.inf  # re-interrogations left for this scheduled ping, and when the next is due
         self.retries = 0  # retry pings sent
+        self.seeking = False  # the guidance cannot dock on its DS estimate (UsblModel.seek)
         if self.world is not None and self.model.line_of_sight:
             from .world import ZONE_GROUP  # MuJoCo's scene: imported only when there is one
 
@@ -259,8 +274,9 @@ class UsblSensor:
 
     def request(self, t: float) -> None:
         """Ping again at t (a lost ping's listen window has closed, or the guidance refused a
-        fix), if a retry is left and t falls before the next scheduled ping."""
-        if self.retries_left > 0 and t < self.next_ping:
+        fix), if a retry is left (or the guidance is seeking a fix, with `seek`) and t falls
+        before the next scheduled ping."""
+        if (self.retries_left > 0 or (self.seeking and self.model.seek)) and t < self.next_ping:
             self.retry_at = min(self.retry_at, t)
 
     def may_deliver(self, t: float) -> bool:

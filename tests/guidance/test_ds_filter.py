@@ -155,3 +155,35 @@ def test_a_first_fix_far_short_cannot_lock_the_gate_out():
         assert outcomes.count("rejected") <= 3, outcomes
         e = f.x - TRUE_DS
         assert float(e @ np.linalg.solve(f.P, e)) < CHI2_3DOF_999, (e, outcomes)
+
+
+def test_a_near_fix_far_sharper_than_the_estimate_is_tentative_and_a_lie_is_dropped_by_the_next_two():
+    """online-harsh seed 88's case in closed form. The estimate is 1.0 m off the truth along
+    x, known to 0.67 m per axis; a lie 1.66 m off at 9 m claims 0.09 m. Against P + R its
+    d2 is 0.66^2 / (0.67^2 + 0.09^2) = 0.95, inside any honest gate, and it is taken; by its
+    own covariance alone it is 0.66^2 / 0.09^2 = 53.8 > 16.27, so the step is tentative.
+    The estimate then sits at the lie, claimed to about 0.09 m: the two good fixes after it
+    are refused (d2 about 1.66^2 / (2 x 0.09^2) = 170), agree with each other, and the
+    filter restarts on them, at the truth. A good fix against an estimate as sharp as its
+    claim (0.3 m off, known to 0.35 m; the fix 0.05 m off, known to 0.3 m: 0.25^2 / 0.3^2 =
+    0.69) is not tentative."""
+
+    def cov(ds, P):
+        return np.eye(3) * 0.09**2
+
+    f = DsFilter()
+    f.start([1.0, 0.0, 0.0], np.eye(3) * 0.67**2)
+    lie = f.update([1.66, 0.0, 0.0], cov)
+    assert lie.outcome == "accepted" and lie.tentative
+    assert lie.d2 == pytest.approx(0.66**2 / (0.67**2 + 0.09**2 + 1e-6), rel=1e-9)
+    assert CHI2_3DOF_999 < 0.66**2 / 0.09**2
+    assert f.x[0] == pytest.approx(1.66 - 0.66 * 0.0081 / (0.4489 + 0.0081), abs=1e-3)
+    good = [np.array([0.02, -0.01, 0.0]), np.array([-0.03, 0.02, 0.01])]
+    outcomes = [f.update(z, cov).outcome for z in good]
+    assert outcomes == ["rejected", "reset"]
+    assert np.linalg.norm(f.x) < 0.05
+
+    sharp = DsFilter()
+    sharp.start([0.3, 0.0, 0.0], np.eye(3) * 0.35**2)
+    step = sharp.update([0.05, 0.0, 0.0], lambda ds, P: np.eye(3) * 0.3**2)
+    assert step.outcome == "accepted" and not step.tentative

@@ -68,6 +68,78 @@ def test_a_lost_ping_is_asked_again_when_its_listen_window_closes():
     assert [round(f.t_ping, 9) for f in asked.pings] == [10.0, 10.72, 20.0, 20.7]  # the tick after each arrival (10.70, 20.68 s)
 
 
+def test_a_sensor_seeking_a_fix_asks_again_each_listen_window_without_a_cap():
+    """Every ping lost, two retries, `seek`: while the guidance is seeking a fix the ping at
+    10 s is asked again every 1.8333 s window (ticks 11.84, 13.68, 15.52, 17.36, 19.20; the
+    next would be 21.03, past the schedule's 20 s), five retries in place of two. Not
+    seeking, or seeking without `seek`, the cap of two holds."""
+    start, v = DS - np.array([150.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
+    seeking = UsblSensor(UsblModel(period=10.0, **EXACT, dropout=1.0, retries=2, seek=True), DS, seed=1)
+    seeking.seeking = True
+    fly_past(seeking, start, v, 19.99)
+    assert [round(f.t_ping, 9) for f in seeking.pings] == [10.0, 11.84, 13.68, 15.52, 17.36, 19.2]
+    assert seeking.summary()["retries"] == 5
+    for seek, flag in ((True, False), (False, True)):
+        capped = UsblSensor(UsblModel(period=10.0, **EXACT, dropout=1.0, retries=2, seek=seek), DS, seed=1)
+        capped.seeking = flag
+        fly_past(capped, start, v, 19.99)
+        assert [round(f.t_ping, 9) for f in capped.pings] == [10.0, 11.84, 13.68]
+
+
+def test_the_tracker_seeks_a_fix_while_its_estimate_is_too_poor_to_dock_on():
+    """The tracker sets the sensor seeking while the DS filter's worst one-sigma exceeds the
+    one-sigma the guidance needs (`need_sigma`, the plan manager's Eq. 67 0.6 m): every ping
+    lost, the filter stays on the 5 m chart, and the sensor asks every listen window; with
+    a chart better than the need (0.4 m) it keeps the cap."""
+    from auvdock.sim.ds_tracker import DsTracker
+
+    start, v, dt = DS - np.array([150.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), 0.02
+    counts = {}
+    for prior in (5.0, 0.4):
+        model = UsblModel(period=10.0, **EXACT, dropout=1.0, retries=2, seek=True, prior_sigma=prior)
+        tracker = DsTracker(model, DS, seed=1, steps=1000, dt_c=dt, need_sigma=0.6)
+        tracker.first(start, start, 0.0)
+        for k in range(1, 1000):
+            tracker.tick(k, start + v * k * dt, start + v * k * dt, 0.0)
+        counts[prior] = tracker.sensor.summary()["retries"]
+        assert tracker.sensor.seeking == (prior > 0.6)
+    assert counts == {5.0: 5, 0.4: 2}
+
+
+def test_a_tentative_fix_asks_for_a_confirming_ping_at_the_next_tick():
+    """Dead reckoning has grown the filter's covariance to 0.5 m^2 per horizontal axis by the
+    ping at 10 s; the exact sensor then claims 0.03 m. A fix 1.5 m off (d2 = 4.5 against
+    P + R: taken) is beyond the gate by its own covariance: the tracker asks again at the
+    next tick (10.02 s, a retry) to confirm it. The same ping on the truth is not tentative,
+    and the next ping is the schedule's (20 s)."""
+    from auvdock.sim.ds_tracker import DsTracker
+
+    start, dt = DS - np.array([60.0, 0.0, 0.0]), 0.02
+    rel = DS - start
+    times = {}
+    for off in (1.5, 0.0):
+        scripted = iter([rel, rel + np.array([0.0, off, 0.0])])
+
+        def ping(self, t, transducer, scripted=scripted):
+            measured = next(scripted, rel)
+            self.pings.append(Fix(t, t, 60.0, measured, rel))
+            return self.pings[-1]
+
+        model = UsblModel(period=10.0, **EXACT, latency=False, retries=1)
+        tracker = DsTracker(model, DS, seed=1, steps=1100, dt_c=dt, nav_noise_var=0.03**2)
+        original = UsblSensor.ping
+        UsblSensor.ping = ping
+        try:
+            tracker.first(start, start, 0.0)
+            for k in range(1, 1001):
+                tracker.tick(k, start, start, 0.5 if k * dt >= 5.0 else 0.0)  # the navigation's variance grows to 0.5 m^2
+        finally:
+            UsblSensor.ping = original
+        times[off] = [round(f.t_ping, 9) for f in tracker.sensor.pings]
+        assert tracker.log[2]["tentative"] == (off > 0)
+    assert times == {1.5: [0.0, 10.0, 10.02, 20.0], 0.0: [0.0, 10.0, 20.0]}
+
+
 def test_jittered_pings_stay_within_their_window_and_keep_the_schedule():
     model = UsblModel(period=10.0, jitter=2.0, **EXACT)
     sensor = UsblSensor(model, DS, seed=4)
