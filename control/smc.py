@@ -72,8 +72,11 @@ def sat(x: float) -> float:
     return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
 
 
+TWO_PI = 2.0 * math.pi
+
+
 def wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    return (a + math.pi) % TWO_PI - math.pi
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,16 +190,53 @@ class Setpoint:
 
 
 class SlidingModeController:
-    """One call per control step: estimate + setpoint -> thruster forces (N) and fin angles (rad)."""
+    """One call per control step: estimate + setpoint -> thruster forces (N) and fin angles (rad).
+
+    `command` reads the model's and the gains' numbers from tuples made when either is set
+    (`m`, `g`, and `declare`, which replaces the model): the same numbers, without some
+    forty attribute reads a control step. Its clamps and saturations are written out as
+    the comparisons that builtins.min/max and `sat` make (min(a, b) is `b if b < a else
+    a`, max(a, b) `b if b > a else a`), so every value is the same bit for bit, signed
+    zeros and NaN alike."""
 
     def __init__(self, model: ControlModel, gains: SMCGains = SMCGains()):
-        self.m = model
-        self.g = gains
+        self._m, self._g = model, gains
         self.pitch_max = 0.0  # sin of the largest pitch taken to change depth (0: pitch held level)
         self.k_los = gains.k_los  # the line-of-sight heading correction's weight (raised when sway is lost)
+        self._numbers()
+
+    @property
+    def m(self) -> ControlModel:
+        return self._m
+
+    @m.setter
+    def m(self, model: ControlModel) -> None:
+        self._m = model
+        self._numbers()
+
+    @property
+    def g(self) -> SMCGains:
+        return self._g
+
+    @g.setter
+    def g(self, gains: SMCGains) -> None:
+        self._g = gains
+        self._numbers()
+
+    def _numbers(self) -> None:
+        m, g = self._m, self._g
+        self._k = (
+            (m.m_u, m.Xu, m.Xuu, m.I_r, m.Nr, m.Nrr, m.B_minus_W, m.Zw, m.Zww, m.Yv, m.Yvv, m.Yuv, -m.Muw),
+            (g.v_max, -g.v_max, g.du_max, -g.du_max, g.k_s, g.K_u, g.phi_u, g.los_max, -g.los_max, g.lam_psi, g.K_psi, g.phi_psi),
+            (g.w_max, -g.w_max, g.K_w, g.phi_w, -g.K_y, g.lam_y, g.phi_y, g.k_theta, g.k_q, -g.k_phi, g.k_p),
+        )
 
     def command(self, est: Estimate, sp: Setpoint) -> tuple[list[float], list[float], dict]:
-        m, g = self.m, self.g
+        (
+            (m_u, Xu, Xuu, I_r, Nr, Nrr, B_minus_W, Zw, Zww, Yv, Yvv, Yuv, neg_Muw),
+            (v_max, neg_v_max, du_max, neg_du_max, k_s, K_u, phi_u, los_max, neg_los_max, lam_psi, K_psi, phi_psi),
+            (w_max, neg_w_max, K_w, phi_w, neg_K_y, lam_y, phi_y, k_theta, k_q, neg_k_phi, k_p),
+        ) = self._k
         x, y, z = est.position
         phi, theta, psi = est.euler
         u, v, w, p, q, r = est.nu
@@ -205,32 +245,51 @@ class SlidingModeController:
         en, ee = sp.extra_velocity
         cpsi, spsi = math.cos(psi), math.sin(psi)
         u_c = en * cpsi + ee * spsi
-        v_d = max(-g.v_max, min(g.v_max, ee * cpsi - en * spsi))
+        v_d = ee * cpsi - en * spsi  # max(-v_max, min(v_max, .))
+        v_d = v_d if v_d < v_max else v_max
+        v_d = v_d if v_d > neg_v_max else neg_v_max
         # surge: reference speed plus along-track timing correction
-        u_d = sp.u_ref + u_c + max(-g.du_max, min(g.du_max, g.k_s * sp.s_error))
-        Tu = m.m_u * sp.du_ref - (m.Xu + m.Xuu * abs(u)) * u - g.K_u * sat((u - u_d) / g.phi_u)
+        timing = k_s * sp.s_error
+        timing = timing if timing < du_max else du_max
+        timing = timing if timing > neg_du_max else neg_du_max
+        u_d = sp.u_ref + u_c + timing
+        s = (u - u_d) / phi_u
+        Tu = m_u * sp.du_ref - (Xu + Xuu * abs(u)) * u - K_u * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
         # heading: the plan's heading plus the line-of-sight correction towards the WP
         dx, dy = wx - x, wy - y
-        los = wrap(math.atan2(dy, dx) - sp.chord)
-        psi_d = sp.psi_ref + max(-g.los_max, min(g.los_max, self.k_los * los))
-        e_psi = wrap(psi - psi_d)
-        s_r = (r - sp.r_ref) + g.lam_psi * e_psi
-        Tr = m.I_r * (sp.dr_ref - g.lam_psi * (r - sp.r_ref)) - (m.Nr + m.Nrr * abs(r)) * r - g.K_psi * sat(s_r / g.phi_psi)
+        los = (math.atan2(dy, dx) - sp.chord + math.pi) % TWO_PI - math.pi  # wrap()
+        c = self.k_los * los
+        c = c if c < los_max else los_max
+        psi_d = sp.psi_ref + (c if c > neg_los_max else neg_los_max)
+        e_psi = (psi - psi_d + math.pi) % TWO_PI - math.pi
+        s_r = (r - sp.r_ref) + lam_psi * e_psi
+        s = s_r / phi_psi
+        Tr = I_r * (sp.dr_ref - lam_psi * (r - sp.r_ref)) - (Nr + Nrr * abs(r)) * r - K_psi * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
         # depth: vertical line of sight to the WP
-        d_h = max(math.hypot(dx, dy), 0.3)
+        d_h = math.hypot(dx, dy)
+        d_h = 0.3 if d_h < 0.3 else d_h
         vgx, vgy, _ = est.v_ground
-        V_h = math.hypot(vgx, vgy)
-        w_d = max(-g.w_max, min(g.w_max, V_h * (wz - z) / d_h))
-        Tw = m.B_minus_W - (m.Zw + m.Zww * abs(w)) * w - g.K_w * sat((w - w_d) / g.phi_w)
+        w_d = math.hypot(vgx, vgy) * (wz - z) / d_h
+        w_d = w_d if w_d < w_max else w_max
+        w_d = w_d if w_d > neg_w_max else neg_w_max
+        s = (w - w_d) / phi_w
+        Tw = B_minus_W - (Zw + Zww * abs(w)) * w - K_w * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
         # sway: cross-track error with the lateral pair's common mode
-        Ty = -g.K_y * sat((v - v_d + g.lam_y * sp.cross) / g.phi_y)
-        Ty_ff = -(m.Yv + m.Yvv * abs(v_d) + m.Yuv * u) * v_d  # the sway a changed current asks for: the lowest priority
+        s = (v - v_d + lam_y * sp.cross) / phi_y
+        Ty = neg_K_y * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
+        Ty_ff = -(Yv + Yvv * abs(v_d) + Yuv * u) * v_d  # the sway a changed current asks for: the lowest priority
         # pitch and roll hold; the pitch moment of w (Munk and lift) is fed forward
-        theta_d = -math.asin(max(-self.pitch_max, min(self.pitch_max, w_d / max(u, 0.2)))) if self.pitch_max else 0.0
-        M_cmd = -m.Muw * u * w - g.k_theta * (theta - theta_d) - g.k_q * q
-        K_cmd = -g.k_phi * phi - g.k_p * p
-        # the fins take what half their travel gives at this speed, the thrusters the rest
-        u2 = max(u, 0.1) ** 2
+        theta_d = self._depth_pitch(w_d, u) if self.pitch_max else 0.0
+        M_cmd = neg_Muw * u * w - k_theta * (theta - theta_d) - k_q * q
+        K_cmd = neg_k_phi * phi - k_p * p
+        thrust, fins = self._allocate(Tu, Ty, Tw, Tr, Ty_ff, K_cmd, M_cmd, (0.1 if u < 0.1 else u) ** 2)
+        info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "v_d": v_d, "tau": (Tu, Tw, Tr, M_cmd)}
+        return thrust, fins, info
+
+    def _allocate(self, Tu, Ty, Tw, Tr, Ty_ff, K_cmd, M_cmd, u2) -> tuple[list[float], list[float]]:
+        """(thrusts, fin angles): the fins take what half their travel gives at u^2 = u2,
+        the thrusters the rest."""
+        m = self._m
         fins, (_, M_rest) = m.fins.allocate((K_cmd, M_cmd), u2)
         if m.fins.held:  # stuck fins: their force and yaw moment fed forward to the thrusters
             hx, hy, hz, hn = m.fins.held_wrench
@@ -242,15 +301,18 @@ class SlidingModeController:
             lo, hi = m.thrusters.room(wrench, 1) if Ty_ff else (0.0, 0.0)
             wrench[1] += max(lo, min(hi, Ty_ff))
             thrust = m.thrusters.allocate(wrench)
-        info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "v_d": v_d, "tau": (Tu, Tw, Tr, M_cmd)}
-        return thrust, fins, info
+        return thrust, fins
+
+    def _depth_pitch(self, w_d: float, u: float) -> float:
+        """The pitch reference that changes depth by pitching (a vertical thruster lost)."""
+        return -math.asin(max(-self.pitch_max, min(self.pitch_max, w_d / max(u, 0.2))))
 
     def declare(self, thrusters: dict[int, float], fins: dict[int, float]) -> None:
         """Actuators that no longer follow commands (a fault declared): thrusters held at a
         force (0 N when dead), fins stuck at an angle, by their index; the allocation
         redistributes over the rest from the next command on."""
         m = self.m
-        self.m = replace(
+        self.m = replace(  # the setter makes command's numbers anew
             m,
             thrusters=m.thrusters.degraded(thrusters) if thrusters else m.thrusters,
             fins=m.fins.degraded(fins) if fins else m.fins,

@@ -117,22 +117,19 @@ class TravelingWaypoint:
         per step), never past the WP."""
         c0, c1, c2 = position
         pts, seg, L = self._pts, self._seg, self._len
-
-        def proj(j):
-            a, d = pts[j], seg[j]
-            return ((c0 - a[0]) * d[0] + (c1 - a[1]) * d[1] + (c2 - a[2]) * d[2]) / (L[j] * L[j])
-
         j = self._near
-        t = proj(j)
+        (a0, a1, a2), (d0, d1, d2) = pts[j], seg[j]
+        t = ((c0 - a0) * d0 + (c1 - a1) * d1 + (c2 - a2) * d2) / (L[j] * L[j])  # the projection's fraction along segment j
         if t > 1.0:
             while t > 1.0 and j < self.index:  # walk forward ...
                 j += 1
-                t = proj(j)
+                (a0, a1, a2), (d0, d1, d2) = pts[j], seg[j]
+                t = ((c0 - a0) * d0 + (c1 - a1) * d1 + (c2 - a2) * d2) / (L[j] * L[j])
         else:
             while t < 0.0 and j > 0:  # ... or back, never both (a corner's gap would loop)
                 j -= 1
-                t = proj(j)
+                (a0, a1, a2), (d0, d1, d2) = pts[j], seg[j]
+                t = ((c0 - a0) * d0 + (c1 - a1) * d1 + (c2 - a2) * d2) / (L[j] * L[j])
         self._near = j
         t = min(max(t, 0.0), 1.0)
-        (a0, a1, a2), (d0, d1, d2) = pts[j], seg[j]
         return self._arc[j] + t * L[j], (a0 + t * d0, a1 + t * d1, a2 + t * d2)

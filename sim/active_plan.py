@@ -74,6 +74,8 @@ class ActivePlan:
         # the ground velocity the correction adds to the plan's (north, east; zero uncorrected)
         moved = self.positions[:, :2] - st[:, :2]
         self._shift_rate = float_rows(np.gradient(moved, self.ref.t, axis=0)) if positions is not None else None
+        self._last_node = self.last - 1
+        self._posed_current = problem.current
         self.offset = 0.0  # m, the estimated position's distance from the path at the last setpoint
         self._off, self._kv = (0.0, 0.0, 0.0), 0  # that offset as a vector, and the node at the vehicle's place
 
@@ -130,34 +132,40 @@ class ActivePlan:
         ground velocity the reference asks for beyond what the plan's speeds give: the
         terminal correction's delta b'(t), less the change of the current since the plan was
         posed (control/smc.py turns it into speeds through the water)."""
-        j = min(k - self.k0, self.last)
+        j = k - self.k0
+        j = self.last if self.last < j else j  # min(k - k0, last)
         pos = x, y, z = est.position
-        wp = wx, wy, _ = self.twp.update(pos)
-        s_v, (hx, hy, hz) = self.twp.nearest(pos)
-        self.offset = math.sqrt((x - hx) ** 2 + (y - hy) ** 2 + (z - hz) ** 2)
+        twp = self.twp
+        wp = wx, wy, _ = twp.update(pos)
+        s_v, (hx, hy, hz) = twp.nearest(pos)
+        ox, oy, oz = x - hx, y - hy, z - hz
+        self.offset = math.sqrt(ox**2 + oy**2 + oz**2)
         s = self._s
-        kv = min(max(bisect.bisect_right(s, s_v) - 1, 0), self.last - 1)  # plan node at the vehicle's place
-        self._off, self._kv = (x - hx, y - hy, z - hz), kv
-        fv = min(max((s_v - s[kv]) / max(s[kv + 1] - s[kv], 1e-12), 0.0), 1.0)
-        on_plan = s_v < s[-1]
-        psi_n, r_n, dr_n = self._psi, self._r, self._dr
+        # the clamps below are the comparisons builtins.min/max make (the same value bit for bit, signed zeros and NaN alike)
+        kv = bisect.bisect_right(s, s_v) - 1  # plan node at the vehicle's place: min(max(., 0), last - 1)
+        kv = 0 if kv < 0 else kv
+        kv = self._last_node if self._last_node < kv else kv
+        self._off, self._kv = (ox, oy, oz), kv
+        s0, s1 = s[kv], s[kv + 1]
+        gap = s1 - s0
+        fv = (s_v - s0) / (1e-12 if gap < 1e-12 else gap)  # min(max(., 0), 1)
+        fv = 0.0 if fv < 0.0 else fv
+        fv = 1.0 if fv > 1.0 else fv
+        gv = 1 - fv
         psi = est.euler[2]
-        sp = Setpoint(
-            wp=wp,
-            chord=math.atan2(wy - hy, wx - hx),
-            u_ref=self._u[j],
-            du_ref=self._du[j],
-            s_error=s[j] - s_v,
-            cross=(y - hy) * math.cos(psi) - (x - hx) * math.sin(psi),
-            psi_ref=(1 - fv) * psi_n[kv] + fv * psi_n[kv + 1],
-            r_ref=(1 - fv) * r_n[kv] + fv * r_n[kv + 1] if on_plan else 0.0,
-            dr_ref=(1 - fv) * dr_n[kv] + fv * dr_n[kv + 1] if on_plan else 0.0,
-        )
+        if s_v < s[-1]:  # on the plan: its rate and rate derivative there
+            r_n, dr_n = self._r, self._dr
+            r_ref, dr_ref = gv * r_n[kv] + fv * r_n[kv + 1], gv * dr_n[kv] + fv * dr_n[kv + 1]
+        else:
+            r_ref = dr_ref = 0.0
+        psi_n = self._psi
+        psi_ref = gv * psi_n[kv] + fv * psi_n[kv + 1]
+        cross = oy * math.cos(psi) - ox * math.sin(psi)
         en, ee = self._shift_rate[j] if self._shift_rate is not None else (0.0, 0.0)
         if seen is not None:
-            cx, cy = self.posed.current
+            cx, cy = self._posed_current
             en, ee = en - (seen[0] - cx), ee - (seen[1] - cy)
-        sp.extra_velocity = (en, ee)
+        sp = Setpoint(wp, math.atan2(wy - hy, wx - hx), self._u[j], self._du[j], s[j] - s_v, cross, psi_ref, r_ref, dr_ref, (en, ee))
         return sp, self._position[j]
 
     def controls_at(self, k: int) -> np.ndarray:

@@ -56,9 +56,10 @@ class DockContacts:
         """The vehicle's bounding sphere within REACH_SLACK of the funnel's bounding capsule
         (scalar math: called every control tick)."""
         x, y, z = self._xpos.tolist()
-        dx, dy, dz = x - self._p0[0], y - self._p0[1], z - self._p0[2]
-        s = min(max(dx * self._axis[0] + dy * self._axis[1], 0.0), self._length)
-        return math.sqrt((dx - s * self._axis[0]) ** 2 + (dy - s * self._axis[1]) ** 2 + dz * dz) < self.reach
+        (x0, y0, z0), (ax, ay) = self._p0, self._axis
+        dx, dy, dz = x - x0, y - y0, z - z0
+        s = min(max(dx * ax + dy * ay, 0.0), self._length)
+        return math.sqrt((dx - s * ax) ** 2 + (dy - s * ay) ** 2 + dz * dz) < self.reach
 
     def after_step(self, t: float) -> None:
         """Account for the physics step that ended at time t."""

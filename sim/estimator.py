@@ -67,6 +67,7 @@ class Estimator:
         self._block: list[tuple[float, ...]] = []  # noise drawn a block of steps at a time
         self._next = 0  # the block's next row
         self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
+        self._b = math.sqrt(1.0 - self._a**2)  # the white draw's weight (Python's a**2: libm's pow, as before)
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
 
     @property
@@ -98,7 +99,7 @@ class Estimator:
         if self._next == len(self._block):
             w = self.rng.normal(0.0, 1.0, (1000, 15))
             if self._a:
-                self._state = gauss_markov(w, self._a, self._state)
+                self._state = gauss_markov(w, self._a, self._b, self._state)
             self._block = float_rows(w * self.sigma + self.offset)
             self._next = 0
         e = self._block[self._next]
@@ -106,15 +107,21 @@ class Estimator:
         return truth, _estimate(tuple(map(add, row, e)))
 
 
-def gauss_markov(w: np.ndarray, a: float, state: np.ndarray) -> np.ndarray:
+@compiled
+def gauss_markov(w: np.ndarray, a: float, b: float, state: np.ndarray) -> np.ndarray:
     """Unit white draws w (K, n) made first-order Gauss-Markov in place, e_k = a e_(k-1) +
-    sqrt(1 - a^2) w_k (unit variance, correlated), from the state e_(-1); returns e_(K-1).
-    A loop over the K rows (scipy.signal.lfilter gives the same numbers bit for bit, at
-    0.4 s of import in every process that flies a run)."""
-    b = math.sqrt(1.0 - a**2)
-    for k in range(len(w)):
-        state = w[k] = b * w[k] + a * state
-    return state
+    b w_k, b = sqrt(1 - a^2) (unit variance, correlated), from the state e_(-1); returns
+    e_(K-1). The loop is compiled: each element is the same two products and one sum, in
+    the same order, as numpy's row operations gave (IEEE arithmetic, no fused
+    multiply-add), so the numbers are the same bit for bit at a thousandth of the CPU
+    (the interpreted row loop cost 3 us a control tick). scipy.signal.lfilter gives them
+    too, at 0.4 s of import in every process that flies a run."""
+    e = state.copy()
+    for k in range(w.shape[0]):
+        for j in range(w.shape[1]):
+            e[j] = b * w[k, j] + a * e[j]
+            w[k, j] = e[j]
+    return e
 
 
 def _estimate(row: tuple[float, ...]) -> Estimate:

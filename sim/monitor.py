@@ -41,6 +41,7 @@ class Monitor:
         self.energy = 0.0
         self._bad_qacc = world.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]  # a live view
         self._qpos = world.data.qpos  # a view
+        self._origin = world.data.xpos[self.body]  # a view: the body's origin, for the zones' and hazards' bounds
 
     def after_step(self, t: float, thrusts, dt: float) -> tuple[str, str] | None:
         """Account for `dt` seconds just stepped; (ended, message) when the run must stop."""
@@ -65,7 +66,7 @@ class Monitor:
 
     def _hazard_clearance(self) -> None:
         m, d = self.world.model, self.world.data
-        origin = d.xpos[self.body].tolist()
+        origin = self._origin.tolist()
         for k, (geom, center, rbound) in enumerate(self.hazards):
             low = self.hazard_clearance[k]
             bound = math.dist(origin, center) - rbound - self.reach
@@ -74,11 +75,11 @@ class Monitor:
                 self.hazard_clearance[k] = min([low, *(mujoco.mj_geomDistance(m, d, g, geom, cap, None) for g in self.hull)])
 
     def _clearance(self) -> None:
-        m, d = self.world.model, self.world.data
-        origin = d.xpos[self.body].tolist()
+        origin, reach = self._origin.tolist(), self.reach
         for zone, center, radius in self.nfz:
-            bound = math.dist(origin, center) - radius - self.reach
+            bound = math.dist(origin, center) - radius - reach
             if bound < self.min_clearance:
+                m, d = self.world.model, self.world.data
                 cap = min(self.min_clearance, bound + 2.0 * self.reach) if math.isfinite(self.min_clearance) else bound + 2.0 * self.reach
                 for g in self.hull:
                     self.min_clearance = min(self.min_clearance, mujoco.mj_geomDistance(m, d, g, zone, cap, None))

@@ -169,7 +169,7 @@ class Simulation:
 
     def step(self) -> bool:
         """One control tick; False once the run has ended (then `result()` holds it)."""
-        if self.done:
+        if self.ended is not None:
             return False
         k = self.k
         if self.faults.pending:
@@ -181,22 +181,26 @@ class Simulation:
             self._watch_current(k, est)
         sp, ref_pos = self._guidance(k, truth, est)
         self._wp = sp.wp
+        commander = self.commander
         thrust, fins, _ = self.controller.command(est, sp)
-        cmd = self.commander.apply(thrust, fins, est.nu)
+        cmd = commander.apply(thrust, fins, est.nu)
         self._record(k * self.dt_c, truth, ref_pos, cmd)
         n = self.n_sub if self.terminal is not None else min(self.n_sub, self.n_phys - self.steps_done)
         self._physics(n)
-        self.k += 1
-        self.ended = self.monitor.after_step(self.t, self.commander.actual_thrusts(), n * self.dt)
-        if self.ended is None and self.terminal is not None:
-            self.ended = self.terminal.judge(self.t, self.contacts.count > 0)
-        elif self.ended is None and self.steps_done >= self.n_phys:
+        self.k = k + 1
+        ended = self.monitor.after_step(self.steps_done * self.dt, commander.actual_thrusts(), n * self.dt)
+        if ended is None and self.terminal is not None:
+            ended = self.terminal.judge(self.steps_done * self.dt, self.contacts.count > 0)
+            self.ended = ended
+        elif ended is None and self.steps_done >= self.n_phys:
             self._arrive()
+        else:
+            self.ended = ended
         if self.ended is not None:
             self._finish()
         for observer in self.observers:
             observer(self)
-        return not self.done
+        return self.ended is None
 
     def _watch_current(self, k: int, est) -> None:
         """The current the guidance sees this tick (sim/current_estimator.py): every re-plan
