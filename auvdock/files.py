@@ -21,6 +21,12 @@ run's file. Every file a command writes goes through this module.
 - `reserve(path)` creates `path` exclusively (or `stem_2.suffix`, `stem_3.suffix`, ...):
   two runs started in the same second get two names; `atomic_path` later replaces the
   empty placeholder with the whole file.
+- `check_folder(option, folder, files, folders, held)`: a command's output folder, before
+  any work: each of its `files` writable (`check_writable`: not a folder, not a link, ...),
+  each of its `folders` a real folder if present, and, unless it holds the command's own
+  output to resume (`held`), nothing in it: a new output goes into a new or empty folder
+  (a lock file or a temporary file this module left when a process was killed aside), so
+  a command never writes among files it did not make.
 A write that fails (a full disk, `ulimit -f`) raises an OSError naming the file it was
 writing (not its temporary name), which the command line prints on one line.
 """
@@ -31,9 +37,10 @@ import contextlib
 import errno
 import json
 import os
+import re
 import stat
 import uuid
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from pathlib import Path
 
 from .errors import OptionError
@@ -96,6 +103,42 @@ def check_writable(option: str, path: str | Path | None) -> None:
         probe.unlink()
     except OSError as err:
         raise OptionError(option, f"cannot write {path}: {err.strerror or err} in {parent}") from None
+
+
+def _leftover(name: str, own: Collection[str]) -> bool:
+    """A temporary file of this module left by a process killed mid-write: a probe, or
+    `atomic_path`'s `.NAME.12345678.tmp` of one of the `own` names."""
+    if name.startswith(".auvdock-probe-"):
+        return True
+    match = re.fullmatch(r"\.(.+)\.[0-9a-f]{8}\.tmp", name)
+    return match is not None and match.group(1) in own
+
+
+def check_folder(option: str, folder: Path, files: Collection[str], folders: Collection[str], held: bool, lock: str | None = None) -> None:
+    """Refuse (OptionError naming the option) an output folder a command cannot or must
+    not write (the module docstring). `held`: the folder holds the command's own output,
+    to be resumed (its other files are left alone); `lock`: the name of the command's lock
+    file, which a killed run leaves in a folder that holds nothing else."""
+    for name in files:
+        check_writable(option, folder / name)
+    for name in folders:
+        path = folder / name
+        if path.is_symlink():
+            raise OptionError(option, f"cannot write in {path}: it {LINK_REFUSED}")
+        if os.path.lexists(path) and not path.is_dir():
+            raise OptionError(option, f"cannot write in {path}: it exists and is not a folder")
+    if held:
+        return
+    try:
+        names = sorted(os.listdir(folder))
+    except FileNotFoundError:
+        return
+    own = {*files, *folders, *([lock] if lock else [])}
+    foreign = [n for n in names if n != lock and not _leftover(n, own)]
+    if foreign:
+        more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
+        why = f"holds files this command did not make ({foreign[0]}{more}): give a new or empty folder; nothing there is overwritten"
+        raise OptionError(option, f"{folder} {why}")
 
 
 def not_the_scenario(scenario, *outputs: tuple[str, str | Path | None]) -> None:

@@ -16,6 +16,7 @@ scenario gets its scenario file, DIR/conditions/NAME.toml, which its trials' com
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -25,10 +26,12 @@ from typing import TextIO
 from ..campaign import Campaign, CampaignResult, Existing, run_campaign
 from ..campaign.draws import toml_text, trial_list
 from ..campaign.executor import check_workers, dask_client, scheduler_address
+from ..campaign.store import Store, check_campaign_folder
 from ..errors import FieldError, OptionError
-from ..files import atomic_path, check_writable
+from ..files import atomic_path, check_folder, check_writable
 from ..guidance import planners as registry
 from ..scenarios import load_scenario, read_tables
+from .report import FILES
 from .scores import score
 from .suite import SUITE_VERSION, Condition, seeds_for, select
 
@@ -89,12 +92,20 @@ class BenchmarkResult:
 
 
 def _check_folder(bench: Benchmark, resume: bool) -> None:
+    """The folder before any work: every file the benchmark writes can be written, and it
+    holds nothing a benchmark did not make (a new benchmark: a new or empty folder)."""
     meta = bench.out / "benchmark.json"
+    held = os.path.lexists(meta) or os.path.lexists(bench.out / "campaigns")
     try:
-        check_writable("out", meta)
+        check_folder("out", bench.out, ("benchmark.json", *FILES), ("conditions", "campaigns"), held)
+        for c in bench.conditions:
+            if c.changes_scenario:
+                check_writable("out", Path(bench.scenario_arg(c)))
     except OptionError as err:
         raise FieldError("benchmark", "out", err.why) from None
-    held = meta.exists() or (bench.out / "campaigns").exists()
+    for c in bench.conditions:
+        for p in bench.planners:
+            check_campaign_folder(bench.campaign_dir(p, c))
     if not held:
         if resume:
             raise FieldError("benchmark", "resume", f"{bench.out} holds no benchmark to resume (no benchmark.json)")
@@ -129,7 +140,7 @@ def _campaigns(bench: Benchmark) -> dict[tuple[str, str], Campaign]:
     for c in bench.conditions:
         for p in bench.planners:
             campaign = Campaign.create(bench.scenario_arg(c), c.set, bench.seeds, 0, c.hydro, bench.campaign_dir(p, c), method=p)
-            trial_list(campaign)
+            Store(campaign, Existing.RESUME_OR_START, trial_list(campaign), lock=False).close()  # its folder, before any work
             out[(p, c.name)] = campaign
     return out
 

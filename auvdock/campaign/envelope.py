@@ -16,7 +16,7 @@ from ..files import atomic_path
 from ..stats import wilson
 from .sweep import nominal, points
 
-FIGURE = "envelope.png"
+FILES = ("envelope.json", "envelope.png")  # what a sweep adds to its campaign's folder
 
 
 def envelope(campaign, rows: list[dict]) -> dict:
@@ -84,7 +84,7 @@ def write_envelope(campaign, rows: list[dict]) -> list[str]:
     from matplotlib.figure import Figure
 
     env = envelope(campaign, rows)
-    with atomic_path(campaign.out / "envelope.json") as tmp:
+    with atomic_path(campaign.out / FILES[0]) as tmp:
         tmp.write_text(json.dumps(env, indent=1))
     fig = Figure(figsize=(7.5, 5.5), layout="constrained")
     ax = fig.subplots()
@@ -93,6 +93,6 @@ def write_envelope(campaign, rows: list[dict]) -> list[str]:
     else:
         _heatmap(fig, ax, env, campaign.sweep)
     ax.set_title(f"{campaign.name}: operating envelope, {campaign.trials} seeds at each of {len(env['points'])} points", fontsize=10)
-    with atomic_path(campaign.out / FIGURE) as tmp:
+    with atomic_path(campaign.out / FILES[1]) as tmp:
         fig.savefig(tmp, format="png", dpi=110)
-    return ["envelope.json", FIGURE]
+    return list(FILES)

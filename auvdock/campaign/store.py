@@ -33,14 +33,17 @@ import os
 from pathlib import Path
 
 from ..errors import FieldError, InputError, OptionError
-from ..files import append_line, check_writable, subfolder, write_text_atomic
+from ..files import append_line, check_folder, subfolder, write_text_atomic
 from .draws import Campaign, Trial, draw_trials
+from .envelope import FILES as ENVELOPE_FILES
 from .report import FIGURES
 from .trial import RESULT_COLUMNS
 
 LOCK = ".auvdock.lock"
 RECORDS = ("campaign.json", "trials.jsonl", "paths.jsonl")  # any one of them: the folder holds a campaign
-OWN = (*RECORDS, "summary.json", "trials.parquet", "campaign.rrd", *FIGURES, "scenarios", "rrd", LOCK)
+OWN_FILES = (*RECORDS, "summary.json", "trials.parquet", "campaign.rrd", *FIGURES, *ENVELOPE_FILES)
+OWN_FOLDERS = ("scenarios", "rrd")
+OWN = (*OWN_FILES, *OWN_FOLDERS, LOCK)  # every name a campaign writes in its folder
 _TEXT_COLUMNS = ("error", "ended", "message", "outcome")  # outcome: the terminal phase's (sim/terminal.py), None without one
 PATH_FORM = '{"trial": k, "xyz": [[x, y, z], ...]}'
 _STATUSES = ("ok", "failed")
@@ -117,7 +120,7 @@ class Store:
         self.c, self.out = campaign, campaign.out
         self.rows_file, self.paths_file = self.out / "trials.jsonl", self.out / "paths.jsonl"
         self._lock: int | None = None
-        self._check_folder()
+        check_campaign_folder(self.out)
         made = not os.path.lexists(self.out)
         self._created = self._made = False
         if lock:  # lock=False: a check only, before any work (nothing is created)
@@ -154,23 +157,12 @@ class Store:
         os.close(self._lock)
         self._lock = None
 
-    def _check_folder(self) -> None:
-        if self.out.exists() and not self.out.is_dir():
-            raise FieldError("campaign", "out", f"{self.out} is not a directory")
-        try:
-            check_writable("out", self.out / "campaign.json")
-        except OptionError as err:
-            raise FieldError("campaign", "out", err.why) from None
-        links = [name for name in OWN if os.path.islink(self.out / name)]
-        if links:
-            raise FieldError("campaign", "out", f"{self.out / links[0]} is a symbolic link: a campaign writes its files in its own folder only")
-
     def _check(self, existing: Existing) -> bool:
         """Whether the folder holds this campaign to resume; refuses what the mode forbids."""
         meta = self.out / "campaign.json"
         if not holds_campaign(self.out):
             if existing is Existing.RESUME:
-                raise FieldError("campaign", "resume", f"{self.out} holds no campaign to resume (no campaign.json)")
+                raise FieldError("campaign", "resume", f"{self.out} holds no campaign (no campaign.json): nothing to resume or report")
             return False
         if existing is Existing.REFUSE:
             raise FieldError("campaign", "out", f"{self.out} already holds a campaign: resume it, or choose another folder")
@@ -247,6 +239,26 @@ class Store:
                 raise InputError(str(self.paths_file), f"line {n}", f"not a path of this campaign's trials ({PATH_FORM}); delete the line")
             out[trial] = xyz
         return out
+
+
+def check_campaign_folder(out: Path) -> None:
+    """Before anything is created (FieldError `out`): every name a campaign writes in `out`
+    can be written (no folder where a file goes, no link), its trials' files too, and `out`
+    holds nothing a campaign did not make (a new campaign: nothing but a lock left behind)."""
+    if out.exists() and not out.is_dir():
+        raise FieldError("campaign", "out", f"{out} is not a directory")
+    links = [name for name in OWN if os.path.islink(out / name)]
+    if links:
+        raise FieldError("campaign", "out", f"{out / links[0]} is a symbolic link: a campaign writes its files in its own folder only")
+    try:
+        check_folder("out", out, OWN_FILES, OWN_FOLDERS, holds_campaign(out), LOCK)
+    except OptionError as err:
+        raise FieldError("campaign", "out", err.why) from None
+    for name in OWN_FOLDERS:
+        with contextlib.suppress(FileNotFoundError):
+            odd = next((e.path for e in os.scandir(out / name) if not e.is_file(follow_symlinks=False)), None)
+            if odd is not None:
+                raise FieldError("campaign", "out", f"{odd} is not a regular file: a campaign writes its trials' files there")
 
 
 def _points(xyz) -> bool:

@@ -1,0 +1,117 @@
+"""The output folders of `montecarlo` and `benchmark` (auvdock/files.py `check_folder`): a
+name the command writes that is a folder, a folder holding files the command did not make
+(another command's output, anything else), refused before any work: exit 2, one line
+naming the option and the path, nothing written or removed. Refusals fly no trial."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from auvdock.campaign import Campaign
+from auvdock.campaign.draws import trial_list
+from auvdock.campaign.store import Store
+from auvdock.cli import main
+
+SHORT = Path(__file__).resolve().parents[1] / "data" / "short.toml"
+
+
+def snapshot(folder: Path) -> dict:
+    """Every path under `folder` with its bytes (None for a folder)."""
+    return {str(p.relative_to(folder)): (None if p.is_dir() else p.read_bytes()) for p in sorted(folder.rglob("*"))}
+
+
+def montecarlo(out: Path, *more: str) -> list[str]:
+    return ["montecarlo", str(SHORT), "--set", "dock", "--trials", "1", "--workers", "1", "--out", str(out), *more]
+
+
+def benchmark(out: Path, *more: str) -> list[str]:
+    return ["benchmark", "--planners", "idvd", "--conditions", "nominal,harsh-usbl", "--seeds", "1", "--workers", "1", "--out", str(out), *more]
+
+
+def a_campaign(out: Path) -> Path:
+    """A begun campaign folder, as `montecarlo` leaves it (no trial finished)."""
+    c = Campaign.create(str(SHORT), "dock", trials=1, seed=0, out=out)
+    with Store(c) as store:
+        store.begin(trial_list(c))
+    return out
+
+
+def a_benchmark(out: Path) -> Path:
+    (out / "campaigns").mkdir(parents=True)
+    (out / "benchmark.json").write_text(json.dumps({"suite_version": 0}))
+    return out
+
+
+def refused(argv: list[str], folder: Path, capsys, *said: str) -> None:
+    before = snapshot(folder)
+    assert main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("auvdock: --out: ") and all(s in lines[0] for s in said), lines
+    assert snapshot(folder) == before
+
+
+@pytest.mark.parametrize("name", ["summary.json", "trials.parquet", "campaign.rrd", "fig21_boxplots.png", "envelope.json"])
+def test_montecarlo_refuses_a_folder_where_a_result_goes(tmp_path, capsys, name):
+    """Was: every trial flown, then exit 1 "Is a directory" when the report was written."""
+    (tmp_path / "mc" / name).mkdir(parents=True)
+    refused(montecarlo(tmp_path / "mc"), tmp_path, capsys, f"{tmp_path / 'mc' / name}: it is a folder")
+
+
+def test_montecarlo_resumed_refuses_a_folder_where_a_trials_file_goes(tmp_path, capsys):
+    out = a_campaign(tmp_path / "mc")
+    (out / "scenarios" / "trial_0000.toml").unlink()
+    (out / "scenarios" / "trial_0000.toml").mkdir()
+    refused(montecarlo(out, "--resume"), tmp_path, capsys, "trial_0000.toml is not a regular file")
+
+
+@pytest.mark.parametrize("make", ["notes", "benchmark", "reproduce"])
+def test_montecarlo_refuses_a_folder_holding_files_it_did_not_make(tmp_path, capsys, make):
+    out = tmp_path / "out"
+    out.mkdir()
+    if make == "notes":
+        (out / "notes.txt").write_text("mine")
+    elif make == "benchmark":
+        a_benchmark(out)
+    else:
+        (out / "report.md").write_text("# a reproduction")
+    refused(montecarlo(out), tmp_path, capsys, f"{out} holds files this command did not make")
+    refused(montecarlo(out, "--resume"), tmp_path, capsys)  # not a campaign to resume either
+
+
+def test_montecarlo_report_of_no_campaign_names_report(tmp_path, capsys):
+    assert main(montecarlo(tmp_path / "none", "--report")) == 2
+    assert capsys.readouterr().err.startswith(f"auvdock: --report: {tmp_path / 'none'} holds no campaign")
+    assert not (tmp_path / "none").exists()
+
+
+@pytest.mark.parametrize("make", ["notes", "montecarlo"])
+def test_benchmark_refuses_a_folder_holding_files_it_did_not_make(tmp_path, capsys, make):
+    out = tmp_path / "out"
+    if make == "notes":
+        out.mkdir()
+        (out / "notes.txt").write_text("mine")
+    else:
+        a_campaign(out)
+    refused(benchmark(out), tmp_path, capsys, f"{out} holds files this command did not make")
+    refused(benchmark(out, "--resume"), tmp_path, capsys)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "benchmark.md",
+        "scores.json",
+        "success.png",
+        "conditions/harsh-usbl.toml",
+        "campaigns/idvd/nominal/summary.json",
+        "campaigns/idvd/harsh-usbl/trials.jsonl",
+    ],
+)
+def test_benchmark_resumed_refuses_a_folder_where_a_result_goes(tmp_path, capsys, name):
+    """Checked before the first campaign runs (the campaigns' folders too), not when it is written."""
+    out = a_benchmark(tmp_path / "b")
+    (out / name).mkdir(parents=True)
+    refused(benchmark(out, "--resume"), tmp_path, capsys, f"{out / name}", "folder")
