@@ -459,14 +459,42 @@ def _numbers(data: dict):
                     yield f"{key}[{i}].{k}", f"{key}.{k}", v
 
 
+OPEN_BELOW = frozenset(
+    {
+        *(f"limits.{k}" for k in ("Tu_max", "Tw_max", "Tr_max", "r_max_deg", "dT_max")),
+        *(f"sonar.{k}" for k in ("rate_hz", "range")),
+        *(f"usbl.{k}" for k in ("sigma_coeff", "max_range", "gate", "prior_sigma", "replan_sharpen")),
+        "replan.cpu_deadline_s",
+        "obstacles.radius",
+        *(f"hazards.{k}" for k in _HAZARD_SIZES),
+        *(f"current.{k}" for k in ("time_constant_s", "period_s", "exponent", "roughness")),
+        *(f"funnel.{k}" for k in FUNNEL_KEYS),
+        *(f"terminal.{k}" for k in ("approach_speed", "timeout_s", "abort_m")),
+    }
+)
+"""The RANGES keys whose lower bound is itself refused (a length, a rate, a limit must be
+> 0): their range is (lo, hi]. The specific checks (`must be > 0`) come first; this keeps
+the range's message and docs/cli.md true at the bound (tests/app/test_docs.py)."""
+
+
+def _bound(v: float) -> str:
+    return f"{v:g}".replace("e+0", "e").replace("e+", "e")
+
+
+def range_text(key: str) -> str:
+    """A key's range as the loader's message and the docs write it: `[1, 3600] s`, `(0, 1e4] N`."""
+    lo, hi, unit, _ = RANGES[key]
+    return f"{'(' if key in OPEN_BELOW else '['}{_bound(lo)}, {_bound(hi)}]{' ' + unit if unit else ''}"
+
+
 def _check_ranges(file: str, data: dict) -> None:
     for name, key, value in _numbers(data):
         if value is None or key not in RANGES:
             continue
-        lo, hi, unit, reason = RANGES[key]
-        if lo <= value <= hi:
+        lo, hi, _, reason = RANGES[key]
+        if (lo < value if key in OPEN_BELOW else lo <= value) and value <= hi:
             continue
-        why = f"must lie in [{lo:g}, {hi:g}]{' ' + unit if unit else ''}, got {value:g}"
+        why = f"must lie in {range_text(key)}, got {value:g}"
         if key == "T" and value > hi:
             why += f" (a run logs about {RUN_BYTES_PER_S / 1e3:g} kB a second: T = {value:g} s would need {value * RUN_BYTES_PER_S / 1e9:.3g} GB)"
         elif reason:
@@ -490,9 +518,22 @@ def _check_time_constants(file: str, model: ReducedModel) -> None:
             raise ScenarioError(file, f"model.{name}", why)
 
 
+def _check_thrust_holds_the_arrival(file: str, problem: Problem) -> None:
+    """limits.Tu_max at least the surge drag at the dock's speed (Eq. 3 with u' = 0; the
+    top speed through the water at full thrust at least u_f): with less, the surge
+    equation only decelerates at u_f, so the vehicle could not hold the speed it arrives
+    at (nor reach it from below). The paper's model at 0.4 m/s: 5.66 N of its 20 N."""
+    u = problem.xf[4]
+    if problem.max_speed < u:
+        drag = -problem.model.drag(u, 0.0, 0.0)[0]
+        why = f"{problem.limits.Tu_max:g} N is below the surge drag at dock.u = {u:g} m/s ({drag:.3g} N, Eq. 3): the vehicle could not hold its arrival speed"
+        raise ScenarioError(file, "limits.Tu_max", why)
+
+
 def _check_consistency(file: str, problem: Problem) -> None:
     """Values that are each in range but contradict each other."""
     _check_time_constants(file, problem.model)
+    _check_thrust_holds_the_arrival(file, problem)
     gap = math.dist(problem.x0[:3], problem.xf[:3])
     if gap <= TOLERANCE.position_m:
         raise ScenarioError(file, "dock", f"lies {gap:.3g} m from the start, within Eq. (67)'s {TOLERANCE.position_m:g} m: nothing to plan")
@@ -547,13 +588,19 @@ def _hazard(file: str, name: str, h: dict) -> Hazard:
 
 
 def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazard, ...]:
-    """The [[hazards]], none overlapping the start or the docking station: each keeps the
-    planner's margin (the vehicle's bounding sphere and tracking allowance) from the
-    start's CG, and from the funnel's bounding capsule (mouth radius, mouth to tube end)."""
+    """The [[hazards]], each centred in the water (0 <= z <= seabed.depth), none overlapping
+    the start or the docking station: each keeps the planner's margin (the vehicle's
+    bounding sphere and tracking allowance) from the start's CG, and from the funnel's
+    bounding capsule (mouth radius, mouth to tube end)."""
     margin = problem.vehicle_radius
     funnel = dock.to_world(np.outer(np.linspace(0.0, dock.funnel.length, 41), [1.0, 0.0, 0.0]))
     out = []
+    seabed = data["seabed"]["depth"]
     for i, h in enumerate(data["hazards"]):
+        if h["z"] < 0:
+            raise ScenarioError(file, f"hazards[{i}].z", f"its centre is above the surface (z = {h['z']:g} m; z is the depth, down)")
+        if h["z"] > seabed:
+            raise ScenarioError(file, f"hazards[{i}].z", f"its centre is below the seabed (z = {h['z']:g} m, seabed.depth = {seabed:g} m)")
         hazard = _hazard(file, f"hazards[{i}]", h)
         gap = float(hazard.distance(problem.x0[:3])[0])
         if gap < margin:
@@ -565,6 +612,34 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
             raise ScenarioError(file, f"hazards[{i}]", f"overlaps the docking station: {gap:.3g} m from the funnel, within the vehicle's margin {margin:.3g} m")
         out.append(hazard)
     return tuple(out)
+
+
+USBL_ONLY_WITH = {  # key: (whether the [usbl] table reads it, what it needs)
+    "range_sigma": (lambda u: u["error"] == "range_bearing", 'error = "range_bearing"'),
+    "bearing_sigma_deg": (lambda u: u["error"] == "range_bearing", 'error = "range_bearing"'),
+    "sigma_coeff": (lambda u: u["error"] != "range_bearing", 'error = "scalar" or "per_axis" (range_bearing draws range_sigma and bearing_sigma_deg)'),
+    "zones_opaque": (lambda u: u["line_of_sight"], "line_of_sight = true"),
+}
+
+
+def _check_keys_read(file: str, raw: dict, data: dict) -> None:
+    """A key given where nothing reads it is refused, not ignored: one that only means
+    something with another key set (USBL_ONLY_WITH; a dead thruster's thrust; a sphere's
+    heading; the dead-reckoning drift of a DVL that never loses bottom lock)."""
+    given: dict = raw.get("usbl") or {}  # the tables are validated: a table or absent
+    for key, (read, needs) in USBL_ONLY_WITH.items():
+        if key in given and not read(data["usbl"]):
+            raise ScenarioError(file, f"usbl.{key}", f"is read only with {needs}; this file's USBL would ignore it: remove it")
+    for i, (f, h) in enumerate(zip(raw.get("faults", []), data["faults"], strict=False)):
+        if "thrust" in f and h["kind"] == "dead":
+            raise ScenarioError(file, f"faults[{i}].thrust", 'a dead thruster gives no thrust: thrust is read only with kind = "stuck"')
+    for i, (h, v) in enumerate(zip(raw.get("hazards", []), data["hazards"], strict=False)):
+        if "yaw_deg" in h and v["shape"] == "sphere":
+            raise ScenarioError(file, f"hazards[{i}].yaw_deg", "a sphere has no heading: yaw_deg is read only for a box, a capsule or a sheet")
+    nav: dict = raw.get("navigation") or {}
+    if "drift" in nav and not (math.isfinite(data["navigation"]["dvl_max_altitude"]) or data["dvl_outages"]):
+        why = "is read only when the DVL loses bottom lock (navigation.dvl_max_altitude finite, or [[dvl_outages]]); here it never does: remove it"
+        raise ScenarioError(file, "navigation.drift", why)
 
 
 def _usbl_model(file: str, u: dict, T: float) -> UsblModel:
@@ -703,6 +778,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         if value is not None and value < 0:
             raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
     _check_montecarlo(file, data, "montecarlo" in raw)
+    _check_keys_read(file, raw, data)
     usbl = _usbl_model(file, data["usbl"], problem.T) if "usbl" in raw else None
     replan = _replan(file, data["replan"], problem.T, "min_remaining_s" in (raw.get("replan") or {}))
     hazards = _hazards(file, data, problem, dock)

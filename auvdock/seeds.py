@@ -21,5 +21,6 @@ def check_seeds(seed: int, count: int = 1, what: str = "run") -> int:
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < SEED_LIMIT:
         raise FieldError(what, "seed", f"must be an integer in {SEED_RANGE}, got {seed!r}")
     if seed + count - 1 >= SEED_LIMIT:
-        raise FieldError(what, "seed", f"must be below 2**63 - {count} (its {count} runs use the seeds S .. S + {count - 1}), got {seed}")
+        why = f"must be at most 2**63 - {count} = {SEED_LIMIT - count} (its {count} runs use the seeds S .. S + {count - 1}, each below 2**63)"
+        raise FieldError(what, "seed", f"{why}, got {seed}")
     return seed

@@ -100,6 +100,8 @@ def test_one_seed_rule():
     for seed, count in ((SEED_LIMIT, 1), (SEED_LIMIT - 4, 5), (-1, 1), (True, 1), (1.0, 1)):
         with pytest.raises(FieldError):
             check_seeds(seed, count)  # type: ignore[arg-type]
+    with pytest.raises(FieldError, match=rf"must be at most 2\*\*63 - 4 = {SEED_LIMIT - 4} "):  # the bound itself, accepted above
+        check_seeds(SEED_LIMIT - 3, 4)
 
 
 def test_another_campaigns_folder_is_refused_and_left_as_it_was(tmp_path):
@@ -150,7 +152,7 @@ def test_reproduce_with_a_scheduler_in_the_environment_refuses_workers_first(tmp
 def test_reproduce_refuses_a_seed_its_campaigns_cannot_use(tmp_path, capsys):
     out = tmp_path / "r"
     assert main(["reproduce", "--tiny", "--seed", str(SEED_LIMIT - 1), "--out", str(out)]) == 2
-    assert capsys.readouterr().err.startswith("auvdock: --seed: must be below 2**63")
+    assert capsys.readouterr().err.startswith("auvdock: --seed: must be at most 2**63 - ")
     assert not out.exists()
 
 

@@ -111,7 +111,7 @@ REFUSED_IN_PROCESS = [
     ("device as scenario", ["plan", "/dev/zero"], "not a regular file"),
     ("compare lglps10 below its minimum", ["compare", "offline", "--methods", "idvd,lglps10", "--nodes", "25,7"], "method lglps10 needs 8"),
     ("run --seed 2**63", ["run", "offline", "--seed", str(2**63)], "--seed"),
-    ("montecarlo: a trial's seed past int64", ["montecarlo", "offline", "--trials", "2", "--seed", str(2**63 - 3)], "--seed: must be below 2**63 - 4"),
+    ("montecarlo: a trial's seed past int64", ["montecarlo", "offline", "--trials", "2", "--seed", str(2**63 - 3)], "--seed: must be at most 2**63 - 4 = 9223"),
     ("reproduce --seed past int64", ["reproduce", "--seed", str(2**63)], "--seed: must lie in [0, 2**63)"),
     ("--uncertainty out of range", ["run", "offline", "--uncertainty", "fin_lift=3"], "--uncertainty"),
     ("--uncertainty nan", ["run", "offline", "--uncertainty", "fin_lift=nan"], "--uncertainty"),
