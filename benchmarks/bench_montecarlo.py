@@ -42,6 +42,11 @@ overhead, measured in the same run; with --full also the paper's 400 offline tri
   auvdock/campaign/preload.py). Per arm: wall, CPU, the runs' own CPU (the rows'
   cpu_time_s) and the rest per trial; each arm's ratio to "after"; and whether the rows
   are the same bit for bit, timing columns aside (a difference fails the script).
+  `--before-tree DIR` adds the arm "tree" (put first unless --arms says otherwise): the
+  engine and the simulator of the package at DIR (a tree in the package's import shape,
+  e.g. a `git archive` of another commit linked as .ci/typecheck does it; first on the
+  arm's PYTHONPATH, so its workers and their fork server fly it too), run as "after" is:
+  the simulator before and after a change, both sides in one run under the same load.
 
 Wall times on a shared host are noisy: compare the ratios, not the seconds.
 """
@@ -166,6 +171,7 @@ TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_m
 
 
 ARMS = ("wave", "session", "after")
+ALL_ARMS = ("tree", *ARMS)  # "tree": --before-tree's package, flown as "after" is
 
 
 def _import_only() -> None:
@@ -208,8 +214,9 @@ def _rows(out: Path) -> list[dict]:
     return [{k: (v.replace(str(out), "DIR") if isinstance(v, str) else v) for k, v in r.items() if k not in TIMING} for r in rows]
 
 
-def engine(what: str, size: int, repeat: int, arms: tuple[str, ...]) -> None:
-    """--engine: the arms alternated, each in a subprocess; CPU in all processes."""
+def engine(what: str, size: int, repeat: int, arms: tuple[str, ...], tree: str | None = None) -> None:
+    """--engine: the arms alternated, each in a subprocess; CPU in all processes. The arm
+    "tree" is "after" with the package at `tree` first on its PYTHONPATH."""
     import resource
 
     runs: dict[str, list[tuple[float, float, float, int]]] = {name: [] for name in arms}
@@ -219,7 +226,12 @@ def engine(what: str, size: int, repeat: int, arms: tuple[str, ...]) -> None:
             out = Path(tempfile.mkdtemp(prefix=f"bench_engine_{name}_")) / what
             r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, __file__, "--arm", name, "--what", what, "--size", str(size), "--out", str(out)], check=True)
+            env = dict(os.environ)
+            if name == "tree":
+                assert tree is not None
+                env["PYTHONPATH"] = os.pathsep.join([tree, *filter(None, [env.get("PYTHONPATH")])])
+            child = "after" if name == "tree" else name
+            subprocess.run([sys.executable, __file__, "--arm", child, "--what", what, "--size", str(size), "--out", str(out)], check=True, env=env)
             wall = time.perf_counter() - t0
             r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
             cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
@@ -257,7 +269,8 @@ def main() -> None:
     ap.add_argument("--overhead-of", metavar="ARGS", help="only the overhead of `montecarlo ARGS --workers 2` (ARGS quoted, e.g. a sweep)")
     ap.add_argument("--engine", type=int, metavar="K", help="before/after: `montecarlo offline --set both --trials K --workers 2`")
     ap.add_argument("--bench-seeds", type=int, metavar="S", help="before/after: `benchmark --suite quick --seeds S --workers 2`")
-    ap.add_argument("--arms", default=",".join(ARMS), help=f"--engine's arms, in order, the last the one compared with (of {', '.join(ARMS)})")
+    ap.add_argument("--arms", default=None, help=f"--engine's arms, in order, the last the one compared with (of {', '.join(ALL_ARMS)})")
+    ap.add_argument("--before-tree", metavar="DIR", help="--engine: the arm 'tree', the package at DIR (module docstring)")
     ap.add_argument("--arm", choices=ARMS, help=argparse.SUPPRESS)  # one arm of --engine
     ap.add_argument("--what", choices=("campaign", "benchmark"), help=argparse.SUPPRESS)
     ap.add_argument("--size", type=int, help=argparse.SUPPRESS)
@@ -266,13 +279,13 @@ def main() -> None:
         arm(args.arm, args.what, args.size, Path(args.out))
         return
     if args.engine or args.bench_seeds:
-        arms = tuple(args.arms.split(","))
-        if not set(arms) <= set(ARMS) or len(arms) < 2:
-            ap.error(f"--arms: two or more of {', '.join(ARMS)}, got {args.arms!r}")
+        arms = tuple(args.arms.split(",")) if args.arms else (("tree",) if args.before_tree else ()) + ARMS
+        if not set(arms) <= set(ALL_ARMS) or len(arms) < 2 or ("tree" in arms) != bool(args.before_tree):
+            ap.error(f"--arms: two or more of {', '.join(ALL_ARMS)} ('tree' with --before-tree), got {args.arms!r}")
         if args.engine:
-            engine("campaign", args.engine, args.repeat, arms)
+            engine("campaign", args.engine, args.repeat, arms, args.before_tree)
         if args.bench_seeds:
-            engine("benchmark", args.bench_seeds, args.repeat, arms)
+            engine("benchmark", args.bench_seeds, args.repeat, arms, args.before_tree)
         return
     if args.overhead or args.overhead_of:
         campaign_args = shlex.split(args.overhead_of) if args.overhead_of else ["offline", "--set", "both", "--trials", str(args.overhead)]

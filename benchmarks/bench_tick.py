@@ -6,9 +6,10 @@ guidance, control, allocation, actuators, the log, the monitor).
     python benchmarks/bench_tick.py --before-tree DIR [--rounds 3]
 
 Each named run (a built-in scenario at seed 0 with its estimator noise) is flown once to
-load numba's routines, then --repeat times; the median of its loop's CPU
-(time.process_time, from the first tick to the last: the set-up, the first plan and the
-result excluded) per tick is printed.
+load numba's routines, then --repeat times by `Simulation.run` (as a campaign's trial is);
+the median of its loop's CPU (time.process_time, from the first tick to the last: the
+set-up and the first plan excluded, the result's cost timed again and taken out) per tick
+is printed.
 
 --before-tree DIR: the same in child processes alternating between the package at DIR
 (a tree in the package's import shape, e.g. a `git archive` of another commit linked as
@@ -47,9 +48,10 @@ def timed(name: str) -> tuple[int, float, float]:
 
     sim.world.step = physics_step  # type: ignore[method-assign]
     t0 = T()
-    while sim.step():
-        pass
-    return sim.k, T() - t0, physics[0]
+    sim.run()  # as a campaign's trial flies it
+    t1 = T()
+    sim.result()  # its cost, taken out of the loop's
+    return sim.k, 2 * t1 - t0 - T(), physics[0]
 
 
 def measure(names: list[str], repeat: int) -> dict[str, tuple[int, float, float]]:

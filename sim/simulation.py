@@ -264,16 +264,24 @@ class Simulation:
         return self.terminal.setpoint(k, est), self._ref_T
 
     def _physics(self, n: int) -> None:
+        """n physics steps in the physics context (the hydrodynamics callback only while this
+        world is stepped), entered here unless `run` holds it for the whole flight."""
+        if self._in_physics:
+            self._advance(n)
+            return
+        with self.world.physics():
+            self._advance(n)
+
+    def _advance(self, n: int) -> None:
         """n physics steps; within reach of the dock one at a time, each one's contacts accounted."""
-        with self.world.physics():  # the hydrodynamics callback only while stepping this world
-            if self.contacts.near():
-                for _ in range(n):
-                    self.world.step(1)
-                    self.steps_done += 1
-                    self.contacts.after_step(self.t)
-            else:
-                self.world.step(n)
-                self.steps_done += n
+        if self.contacts.near():
+            for _ in range(n):
+                self.world.step(1)
+                self.steps_done += 1
+                self.contacts.after_step(self.t)
+        else:
+            self.world.step(n)
+            self.steps_done += n
 
     def _arrive(self) -> None:
         """At T: Eq. (67)'s state, then the terminal phase (or the end without one)."""
@@ -286,10 +294,22 @@ class Simulation:
         self.terminal = TerminalPhase(w, self.scenario.dock, self.scenario.terminal, self.plans.ds, self.t, c.seed, self.dt_c, c.gains.lookahead, w.nose_x)
         self.ended = self.terminal.judge(self.t, self.contacts.count > 0)
 
+    _in_physics = False  # `run` holds the world's physics context
+
     def run(self) -> RunResult:
-        """Step to the end; the result."""
-        while self.step():
-            pass
+        """Step to the end; the result. The world's physics context (World.physics: the
+        hydrodynamics callback installed, MuJoCo's warnings into World.warnings) is entered
+        once for the whole flight rather than every tick (1-2 us a tick of five MuJoCo
+        calls): the callback is process-wide, so nothing a tick runs (the planner, the
+        sensors, the observers) may compile a MuJoCo model meanwhile (sim/hydrodynamics.py),
+        which none of them does; `step()` alone enters the context around each tick's physics."""
+        with self.world.physics():
+            self._in_physics = True
+            try:
+                while self.step():
+                    pass
+            finally:
+                self._in_physics = False
         return self.result()
 
     def _record(self, t: float, truth, reference, command) -> None:
