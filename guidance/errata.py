@@ -57,7 +57,9 @@ IDVD_DECISIONS = (
         "decision",
         "The penalties of Eq. (66) are sums over the nodes of squared relative violations (smooth for the gradient-based "
         "optimiser) instead of max over the nodes; no-fly zones (15), inflated by the vehicle radius, are checked on a dense "
-        "grid along the path. The heading penalty keeps the turn the short way round (psi_N = psi_0 + wrap(psi_f - psi_0)).",
+        "grid along the path, one residual per grid point whatever the zone count: the root of the sum over the zones of the "
+        "squared relative intrusions there (the penalty is the same sum). The heading penalty keeps the turn the short way "
+        "round (psi_N = psi_0 + wrap(psi_f - psi_0)).",
     ),
     Decision(
         "Eqs. (16), (66)",

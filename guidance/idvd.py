@@ -15,11 +15,24 @@ once per problem. The inverse dynamics work on the horizontal velocity as a comp
 parameters (forward mode, guidance/jet.py), so the residuals come with their exact
 Jacobian in one pass, at about 1.5 times the cost of the residuals alone.
 
-Decisions where the paper is wrong or vague (Eq. 43's lambda and the speed law replaced by
-sigma = dt/dtau in shifted Legendre polynomials, the end jerks, atan2 for Eq. 46, Eq. 55's
-printed -8 pi^2, smooth penalties, Levenberg-Marquardt, the penalty continuation) are
-data, each with its equations: guidance/errata.py (IDVD_DECISIONS), which the report of
-`auvdock reproduce` prints.
+Cost with many no-fly zones (sonar zones found in flight, sim/lookout.py: 2-12 on a
+hazards run, 30 and more where a net is seen closely). Eq. (15) is checked on 160 points
+along the path; one residual per zone and point made 160 Z residuals (1800-5000 with a
+sonar's zones, nearly all zero), which every evaluation formed and every solver step
+multiplied (J^T J, J^T f), so an evaluation with 30 zones cost twice a zone-free one and
+the re-plan budget, a count of evaluations (sim/plan_manager.py), stood for ever more CPU.
+Decision: one residual per point, the root of the sum over the zones of the squared
+intrusions (`_clearances`): the penalty, its gradient and the feasibility test are those
+of one residual per zone and point, the Gauss-Newton model differs only at points inside
+two zones at once, and the residual count no longer grows with the zones; the distances
+of every zone and point are formed at once, coordinates outermost (loops along the 160
+points). Zone-free problems do not reach this code: their numbers are unchanged bit for
+bit. Measured (`python benchmarks/bench_hazards.py --evaluations`: one evaluation with
+its Jacobian at N = 50, CPU, least of 15 rounds; this code and the one before run
+alternately, load 6.5 on the 2-core host): with 0, 4, 8, 15, 30, 60 zones 0.15, 0.21,
+0.21, 0.23, 0.26, 0.32 ms (before: 0.15, 0.21-0.23, 0.22-0.27, 0.30, 0.39-0.42, 0.61);
+a solve's CPU per evaluation, the solver's steps included, 0.43-0.57 ms with 4-60 zones
+(before 0.49-1.40 ms).
 """
 
 from __future__ import annotations
@@ -358,24 +371,33 @@ class IDVD:
         return out
 
     def _clearances(self, problem: Problem, bc: dict, F: np.ndarray) -> np.ndarray:
-        """Eq. (15) on a dense grid along the path: the relative intrusion into each no-fly
-        zone inflated by the vehicle radius, max(0, 1 - |x - c| / R), jets (R, zones x dense
-        points). Only the intruding points need derivatives: the others are zero."""
-        if "dense" not in bc:
-            bc["dense"] = (self._path_dense @ bc["B"]).reshape(F.shape[1], -1)  # (8 + 2K, 3 Nd)
-            bc["zones"] = np.array([ob.center for ob in problem.obstacles], dtype=float)[:, None, :]  # (Z, 1, 3)
-            bc["inflated"] = np.array([[ob.radius + problem.vehicle_radius] for ob in problem.obstacles])  # (Z, 1)
-        X = (F @ bc["dense"]).reshape(F.shape[0], -1, 3)  # (R, Nd, 3)
-        d = X[0] - bc["zones"]  # (Z, Nd, 3)
-        dist = np.sqrt(np.einsum("znk,znk->zn", d, d))
-        intrusion = 1.0 - dist / bc["inflated"]
-        out = np.zeros((F.shape[0], intrusion.size))
-        hit = np.flatnonzero(intrusion > 0.0)
-        if hit.size:
-            zone, point = np.divmod(hit, intrusion.shape[1])
-            out[0, hit] = intrusion.ravel()[hit]
-            slope = d[zone, point] / (dist[zone, point] * bc["inflated"][zone, 0])[:, None]  # -d(intrusion)/dx
-            out[1:, hit] = -np.einsum("rhk,hk->rh", X[1:, point], slope)
+        """Eq. (15) on a dense grid along the path: at each grid point the intrusions into
+        every no-fly zone inflated by the vehicle radius, a_z = max(0, 1 - |x - c_z| / R_z),
+        as one residual sqrt(sum_z a_z^2), jets (R, dense points). Its square is the sum of
+        the squared intrusions, so the penalty, its gradient and the feasibility test are
+        those of one residual per zone and point; only where zones overlap does the
+        Gauss-Newton model differ (rank one at the point instead of one per zone). Why one
+        per point: the residual count stays 160 whatever the zone count (a sonar's 10-30
+        zones made it 1800-5000, most of them zero, and every evaluation and solver step
+        paid for them: module docstring). Only the intruding points need derivatives."""
+        if "dense" not in bc:  # coordinates before points, so that the loops below run along the points
+            nf = F.shape[1]
+            bc["dense"] = (self._path_dense @ bc["B"]).reshape(nf, -1, 3).transpose(0, 2, 1).reshape(nf, -1)  # (8 + 2K, 3 Nd)
+            bc["zones"] = np.array([ob.center for ob in problem.obstacles], dtype=float)[:, :, None]  # (Z, 3, 1)
+            bc["reach"] = 1.0 / np.array([[ob.radius + problem.vehicle_radius] for ob in problem.obstacles])  # (Z, 1): 1 / R
+        X = (F @ bc["dense"]).reshape(F.shape[0], 3, -1)  # (R, 3, Nd)
+        d = X[0] - bc["zones"]  # (Z, 3, Nd)
+        dist = np.sqrt(np.einsum("zkn,zkn->zn", d, d))
+        a = np.maximum(1.0 - dist * bc["reach"], 0.0)  # (Z, Nd)
+        out = np.empty((F.shape[0], X.shape[2]))
+        out[0] = np.sqrt(np.einsum("zn,zn->n", a, a))
+        if not out[0].any():
+            out[1:] = 0.0
+            return out
+        # d sqrt(sum a^2) = sum_z a_z da_z / sqrt(sum a^2), da_z = -(d_z . dx) / (|d_z| R_z) where a_z > 0
+        scale = np.divide(bc["reach"], dist * out[0], out=np.zeros_like(dist), where=a > 0.0)
+        pull = np.einsum("zn,zkn->kn", a * scale, d)
+        out[1:] = -np.einsum("rkn,kn->rn", X[1:], pull)
         return out
 
     def _optimise(self, problem: Problem, p0: np.ndarray, maxiter: int, tol: float, weight: float, deadline: float | None, resume: levmar.State | None):

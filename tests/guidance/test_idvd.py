@@ -181,12 +181,24 @@ def _no_fly_zone_on_the_line(problem, radius=6.0):
     return replace(problem, obstacles=(Obstacle(tuple(mid), radius),))
 
 
-@pytest.mark.parametrize("case", ["plain", "no-fly zone", "rate bound"])
+def _overlapping_zones_on_the_line(problem):
+    """Three zones on the straight line, the middle one overlapping both others (points of
+    the path lie in two zones at once), and one far off it."""
+    from dataclasses import replace
+
+    a, b = np.array(problem.x0[:3]), np.array(problem.xf[:3])
+    on = [Obstacle(tuple(a + f * (b - a)), r) for f, r in ((0.35, 5.0), (0.5, 6.0), (0.65, 4.0))]
+    return replace(problem, obstacles=(*on, Obstacle((a[0], a[1] + 60.0, a[2]), 3.0)))
+
+
+@pytest.mark.parametrize("case", ["plain", "no-fly zone", "overlapping zones", "rate bound"])
 def test_jacobian_matches_central_differences(offline, case):
     """The residuals' exact Jacobian (forward-mode jets) against central differences at
-    random parameter vectors; with the no-fly zone and the rate bound penalties active."""
+    random parameter vectors; with the no-fly zone (one, and overlapping ones) and the rate
+    bound penalties active."""
     gen = IDVD(30, rate_limit=case == "rate bound")
-    problem = _no_fly_zone_on_the_line(offline) if case == "no-fly zone" else offline
+    zoned = {"no-fly zone": _no_fly_zone_on_the_line, "overlapping zones": _overlapping_zones_on_the_line}
+    problem = zoned[case](offline) if case in zoned else offline
     rng = np.random.default_rng(7)
     h = 1e-6
     for _ in range(3):
@@ -206,6 +218,33 @@ def test_jacobian_matches_central_differences(offline, case):
         assert J.shape == fd.shape == (ev["residuals"].shape[1], gen.n_params)
         scale = np.max(np.abs(fd), axis=0)  # each parameter's column on its own scale
         assert np.all(np.max(np.abs(J - fd), axis=0) <= 1e-5 * scale), np.max(np.abs(J - fd), axis=0) / scale
+
+
+def test_zone_penalty_is_the_sum_of_squared_intrusions_at_the_dense_points(offline):
+    """Eq. (15)'s penalty with zones that overlap: the clearance residuals' squares sum to
+    the squared relative intrusion into every zone at every one of the 160 points where the
+    zones are checked, computed here from the path at those points (the evaluation at
+    given arc points, not the dense map the residuals use); their count is one per point
+    whatever the number of zones."""
+    from dataclasses import replace
+
+    problem = _overlapping_zones_on_the_line(offline)
+    gen = IDVD(50)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        p = 0.2 * rng.normal(size=gen.n_params)
+        p[0] += math.log(0.15)
+        ev = gen.evaluate(problem, p, full=False, weight=1.0)
+        x = gen.evaluate(problem, p, s=np.linspace(0.0, 1.0, 160))["states"][0, :, :3]
+        want = 0.0
+        for ob in problem.obstacles:
+            a = np.maximum(0.0, 1.0 - np.linalg.norm(x - ob.center, axis=1) / (ob.radius + problem.vehicle_radius))
+            want += float(a @ a)
+        assert want > 1e-2  # the path runs through the zones
+        got = ev["residuals"][0, -160:]
+        assert float(got @ got) == pytest.approx(want, rel=1e-9)
+    few = gen.evaluate(replace(problem, obstacles=problem.obstacles[:1]), p, full=False)
+    assert few["residuals"].shape == ev["residuals"].shape
 
 
 def test_cpu_deadline_returns_the_best_iterate_so_far(offline):
