@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .interpolate import resample
+from .interpolate import Pchip
 from .problem import Obstacle, Problem
 from .trajectory import Trajectory
 
@@ -40,11 +40,19 @@ _PUSH = 1.0e-3  # m beyond the inflated surface, so Problem's own check passes
 
 
 def clearances(traj: Trajectory, problem: Problem, samples: int = SAMPLES) -> np.ndarray:
-    """Each zone's smallest distance from the plan's CG path less its radius and the margin (m)."""
+    """Each zone's smallest distance from the plan's CG path less its radius and the margin
+    (m). The path is the PCHIP interpolant of the positions alone (each column is
+    interpolated on its own: the numbers of `resample`'s first three columns), every zone
+    at once (the arithmetic of a norm per zone: the squares summed along the coordinates)."""
     if not problem.obstacles:
         return np.zeros(0)
-    path = resample(traj, samples).states[:, :3]
-    return np.array([np.min(np.linalg.norm(path - ob.center, axis=1)) - ob.radius - problem.vehicle_radius for ob in problem.obstacles])
+    t = np.linspace(traj.t[0], traj.t[-1], samples)
+    path = np.ascontiguousarray(Pchip(traj.t, traj.states[:, :3])(t).T)  # (3, samples)
+    zones = np.array([ob.center for ob in problem.obstacles], dtype=float)
+    d = path[None, :, :] - zones[:, :, None]  # (Z, 3, samples)
+    d *= d
+    nearest = np.sqrt(d[:, 0] + d[:, 1] + d[:, 2]).min(axis=1)
+    return nearest - np.array([ob.radius for ob in problem.obstacles]) - problem.vehicle_radius
 
 
 def first_inside(points: np.ndarray, obstacles, margin: float) -> int | None:
