@@ -2,6 +2,7 @@
 
     python benchmarks/bench_hazards.py [--trials 20] [--seed 5000]
     python benchmarks/bench_hazards.py --from DIR
+    python benchmarks/bench_hazards.py --evaluations
 
 
 Flies the trials of `auvdock montecarlo offline --set hazards --seed S` (the same draws,
@@ -15,6 +16,13 @@ time is reported, never used. `--from DIR` reads the same figures from the rows 
 campaign already flown (`auvdock montecarlo offline --set hazards --out DIR`: its
 trials.jsonl), with the trials that did not dock and why; its CPU times are then those of
 the campaign's workers.
+
+`--evaluations`: what one IDVD evaluation costs with Z no-fly zones (N = 50, residuals and
+Jacobian; CPU ms, the least of 15 rounds of 100) and a solve's CPU per evaluation (at most
+300 evaluations from the cold starts, the solver's own steps included), for Z = 0 to 60 zones
+of 1-3 m across and beside the offline route, as a sonar makes them; the same parameters
+for every Z (the zone-free plan's, which runs through the zones: the intrusions are
+active). The figures the re-plan budget's calibration rests on (sim/plan_manager.py).
 """
 
 import argparse
@@ -33,7 +41,10 @@ def main():
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--seed", type=int, default=5000)
     ap.add_argument("--from", dest="folder", type=Path, help="a hazards campaign's folder: its rows instead of flying trials")
+    ap.add_argument("--evaluations", action="store_true", help="the CPU of one IDVD evaluation with 0-60 zones instead")
     args = ap.parse_args()
+    if args.evaluations:
+        return evaluations()
     if args.folder is not None:
         rows = [json.loads(line) for line in (args.folder / "trials.jsonl").read_text().splitlines() if line.strip()]
         what = f"{len(rows)} trials of {args.folder}"
@@ -61,6 +72,52 @@ def main():
     if len(lat):
         q = np.percentile(lat, [50, 90])
         print(f"from the ping to a plan in force: median {q[0]:.2f} s, p90 {q[1]:.2f} s, max {lat.max():.2f} s (simulated)")
+
+
+def _zones(problem, count: int, rng) -> tuple:
+    """`count` zones of 1-3 m radius, two in three in a band across the straight route at
+    40-70% of the way, the others beside it, none holding the start or the DS."""
+    from auvdock.guidance.problem import Obstacle
+
+    a, b = np.array(problem.x0[:3]), np.array(problem.xf[:3])
+    e = (b - a) / np.linalg.norm(b - a)
+    across = np.array([-e[1], e[0], 0.0]) / np.hypot(e[0], e[1])
+    out = []
+    while len(out) < count:
+        band = len(out) % 3 != 2
+        c = a + rng.uniform(0.4, 0.7) * (b - a) + across * (rng.uniform(-8.0, 8.0) if band else rng.choice([-1, 1]) * rng.uniform(12.0, 25.0))
+        c[2] = float(np.clip(c[2] + rng.uniform(-3.0, 3.0), 2.0, problem.limits.z_max - 2.0))
+        r = float(rng.uniform(1.0, 3.0))
+        if min(np.linalg.norm(c - a), np.linalg.norm(c - b)) > r + 3.0:
+            out.append(Obstacle(tuple(float(v) for v in c), r))
+    return tuple(out)
+
+
+def evaluations():
+    import time
+    from dataclasses import replace
+
+    from auvdock.guidance.idvd import IDVD
+    from auvdock.scenarios import load_scenario
+
+    base = load_scenario("offline").problem
+    base = replace(base, obstacles=())
+    gen = IDVD(50)
+    p = gen.solve(base).params
+    print("zones  residuals  evaluation ms  solve: evaluations, ms each")
+    for count in (0, 4, 8, 15, 30, 60):
+        problem = replace(base, obstacles=_zones(base, count, np.random.default_rng(count)))
+        ev = gen.evaluate(problem, p, full=False, jac=True)
+        best = np.inf
+        for _ in range(15):
+            c0 = time.process_time()
+            for _ in range(100):
+                gen.evaluate(problem, p, full=False, jac=True)
+            best = min(best, (time.process_time() - c0) / 100)
+        c0 = time.process_time()
+        traj = gen.solve(problem, max_evaluations=300)
+        solve = (time.process_time() - c0) / traj.extras["evaluations"]
+        print(f"{count:5d}  {ev['residuals'].shape[1]:9d}  {1e3 * best:13.3f}  {traj.extras['evaluations']:18d}, {1e3 * solve:.3f}")
 
 
 if __name__ == "__main__":
