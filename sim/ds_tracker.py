@@ -123,6 +123,7 @@ class DsTracker:
         guidance needs to dock; above it the sensor seeks a fix (`[usbl] seek`)."""
         self.model = model
         self.need_sigma = need_sigma
+        self._changed = True  # the filter changed since the sensor was last told whether to seek
         self.z_max = z_max
         self.nav_noise_var = nav_noise_var
         self.sensor = UsblSensor(model, np.asarray(true_ds, dtype=float), seed, world)
@@ -170,7 +171,9 @@ class DsTracker:
     def tick(self, k: int, truth_position, nav_position, nav_var: float) -> list[DsUpdate]:
         """Record the navigation at tick k, ping when due; the updates of the fixes arrived."""
         self.nav[k], self.nav_var[k] = nav_position, nav_var
-        self.sensor.seeking = self.filter.sigma > self.need_sigma
+        if self._changed and self.model.seek:  # the filter's sigma (an eigenvalue problem) only after it changed
+            self.sensor.seeking = self.filter.sigma > self.need_sigma
+        self._changed = False
         return [u for u in (self._take(f, k) for f in self.sensor.tick(k * self.dt_c, truth_position)) if u is not None]
 
     def _take(self, fix: Fix, k: int) -> DsUpdate | None:
@@ -187,6 +190,7 @@ class DsTracker:
             self.sensor.request(k * self.dt_c)  # a refused fix: ask again (sim/usbl.py's retries)
             return None
         f = self.filter
+        self._changed = True
         self._predict(var)
         assert f.x is not None and f.P is not None  # started from the chart
 
