@@ -20,10 +20,14 @@ pytestmark = pytest.mark.slow  # IPOPT solves of both LGLPS formulations
 
 @pytest.fixture(scope="module")
 def solutions(offline, idvd_offline):
+    """Each formulation at 15, 25, 50 nodes from IDVD's solution (the paper's Fig. 7), at 75
+    from its own 50-node solution (36 IPOPT iterations instead of 107 for the 10-state form;
+    the same optimum: J agrees with the IDVD-started solve to 5e-7 of itself, its tolerance). What is asserted of the
+    75-node solve holds of any start: IPOPT's convergence, the BCs and bounds, and J."""
     out = {}
     for n in (15, 25, 50, 75):
-        guess = idvd_offline.get(n) or IDVD(n).solve(offline)
         for ns in (7, 10):
+            guess = out[(50, ns)] if n == 75 else idvd_offline.get(n) or IDVD(n).solve(offline)
             out[(n, ns)] = LGLPS(n, ns).solve(offline, guess)
     return out
 
