@@ -30,6 +30,20 @@ def offline():
     return load_scenario("offline").problem
 
 
+@pytest.fixture(scope="session", autouse=True)
+def one_fork_server():
+    """The session's local Dask clusters fork their workers from one server (auvdock/
+    campaign/executor.py `fork_server_kept`): its imports are paid once, not once a cluster
+    (about 1.4 s of CPU each). Nothing starts until a test opens a cluster. The server and
+    its workers end with the session; --cpu-top lists their CPU on a line of its own."""
+    from auvdock.campaign.executor import fork_server_kept
+
+    with fork_server_kept():
+        yield
+        start = _cpu_s()
+    _SESSION["the session's fork server and its local workers"] = _cpu_s() - start
+
+
 @pytest.fixture(scope="session")
 def idvd_offline(offline):
     """IDVD solutions of the offline scenario, keyed by node count."""
@@ -47,6 +61,7 @@ def _cpu_s() -> float:
 
 
 _CPU: dict[str, float] = {}
+_SESSION: dict[str, float] = {}  # CPU of the session fixtures' tear-down (the last test's protocol runs it)
 
 
 @pytest.hookimpl(hookwrapper=True)
@@ -58,7 +73,8 @@ def pytest_runtest_protocol(item, nextitem):
         return
     start = _cpu_s()
     yield
-    _CPU[item.nodeid] = _cpu_s() - start
+    _CPU[item.nodeid] = _cpu_s() - start - sum(_SESSION.values())
+    _CPU.update(_SESSION)
 
 
 def pytest_terminal_summary(terminalreporter, config):

@@ -43,16 +43,30 @@ LEAN_CONFIG = {
 # platform has no fork server, every worker is spawned.
 FORK_CONFIG = {"distributed.worker.multiprocessing-method": "forkserver"} if "forkserver" in multiprocessing.get_all_start_methods() else {}
 PRELOAD = ("distributed", "auvdock.campaign.preload")
-_open_clusters = 0  # local clusters of this process open now (they share the one fork server)
+_holders = 0  # local clusters of this process open now, and `fork_server_kept` blocks: they share the one fork server
 
 
 def _hold_fork_server() -> None:
-    """A local cluster is starting: the fork server started (with PRELOAD) if no other local
-    cluster of this process holds it."""
-    global _open_clusters
-    _open_clusters += 1
-    if FORK_CONFIG and _open_clusters == 1:
-        _start_fork_server()
+    """A local cluster is starting: the fork server started (with PRELOAD) unless it runs."""
+    global _holders
+    _holders += 1
+    if FORK_CONFIG:
+        _start_fork_server()  # a running server is kept (ensure_running)
+
+
+@contextlib.contextmanager
+def fork_server_kept() -> Iterator[None]:
+    """Keep the local clusters' fork server from one cluster to the next for the block: a
+    process that opens many local clusters one after another (a test session) then starts
+    the server (its imports: about 1.4 s of CPU) once, with its first cluster, instead of
+    once a cluster. It stops at the block's end when no cluster is open; until then its
+    workers' CPU is not in this process's children (getrusage)."""
+    global _holders
+    _holders += 1
+    try:
+        yield
+    finally:
+        _release_fork_server(closed=True)
 
 
 def _release_fork_server(closed: bool) -> None:
@@ -65,9 +79,9 @@ def _release_fork_server(closed: bool) -> None:
     multiprocessing stops its server only through a private call (`ForkServer._stop`,
     which its own tests use); without that call the server lives, idle, until this
     process exits."""
-    global _open_clusters
-    _open_clusters -= 1
-    if FORK_CONFIG and _open_clusters == 0 and closed:
+    global _holders
+    _holders -= 1
+    if FORK_CONFIG and _holders == 0 and closed:
         from multiprocessing import forkserver
 
         stop = getattr(forkserver._forkserver, "_stop", None)

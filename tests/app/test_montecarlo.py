@@ -137,30 +137,48 @@ def test_the_engine_gives_the_rows_of_trials_run_in_process(short, two_workers):
     assert len({r["worker"] for r in two}) == 2 and len({r["drho_m"] for r in two}) == 4
 
 
+FORKED_WARM = """
+import os
+from multiprocessing import forkserver
+
+from auvdock.campaign.executor import dask_client, fork_server_kept
+
+
+def facts():
+    import os
+
+    from auvdock.sim.hydrodynamics import passive_force
+
+    return os.getppid(), len(passive_force.signatures) > 0
+
+
+server = forkserver._forkserver
+with dask_client(1, None) as outer:
+    pid = server._forkserver_pid
+    assert pid is not None and pid != os.getpid()
+    assert list(outer.run(facts).values()) == [(pid, True)]
+    with dask_client(1, None) as inner:  # a second cluster of this process shares the server
+        assert list(inner.run(facts).values()) == [(pid, True)]
+    assert server._forkserver_pid == pid  # still serving the first cluster
+assert server._forkserver_pid is None  # stopped and waited for: its workers' CPU counts in this process's children
+with fork_server_kept():  # kept from one cluster to the next (as this test session keeps it)
+    with dask_client(1, None) as first:
+        pid = server._forkserver_pid
+    assert server._forkserver_pid == pid
+    with dask_client(1, None) as second:
+        assert list(second.run(facts).values()) == [(pid, True)]
+assert server._forkserver_pid is None
+print("ok")
+"""
+
+
 @pytest.mark.slow
 def test_local_workers_are_forked_warm_from_one_server_stopped_with_the_last_cluster():
     # the local workers start with the simulator imported and numba's code loaded, forked from
-    # one server (auvdock/campaign/preload.py), which stops once no local cluster is open
-    from multiprocessing import forkserver
-
-    from auvdock.campaign.executor import dask_client
-
-    def facts():
-        import os
-
-        from auvdock.sim.hydrodynamics import passive_force
-
-        return os.getppid(), len(passive_force.signatures) > 0
-
-    server = forkserver._forkserver
-    with dask_client(1, None) as outer:
-        pid = server._forkserver_pid
-        assert pid is not None and pid != os.getpid()
-        assert list(outer.run(facts).values()) == [(pid, True)]
-        with dask_client(1, None) as inner:  # a second cluster of this process shares the server
-            assert list(inner.run(facts).values()) == [(pid, True)]
-        assert server._forkserver_pid == pid  # still serving the first cluster
-    assert server._forkserver_pid is None  # stopped and waited for: its workers' CPU counts in this process's children
+    # one server (auvdock/campaign/preload.py), which stops once no local cluster (nor a
+    # fork_server_kept block) holds it. In a process of its own: this session keeps one server.
+    proc = subprocess.run([sys.executable, "-c", FORKED_WARM], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-2000:]
 
 
 @pytest.mark.slow
