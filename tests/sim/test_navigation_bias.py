@@ -31,17 +31,18 @@ def fly(scenario, seed, noise=BIASED):
 
 @pytest.mark.slow
 def test_a_navigation_bias_cancels_when_the_ds_is_measured_relative_to_the_vehicle():
-    """Seed 1's bias is 1.78 m (its draw): offline the vehicle believes itself at the DS at
-    T (its estimated miss within Eq. 67's 0.6 m: it starts 1.78 m off its plan in its own
+    """Seed 3's bias is 6.54 m (its draw): offline the vehicle believes itself at the DS at
+    T (its estimated miss within Eq. 67's 0.6 m: it starts 6.54 m off its plan in its own
     frame and converges), so it arrives the bias away from it, to within that miss and the
     estimator's other noise (0.05 m); online, the fixes carry the same bias as the vehicle
-    and it docks (Eq. 67) about as close as without a bias."""
-    offline, bias, believed = fly(load_scenario("offline"), 1)
+    and it docks (Eq. 67) about as close as without a bias (0.148 m and 0.147 m). Seed 1
+    (1.78 m) was flown before: its online run holds twice and costs 3x the CPU of seed 3's."""
+    offline, bias, believed = fly(load_scenario("offline"), 3)
     assert bias > 1.0 and believed < 0.6
     assert abs(offline.drho_m - bias) <= believed + 0.05 and not offline.docked
     online = load_scenario("online")
-    result, bias_online, _ = fly(online, 1)
+    result, bias_online, _ = fly(online, 3)
     assert bias_online == pytest.approx(bias)
     assert result.docked and result.drho_m < 0.3, result.drho_m
-    unbiased, _, _ = fly(online, 1, EstimatorNoise())
+    unbiased, _, _ = fly(online, 3, EstimatorNoise())
     assert abs(result.drho_m - unbiased.drho_m) < 0.2
