@@ -132,7 +132,9 @@ FIELDS = {
 @pytest.mark.parametrize("ctrl", [[5.66, 0, 0, 0, 0, 0, 0, 0, 0], [5.66, 0, 0, 3, 3, 0, 0, 0, 0]], ids=["surge", "dive"])
 def test_agrees_with_the_reference_ode_under_a_varying_current(field, ctrl):
     """As under a constant current: 45 s at docking speed, within 1% of the distance (or 5 cm)
-    and 1 deg of heading."""
+    and 1 deg of heading. The reference is integrated to rtol 1e-6: its own error is then
+    1.2 mm at most over the six cases (measured against rtol 1e-8; surge in the Gauss-Markov
+    current takes 13.3k evaluations there, 7.2k here), 2.4% of the 5 cm allowed."""
     T = 45.0
     world = World(current=FIELDS[field])
     ctrl = np.array(ctrl)
@@ -141,7 +143,7 @@ def test_agrees_with_the_reference_ode_under_a_varying_current(field, ctrl):
     with world.physics():
         world.step(int(round(T / world.model.opt.timestep)))
     pos, euler, _ = world.body_state()
-    sol = reference_for(world).simulate(np.array([0.0, 0.0, 5.0]), (0, 0, 0), (0.4, 0, 0, 0, 0, 0), lambda t: ctrl, T)
+    sol = reference_for(world).simulate(np.array([0.0, 0.0, 5.0]), (0, 0, 0), (0.4, 0, 0, 0, 0, 0), lambda t: ctrl, T, rtol=1e-6, atol=1e-7)
     ref_pos, ref_psi = sol.y[:3, -1], quat_to_euler(sol.y[3:7, -1])[2]
     travelled = np.linalg.norm(ref_pos - [0, 0, 5])
     assert np.linalg.norm(pos - ref_pos) <= max(0.01 * travelled, 0.05)
