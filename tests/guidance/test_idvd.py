@@ -76,7 +76,9 @@ def test_open_loop_propagation_meets_table_2_targets(idvd_offline, offline):
 
 @pytest.mark.slow
 def test_inverse_dynamics_agree_with_forward_integration(idvd_offline, offline):
-    """Integrate Eqs. (1)-(4) in the virtual domain with IDVD's own controls (no interpolation)."""
+    """Integrate Eqs. (1)-(4) in the virtual domain with IDVD's own controls (no interpolation).
+    To rtol 1e-9 the integration's own error is 3e-8 m and 4e-9 (measured against 1e-10,
+    which takes 4.8k evaluations of IDVD to this one's 3.1k), far inside what is asserted."""
     gen = IDVD(50)
     p = idvd_offline[50].params
     m = offline.model
@@ -92,7 +94,7 @@ def test_inverse_dynamics_agree_with_forward_integration(idvd_offline, offline):
         du, dw, dr = m.accelerations(u, w, r, Tu, Tw, Tr)
         return g * np.array([u * math.cos(psi) + cx, u * math.sin(psi) + cy, w, r, du, dw, dr])
 
-    sol = solve_ivp(f, (0.0, 1.0), np.array(offline.x0), rtol=1e-10, atol=1e-10, dense_output=True)
+    sol = solve_ivp(f, (0.0, 1.0), np.array(offline.x0), rtol=1e-9, atol=1e-9, dense_output=True)
     s = np.linspace(0, 1, 11)
     ev = gen.evaluate(offline, p, s=s)
     got = sol.sol(s).T
