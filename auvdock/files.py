@@ -106,9 +106,10 @@ def check_writable(option: str, path: str | Path | None) -> None:
 
 
 def _leftover(name: str, own: Collection[str]) -> bool:
-    """A temporary file of this module left by a process killed mid-write: a probe, or
-    `atomic_path`'s `.NAME.12345678.tmp` of one of the `own` names."""
-    if name.startswith(".auvdock-probe-"):
+    """A temporary left by a process killed mid-write: a probe (`.auvdock-probe-*`),
+    reproduce's staging folder (`.auvdock-reproduce-*`), or `atomic_path`'s
+    `.NAME.12345678.tmp` of one of the `own` names."""
+    if name.startswith((".auvdock-probe-", ".auvdock-reproduce-")):
         return True
     match = re.fullmatch(r"\.(.+)\.[0-9a-f]{8}\.tmp", name)
     return match is not None and match.group(1) in own

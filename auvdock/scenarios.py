@@ -10,6 +10,10 @@ them): the file (a regular UTF-8 file of at most 1 MiB), the arrival time (`T_MA
 which sets a run's memory), every number, the number of no-fly zones, and the start's
 distance from the dock. Values that contradict each other (a start inside a no-fly zone,
 initial controls past their limits, ...) are refused too.
+
+One module (over 400 lines) because a scenario's schema, its ranges and every rule that
+reads them are one contract with docs/scenarios.md and docs/cli.md: a key's checks are
+read in one place (the current's table, a model of its own, is auvdock/current_table.py).
 """
 
 from __future__ import annotations

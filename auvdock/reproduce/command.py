@@ -19,7 +19,7 @@ from pathlib import Path
 from ..campaign import Campaign
 from ..campaign.executor import check_workers, scheduler_address
 from ..errors import OptionError, fields_as_options
-from ..files import check_writable
+from ..files import check_folder
 from .evaluation import SIZES, Context, Sizes, campaigns, check_campaign_folders
 from .sections import FIGURES, SECTIONS
 from .writer import Writer, errata
@@ -57,6 +57,9 @@ def provenance() -> list[str]:
     ]
 
 
+REPORT = ("report.md", "report.json")
+
+
 def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
     """Every option, the campaigns and their folders, before any work."""
     if args.quick and args.tiny:
@@ -66,12 +69,14 @@ def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise OptionError("--out", f"{out} exists and is not a folder")
-    check_writable("--out", out / "report.md")
     sizes = SIZES["tiny" if args.tiny else "quick" if args.quick else "full"]
     with fields_as_options():
         check_workers(args.workers)
         scheduler_address(None, args.workers)  # --workers with DASK_SCHEDULER_ADDRESS set: refused now, not after minutes of work
         found = campaigns(sizes, args.seed, out)
+        folders = tuple(c.out.name for c in found.values())
+        held = any(os.path.lexists(out / name) for name in (*REPORT, *folders))  # an earlier report here: made again
+        check_folder("--out", out, (*REPORT, *(f"fig{n:02d}.png" for n in FIGURES)), folders, held)
         check_campaign_folders(found)
     return sizes, found
 

@@ -115,3 +115,20 @@ def test_benchmark_resumed_refuses_a_folder_where_a_result_goes(tmp_path, capsys
     out = a_benchmark(tmp_path / "b")
     (out / name).mkdir(parents=True)
     refused(benchmark(out, "--resume"), tmp_path, capsys, f"{out / name}", "folder")
+
+
+def test_reproduce_refuses_a_folder_holding_files_it_did_not_make(tmp_path, capsys):
+    """Its report's names (report.md, report.json, the figures) would replace a namesake."""
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    refused(["reproduce", "--tiny", "--workers", "1", "--out", str(out)], tmp_path, capsys, f"{out} holds files this command did not make (notes.txt)")
+
+
+def test_reproduce_refuses_a_folder_where_a_figure_goes(tmp_path, capsys):
+    """An earlier report's folder is made again; a figure's name that is a folder is refused
+    before any work (was: exit 1 'Is a directory' when the report was published)."""
+    out = tmp_path / "report"
+    (out / "fig07.png").mkdir(parents=True)
+    (out / "report.md").write_text("# an earlier report")
+    refused(["reproduce", "--tiny", "--workers", "1", "--out", str(out)], tmp_path, capsys, f"{out / 'fig07.png'}: it is a folder")
