@@ -5,7 +5,9 @@ The version says what the suite holds: a condition is added (never changed in pl
 the simulator gains what it needs, and the version grows with it, so that scores of one
 version compare with each other. Version 1 held the first eleven rows below (and
 gusty-strong); version 2 adds online-harsh, usbl-failures and random-fault, the USBL and
-fault draws that landed after it:
+fault draws that landed after it; version 3 holds the same rows, online-harsh's scenario
+changed in place (its USBL re-interrogates while the DS estimate is too poor to dock on,
+`[usbl] seek`), so that its scores of version 2 do not compare:
 
 | condition | scenario | draws | what is hard about it |
 |---|---|---|---|
@@ -44,7 +46,7 @@ from dataclasses import dataclass, field
 
 from ..errors import FieldError
 
-SUITE_VERSION = 2
+SUITE_VERSION = 3
 SIZES = {"quick": 10, "full": 200}  # default seeds per condition
 MAX_SEEDS = 10_000
 
