@@ -3,6 +3,7 @@
     python benchmarks/bench_hazards.py [--trials 20] [--seed 5000]
     python benchmarks/bench_hazards.py --from DIR
     python benchmarks/bench_hazards.py --evaluations
+    python benchmarks/bench_hazards.py --before-tree DIR [--trials 40] [--seed 2000] [--chunk 10]
 
 
 Flies the trials of `auvdock montecarlo offline --set hazards --seed S` (the same draws,
@@ -23,10 +24,19 @@ Jacobian; CPU ms, the least of 15 rounds of 100) and a solve's CPU per evaluatio
 of 1-3 m across and beside the offline route, as a sonar makes them; the same parameters
 for every Z (the zone-free plan's, which runs through the zones: the intrusions are
 active). The figures the re-plan budget's calibration rests on (sim/plan_manager.py).
+
+`--before-tree DIR`: the same trials flown in child processes, chunks of `--chunk` trials
+alternating between the package at DIR (a tree in the package's import shape, e.g. a
+`git archive` of another commit linked as .ci/typecheck does it; put first on the child's
+PYTHONPATH) and this checkout, and both sides' figures with the ratios of their CPU
+quantiles: a before/after measured in one run, both sides under the same load.
 """
 
 import argparse
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import _onecore  # noqa: F401  (must precede numpy)
@@ -42,22 +52,36 @@ def main():
     ap.add_argument("--seed", type=int, default=5000)
     ap.add_argument("--from", dest="folder", type=Path, help="a hazards campaign's folder: its rows instead of flying trials")
     ap.add_argument("--evaluations", action="store_true", help="the CPU of one IDVD evaluation with 0-60 zones instead")
+    ap.add_argument("--before-tree", metavar="DIR", help="compare with the package at DIR, chunks of trials alternating")
+    ap.add_argument("--chunk", type=int, default=10, help="--before-tree: trials a child flies")
+    ap.add_argument("--first", type=int, default=0, help=argparse.SUPPRESS)  # a child's first trial
+    ap.add_argument("--rows", action="store_true", help=argparse.SUPPRESS)  # a child: its rows as JSON lines
     args = ap.parse_args()
     if args.evaluations:
         return evaluations()
+    if args.before_tree:
+        return compare(args.before_tree, args.trials, args.seed, args.chunk)
     if args.folder is not None:
         rows = [json.loads(line) for line in (args.folder / "trials.jsonl").read_text().splitlines() if line.strip()]
         what = f"{len(rows)} trials of {args.folder}"
     else:
-        rows = [run_trial(trial)[0] for trial in trial_list(Campaign.create("offline", set="hazards", trials=args.trials, seed=args.seed))]
+        trials = trial_list(Campaign.create("offline", set="hazards", trials=args.first + args.trials, seed=args.seed))[args.first :]
+        rows = [run_trial(trial)[0] for trial in trials]
         what = f"{args.trials} trials of --set hazards --seed {args.seed}"
+        if args.rows:
+            return print("\n".join(json.dumps(row) for row in rows))
+    report(rows, what)
+
+
+def report(rows: list[dict], what: str) -> np.ndarray:
+    """The figures of the module docstring; returns the CPU quantiles (median, p90, p99, max, ms)."""
     cpu, latency = [], []
     for row in rows:
         cpu += json.loads(row.get("hazard_replan_cpu_s") or "[]")
         latency += json.loads(row.get("hazard_latencies_s") or "[]")
     docked = sum(bool(row["docked"]) for row in rows)
     contact = sum(row.get("ended") == "collision" for row in rows)
-    cpu_ms, lat = 1e3 * np.array(cpu), np.array(latency)
+    cpu_ms, lat = 1e3 * np.array(cpu), np.array([v for v in latency if v is not None], dtype=float)
     print(f"{what}: {docked} docked, {contact} ended by a collision with a hazard")
     for row in rows:
         if not row["docked"]:
@@ -66,12 +90,36 @@ def main():
     clear = [row["hazard_clearance_min_m"] for row in rows if row.get("hazard_clearance_min_m") is not None]
     if clear:
         print(f"smallest hull-to-hazard distance over the trials: {min(clear):.2f} m (MuJoCo's geom distance)")
-    if len(cpu_ms):
-        q = np.percentile(cpu_ms, [50, 90, 99])
-        print(f"hazard re-plans: {len(cpu_ms)}; CPU ms median {q[0]:.1f}, p90 {q[1]:.1f}, p99 {q[2]:.1f}, max {cpu_ms.max():.1f}")
+    if not len(cpu_ms):
+        return np.full(4, np.nan)
+    q = np.percentile(cpu_ms, [50, 90, 99])
+    print(f"hazard re-plans: {len(cpu_ms)}; CPU ms median {q[0]:.1f}, p90 {q[1]:.1f}, p99 {q[2]:.1f}, max {cpu_ms.max():.1f}")
     if len(lat):
-        q = np.percentile(lat, [50, 90])
-        print(f"from the ping to a plan in force: median {q[0]:.2f} s, p90 {q[1]:.2f} s, max {lat.max():.2f} s (simulated)")
+        m = np.percentile(lat, [50, 90])
+        print(f"from the ping to a plan in force: median {m[0]:.2f} s, p90 {m[1]:.2f} s, max {lat.max():.2f} s (simulated)")
+    return np.array([*q, cpu_ms.max()])
+
+
+def compare(tree: str, trials: int, seed: int, chunk: int) -> None:
+    """--before-tree: chunks of trials in children, alternating between the trees (which
+    goes first alternates too); each side's figures and the ratios after / before."""
+    rows: dict[str, list[dict]] = {"before": [], "after": []}
+    loads = [os.getloadavg()[0]]
+    for i, first in enumerate(range(0, trials, chunk)):
+        for side in ("before", "after") if i % 2 == 0 else ("after", "before"):
+            env = dict(os.environ)
+            if side == "before":
+                env["PYTHONPATH"] = os.pathsep.join([tree, *filter(None, [env.get("PYTHONPATH")])])
+            n = min(chunk, trials - first)
+            cmd = [sys.executable, __file__, "--trials", str(n), "--seed", str(seed), "--first", str(first), "--rows"]
+            out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout
+            rows[side] += [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+            loads.append(os.getloadavg()[0])
+    print(f"load average (1 min) over the run: {min(loads):.1f}-{max(loads):.1f}")
+    where = {"before": tree, "after": "this checkout"}
+    q = {side: report(r, f"{side} ({where[side]}): {trials} trials of --set hazards --seed {seed}") for side, r in rows.items()}
+    ratio = q["after"] / q["before"]
+    print(f"CPU after / before: median {ratio[0]:.2f}, p90 {ratio[1]:.2f}, p99 {ratio[2]:.2f}, max {ratio[3]:.2f}")
 
 
 def _zones(problem, count: int, rng) -> tuple:
