@@ -33,6 +33,13 @@ alternately, load 6.5 on the 2-core host): with 0, 4, 8, 15, 30, 60 zones 0.15, 
 0.21, 0.23, 0.26, 0.32 ms (before: 0.15, 0.21-0.23, 0.22-0.27, 0.30, 0.39-0.42, 0.61);
 a solve's CPU per evaluation, the solver's steps included, 0.43-0.57 ms with 4-60 zones
 (before 0.49-1.40 ms).
+
+The re-plan budget stays a count of evaluations (weighed against a budget in work units
+that scale with each evaluation's cost, evaluations x residuals, say): with the residual
+count fixed, an evaluation with 30 zones costs 1.2 times one with 4-8 (it was 1.8 times;
+six zones are the count's calibration point, sim/plan_manager.py), so the count is an
+honest proxy of CPU again up to a few tens of zones; units would also have moved the budget
+of every zoned re-plan (online's six charted zones) for that difference.
 """
 
 from __future__ import annotations
