@@ -36,10 +36,13 @@ a solve's CPU per evaluation, the solver's steps included, 0.43-0.57 ms with 4-6
 
 The re-plan budget stays a count of evaluations (weighed against a budget in work units
 that scale with each evaluation's cost, evaluations x residuals, say): with the residual
-count fixed, an evaluation with 30 zones costs 1.2 times one with 4-8 (it was 1.8 times;
+count fixed, an evaluation with 30 zones costs 1.2 times one with 4-8 (it was 1.6-1.9 times;
 six zones are the count's calibration point, sim/plan_manager.py), so the count is an
 honest proxy of CPU again up to a few tens of zones; units would also have moved the budget
-of every zoned re-plan (online's six charted zones) for that difference.
+of every zoned re-plan (online's six charted zones) for that difference. Zones are not
+pruned before a problem is posed: a zone far from the path now costs its distances alone
+(about 2 us an evaluation), and a pruned problem would need the plan checked again against
+the zones left out; the sonar's zones are merged where they are made (sim/hazard_map.py).
 """
 
 from __future__ import annotations
