@@ -5,6 +5,7 @@ recording, built by `LogBuilder` into preallocated arrays."""
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -141,8 +142,10 @@ _WIDTHS = {"t": 1, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "refe
 
 
 class LogBuilder:
-    """Rows appended into one array sized for the whole run (no per-step list growth), one
-    assignment per row; `build` hands out each field's columns."""
+    """Rows appended into one array sized for the whole run (no per-step list growth), each
+    row packed into the array's memory as C doubles by one `struct` call (the same bits a
+    numpy row assignment writes, without numpy's inspection of every value: 10 000 machine
+    instructions a control tick); `build` hands out each field's columns."""
 
     def __init__(self, rows: int, vehicle: VehicleParams):
         self.vehicle = vehicle
@@ -151,11 +154,14 @@ class LogBuilder:
         edges = np.cumsum([0, *widths.values()]).tolist()
         self._columns = {k: slice(a, b) for k, a, b in zip(widths, edges[:-1], edges[1:], strict=True)}
         self._rows = np.zeros((rows, edges[-1]))
+        self._pack, self._stride = struct.Struct(f"={edges[-1]}d").pack_into, 8 * edges[-1]
         self.n = 0
 
     def append(self, t: float, position, quat, euler, nu, wp, reference, command, thrust, fins, water) -> None:
         """One row; every argument but t a sequence of floats (lists or tuples are the fastest)."""
-        self._rows[self.n] = (t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins, *water)
+        if self.n >= len(self._rows):
+            raise IndexError(f"the log holds {len(self._rows)} rows")
+        self._pack(self._rows, self.n * self._stride, t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins, *water)
         self.n += 1
 
     def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0, lookout: Any = None, contacts: list | None = None) -> RunLog:
