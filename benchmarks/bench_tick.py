@@ -17,6 +17,13 @@ is printed.
 ratio of their medians: a speed-up measured in one run, both sides under the same load.
 Whether both fly the same runs bit for bit is tests/sim/test_seeded_runs.py's to say
 (`--compare`).
+
+--callgrind (with or without --before-tree): instead of CPU time, the machine
+instructions of one flight per run (`Simulation.run`: the loop and the result, the set-up
+and the first plan excluded) counted by
+valgrind's callgrind, which is switched on around the flight only (callgrind_control):
+a count that the host's load does not move, so a small change is seen where CPU time on a
+shared host cannot resolve it. A flight under callgrind takes about 50 times its CPU.
 """
 
 from __future__ import annotations
@@ -52,6 +59,40 @@ def timed(name: str) -> tuple[int, float, float]:
     t1 = T()
     sim.result()  # its cost, taken out of the loop's
     return sim.k, 2 * t1 - t0 - T(), physics[0]
+
+
+def counted(name: str) -> int:
+    """One flight of `name` with callgrind's instrumentation on around it (the process runs
+    under valgrind --tool=callgrind --instr-atstart=no); its ticks."""
+    from auvdock.scenarios import load_scenario
+    from auvdock.sim.simulation import RunConfig, Simulation
+
+    scenario = load_scenario(name)
+    sim = Simulation(scenario, RunConfig(seed=0, noise=scenario.estimator))
+    toggle = ["callgrind_control", "--instr=on", str(os.getpid())]
+    subprocess.run(toggle, check=True, capture_output=True)
+    sim.run()  # as a campaign's trial flies it (the result included: a few thousandths of the flight)
+    subprocess.run([*toggle[:1], "--instr=off", toggle[2]], check=True, capture_output=True)
+    return sim.k
+
+
+def instructions(names: list[str], tree: str | None) -> None:
+    """--callgrind: each run's instructions a tick, here (and in the tree at `tree`)."""
+    sides = {"before": tree, "after": None} if tree else {"now": None}
+    counts: dict[str, dict[str, tuple[int, int]]] = {}
+    for side, path in sides.items():
+        env = dict(os.environ)
+        if path:
+            env["PYTHONPATH"] = os.pathsep.join([path, *filter(None, [env.get("PYTHONPATH")])])
+        for name in names:
+            cmd = ["valgrind", "--tool=callgrind", "--instr-atstart=no", "--callgrind-out-file=/dev/null"]
+            proc = subprocess.run([*cmd, sys.executable, __file__, "--runs", name, "--counted"], env=env, check=True, capture_output=True, text=True)
+            refs = int(next(line for line in proc.stderr.splitlines() if "Collected" in line).split(":")[1].replace(",", ""))
+            counts.setdefault(name, {})[side] = (int(proc.stdout.split()[-1]), refs)
+    for name, by_side in counts.items():
+        text = ", ".join(f"{side} {refs / k / 1e3:.1f}k ({k} ticks)" for side, (k, refs) in by_side.items())
+        ratio = f"; {by_side['before'][1] / by_side['after'][1]:.3f}x fewer" if tree else ""
+        print(f"{name}: machine instructions a tick (the loop, callgrind): {text}{ratio}")
 
 
 def measure(names: list[str], repeat: int) -> dict[str, tuple[int, float, float]]:
@@ -98,9 +139,21 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5, help="flights of each run (a child's, with --before-tree)")
     ap.add_argument("--before-tree", metavar="DIR", help="compare with the package at DIR, children alternating")
     ap.add_argument("--rounds", type=int, default=3, help="--before-tree: children per side")
+    ap.add_argument("--callgrind", action="store_true", help="count machine instructions a tick under valgrind instead")
     ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)  # a child's answer
+    ap.add_argument("--counted", action="store_true", help=argparse.SUPPRESS)  # a child under callgrind
     args = ap.parse_args()
     names = args.runs.split(",")
+    if args.counted:
+        from auvdock.campaign.trial import import_sim
+
+        import_sim()
+        timed(names[0])  # numba's routines loaded, uncounted
+        print(counted(names[0]))
+        return
+    if args.callgrind:
+        instructions(names, args.before_tree)
+        return
     if args.before_tree:
         compare(names, args.repeat, args.rounds, args.before_tree)
         return

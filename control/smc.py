@@ -197,7 +197,9 @@ class SlidingModeController:
     forty attribute reads a control step. Its clamps and saturations are written out as
     the comparisons that builtins.min/max and `sat` make (min(a, b) is `b if b < a else
     a`, max(a, b) `b if b > a else a`), so every value is the same bit for bit, signed
-    zeros and NaN alike."""
+    zeros and NaN alike. Kept as they were, for the same reason: squares are `x**2` (libm's
+    pow, which differs from `x*x` in about 0.08% of arguments) and `math.hypot` is CPython's
+    (libm's and numba's differ from it in about 0.6%)."""
 
     def __init__(self, model: ControlModel, gains: SMCGains = SMCGains()):
         self._m, self._g = model, gains

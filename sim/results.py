@@ -154,14 +154,14 @@ class LogBuilder:
         edges = np.cumsum([0, *widths.values()]).tolist()
         self._columns = {k: slice(a, b) for k, a, b in zip(widths, edges[:-1], edges[1:], strict=True)}
         self._rows = np.zeros((rows, edges[-1]))
-        self._pack, self._stride = struct.Struct(f"={edges[-1]}d").pack_into, 8 * edges[-1]
+        self._pack, self._stride, self._buffer = struct.Struct(f"={edges[-1]}d").pack_into, 8 * edges[-1], self._rows.data
         self.n = 0
 
     def append(self, t: float, position, quat, euler, nu, wp, reference, command, thrust, fins, water) -> None:
         """One row; every argument but t a sequence of floats (lists or tuples are the fastest)."""
         if self.n >= len(self._rows):
             raise IndexError(f"the log holds {len(self._rows)} rows")
-        self._pack(self._rows, self.n * self._stride, t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins, *water)
+        self._pack(self._buffer, self.n * self._stride, t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins, *water)
         self.n += 1
 
     def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0, lookout: Any = None, contacts: list | None = None) -> RunLog:

@@ -15,10 +15,12 @@ cross-current).
 The stored file is written by `python tests/sim/test_seeded_runs.py --write` and compared by
 `--compare FILE` (exit 1 on a difference, naming the run and the key): run under another
 checkout (PYTHONPATH set to it) it says whether two versions of the simulator fly the same
-runs. Write it anew only for a change that is meant to move results, and say so: the
-numbers are the IEEE arithmetic of this platform's libm and MuJoCo build (the host's
-CPython 3.11, numpy, numba and MuJoCo as pinned), which every seeded figure in the README
-rests on.
+runs. Write it anew (from the code before a change, not after it) only when a change is
+meant to move results, and say so in its commit; a change of another engineer that moves
+them (the USBL's, the hazards') writes it anew in the same commit. The numbers are the IEEE
+arithmetic of this host's build (CPython 3.11.7, its libm, numpy, numba and MuJoCo 4.1.0
+as installed): another libm or MuJoCo may move the last bits of every seeded figure, this
+file's and the README's alike.
 """
 
 from __future__ import annotations
