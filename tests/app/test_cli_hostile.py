@@ -1,8 +1,11 @@
 """The command line under hostile use: every case exits 0, 1, 2 or 130 with one line on
 stderr and no traceback; bad input writes nothing; a failed recording costs the recording
-only. The cases of the table run as subprocesses (as a user runs `auvdock`, in their own
-working folder), the corpus tests/data/bad_scenarios/ in-process (and a few as
-subprocesses). docs/cli.md lists the cases and their exits."""
+only. The checks run in-process through `main(argv)` (what the process runs) in the case's
+own working folder; a subprocess is started only where the process is the point: one refusal
+as a user runs it (exit status through the interpreter, nothing the process leaves behind),
+two runs started at once (their default names), Ctrl-C (the signal reaches a process while it
+imports or works), a read-only folder (as a non-root user). docs/cli.md lists the cases and
+their exits."""
 
 from __future__ import annotations
 
@@ -14,7 +17,6 @@ import signal
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -71,18 +73,17 @@ def usual_mode() -> int:
 
 # ---------------------------------------------------------------- refused before any work: exit 2
 # (id, arguments, what the one line must say); {corpus}, {dir} (a folder), {file} (a file)
-# Four cases as a user runs them, a Python start-up each (a refusal by the loader, by an output's
-# check, by the default recording's folder and by the campaign's seed rule):
-REFUSED = [
+# One case as a user runs it, in a Python start-up of its own: a run refused by its default
+# recording's folder (the command that imports MuJoCo), its status through the interpreter's
+# exit and nothing left in its working folder by the process (no runs/, no MUJOCO_LOG.TXT).
+AS_A_USER = ("default runs/ cannot be written", ["run", "offline"], "runs is not a folder")
+# The rest of the issue's table and the cases of the older tests in-process: the same checks
+# (exit 2, one line, nothing printed, nothing written in the case's working folder), without a
+# Python start-up each (main(argv) is what the process runs: auvdock/cli.py).
+REFUSED_IN_PROCESS = [
     ("plan --out is the scenario", ["plan", OFFLINE_PATH, "--out", OFFLINE_PATH], "is the scenario file itself"),
     ("montecarlo --seed past int64", ["montecarlo", "offline", "--trials", "1", "--seed", str(2**63)], "--seed: must lie in [0, 2**63)"),
     ("T = 1e6", ["plan", "{corpus}/range_T_1e6.toml"], "would need 150 GB"),
-    ("default runs/ cannot be written", ["run", "offline"], "runs is not a folder"),
-]
-# The rest of the issue's table and the cases of the older tests in-process: the same checks
-# (exit 2, one line, nothing printed, nothing written in the case's working folder), without a
-# Python start-up each.
-REFUSED_IN_PROCESS = [
     ("run --json is the scenario", ["run", OFFLINE_PATH, "--no-record", "--json", OFFLINE_PATH], "is the scenario file itself"),
     ("montecarlo --workers huge", ["montecarlo", "offline", "--trials", "1", "--workers", "100000"], "--workers: must lie in"),
     ("montecarlo --out unwritable", ["montecarlo", "offline", "--trials", "1", "--out", "/proc/auvdock-x"], "--out: cannot write"),
@@ -146,21 +147,6 @@ def _case(tmp: Path, case: tuple) -> tuple[Path, list[str]]:
     return folder, [a.format(corpus=CORPUS, dir=folder / "a_dir", file=folder / "a_file") for a in args]
 
 
-@pytest.fixture(scope="module")
-def refused(tmp_path_factory):
-    """Every REFUSED case as a subprocess (two at a time): id -> (exit, stdout, stderr, before, after)."""
-    tmp = tmp_path_factory.mktemp("refused")
-
-    def one(case):
-        folder, args = _case(tmp, case)
-        before = files(folder)
-        code, out, err = finished(auvdock(*args, cwd=folder), timeout=120)
-        return case[0], (code, out, err, before, files(folder))
-
-    with ThreadPoolExecutor(2) as pool:
-        return dict(pool.map(one, REFUSED))
-
-
 def _refused(code, out, err, before, after, says) -> None:
     assert code == 2, err
     assert says in one_line(err)
@@ -169,9 +155,11 @@ def _refused(code, out, err, before, after, says) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", REFUSED, ids=[c[0] for c in REFUSED])
-def test_bad_input_is_refused_before_any_work(refused, case):
-    _refused(*refused[case[0]], case[2])
+def test_bad_input_is_refused_before_any_work(tmp_path):
+    folder, args = _case(tmp_path, AS_A_USER)
+    before = files(folder)
+    code, out, err = finished(auvdock(*args, cwd=folder), timeout=120)
+    _refused(code, out, err, before, files(folder), AS_A_USER[2])
 
 
 @pytest.mark.parametrize("case", REFUSED_IN_PROCESS, ids=[c[0] for c in REFUSED_IN_PROCESS])
@@ -401,21 +389,27 @@ def test_ctrl_c_inside_ipopt_is_not_swallowed(offline):
 
 # ---------------------------------------------------------------- exit 1, progress, help, --debug
 @pytest.mark.slow
-def test_an_infeasible_plan_is_one_line_exit_1(tmp_path):
-    code, out, err = finished(auvdock("plan", str(CORPUS / "huge_far_apart.toml"), cwd=tmp_path))
+def test_an_infeasible_plan_is_one_line_exit_1(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code = main(["plan", str(CORPUS / "huge_far_apart.toml")])
+    out, err = capsys.readouterr()
     assert code == 1 and "found no feasible plan" in one_line(err) and "status" in out
 
 
 @pytest.mark.slow
-def test_plan_idvd_rate_says_idvd_rate(tmp_path):
-    code, out, err = finished(auvdock("plan", "offline", "--method", "idvd-rate", "--nodes", "15", "--out", "t.json", cwd=tmp_path))
+def test_plan_idvd_rate_says_idvd_rate(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code = main(["plan", "offline", "--method", "idvd-rate", "--nodes", "15", "--out", "t.json"])
+    out, err = capsys.readouterr()
     assert code == 0 and err == ""
     assert "method idvd-rate" in out and json.loads((tmp_path / "t.json").read_text())["method"] == "idvd-rate"
 
 
 @pytest.mark.slow
-def test_compare_shows_progress_one_line_per_cell(tmp_path):
-    code, out, err = finished(auvdock("compare", "offline", "--nodes", "8,10", "--methods", "idvd,baseline", "--repeat", "1", cwd=tmp_path))
+def test_compare_shows_progress_one_line_per_cell(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code = main(["compare", "offline", "--nodes", "8,10", "--methods", "idvd,baseline", "--repeat", "1"])
+    out, err = capsys.readouterr()
     assert code == 0 and "CPU time, ms" in out
     assert err.splitlines() == [
         f"compare: [{k}/4] {m} at {n} nodes, 1 solve" for k, (n, m) in enumerate([(8, "idvd"), (8, "baseline"), (10, "idvd"), (10, "baseline")], 1)
@@ -432,7 +426,9 @@ def test_help_shows_defaults_and_replay_has_help(capsys):
 
 @pytest.mark.slow
 def test_debug_shows_the_traceback_and_internal_errors_are_one_line(tmp_path, monkeypatch, capsys):
-    code, _, err = finished(auvdock("plan", str(CORPUS / "nonfinite_T_nan.toml"), "--debug", cwd=tmp_path))
+    monkeypatch.chdir(tmp_path)
+    code = main(["plan", str(CORPUS / "nonfinite_T_nan.toml"), "--debug"])
+    err = capsys.readouterr().err
     assert code == 2 and "Traceback" in err and err.strip().splitlines()[-1].endswith("T: is NaN")
 
     def broken(*args, **kwargs):
@@ -501,8 +497,13 @@ def test_hostile_scenario_file(tmp_path, capsys, name, code, key, why):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["binary_random.toml", "syntax_deep_nesting.toml", "huge_many_obstacles.toml"])
-def test_hostile_scenario_file_as_a_user_runs_it(tmp_path, name):
-    code, out, err = finished(auvdock("run", str(CORPUS / name), cwd=tmp_path), timeout=60)
+def test_hostile_scenario_file_as_a_user_runs_it(tmp_path, monkeypatch, capsys, name):
+    """`auvdock run` (not only plan) on three of the worst files: no runs/ folder made. In-process:
+    the interpreter's recursion limit is the same here, the stack deeper than a fresh one's."""
+    monkeypatch.chdir(tmp_path)
+    with cpu_deadline(30):
+        code = main(["run", str(CORPUS / name)])
+    out, err = capsys.readouterr()
     assert code == 2 and str(CORPUS / name) in one_line(err) and out == ""
     assert not list(tmp_path.iterdir())
 

@@ -3,7 +3,9 @@ through a symbolic link, a result written before anything is printed and never l
 closed or full stdout, a viewer that is not there said before the run, SIGTERM and SIGHUP
 handled as Ctrl-C, an output fault naming its file; and the scenario loader's cheap scan,
 bounds and built-in rule. The cases run as a user runs `auvdock` (subprocesses on
-tests/data/short.toml, a run of a few seconds) or in-process where that is the same check."""
+tests/data/short.toml, a run of a few seconds) where the process is the point (a file size
+limit and the interpreter's SIGXFSZ, a closed, full or missing stdout, signals and their
+inherited dispositions) and in-process through `main(argv)` where that is the same check."""
 
 from __future__ import annotations
 
@@ -179,8 +181,10 @@ def test_a_closed_pipe_is_one_line(tmp_path):
 
 
 # ---------------------------------------------------------------- the live stream
-def test_a_dead_viewer_is_said_before_the_run(tmp_path, short):
-    code, out, err = finished(cli("run", str(short), "--json", "r.json", "--connect", f"127.0.0.1:{free_port()}", cwd=tmp_path))
+def test_a_dead_viewer_is_said_before_the_run(tmp_path, short, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", str(short), "--json", "r.json", "--connect", f"127.0.0.1:{free_port()}"])
+    out, err = capsys.readouterr()
     assert code == 2 and "no Rerun viewer answers at 127.0.0.1:" in one_line(err) and out == ""
     assert [p.name for p in tmp_path.iterdir()] == ["short.toml"]  # no runs/, no r.json
 
@@ -231,11 +235,12 @@ def test_bad_stream_options_are_bad_input(tmp_path, short, monkeypatch, capsys, 
     assert [p.name for p in tmp_path.iterdir()] == ["short.toml"]
 
 
-def test_an_rrd_name_that_is_not_utf8_is_refused_up_front(tmp_path, short):
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "auvdock.cli", "run", str(short), "--rrd", b"r\xff.rrd"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    code, out, err = finished(proc)
+def test_an_rrd_name_that_is_not_utf8_is_refused_up_front(tmp_path, short, monkeypatch, capsys):
+    """The byte 0xff in argv reaches main as the interpreter decodes it (os.fsdecode's
+    surrogate escape)."""
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", str(short), "--rrd", os.fsdecode(b"r\xff.rrd")])
+    out, err = capsys.readouterr()
     assert code == 2 and "--rrd: cannot write 'r\\xff.rrd': the name is not valid UTF-8" in one_line(err) and out == ""
 
 

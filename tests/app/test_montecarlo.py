@@ -1,6 +1,6 @@
 """`auvdock montecarlo` (the paper's Sec. 5.2, Fig. 21) on Dask: reproducible draws, rows
 identical whatever the number of workers, no trial lost or doubled when a worker dies or
-the campaign is interrupted and resumed, a real `dask scheduler`, each row's command
+the campaign is interrupted and resumed, a real Dask scheduler, each row's command
 re-running its trial, and bad input refused before any trial runs.
 
 The campaigns are small (a few trials of a 30 s scenario with the dock 12 m ahead)."""
@@ -13,7 +13,6 @@ import json
 import math
 import os
 import shlex
-import shutil
 import signal
 import socket
 import subprocess
@@ -26,7 +25,7 @@ import pytest
 
 from auvdock.campaign import Campaign
 from auvdock.campaign.draws import BC_KEYS, trial_list
-from auvdock.campaign.executor import LEAN_CONFIG
+from auvdock.campaign.executor import FORK_CONFIG, LEAN_CONFIG
 from auvdock.campaign.trial import PATH_STEP_S, STARTED, run_trial
 from auvdock.cli import main
 from auvdock.sim.vehicle import GROUPS
@@ -303,45 +302,39 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-LEAN_DASK = {"DASK_" + key.upper().replace(".", "__").replace("-", "_"): str(value) for key, value in LEAN_CONFIG.items()}  # as environment variables
-
-
 @pytest.fixture(scope="module")
-def dask_cluster():
-    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1, without nannies
-    (a killed worker stays dead: the other runs what it held) and with Dask's upkeep slowed
-    as the local cluster's (auvdock/campaign/executor.py, LEAN_CONFIG)."""
+def dask_cluster(two_workers):
+    """A real Dask scheduler and two workers on 127.0.0.1, each a process of its own, without
+    nannies (a killed worker stays dead: the other runs what it held) and with Dask's upkeep
+    slowed as the local cluster's (auvdock/campaign/executor.py, LEAN_CONFIG). They are
+    forked from the local clusters' fork server, which `two_workers` started and the session
+    keeps (tests/app/dask_processes.py), so they start with distributed and the simulator
+    imported; where there is no fork server they are spawned."""
+    import multiprocessing
+
+    from dask_processes import serve
     from distributed import Client
 
-    dask = shutil.which("dask", path=str(BIN))
-    if dask is None:
-        pytest.skip("no dask command in this environment")
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True, "env": {**os.environ, **LEAN_DASK}}
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet)]
-    worker = [dask, "worker", address, "--no-nanny", "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"]
-    procs += [subprocess.Popen(worker, **quiet) for _ in range(2)]
+    context = multiprocessing.get_context("forkserver" if FORK_CONFIG else "spawn")
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    procs = [context.Process(target=serve, args=(role, address, LEAN_CONFIG), daemon=True) for role in ("scheduler", "worker", "worker")]
     try:
+        procs[0].start()
         with Client(address, timeout="30s") as client:
+            for p in procs[1:]:
+                p.start()
             client.wait_for_workers(2, timeout=60)
         yield address
     finally:
         for p in reversed(procs):
-            with _suppress_lookup():
-                os.killpg(p.pid, signal.SIGTERM)
+            if p.pid is not None:
+                p.terminate()
         for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait(timeout=10)
-
-
-def _suppress_lookup():
-    import contextlib
-
-    return contextlib.suppress(ProcessLookupError)
+            if p.pid is not None:
+                p.join(20)
+                if p.exitcode is None:
+                    p.kill()
+                    p.join(10)
 
 
 @pytest.mark.slow
