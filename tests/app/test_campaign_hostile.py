@@ -107,14 +107,16 @@ def test_a_folder_with_only_paths_jsonl_is_not_a_new_campaigns(tmp_path, scenari
 
 
 # ---------------------------------------------------------------- the lock
-def test_a_folder_in_use_is_refused(tmp_path, scenario):
+def test_a_folder_in_use_is_refused(tmp_path, scenario, capsys):
     """While a campaign holds its folder (here: a store in this process), another
-    `auvdock montecarlo` on it is refused before any work; the lock goes with the store."""
+    `auvdock montecarlo` on it is refused before any work; the lock goes with the store.
+    In-process: an flock is held by an open file, so a second open of the lock file here is
+    refused as another process's is (two processes: the test of two campaigns at once)."""
     out = tmp_path / "mc"
     c = begun(scenario, out, rows=1)
     with Store(c, Existing.RESUME):
-        proc = subprocess.run([sys.executable, "-m", "auvdock.cli", *montecarlo(scenario, out, "--resume")], capture_output=True, text=True, timeout=120)
-        assert proc.returncode == 2 and f"--out: {out} is in use by another campaign" in one_line(proc.stderr)
+        assert main(montecarlo(scenario, out, "--resume")) == 2
+        assert f"--out: {out} is in use by another campaign" in one_line(capsys.readouterr().err)
     with Store(c, Existing.RESUME) as store:  # released: the folder is free again
         assert store.resumed and len(store.rows) == 1
     assert (out / LOCK).exists()

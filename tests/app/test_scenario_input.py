@@ -1,8 +1,5 @@
 """Bad scenario input: one line naming the file, the key and why; exit 2; nothing written."""
 
-import subprocess
-import sys
-
 import pytest
 
 from auvdock.cli import main
@@ -61,12 +58,12 @@ def test_unknown_builtin_and_missing_file(tmp_path, capsys):
     assert len(err) == 2 and "no such built-in" in err[0] and "file not found" in err[1]
 
 
-def test_cli_has_no_traceback_on_bad_input(tmp_path):
+def test_cli_has_no_traceback_on_bad_input(tmp_path, capsys):
     path = tmp_path / "bad.toml"
     path.write_text(CASES["NaN"][0])
-    proc = subprocess.run([sys.executable, "-m", "auvdock.cli", "plan", str(path)], capture_output=True, text=True)
-    assert proc.returncode == 2
-    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert main(["plan", str(path)]) == 2  # what `python -m auvdock.cli` runs (a refusal as a process: tests/app/test_cli_hostile.py)
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 def test_offline_scenario_is_the_papers_case():
