@@ -150,6 +150,7 @@ def _run(store: Store, trials: list[Trial], workers: int, scheduler: str | None,
             say(f"{len(client.scheduler_info()['workers'])} workers ready: running {len(todo)} trials{kept}")
             _execute(client, store, todo, len(trials), say)
     except KeyboardInterrupt:
+        store.reread()
         return "interrupted"
     except RunError as err:
         return str(err)

@@ -228,6 +228,12 @@ class Store:
         append_line(self.rows_file, json.dumps(row, allow_nan=False))
         self.rows.append(row)
 
+    def reread(self) -> None:
+        """The rows as trials.jsonl holds them, after a Ctrl-C: it may come between a row's
+        line and its entry in `rows` (while the line is fsynced), and the line is what makes
+        a trial done."""
+        self.rows = self._read_rows()
+
     def paths(self) -> dict[int, list]:
         """paths.jsonl: trial -> its path (a trial run again after a crash between its path
         and its row has two lines: the last is its run's); InputError for a bad line."""

@@ -296,6 +296,41 @@ def test_interrupted_then_resumed_keeps_every_trial_once(short, two_workers, tmp
     assert comparable(rows_of(out), out) == comparable(rows_of(two_workers), two_workers)  # interrupted and resumed: the same rows
 
 
+@pytest.mark.slow
+def test_a_ctrl_c_while_a_trials_line_is_synced_still_counts_the_trial(short, two_workers, tmp_path, monkeypatch):
+    """A Ctrl-C that lands after a trial's line is in trials.jsonl but before the store has
+    it in memory (during the line's fsync, where the interrupted-then-resumed test's signal
+    often lands): the report counts that trial, as the file and --resume do. The trials'
+    rows are two_workers' (the same campaign), handed over by a stand-in executor."""
+    from auvdock.campaign import Campaign, runner
+    from auvdock.campaign import store as store_module
+
+    rows = {r["trial"]: r for r in rows_of(two_workers)}
+    out = tmp_path / "cut"
+
+    def execute(client, todo, on_done, on_retry):
+        for t in todo:
+            on_done(t, dict(rows[t.trial]), {})
+
+    def append_line(path, text):
+        real_append_line(path, text)
+        if Path(path).name == "trials.jsonl" and len((out / "trials.jsonl").read_text().splitlines()) == 2:
+            raise KeyboardInterrupt  # the second trial's line written, its fsync interrupted
+
+    class Client:
+        def scheduler_info(self):
+            return {"workers": {"stand-in": {}}}
+
+    real_append_line = store_module.append_line
+    monkeypatch.setattr(runner, "execute", execute)
+    monkeypatch.setattr(store_module, "append_line", append_line)
+    campaign = Campaign.create(str(short), set="both", trials=2, seed=0, out=str(out))
+    result = runner.run_campaign(campaign, client=Client(), figures=False)
+    assert result.stopped == "interrupted" and len(rows_of(out)) == 2
+    assert sorted(r["trial"] for r in result.rows) == sorted(r["trial"] for r in rows_of(out))
+    assert json.loads((out / "summary.json").read_text())["done"] == 2
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
