@@ -155,7 +155,7 @@ def overhead(campaign_args: list[str], out: Path) -> None:
     cmd = [str(Path(sys.executable).parent / "auvdock"), "montecarlo", *campaign_args, "--workers", "2", "--out", str(out)]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, check=False, stdout=subprocess.DEVNULL, cwd=_neutral())
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     total = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -168,6 +168,14 @@ def overhead(campaign_args: list[str], out: Path) -> None:
 
 
 TIMING = ("wall_time_s", "cpu_time_s", "worker", "plan_cpu_first_s", "plan_cpu_max_s", "replan_cpu_s", "hazard_replan_cpu_s")
+
+
+# The campaigns' working folder: one without an auvdock/ in it. The local cluster's fork
+# server is started with `python -c`, which puts the working folder first on sys.path, so
+# started from a checkout its workers would import that checkout's package before the one
+# on PYTHONPATH (--before-tree's arm, or `PYTHONPATH=TREE ... --overhead K`).
+def _neutral() -> str:
+    return tempfile.mkdtemp(prefix="bench_mc_cwd_")  # empty
 
 
 ARMS = ("wave", "session", "after")
@@ -231,7 +239,8 @@ def engine(what: str, size: int, repeat: int, arms: tuple[str, ...], tree: str |
                 assert tree is not None
                 env["PYTHONPATH"] = os.pathsep.join([tree, *filter(None, [env.get("PYTHONPATH")])])
             child = "after" if name == "tree" else name
-            subprocess.run([sys.executable, __file__, "--arm", child, "--what", what, "--size", str(size), "--out", str(out)], check=True, env=env)
+            cmd = [sys.executable, os.path.abspath(__file__), "--arm", child, "--what", what, "--size", str(size), "--out", str(out)]
+            subprocess.run(cmd, check=True, env=env, cwd=out.parent)
             wall = time.perf_counter() - t0
             r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
             cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
