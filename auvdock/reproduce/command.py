@@ -75,10 +75,25 @@ def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
         scheduler_address(None, args.workers)  # --workers with DASK_SCHEDULER_ADDRESS set: refused now, not after minutes of work
         found = campaigns(sizes, args.seed, out)
         folders = tuple(c.out.name for c in found.values())
-        held = any(os.path.lexists(out / name) for name in (*REPORT, *folders))  # an earlier report here: made again
-        check_folder("--out", out, (*REPORT, *(f"fig{n:02d}.png" for n in FIGURES)), folders, held)
+        names = (*REPORT, *(f"fig{n:02d}.png" for n in FIGURES))
+        held = _earlier_reproduction(out)  # an earlier report here: made again, the other files left alone
+        taken = [n for n in names if not held and os.path.lexists(out / n)]
+        if taken:  # a report.md or figure of the user's (no report.json of a reproduction proves it ours)
+            why = "which no earlier reproduction there made (no report.json of one): give a new or empty folder; nothing there is overwritten"
+            raise OptionError("--out", f"{out} holds {taken[0]}, {why}")
+        check_folder("--out", out, names, folders, held)
         check_campaign_folders(found)
     return sizes, found
+
+
+def _earlier_reproduction(out: Path) -> bool:
+    """Whether `out` holds a reproduction's report: its report.json is the record one writes
+    (the command, the sizes, the seed), not merely a file of that name."""
+    try:
+        meta = json.loads((out / "report.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(meta, dict) and str(meta.get("command", "")).startswith("auvdock reproduce ") and isinstance(meta.get("sizes"), dict) and "seed" in meta
 
 
 def command_line(args) -> str:

@@ -130,5 +130,38 @@ def test_reproduce_refuses_a_folder_where_a_figure_goes(tmp_path, capsys):
     before any work (was: exit 1 'Is a directory' when the report was published)."""
     out = tmp_path / "report"
     (out / "fig07.png").mkdir(parents=True)
-    (out / "report.md").write_text("# an earlier report")
+    an_earlier_report(out)
     refused(["reproduce", "--tiny", "--workers", "1", "--out", str(out)], tmp_path, capsys, f"{out / 'fig07.png'}: it is a folder")
+
+
+def an_earlier_report(out: Path) -> None:
+    """report.md and the record report.json a reproduction writes beside it."""
+    (out / "report.md").write_text("# an earlier report")
+    (out / "report.json").write_text(json.dumps({"command": f"auvdock reproduce --out {out} --seed 0 --tiny", "sizes": {"name": "tiny"}, "seed": 0}))
+
+
+@pytest.mark.parametrize("record", [None, "not json", "{}", '{"command": "auvdock run offline", "sizes": {}, "seed": 0}'])
+def test_reproduce_never_replaces_a_report_md_no_reproduction_made(tmp_path, capsys, record):
+    """A user's report.md (or a figure's namesake), alone or beside other files, with no
+    report.json or one that is not a reproduction's record, is refused (was: replaced, exit 0)."""
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "report.md").write_text("my own report")
+    if record is not None:
+        (out / "report.json").write_text(record)
+    refused(["reproduce", "--tiny", "--workers", "1", "--out", str(out)], tmp_path, capsys, f"{out} holds report.md, which no earlier reproduction there made")
+    assert (out / "report.md").read_text() == "my own report"
+
+
+def test_reproduce_makes_an_earlier_report_again_beside_the_users_files(tmp_path):
+    """A reproduction's own folder (its report.json record) is made again; the user's
+    notes beside it are left alone (the check before any work passes)."""
+    import argparse
+
+    from auvdock.reproduce.command import _check
+
+    out = tmp_path / "report"
+    out.mkdir()
+    an_earlier_report(out)
+    (out / "notes.txt").write_text("mine")
+    _check(argparse.Namespace(tiny=True, quick=False, figure=None, out=str(out), workers=1, seed=0))
