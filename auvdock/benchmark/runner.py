@@ -15,6 +15,7 @@ scenario gets its scenario file, DIR/conditions/NAME.toml, which its trials' com
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -27,7 +28,7 @@ from ..campaign import Campaign, CampaignResult, Existing, run_campaign
 from ..campaign.draws import toml_text, trial_list
 from ..campaign.executor import check_workers, dask_client, scheduler_address
 from ..campaign.store import Store, check_campaign_folder
-from ..errors import FieldError, OptionError
+from ..errors import FieldError, InputError, OptionError
 from ..files import atomic_path, check_folder, check_writable
 from ..guidance import planners as registry
 from ..scenarios import load_scenario, read_tables
@@ -161,21 +162,47 @@ def run_benchmark(
     address = scheduler_address(scheduler, workers)
     n_workers = check_workers(workers)
     _check_folder(bench, resume)
-    campaigns = _campaigns(bench)
-    with atomic_path(bench.out / "benchmark.json") as tmp:
-        tmp.write_text(json.dumps({**bench.identity(), "planners": list(bench.planners), "conditions": [c.name for c in bench.conditions]}, indent=1))
-    wall0 = time.perf_counter()
-    results, stopped = _fly(campaigns, n_workers, address, progress, campaign_figures)
+    cluster = contextlib.ExitStack()
+    with _undone_on_refusal(bench):  # nothing of this invocation's is left behind on a refusal
+        campaigns = _campaigns(bench)
+        with atomic_path(bench.out / "benchmark.json") as tmp:
+            tmp.write_text(json.dumps({**bench.identity(), "planners": list(bench.planners), "conditions": [c.name for c in bench.conditions]}, indent=1))
+        wall0 = time.perf_counter()
+        try:
+            client = cluster.enter_context(dask_client(n_workers, address))  # FieldError: the scheduler cannot be reached
+        except KeyboardInterrupt:
+            client = None
+    results, stopped = _fly(campaigns, cluster, client, progress, campaign_figures)
     scores = [_scored(bench, p, c, results[(p, c.name)]) for c in bench.conditions for p in bench.planners if (p, c.name) in results]
     files = write_report(bench, scores, results)
     return BenchmarkResult(bench, scores, results, stopped, files, time.perf_counter() - wall0)
 
 
-def _fly(campaigns: dict, workers: int, address: str | None, progress: TextIO | None, figures: bool) -> tuple[dict, str | None]:
+@contextlib.contextmanager
+def _undone_on_refusal(bench: Benchmark):
+    """On a refusal (InputError) in the block, which runs no trial (a condition's scenario or
+    draws refused, a scheduler that cannot be reached), remove what the block created:
+    benchmark.json, the conditions' scenario files, the folders `conditions` and `out` (each
+    only if it did not exist before, and a folder only when empty)."""
+    files = [bench.out / "benchmark.json", *(Path(bench.scenario_arg(c)) for c in bench.conditions if c.changes_scenario)]
+    folders = [bench.out / "conditions", bench.out]
+    new = [p for p in (*files, *folders) if not os.path.lexists(p)]
+    try:
+        yield
+    except InputError:
+        for p in new:
+            with contextlib.suppress(OSError):
+                os.rmdir(p) if p in folders else os.unlink(p)
+        raise
+
+
+def _fly(campaigns: dict, cluster: contextlib.ExitStack, client, progress: TextIO | None, figures: bool) -> tuple[dict, str | None]:
+    """Every campaign on `client` (None: a Ctrl-C while the cluster started), `cluster`
+    closed at the end."""
     results: dict[tuple[str, str], CampaignResult] = {}
     try:
-        with dask_client(workers, address) as client:
-            for key, campaign in campaigns.items():
+        with cluster:
+            for key, campaign in campaigns.items() if client is not None else ():
                 t0 = time.perf_counter()
                 result = run_campaign(campaign, existing=Existing.RESUME_OR_START, progress=None, figures=figures, client=client)
                 results[key] = result
@@ -186,7 +213,7 @@ def _fly(campaigns: dict, workers: int, address: str | None, progress: TextIO | 
                     return results, result.stopped
     except KeyboardInterrupt:
         return results, "interrupted"
-    return results, None
+    return results, None if client is not None else "interrupted"
 
 
 def _scored(bench: Benchmark, planner: str, condition: Condition, result: CampaignResult) -> dict:

@@ -165,3 +165,31 @@ def test_reproduce_makes_an_earlier_report_again_beside_the_users_files(tmp_path
     an_earlier_report(out)
     (out / "notes.txt").write_text("mine")
     _check(argparse.Namespace(tiny=True, quick=False, figure=None, out=str(out), workers=1, seed=0))
+
+
+@pytest.mark.parametrize("existed", [False, True])
+def test_benchmark_with_an_unreachable_scheduler_leaves_nothing_behind(tmp_path, capsys, monkeypatch, existed):
+    """Was: exit 2, but benchmark.json and conditions/harsh-usbl.toml were left in the
+    folder, and the retry was refused "already holds a benchmark". A stand-in for Dask's
+    10 s connection timeout raises what `dask_client` raises then; a folder that existed
+    (empty) stays, one this invocation made is removed."""
+    import contextlib
+
+    import auvdock.benchmark.runner as runner
+    from auvdock.errors import FieldError
+
+    @contextlib.contextmanager
+    def unreachable(workers, scheduler):
+        raise FieldError("campaign", "scheduler", f"cannot reach {scheduler}: OSError: Timed out")
+        yield
+
+    monkeypatch.setattr(runner, "dask_client", unreachable)
+    out = tmp_path / "b"
+    if existed:
+        out.mkdir()
+    argv = ["benchmark", "--planners", "idvd", "--conditions", "nominal,harsh-usbl", "--seeds", "1", "--scheduler", "tcp://127.0.0.1:1", "--out", str(out)]
+    for _ in range(2):  # the retry gets the same refusal
+        assert main(argv) == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert lines == ["auvdock: --scheduler: cannot reach tcp://127.0.0.1:1: OSError: Timed out"]
+        assert snapshot(tmp_path) == ({"b": None} if existed else {})
