@@ -91,7 +91,7 @@ def run_campaign(
         if run_trials:
             stopped = _run(store, trials, n_workers, address, say, client)
         else:
-            store.begin(trials)
+            store.begin(trials, mend=False)
             stopped = None
         summary, cut = _report(campaign, trials, store, started, stopped, say, figures)
         begun = store.begun

@@ -56,19 +56,36 @@ class Existing(enum.Enum):
 
 
 def _lines(path: Path):
-    """(line number, JSON value) of every complete line (one a crash cut short, the last
-    without its newline, is skipped); InputError naming the file and line for one that
-    is not JSON."""
+    """(line number, JSON value) of every complete line (the last without its newline is
+    complete when it is a JSON object, as an editor may leave it; else a crash cut it short
+    and it is skipped); InputError naming the file and line for one that is not JSON."""
     if not path.exists():
         return
     data = path.read_bytes()
-    for n, line in enumerate(data[: data.rfind(b"\n") + 1].splitlines(), 1):
+    lines = data[: data.rfind(b"\n") + 1].splitlines()
+    if _whole(_tail(data)):
+        lines.append(_tail(data))
+    for n, line in enumerate(lines, 1):
         if not line.strip():
             continue
         try:
             yield n, json.loads(line)
         except (ValueError, RecursionError):
             raise InputError(str(path), f"line {n}", "not JSON: delete or repair the line") from None
+
+
+def _tail(data: bytes) -> bytes:
+    """What follows the last newline."""
+    return data[data.rfind(b"\n") + 1 :]
+
+
+def _whole(line: bytes) -> bool:
+    """Whether a last line without its newline is a whole JSON object (a row or a path: a
+    crash cuts an object short of its closing brace, so a cut line never parses as one)."""
+    try:
+        return line.strip() != b"" and isinstance(json.loads(line), dict)
+    except (ValueError, RecursionError):
+        return False
 
 
 def read_jsonl(path: Path) -> list[dict]:
@@ -200,18 +217,20 @@ class Store:
         self.paths()  # checked now, before any work
         return list(rows.values())
 
-    def begin(self, trials: list[Trial]) -> None:
-        """Write campaign.json and the trials' scenario files; cut a line a crash left half-written."""
+    def begin(self, trials: list[Trial], mend: bool = True) -> None:
+        """Write campaign.json and the trials' scenario files; with `mend` (trials are to be
+        appended), end a whole last line with its newline and cut one a crash left
+        half-written (a report alone leaves the records as they are)."""
         folder = subfolder(self.out, "scenarios")
         write_text_atomic(self.out / "campaign.json", json.dumps(self.c.identity(), indent=1))
         for t in trials:
             if t.changes_scenario:
                 write_text_atomic(folder / f"{t.file}.toml", t.scenario_text())
-        for path in (self.rows_file, self.paths_file):
+        for path in (self.rows_file, self.paths_file) if mend else ():
             if path.exists():
                 data = path.read_bytes()
                 if data and not data.endswith(b"\n"):
-                    write_text_atomic(path, data[: data.rfind(b"\n") + 1])
+                    write_text_atomic(path, data + b"\n" if _whole(_tail(data)) else data[: data.rfind(b"\n") + 1])
 
     @property
     def begun(self) -> bool:

@@ -210,6 +210,24 @@ def test_a_line_cut_short_by_a_crash_is_skipped_and_cut(tmp_path, scenario):
     assert (out / "trials.jsonl").read_text().count("\n") == 1 and (out / "trials.jsonl").read_text().endswith("}\n")
 
 
+def test_a_whole_last_line_without_its_newline_is_a_row_and_a_report_edits_no_record(tmp_path, scenario):
+    """An editor's file: the last row whole, its newline missing. It counts (was: cut as a
+    crash's half line, and --report deleted a finished trial); a report leaves the file as
+    it is; a resume ends the line with its newline."""
+    out = tmp_path / "mc"
+    c = begun(scenario, out, rows=1)
+    with open(out / "trials.jsonl", "a") as f:
+        f.write(_row(c, 1))  # no newline
+    before = (out / "trials.jsonl").read_bytes()
+    result = run_campaign(c, existing=Existing.RESUME, run_trials=False, figures=False)
+    assert sorted(r["trial"] for r in result.rows) == [0, 1] and result.summary["done"] == 2
+    assert (out / "trials.jsonl").read_bytes() == before
+    with Store(c, Existing.RESUME) as store:
+        assert [r["trial"] for r in store.rows] == [0, 1]
+        store.begin(trial_list(c))
+    assert (out / "trials.jsonl").read_bytes() == before + b"\n"
+
+
 def test_the_campaign_is_its_scenarios_content_not_its_spelling(tmp_path, scenario, monkeypatch):
     monkeypatch.chdir(tmp_path)
     begun(Path("s.toml"), tmp_path / "mc", rows=1)
