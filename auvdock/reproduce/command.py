@@ -66,6 +66,8 @@ def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
         raise OptionError("--tiny", "is the test's sizing; give --quick or --tiny, not both")
     if args.figure is not None and args.figure not in FIGURES:
         raise OptionError("--figure", f"the report draws the paper's Figs. {', '.join(map(str, FIGURES))}; got {args.figure}")
+    if args.out == "":
+        raise OptionError("--out", "needs a folder name, got ''")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise OptionError("--out", f"{out} exists and is not a folder")

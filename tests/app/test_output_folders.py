@@ -193,3 +193,11 @@ def test_benchmark_with_an_unreachable_scheduler_leaves_nothing_behind(tmp_path,
         lines = capsys.readouterr().err.strip().splitlines()
         assert lines == ["auvdock: --scheduler: cannot reach tcp://127.0.0.1:1: OSError: Timed out"]
         assert snapshot(tmp_path) == ({"b": None} if existed else {})
+
+
+def test_reproduce_refuses_an_empty_out_as_montecarlo_and_benchmark_do(tmp_path, capsys, monkeypatch):
+    """`--out ''` is no folder name (was: the working folder, the report written there)."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["reproduce", "--tiny", "--workers", "1", "--out", ""]) == 2
+    assert capsys.readouterr().err.strip() == "auvdock: --out: needs a folder name, got ''"
+    assert list(tmp_path.iterdir()) == []
