@@ -25,8 +25,13 @@ missed Eq. (67) by a depth lag at T (0.6-1.4 m) and one met the net 3 m above it
 depth; at 10 N those four docked or held clear.
 
 A draw that the scenario loader refuses (a hazard over the start or the funnel) is bad
-input: the campaign says so before any trial runs. The depth is clipped so that every
-hazard's centre stays 1 m below the surface.
+input: the campaign says so before any trial runs. The depth is clipped to the water
+column, so that the loader's depth rule (a centre between the surface and the seabed)
+always holds: every hazard's centre stays `CLEARANCE` = 1 m below the surface and 1 m
+above the seabed (`[seabed] depth`; mid-water in a column shallower than 2 m). Decision: a
+hazard drawn deeper rests near the seabed rather than being refused, which made `--set
+hazards` unusable in shallow water or towards a DS standing near the seabed; the offline
+scenario's draws (hazard centres 3.8 to 10.9 m deep over its 30 m seabed) are unchanged.
 """
 
 from __future__ import annotations
@@ -39,6 +44,13 @@ from .draws import Campaign, DrawSet, register
 
 SHAPES = ("sphere", "box", "capsule", "sheet")
 TW_MAX = 10.0  # N, the heave thrust a hazards trial plans with (module docstring)
+CLEARANCE = 1.0  # m, a hazard centre's least distance from the surface and the seabed
+
+
+def _in_water(z: float, seabed: float) -> float:
+    """Depth `z` clipped to the water column (module docstring)."""
+    top, bottom = CLEARANCE, seabed - CLEARANCE
+    return min(max(top, z), bottom) if top <= bottom else seabed / 2
 
 
 def _size(rng: np.random.Generator, shape: str, route_yaw: float) -> dict:
@@ -60,11 +72,12 @@ def draw_hazards(rng: np.random.Generator, tables: dict, c: Campaign) -> dict:
     route = dock - start
     yaw = math.atan2(route[1], route[0])
     across = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+    seabed = float(tables.get("seabed", {}).get("depth", math.inf))
     hazards = []
     for _ in range(int(rng.integers(1, 5))):
         shape = SHAPES[int(rng.integers(len(SHAPES)))]
         p = start + rng.uniform(0.15, 0.8) * route + rng.uniform(-6.0, 6.0) * across
-        p[2] = max(1.0, p[2] + rng.uniform(-2.0, 2.0))
+        p[2] = _in_water(p[2] + rng.uniform(-2.0, 2.0), seabed)
         hazards.append({"shape": shape, "x": float(p[0]), "y": float(p[1]), "z": float(p[2]), **{k: float(v) for k, v in _size(rng, shape, yaw).items()}})
     limits = {**tables.get("limits", {})}
     limits["Tw_max"] = min(float(limits.get("Tw_max", TW_MAX)), TW_MAX)
