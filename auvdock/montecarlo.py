@@ -36,7 +36,7 @@ def cmd_montecarlo(args) -> int:
     require_extras()
     if args.report and args.resume:
         raise OptionError("--report", "writes the report of the trials there and runs none: give --report or --resume, not both")
-    with fields_as_options({"resume": "--report"} if args.report else None):  # --report reads the campaign --resume would
+    with fields_as_options({"scenario": "scenario", **({"resume": "--report"} if args.report else {})}):  # --report reads the campaign --resume would
         sweep = tuple(parse_axis(text) for text in args.sweep)
         campaign = Campaign.create(args.scenario, args.set, args.trials, args.seed, args.hydro, args.out, args.record, args.method, sweep)
         existing = Existing.RESUME if args.resume or args.report else Existing.REFUSE

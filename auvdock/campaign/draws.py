@@ -70,6 +70,17 @@ BC_KEYS = ("x", "y", "z", "psi_deg")
 PLAN_NODES = 50  # every trial's plan nodes, as `auvdock run`'s default
 
 
+def _check_name(scenario) -> None:
+    """A scenario file's name the campaign's records (JSON, parquet) can hold: valid UTF-8
+    (a name the file system gave as undecodable bytes is refused before any work; it was
+    refused by the parquet writer after the last trial)."""
+    if isinstance(scenario, (str, Path)):
+        try:
+            str(scenario).encode("utf-8")
+        except UnicodeEncodeError:
+            raise FieldError("campaign", "scenario", f"{str(scenario)!a}: the name is not valid UTF-8 (a campaign's records hold it)") from None
+
+
 @dataclass(frozen=True)
 class DrawSet:
     """A set of trials: how trial k's scenario differs from the campaign's (module docstring)."""
@@ -191,6 +202,7 @@ class Campaign:
             raise FieldError("campaign", "trials", why)
         if set is not None and set not in set_names():
             raise FieldError("campaign", "set", f"must be one of {', '.join(set_names())}, got {set!r}")
+        _check_name(scenario)
         sc = load_scenario(scenario)
         set_name = set or ("sweep" if sweep else "seeds" if sc.usbl is not None else "both")
         if (set_name == SWEEP) != bool(sweep):

@@ -333,3 +333,16 @@ def test_sigterm_during_a_campaign_keeps_its_trials_and_says_how_to_resume(tmp_p
     resumed = Campaign.create(str(scenario), "dock", trials=4, seed=0, out=out)
     result = run_campaign(resumed, workers=1, existing=Existing.RESUME, progress=None, figures=False)  # the rows are the claim here
     assert sorted(r["trial"] for r in result.rows) == [0, 1, 2, 3] and result.complete
+
+
+def test_a_scenario_name_that_is_not_utf8_is_refused_before_any_trial(tmp_path, capsys, monkeypatch):
+    """The records (trials.parquet) cannot hold an undecodable name: refused up front, exit 2,
+    nothing written (was: every trial flown, then exit 1 'internal error' from the parquet
+    writer, and --report failing the same way ever after)."""
+    monkeypatch.chdir(tmp_path)
+    name = os.fsdecode(b"bad\xff.toml")
+    Path(name).write_text(SHORT.read_text())
+    assert main(["montecarlo", name, "--set", "seeds", "--trials", "1", "--workers", "1", "--out", "mc"]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert line == "auvdock: scenario: 'bad\\udcff.toml': the name is not valid UTF-8 (a campaign's records hold it)"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [name]
