@@ -106,6 +106,9 @@ def _check_folder(bench: Benchmark, resume: bool) -> None:
         raise FieldError("benchmark", "out", err.why) from None
     for c in bench.conditions:
         for p in bench.planners:
+            for path in (bench.campaign_dir(p, c).parent, bench.campaign_dir(p, c)):
+                if path.is_symlink():  # the benchmark makes none: it would write another folder's campaign
+                    raise FieldError("benchmark", "out", f"{path} is a symbolic link: a benchmark writes its campaigns in its own folder only")
             check_campaign_folder(bench.campaign_dir(p, c))
     if not held:
         if resume:

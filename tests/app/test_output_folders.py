@@ -201,3 +201,21 @@ def test_reproduce_refuses_an_empty_out_as_montecarlo_and_benchmark_do(tmp_path,
     assert main(["reproduce", "--tiny", "--workers", "1", "--out", ""]) == 2
     assert capsys.readouterr().err.strip() == "auvdock: --out: needs a folder name, got ''"
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("level", ["planner", "campaign"])
+def test_benchmark_refuses_a_link_inside_its_campaigns(tmp_path, capsys, level):
+    """campaigns/PLANNER or campaigns/PLANNER/CONDITION as a symbolic link into another
+    benchmark: refused before any work (was: followed on --resume, the other benchmark's
+    campaign.json, summary.json and trials.parquet rewritten, exit 0)."""
+    other = tmp_path / "b1" / "campaigns" / "idvd" / "nominal"
+    other.mkdir(parents=True)
+    out = a_benchmark(tmp_path / "b2")
+    if level == "planner":
+        (out / "campaigns" / "idvd").symlink_to(other.parent)
+        link = out / "campaigns" / "idvd"
+    else:
+        (out / "campaigns" / "idvd").mkdir()
+        (out / "campaigns" / "idvd" / "nominal").symlink_to(other)
+        link = out / "campaigns" / "idvd" / "nominal"
+    refused(benchmark(out, "--resume"), tmp_path, capsys, f"{link} is a symbolic link")
