@@ -68,15 +68,7 @@ LOS_GAIN_WITHOUT_SWAY = 0.5
 DEPTH_PITCH_MAX = math.radians(15.0)  # with a vertical thruster lost, depth is changed by pitching up to this
 
 
-def sat(x: float) -> float:
-    return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
-
-
-TWO_PI = 2.0 * math.pi
-
-
-def wrap(a: float) -> float:
-    return (a + math.pi) % TWO_PI - math.pi
+TWO_PI = 2.0 * math.pi  # angles wrapped to [-pi, pi): (a + pi) % TWO_PI - pi
 
 
 @dataclass(frozen=True, slots=True)
@@ -195,8 +187,9 @@ class SlidingModeController:
     `command` reads the model's and the gains' numbers from tuples made when either is set
     (`m`, `g`, and `declare`, which replaces the model): the same numbers, without some
     forty attribute reads a control step. Its clamps and saturations are written out as
-    the comparisons that builtins.min/max and `sat` make (min(a, b) is `b if b < a else
-    a`, max(a, b) `b if b > a else a`), so every value is the same bit for bit, signed
+    the comparisons that builtins.min/max and the unit saturation sat(s) make (min(a, b)
+    is `b if b < a else a`, max(a, b) `b if b > a else a`, sat(s) `1.0 if s > 1.0 else
+    (-1.0 if s < -1.0 else s)`), so every value is the same bit for bit, signed
     zeros and NaN alike. Kept as they were, for the same reason: squares are `x**2` (libm's
     pow, which differs from `x*x` in about 0.08% of arguments) and `math.hypot` is CPython's
     (libm's and numba's differ from it in about 0.6%)."""
@@ -259,7 +252,7 @@ class SlidingModeController:
         Tu = m_u * sp.du_ref - (Xu + Xuu * abs(u)) * u - K_u * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
         # heading: the plan's heading plus the line-of-sight correction towards the WP
         dx, dy = wx - x, wy - y
-        los = (math.atan2(dy, dx) - sp.chord + math.pi) % TWO_PI - math.pi  # wrap()
+        los = (math.atan2(dy, dx) - sp.chord + math.pi) % TWO_PI - math.pi  # wrapped to [-pi, pi)
         c = self.k_los * los
         c = c if c < los_max else los_max
         psi_d = sp.psi_ref + (c if c > neg_los_max else neg_los_max)
