@@ -61,11 +61,7 @@ def _lines(path: Path):
     and it is skipped); InputError naming the file and line for one that is not JSON."""
     if not path.exists():
         return
-    data = path.read_bytes()
-    lines = data[: data.rfind(b"\n") + 1].splitlines()
-    if _whole(_tail(data)):
-        lines.append(_tail(data))
-    for n, line in enumerate(lines, 1):
+    for n, line in enumerate(_complete(path.read_bytes()).splitlines(), 1):
         if not line.strip():
             continue
         try:
@@ -74,18 +70,18 @@ def _lines(path: Path):
             raise InputError(str(path), f"line {n}", "not JSON: delete or repair the line") from None
 
 
-def _tail(data: bytes) -> bytes:
-    """What follows the last newline."""
-    return data[data.rfind(b"\n") + 1 :]
-
-
-def _whole(line: bytes) -> bool:
-    """Whether a last line without its newline is a whole JSON object (a row or a path: a
-    crash cuts an object short of its closing brace, so a cut line never parses as one)."""
+def _complete(data: bytes) -> bytes:
+    """A records file's complete lines: a last line without its newline ended with one
+    when it is a whole JSON object (a row or a path, as an editor may leave it), else cut
+    (a crash cut it short: an object cut short of its closing brace never parses)."""
+    if not data or data.endswith(b"\n"):
+        return data
+    cut = data.rfind(b"\n") + 1
     try:
-        return line.strip() != b"" and isinstance(json.loads(line), dict)
+        whole = data[cut:].strip() != b"" and isinstance(json.loads(data[cut:]), dict)
     except (ValueError, RecursionError):
-        return False
+        whole = False
+    return data + b"\n" if whole else data[:cut]
 
 
 def read_jsonl(path: Path) -> list[dict]:
@@ -229,8 +225,9 @@ class Store:
         for path in (self.rows_file, self.paths_file) if mend else ():
             if path.exists():
                 data = path.read_bytes()
-                if data and not data.endswith(b"\n"):
-                    write_text_atomic(path, data + b"\n" if _whole(_tail(data)) else data[: data.rfind(b"\n") + 1])
+                complete = _complete(data)
+                if complete != data:
+                    write_text_atomic(path, complete)
 
     @property
     def begun(self) -> bool:
