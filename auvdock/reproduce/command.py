@@ -78,12 +78,9 @@ def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
         found = campaigns(sizes, args.seed, out)
         folders = tuple(c.out.name for c in found.values())
         names = (*REPORT, *(f"fig{n:02d}.png" for n in FIGURES))
-        held = _earlier_reproduction(out)  # an earlier report here: made again, the other files left alone
-        taken = [n for n in names if not held and os.path.lexists(out / n)]
-        if taken:  # a report.md or figure of the user's (no report.json of a reproduction proves it ours)
-            why = "which no earlier reproduction there made (no report.json of one): give a new or empty folder; nothing there is overwritten"
-            raise OptionError("--out", f"{out} holds {taken[0]}, {why}")
-        check_folder("--out", out, names, folders, held)
+        # an earlier report here is made again, the other files left alone; without one, a
+        # report.md or figure there is the user's, refused as any file this command did not make
+        check_folder("--out", out, names, folders, _earlier_reproduction(out))
         check_campaign_folders(found)
     return sizes, found
 

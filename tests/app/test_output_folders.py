@@ -149,7 +149,8 @@ def test_reproduce_never_replaces_a_report_md_no_reproduction_made(tmp_path, cap
     (out / "report.md").write_text("my own report")
     if record is not None:
         (out / "report.json").write_text(record)
-    refused(["reproduce", "--tiny", "--workers", "1", "--out", str(out)], tmp_path, capsys, f"{out} holds report.md, which no earlier reproduction there made")
+    named = "report.md)" if record is None else "report.json and 1 more)"
+    refused(["reproduce", "--tiny", "--workers", "1", "--out", str(out)], tmp_path, capsys, f"{out} holds files this command did not make ({named}")
     assert (out / "report.md").read_text() == "my own report"
 
 
