@@ -18,6 +18,7 @@ read in one place (the current's table, a model of its own, is auvdock/current_t
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 import tomllib
@@ -83,7 +84,7 @@ RANGES: dict[str, tuple] = {
     "T": (1.0, T_MAX_S, "s", "a run needs 50 control steps at least"),  # above: the memory it would need
     **{f"{end}.{k}": _POSITION for end in ("start", "dock", "obstacles") for k in ("x", "y", "z")},
     **{f"{end}.psi_deg": (-360.0, 360.0, "deg", "") for end in ("start", "dock")},
-    **{f"{end}.u": (-10.0, 10.0, "m/s", "4x the fastest vehicle of this class") for end in ("start", "dock")},
+    **{f"{end}.u": (0.0, 10.0, "m/s", "4x the fastest vehicle of this class") for end in ("start", "dock")},
     "start.w": (-10.0, 10.0, "m/s", ""),
     "start.r_deg": (-360.0, 360.0, "deg/s", ""),
     **{f"current.{k}": (-10.0, 10.0, "m/s", "") for k in ("x", "y")},
@@ -253,6 +254,13 @@ def _short(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def _exact(value: float) -> str:
+    """`value` short (`:g`) when that reads back as the same number, else in full (a
+    message comparing 30.000001 with 30 must not print both as 30)."""
+    short = f"{value:g}"
+    return short if float(short) == value else repr(value)
+
+
 def _number(file: str, key: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(file, key, f"must be a number, got {type(value).__name__} {_short(value)}")
@@ -339,7 +347,8 @@ def _problem(d: dict, current: tuple[float, float]) -> Problem:
     c = max(abs(d["current"]["x"]), abs(d["current"]["y"])) if d["current"]["model"] == "constant" else 0.0
     for key, u in (("x0.u", s["u"]), ("xf.u", k["u"])):
         if u <= c:
-            raise ProblemError(key, f"surge speed u = {u} m/s must exceed each current component ({c} m/s)")
+            why = f"must exceed |current.x| and |current.y| ({c:g} m/s, Sec. 2.2)" if c > 0 else "must be > 0 (the vehicle moves forward)"
+            raise ProblemError(key, f"surge speed u = {u:g} m/s {why}")
     rad = math.radians
     controls = (s["Tu"], s["Tw"], s["Tr"])
     if any(c is None for c in controls) and any(c is not None for c in controls):
@@ -355,6 +364,7 @@ def _problem(d: dict, current: tuple[float, float]) -> Problem:
     allowance = d["vehicle"]["tracking_allowance"]
     if not allowance >= 0:
         raise ProblemError("vehicle.tracking_allowance", f"must be >= 0, got {allowance}")
+    _check_surge(ReducedModel(**model), lim["Tu_max"], k["u"])
     return Problem(
         x0=(s["x"], s["y"], s["z"], rad(s["psi_deg"]), s["u"], s["w"], rad(s["r_deg"])),
         xf=(k["x"], k["y"], k["z"], rad(k["psi_deg"]), k["u"], 0.0, 0.0),
@@ -373,6 +383,22 @@ def _problem(d: dict, current: tuple[float, float]) -> Problem:
         T0=None if controls[0] is None else controls,
         vehicle_radius=planner_margin(d["vehicle"]["model"], allowance),
     )
+
+
+def _check_surge(model: ReducedModel, Tu_max: float, u: float) -> None:
+    """Before the problem is posed (its top speed through the water, Eq. 3 at full thrust,
+    would otherwise be blamed on the current): the surge has drag (Xu, Xuu not both 0: else
+    no speed is steady and the top speed is unbounded), and limits.Tu_max is at least the
+    surge drag at the dock's speed u_f (Eq. 3 with u' = 0; the drag grows with u, so this is
+    a top speed of at least u_f): with less, the surge equation only decelerates at u_f, so
+    the vehicle could not hold the speed it arrives at (nor reach it from below). The
+    paper's model at 0.4 m/s: 5.66 N of its 20 N."""
+    if model.Xu == 0 and model.Xuu == 0:
+        raise ProblemError("model.Xuu", "and model.Xu are both 0: the surge has no drag (Eq. 3), so no speed is steady at full thrust")
+    drag = -model.drag(u, 0.0, 0.0)[0]
+    if Tu_max < drag:
+        why = f"{Tu_max:g} N is below the surge drag at dock.u = {u:g} m/s ({drag:.3g} N, Eq. 3): the vehicle could not hold its arrival speed"
+        raise ProblemError("limits.Tu_max", why)
 
 
 _KEY_NAMES = {"x0": "start", "xf": "dock"}
@@ -438,6 +464,8 @@ def _read(file: str, path: Path) -> str:
 
 
 def _parse(file: str, text: str) -> dict:
+    if text.startswith("\ufeff"):  # Windows editors write one; TOML's reader takes none
+        raise ScenarioError(file, "toml", "the file starts with a byte-order mark (BOM): save it as UTF-8 without BOM")
     _prescan(file, text)
     try:
         return tomllib.loads(text)
@@ -466,6 +494,8 @@ def _numbers(data: dict):
 OPEN_BELOW = frozenset(
     {
         *(f"limits.{k}" for k in ("Tu_max", "Tw_max", "Tr_max", "r_max_deg", "dT_max")),
+        "start.u",  # the surge speeds: above each current component's magnitude (Sec. 2.2)
+        "dock.u",
         *(f"sonar.{k}" for k in ("rate_hz", "range")),
         *(f"usbl.{k}" for k in ("sigma_coeff", "max_range", "gate", "prior_sigma", "replan_sharpen")),
         "replan.cpu_deadline_s",
@@ -522,22 +552,9 @@ def _check_time_constants(file: str, model: ReducedModel) -> None:
             raise ScenarioError(file, f"model.{name}", why)
 
 
-def _check_thrust_holds_the_arrival(file: str, problem: Problem) -> None:
-    """limits.Tu_max at least the surge drag at the dock's speed (Eq. 3 with u' = 0; the
-    top speed through the water at full thrust at least u_f): with less, the surge
-    equation only decelerates at u_f, so the vehicle could not hold the speed it arrives
-    at (nor reach it from below). The paper's model at 0.4 m/s: 5.66 N of its 20 N."""
-    u = problem.xf[4]
-    if problem.max_speed < u:
-        drag = -problem.model.drag(u, 0.0, 0.0)[0]
-        why = f"{problem.limits.Tu_max:g} N is below the surge drag at dock.u = {u:g} m/s ({drag:.3g} N, Eq. 3): the vehicle could not hold its arrival speed"
-        raise ScenarioError(file, "limits.Tu_max", why)
-
-
 def _check_consistency(file: str, problem: Problem) -> None:
     """Values that are each in range but contradict each other."""
     _check_time_constants(file, problem.model)
-    _check_thrust_holds_the_arrival(file, problem)
     gap = math.dist(problem.x0[:3], problem.xf[:3])
     if gap <= TOLERANCE.position_m:
         raise ScenarioError(file, "dock", f"lies {gap:.3g} m from the start, within Eq. (67)'s {TOLERANCE.position_m:g} m: nothing to plan")
@@ -564,6 +581,7 @@ def _sonar(file: str, raw: dict, data: dict) -> SonarModel | None:
     for key in ("beams_h", "beams_v"):
         if s[key] != int(s[key]) or s[key] < 1:
             raise ScenarioError(file, f"sonar.{key}", f"must be a whole number >= 1, got {s[key]:g}")
+    _check_ranges(file, {"sonar": {k: s[k] for k in ("beams_h", "beams_v")}})  # each count's own range before their product
     if s["beams_h"] * s["beams_v"] > MAX_RAYS:
         raise ScenarioError(file, "sonar.beams_v", f"beams_h x beams_v = {s['beams_h'] * s['beams_v']:g} rays, more than {MAX_RAYS}")
     rad = math.radians
@@ -602,9 +620,9 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
     seabed = data["seabed"]["depth"]
     for i, h in enumerate(data["hazards"]):
         if h["z"] < 0:
-            raise ScenarioError(file, f"hazards[{i}].z", f"its centre is above the surface (z = {h['z']:g} m; z is the depth, down)")
+            raise ScenarioError(file, f"hazards[{i}].z", f"its centre is above the surface (z = {_exact(h['z'])} m; z is the depth, down)")
         if h["z"] > seabed:
-            raise ScenarioError(file, f"hazards[{i}].z", f"its centre is below the seabed (z = {h['z']:g} m, seabed.depth = {seabed:g} m)")
+            raise ScenarioError(file, f"hazards[{i}].z", f"its centre is below the seabed (z = {_exact(h['z'])} m, seabed.depth = {_exact(seabed)} m)")
         hazard = _hazard(file, f"hazards[{i}]", h)
         gap = float(hazard.distance(problem.x0[:3])[0])
         if gap < margin:
@@ -623,13 +641,20 @@ USBL_ONLY_WITH = {  # key: (whether the [usbl] table reads it, what it needs)
     "bearing_sigma_deg": (lambda u: u["error"] == "range_bearing", 'error = "range_bearing"'),
     "sigma_coeff": (lambda u: u["error"] != "range_bearing", 'error = "scalar" or "per_axis" (range_bearing draws range_sigma and bearing_sigma_deg)'),
     "zones_opaque": (lambda u: u["line_of_sight"], "line_of_sight = true"),
+    "outlier_range": (lambda u: u["outlier"] > 0, "outlier > 0 (the share of fixes that are outliers)"),
+    "outlier_bearing_deg": (lambda u: u["outlier"] > 0, "outlier > 0 (the share of fixes that are outliers)"),
+    # without latency they only size the listen window (sim/usbl.py), which only retries and seek use
+    "sound_speed": (lambda u: u["latency"] or u["retries"] > 0 or u["seek"], "latency = true, or retries > 0 or seek = true (the listen window)"),
+    "processing_delay_s": (lambda u: u["latency"] or u["retries"] > 0 or u["seek"], "latency = true, or retries > 0 or seek = true (the listen window)"),
 }
 
 
 def _check_keys_read(file: str, raw: dict, data: dict) -> None:
     """A key given where nothing reads it is refused, not ignored: one that only means
     something with another key set (USBL_ONLY_WITH; a dead thruster's thrust; a sphere's
-    heading; the dead-reckoning drift of a DVL that never loses bottom lock)."""
+    heading; the dead-reckoning drift of a DVL that never loses bottom lock). An upright
+    capsule's yaw_deg is read (it turns the capsule about its own vertical axis, which
+    moves no point of its surface; `--set hazards` draws one for every capsule)."""
     given: dict = raw.get("usbl") or {}  # the tables are validated: a table or absent
     for key, (read, needs) in USBL_ONLY_WITH.items():
         if key in given and not read(data["usbl"]):
@@ -641,8 +666,9 @@ def _check_keys_read(file: str, raw: dict, data: dict) -> None:
         if "yaw_deg" in h and v["shape"] == "sphere":
             raise ScenarioError(file, f"hazards[{i}].yaw_deg", "a sphere has no heading: yaw_deg is read only for a box, a capsule or a sheet")
     nav: dict = raw.get("navigation") or {}
-    if "drift" in nav and not (math.isfinite(data["navigation"]["dvl_max_altitude"]) or data["dvl_outages"]):
-        why = "is read only when the DVL loses bottom lock (navigation.dvl_max_altitude finite, or [[dvl_outages]]); here it never does: remove it"
+    # the altitude is seabed.depth - z, at most seabed.depth in the water (z >= 0)
+    if "drift" in nav and not (data["navigation"]["dvl_max_altitude"] < data["seabed"]["depth"] or data["dvl_outages"]):
+        why = "is read only when the DVL loses bottom lock (navigation.dvl_max_altitude below seabed.depth, or [[dvl_outages]]); here it never does: remove it"
         raise ScenarioError(file, "navigation.drift", why)
 
 
@@ -840,10 +866,17 @@ def _funnel(file: str, data: dict, vehicle: str) -> Funnel:
     given = {k: v for k, v in data["funnel"].items() if v is not None}
     try:
         funnel = base.with_dimensions(given)
-        funnel.check_fits(cross_radius(load_vehicle(vehicle).mjcf))
+        funnel.check_fits(_cross_radius(vehicle))
     except FunnelError as err:
         raise ScenarioError(file, f"funnel.{err.key}", err.why) from None
     return funnel
+
+
+@functools.cache
+def _cross_radius(vehicle: str) -> float:
+    """The built-in vehicle's cross radius (sim/hull.py), read from its file once a process
+    (package data): parsing it was two thirds of a scenario's validation, 1.8 ms of 2.9."""
+    return cross_radius(load_vehicle(vehicle).mjcf)
 
 
 def _terminal(file: str, data: dict) -> TerminalConfig:

@@ -23,7 +23,9 @@ import pytest
 
 from auvdock import cli_options
 from auvdock.cli import main
+from auvdock.errors import ScenarioError
 from auvdock.models import models_dir
+from auvdock.scenarios import load_scenario
 
 CORPUS = Path(__file__).resolve().parents[1] / "data" / "bad_scenarios"
 EXPECTED = [line.split("\t") for line in (CORPUS / "expected.tsv").read_text().splitlines() if not line.startswith("#")]
@@ -476,10 +478,12 @@ def cpu_deadline(seconds: float):
         signal.signal(signal.SIGPROF, old)
 
 
-def test_the_corpus_has_40_hostile_files_all_listed():
+def test_the_corpus_files_are_all_listed_and_counted_in_the_docs():
     listed = {row[0] for row in EXPECTED}
     present = {p.name for p in CORPUS.iterdir()} - {"expected.tsv"}
     assert listed == present and len(listed) >= 40
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "cli.md").read_text()
+    assert f"the {len(listed)} hostile\nscenario files of tests/data/bad_scenarios/" in docs
 
 
 @pytest.mark.parametrize("name, code, key, why", EXPECTED, ids=[row[0] for row in EXPECTED])
@@ -493,6 +497,22 @@ def test_hostile_scenario_file(tmp_path, capsys, name, code, key, why):
     if status == 2:
         assert str(path) in line and (f": {key}:" in line or not key), line
         assert not out.exists()
+
+
+SAYS = {  # what a line says, where a key alone would not show it true (hostile review 4, D12, D14)
+    "contra_surge_limit_denormal.toml": "limits.Tu_max: 4.94066e-324 N is below the surge drag at dock.u = 0.4 m/s (5.66 N, Eq. 3)",
+    "contra_hazard_just_below_seabed.toml": "(z = 30.000001 m, seabed.depth = 30 m)",
+    "range_sonar_beams_h_huge.toml": "sonar.beams_h: must lie in [1, 1024], got 1e+22",
+    "contra_start_u_negative.toml": "start.u: surge speed u = -0.3 m/s must be > 0",
+    "syntax_byte_order_mark.toml": "toml: the file starts with a byte-order mark (BOM): save it as UTF-8 without BOM",
+}
+
+
+@pytest.mark.parametrize("name", sorted(SAYS))
+def test_the_refusal_says_what_is_wrong(name):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(CORPUS / name)
+    assert SAYS[name] in str(err.value)
 
 
 @pytest.mark.slow

@@ -50,8 +50,10 @@ def tables_with(key: str, value: float) -> tuple[dict, str]:
         given = {"model": CURRENT[name], "x": 0.25, "y": 0.25} if name in CURRENT else given
     if table == "usbl" and name in ("range_sigma", "bearing_sigma_deg"):
         given["error"] = "range_bearing"
+    if table == "usbl" and name in ("outlier_range", "outlier_bearing_deg"):
+        given["outlier"] = 0.05
     if table == "navigation":
-        given["dvl_max_altitude"] = 50.0
+        given["dvl_max_altitude"] = 20.0  # below the seabed (30 m): the DVL can lose lock, drift is read
     if table == "model":  # light linear drags: the time constants m/|Xu|, m/|Zw|, Iz/|Nr| stay above a control period
         given |= {"Xu": -0.01, "Zw": -0.01, "Nr": -0.01}
     t[table] = {**given, name: value}
