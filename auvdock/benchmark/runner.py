@@ -27,7 +27,7 @@ from typing import TextIO
 from ..campaign import Campaign, CampaignResult, Existing, run_campaign
 from ..campaign.draws import toml_text, trial_list
 from ..campaign.executor import check_workers, dask_client, scheduler_address
-from ..campaign.store import Store, check_campaign_folder
+from ..campaign.store import LOCK, FolderLock, Store, check_campaign_folder, check_not_in_a_campaign
 from ..errors import FieldError, InputError, OptionError
 from ..files import atomic_path, check_folder, check_writable
 from ..guidance import planners as registry
@@ -96,9 +96,12 @@ def _check_folder(bench: Benchmark, resume: bool) -> None:
     """The folder before any work: every file the benchmark writes can be written, and it
     holds nothing a benchmark did not make (a new benchmark: a new or empty folder)."""
     meta = bench.out / "benchmark.json"
-    held = os.path.lexists(meta) or os.path.lexists(bench.out / "campaigns")
+    held = os.path.lexists(meta)  # without its record a folder holds no benchmark (a campaigns/ alone is not one)
+    if resume and not held:
+        raise FieldError("benchmark", "resume", f"{bench.out} holds no benchmark to resume (no benchmark.json)")
+    check_not_in_a_campaign(bench.out, "benchmark")
     try:
-        check_folder("out", bench.out, ("benchmark.json", *FILES), ("conditions", "campaigns"), held)
+        check_folder("out", bench.out, ("benchmark.json", *FILES), ("conditions", "campaigns"), held, LOCK)
         for c in bench.conditions:
             if c.changes_scenario:
                 check_writable("out", Path(bench.scenario_arg(c)))
@@ -111,20 +114,18 @@ def _check_folder(bench: Benchmark, resume: bool) -> None:
                     raise FieldError("benchmark", "out", f"{path} is a symbolic link: a benchmark writes its campaigns in its own folder only")
             check_campaign_folder(bench.campaign_dir(p, c))
     if not held:
-        if resume:
-            raise FieldError("benchmark", "resume", f"{bench.out} holds no benchmark to resume (no benchmark.json)")
         return
     if not resume:
         raise FieldError("benchmark", "out", f"{bench.out} already holds a benchmark: resume it, or choose another folder")
     try:
         old = json.loads(meta.read_text())
-    except (ValueError, OSError) as err:
+    except (ValueError, OSError, RecursionError) as err:
         raise FieldError("benchmark", "resume", f"{meta} is not a benchmark's record ({type(err).__name__})") from None
+    if not isinstance(old, dict):
+        raise FieldError("benchmark", "resume", f"{meta} is not a benchmark's record (a JSON {type(old).__name__})")
     for key, value in bench.identity().items():
-        if not isinstance(old, dict) or old.get(key) != value:
-            raise FieldError(
-                "benchmark", "out", f"{bench.out} holds another benchmark ({key} {old.get(key) if isinstance(old, dict) else None!r}, not {value!r})"
-            )
+        if old.get(key) != value:
+            raise FieldError("benchmark", "out", f"{bench.out} holds another benchmark ({key} {old.get(key)!r}, not {value!r})")
 
 
 def _campaigns(bench: Benchmark) -> dict[tuple[str, str], Campaign]:
@@ -164,20 +165,25 @@ def run_benchmark(
 
     address = scheduler_address(scheduler, workers)
     n_workers = check_workers(workers)
-    _check_folder(bench, resume)
-    cluster = contextlib.ExitStack()
-    with _undone_on_refusal(bench):  # nothing of this invocation's is left behind on a refusal
-        campaigns = _campaigns(bench)
-        with atomic_path(bench.out / "benchmark.json") as tmp:
-            tmp.write_text(json.dumps({**bench.identity(), "planners": list(bench.planners), "conditions": [c.name for c in bench.conditions]}, indent=1))
-        wall0 = time.perf_counter()
-        try:
-            client = cluster.enter_context(dask_client(n_workers, address))  # FieldError: the scheduler cannot be reached
-        except KeyboardInterrupt:
-            client = None
-    results, stopped = _fly(campaigns, cluster, client, progress, campaign_figures)
-    scores = [_scored(bench, p, c, results[(p, c.name)]) for c in bench.conditions for p in bench.planners if (p, c.name) in results]
-    files = write_report(bench, scores, results)
+    _check_folder(bench, resume)  # before the lock makes the folder
+    lock = FolderLock(bench.out, "benchmark")  # held to the report's last file: one benchmark a folder
+    try:
+        _check_folder(bench, resume)  # again, locked: another benchmark may have begun meanwhile
+        cluster = contextlib.ExitStack()
+        with _undone_on_refusal(bench):  # nothing of this invocation's is left behind on a refusal
+            campaigns = _campaigns(bench)
+            with atomic_path(bench.out / "benchmark.json") as tmp:
+                tmp.write_text(json.dumps({**bench.identity(), "planners": list(bench.planners), "conditions": [c.name for c in bench.conditions]}, indent=1))
+            wall0 = time.perf_counter()
+            try:
+                client = cluster.enter_context(dask_client(n_workers, address))  # FieldError: the scheduler cannot be reached
+            except KeyboardInterrupt:
+                client = None
+        results, stopped = _fly(campaigns, cluster, client, progress, campaign_figures)
+        scores = [_scored(bench, p, c, results[(p, c.name)]) for c in bench.conditions for p in bench.planners if (p, c.name) in results]
+        files = write_report(bench, scores, results)
+    finally:
+        lock.release(os.path.exists(bench.out / "benchmark.json"))
     return BenchmarkResult(bench, scores, results, stopped, files, time.perf_counter() - wall0)
 
 

@@ -132,13 +132,12 @@ class Store:
     def __init__(self, campaign: Campaign, existing: Existing = Existing.REFUSE, trials: list[Trial] | None = None, lock: bool = True):
         self.c, self.out = campaign, campaign.out
         self.rows_file, self.paths_file = self.out / "trials.jsonl", self.out / "paths.jsonl"
-        self._lock: int | None = None
+        self._lock: FolderLock | None = None
+        if existing is Existing.RESUME and not holds_campaign(self.out):  # said before what else the folder holds
+            raise FieldError("campaign", "resume", f"{self.out} holds no campaign (no campaign.json): nothing to resume or report")
         check_campaign_folder(self.out)
-        made = not os.path.lexists(self.out)
-        self._created = self._made = False
         if lock:  # lock=False: a check only, before any work (nothing is created)
-            self._lock, self._created = _lock(self.out)
-            self._made = made
+            self._lock = FolderLock(self.out, "campaign")
         try:
             self.resumed = self._check(existing)
             self.trials = {t.trial: t for t in (trials if trials is not None else draw_trials(campaign))}
@@ -157,18 +156,11 @@ class Store:
         self.close()
 
     def close(self) -> None:
-        """Release the folder's lock. The lock file stays (removing it could race another
-        campaign), unless this store created it and nothing was begun (a refusal, a
-        Ctrl-C before the cluster was up): then it goes, and the folder if made here."""
-        if self._lock is None:
-            return
-        if self._created and not self.begun:
-            with contextlib.suppress(OSError):
-                os.unlink(self.out / LOCK)
-                if self._made:
-                    os.rmdir(self.out)
-        os.close(self._lock)
-        self._lock = None
+        """Release the folder's lock (FolderLock.release: its file and the folder go only
+        if made here and nothing was begun: a refusal, a Ctrl-C before the cluster was up)."""
+        if self._lock is not None:
+            self._lock.release(self.begun)
+            self._lock = None
 
     def _check(self, existing: Existing) -> bool:
         """Whether the folder holds this campaign to resume; refuses what the mode forbids."""
@@ -185,12 +177,15 @@ class Store:
             old = json.loads(meta.read_text())
         except (ValueError, OSError, RecursionError) as err:
             raise FieldError("campaign", "resume", f"{meta} is not a campaign's record ({type(err).__name__}); start again in another folder") from None
+        if not isinstance(old, dict):
+            raise FieldError("campaign", "resume", f"{meta} is not a campaign's record (a JSON {type(old).__name__}); start again in another folder")
         for key, value in self.c.identity().items():
             if key == "scenario":  # its spelling: the campaign is its content's (scenario_sha256)
                 continue
-            if not isinstance(old, dict) or old.get(key) != value:
-                was = old.get(key) if isinstance(old, dict) else None
-                raise FieldError("campaign", "out", f"{self.out} holds another campaign ({key} {was!r}, not {value!r}); choose another folder")
+            was = old.get(key, "idvd" if key == "method" else None)  # an IDVD campaign's record names no method
+            if was != value:
+                said = f"{was!r} (the default)" if key == "method" and "method" not in old else repr(was)
+                raise FieldError("campaign", "out", f"{self.out} holds another campaign ({key} {said}, not {value!r}); choose another folder")
         return True
 
     def _read_rows(self) -> list[dict]:
@@ -269,6 +264,7 @@ def check_campaign_folder(out: Path) -> None:
     holds nothing a campaign did not make (a new campaign: nothing but a lock left behind)."""
     if out.exists() and not out.is_dir():
         raise FieldError("campaign", "out", f"{out} is not a directory")
+    check_not_in_a_campaign(out)
     links = [name for name in OWN if os.path.islink(out / name)]
     if links:
         raise FieldError("campaign", "out", f"{out / links[0]} is a symbolic link: a campaign writes its files in its own folder only")
@@ -283,26 +279,49 @@ def check_campaign_folder(out: Path) -> None:
                 raise FieldError("campaign", "out", f"{odd} is not a regular file: a campaign writes its trials' files there")
 
 
+def check_not_in_a_campaign(out: Path, owner: str = "campaign") -> None:
+    """FieldError `out` when `out` lies in a campaign's own scenarios/ or rrd/ (they hold its
+    trials' files only: a folder made there breaks that campaign's --resume and --report)."""
+    path = Path(os.path.realpath(out))  # a link into such a folder too
+    for inner in (path, *path.parents):
+        if inner.name in OWN_FOLDERS and holds_campaign(inner.parent):
+            why = f"{out} is inside {inner}, where the campaign in {inner.parent} keeps its trials' files: choose a folder outside it"
+            raise FieldError(owner, "out", why)
+
+
 def _points(xyz) -> bool:
     return isinstance(xyz, list) and all(isinstance(p, list) and len(p) == 3 and all(_number(v) and v is not None for v in p) for p in xyz)
 
 
-def _lock(out: Path) -> tuple[int, bool]:
-    """An exclusive lock on the campaign folder (created if missing): (the lock's
-    descriptor, whether its file was created here); FieldError when another campaign holds it."""
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / LOCK
-    created = not os.path.lexists(path)
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
-    except OSError as err:
-        raise FieldError("campaign", "out", f"cannot lock {path}: {err.strerror or err}") from None
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError as err:
-        os.close(fd)
-        if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            why = f"{out} is in use by another campaign (it holds {path}): wait for it to end, or choose another folder"
-            raise FieldError("campaign", "out", why) from None
-        raise FieldError("campaign", "out", f"cannot lock {path}: {err.strerror or err}") from None
-    return fd, created
+class FolderLock:
+    """An exclusive `flock` on DIR/.auvdock.lock (the folder and the file created if
+    missing), so two commands never write one output folder: a campaign's, a benchmark's.
+    FieldError(`owner`, "out") when another process (or another open in this one) holds it."""
+
+    def __init__(self, out: Path, owner: str):
+        self.out, self.path = out, out / LOCK
+        self.made = not os.path.lexists(out)
+        out.mkdir(parents=True, exist_ok=True)
+        self.created = not os.path.lexists(self.path)
+        try:
+            self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
+        except OSError as err:
+            raise FieldError(owner, "out", f"cannot lock {self.path}: {err.strerror or err}") from None
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as err:
+            os.close(self.fd)
+            if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                why = f"{out} is in use by another {owner} (it holds {self.path}): wait for it to end, or choose another folder"
+                raise FieldError(owner, "out", why) from None
+            raise FieldError(owner, "out", f"cannot lock {self.path}: {err.strerror or err}") from None
+
+    def release(self, begun: bool) -> None:
+        """Unlock. The lock file stays (removing it could race another process), unless it
+        was created here and nothing was `begun`: then it goes, and the folder if made here."""
+        if self.created and not begun:
+            with contextlib.suppress(OSError):
+                os.unlink(self.path)
+                if self.made:
+                    os.rmdir(self.out)
+        os.close(self.fd)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from ..campaign import Campaign
 from ..campaign.executor import check_workers, scheduler_address
+from ..campaign.store import check_not_in_a_campaign
 from ..errors import OptionError, fields_as_options
 from ..files import check_folder
 from .evaluation import SIZES, Context, Sizes, campaigns, check_campaign_folders
@@ -75,6 +76,7 @@ def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
     with fields_as_options():
         check_workers(args.workers)
         scheduler_address(None, args.workers)  # --workers with DASK_SCHEDULER_ADDRESS set: refused now, not after minutes of work
+        check_not_in_a_campaign(out, "reproduce")
         found = campaigns(sizes, args.seed, out)
         folders = tuple(c.out.name for c in found.values())
         names = (*REPORT, *(f"fig{n:02d}.png" for n in FIGURES))
@@ -85,14 +87,20 @@ def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
     return sizes, found
 
 
-def _earlier_reproduction(out: Path) -> bool:
-    """Whether `out` holds a reproduction's report: its report.json is the record one writes
-    (the command, the sizes, the seed), not merely a file of that name."""
+def _record(out: Path) -> dict | None:
+    """`out`'s report.json when it is the record a reproduction writes (the command, the
+    sizes, the seed), not merely a file of that name; else None."""
     try:
         meta = json.loads((out / "report.json").read_text())
-    except (OSError, ValueError):
-        return False
-    return isinstance(meta, dict) and str(meta.get("command", "")).startswith("auvdock reproduce ") and isinstance(meta.get("sizes"), dict) and "seed" in meta
+    except (OSError, ValueError, RecursionError):
+        return None
+    ours = isinstance(meta, dict) and str(meta.get("command", "")).startswith("auvdock reproduce ") and isinstance(meta.get("sizes"), dict) and "seed" in meta
+    return meta if ours else None
+
+
+def _earlier_reproduction(out: Path) -> bool:
+    """Whether `out` holds a reproduction's report, whole or of one figure (its record)."""
+    return _record(out) is not None
 
 
 def command_line(args) -> str:
@@ -168,12 +176,13 @@ def cmd_reproduce(args) -> int:
                 writer.text(f"## {title}")
                 section(ctx, writer)
                 print(f"reproduce: {title}: {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+        wall = time.perf_counter() - wall0
+        meta = {"command": command_line(args), "sizes": sizes.__dict__, "seed": args.seed, "wall_s": wall, "figures": writer.figures}
         if args.figure is None:
-            wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-            (staging / "report.md").write_text("\n".join(_header(args, ctx, wall, cpu) + writer.lines))
-            meta = {"command": command_line(args), "sizes": sizes.__dict__, "seed": args.seed, "wall_s": wall}
-            meta |= {"figures": writer.figures, "tables": writer.tables}
-            (staging / "report.json").write_text(json.dumps(meta, indent=1))
+            (staging / "report.md").write_text("\n".join(_header(args, ctx, wall, time.process_time() - cpu0) + writer.lines))
+            (staging / "report.json").write_text(json.dumps(meta | {"tables": writer.tables}, indent=1))
+        elif "tables" not in (_record(out) or {}):  # a whole report's record stays; else this run's is the folder's
+            (staging / "report.json").write_text(json.dumps(meta | {"command": f"{command_line(args)} --figure {args.figure}"}, indent=1))
         moved = _publish(staging, out)
     finally:
         shutil.rmtree(staging, ignore_errors=True)

@@ -45,11 +45,11 @@ def a_benchmark(out: Path) -> Path:
     return out
 
 
-def refused(argv: list[str], folder: Path, capsys, *said: str) -> None:
+def refused(argv: list[str], folder: Path, capsys, *said: str, option: str = "--out") -> None:
     before = snapshot(folder)
     assert main(argv) == 2
     lines = capsys.readouterr().err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("auvdock: --out: ") and all(s in lines[0] for s in said), lines
+    assert len(lines) == 1 and lines[0].startswith(f"auvdock: {option}: ") and all(s in lines[0] for s in said), lines
     assert snapshot(folder) == before
 
 
@@ -78,7 +78,8 @@ def test_montecarlo_refuses_a_folder_holding_files_it_did_not_make(tmp_path, cap
     else:
         (out / "report.md").write_text("# a reproduction")
     refused(montecarlo(out), tmp_path, capsys, f"{out} holds files this command did not make")
-    refused(montecarlo(out, "--resume"), tmp_path, capsys)  # not a campaign to resume either
+    # the user asked to resume: what is missing is said first (was: 'holds files this command did not make')
+    refused(montecarlo(out, "--resume"), tmp_path, capsys, f"{out} holds no campaign (no campaign.json): nothing to resume", option="--resume")
 
 
 def test_montecarlo_report_of_no_campaign_names_report(tmp_path, capsys):
@@ -96,7 +97,35 @@ def test_benchmark_refuses_a_folder_holding_files_it_did_not_make(tmp_path, caps
     else:
         a_campaign(out)
     refused(benchmark(out), tmp_path, capsys, f"{out} holds files this command did not make")
-    refused(benchmark(out, "--resume"), tmp_path, capsys)
+    refused(benchmark(out, "--resume"), tmp_path, capsys, f"{out} holds no benchmark to resume (no benchmark.json)", option="--resume")
+
+
+def test_benchmark_without_its_record_holds_no_benchmark(tmp_path, capsys):
+    """A campaigns/ folder and a benchmark.md without benchmark.json: a new benchmark is
+    refused as any foreign folder (was: 'already holds a benchmark: resume it', and the resume
+    then 'benchmark.json is not a benchmark's record (FileNotFoundError)')."""
+    out = tmp_path / "bu"
+    (out / "campaigns").mkdir(parents=True)
+    (out / "benchmark.md").write_text("m")
+    refused(benchmark(out), tmp_path, capsys, f"{out} holds files this command did not make (benchmark.md and 1 more)")
+    refused(benchmark(out, "--resume"), tmp_path, capsys, "holds no benchmark to resume (no benchmark.json)", option="--resume")
+
+
+@pytest.mark.parametrize("command", ["montecarlo", "benchmark"])
+def test_a_record_that_is_json_but_no_object_is_named_so(tmp_path, capsys, command):
+    """'[1, 2]' as benchmark.json or '"x"' as campaign.json: not a record (was: 'holds another
+    benchmark (suite_version None, not 3)')."""
+    out = a_campaign(tmp_path / "mc") if command == "montecarlo" else a_benchmark(tmp_path / "b")
+    record = out / ("campaign.json" if command == "montecarlo" else "benchmark.json")
+    record.write_text("[1, 2]")
+    argv = montecarlo(out, "--resume") if command == "montecarlo" else benchmark(out, "--resume")
+    refused(argv, tmp_path, capsys, f"{record} is not a {command.replace('montecarlo', 'campaign')}'s record (a JSON list)", option="--resume")
+
+
+def test_another_method_names_the_default(tmp_path, capsys):
+    """A campaign made without --method resumed with --method baseline: 'method None' was said."""
+    out = a_campaign(tmp_path / "mc")
+    refused(montecarlo(out, "--resume", "--method", "baseline"), tmp_path, capsys, "holds another campaign (method 'idvd' (the default), not 'baseline')")
 
 
 @pytest.mark.parametrize(
@@ -220,3 +249,87 @@ def test_benchmark_refuses_a_link_inside_its_campaigns(tmp_path, capsys, level):
         (out / "campaigns" / "idvd" / "nominal").symlink_to(other)
         link = out / "campaigns" / "idvd" / "nominal"
     refused(benchmark(out, "--resume"), tmp_path, capsys, f"{link} is a symbolic link")
+
+
+def test_benchmark_refuses_a_folder_another_benchmark_holds(tmp_path, capsys):
+    """Two benchmarks started together on one new folder both exited 0, the second resuming
+    the first's campaigns and replacing its report (hostile review 4, D7). The folder's lock
+    is held here by this process (an flock refuses a second open as another process's)."""
+    from auvdock.campaign.store import LOCK, FolderLock
+
+    out = tmp_path / "b"
+    lock = FolderLock(out, "benchmark")
+    try:
+        refused(benchmark(out), tmp_path, capsys, f"{out} is in use by another benchmark (it holds {out / LOCK})")
+    finally:
+        lock.release(begun=False)
+    assert not out.exists()  # a lock that began nothing goes with its folder
+
+
+def test_a_folder_made_by_the_first_benchmark_refuses_the_second(tmp_path, capsys, monkeypatch):
+    """The lock is checked again once held: a benchmark that got the lock after another had
+    written benchmark.json (both passed the first check) is refused as a new benchmark is."""
+    import auvdock.benchmark.runner as runner
+
+    out = tmp_path / "b"
+    real = runner.FolderLock
+
+    def late(folder, owner):  # the other benchmark begins between the first check and the lock
+        a_benchmark(folder)
+        return real(folder, owner)
+
+    monkeypatch.setattr(runner, "FolderLock", late)
+    assert main(benchmark(out)) == 2
+    assert capsys.readouterr().err.strip() == f"auvdock: --out: {out} already holds a benchmark: resume it, or choose another folder"
+
+
+@pytest.mark.parametrize("command", ["montecarlo", "benchmark", "reproduce"])
+@pytest.mark.parametrize("inside", ["rrd", "rrd/x", "scenarios/x", "link"])
+def test_no_output_folder_inside_a_campaigns_own_folders(tmp_path, capsys, command, inside):
+    """A new campaign in mc/rrd (or any output under mc/scenarios) made mc unreadable: its
+    --report and --resume then refused 'mc/rrd/scenarios is not a regular file' (D8)."""
+    mc = a_campaign(tmp_path / "mc")
+    (mc / "rrd").mkdir()
+    out = mc / inside
+    if inside == "link":
+        out = tmp_path / "link"
+        out.symlink_to(mc / "rrd")
+    argv = {
+        "montecarlo": montecarlo(out),
+        "benchmark": benchmark(out),
+        "reproduce": ["reproduce", "--tiny", "--workers", "1", "--out", str(out)],
+    }[command]
+    where = mc / ("rrd" if inside in ("rrd", "rrd/x", "link") else "scenarios")
+    refused(argv, tmp_path, capsys, f"{out} is inside {where}, where the campaign in {mc} keeps its trials' files")
+    assert main(montecarlo(mc, "--report")) == 1  # the outer campaign still reports (its trial not run)
+
+
+def test_a_one_figure_reproduction_runs_again_in_its_own_folder(tmp_path, capsys, monkeypatch):
+    """`reproduce --figure N --out DIR` twice: the second was refused 'holds files this
+    command did not make (fig04.png)' (D10). Its record now says the folder is a
+    reproduction's; a whole reproduction then goes there too, and replaces the record. The
+    section is a stand-in that copies a PNG (the figure's drawing is test_reproduce's)."""
+    import auvdock.reproduce.command as command
+    from auvdock.reproduce.command import _check, _record
+
+    png = tmp_path / "drawn.png"
+    png.write_bytes(b"\x89PNG stand-in")
+    monkeypatch.setattr(command, "SECTIONS", (("stand-in", lambda ctx, w: w.figure(4, lambda: png), (4,)),))
+    out = tmp_path / "rf"
+    argv = ["reproduce", "--tiny", "--workers", "1", "--figure", "4", "--out", str(out)]
+    for _ in range(2):
+        assert main(argv) == 0
+        assert sorted(p.name for p in out.iterdir()) == ["fig04.png", "report.json"]
+        record = _record(out)
+        assert record is not None and record["command"].endswith(" --tiny --figure 4") and record["figures"] == ["fig04.png"]
+    capsys.readouterr()
+    (out / "notes.txt").write_text("mine")  # the user's file beside a reproduction's is left alone
+    _check(argparse_namespace(out, figure=None))  # a whole reproduction into it passes the check
+    (out / "report.json").write_text(json.dumps({**record, "tables": {}}))  # a whole report's record
+    assert main(argv) == 0 and json.loads((out / "report.json").read_text())["tables"] == {}  # kept, not replaced
+
+
+def argparse_namespace(out: Path, figure: int | None):
+    import argparse
+
+    return argparse.Namespace(tiny=True, quick=False, figure=figure, out=str(out), workers=1, seed=0)
