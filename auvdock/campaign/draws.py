@@ -56,13 +56,14 @@ from ..guidance.planners import check_nodes
 from ..scenarios import load_scenario, read_tables
 from ..seeds import check_seeds
 from ..sim.vehicle import GROUPS
-from .sweep import Axis, check_axes, point_tables, points
+from .sweep import Axis, check_axes, point_tables, point_text, point_values, points
 
 MAX_TRIALS = 10_000
 """Per set. Each trial is drawn, validated by the scenario loader and (when it changes the
-scenario) written as a scenario file before any trial runs: 0.28 ms of CPU to draw and
-check a trial (benchmarks/bench_campaign_draws.py: 20,000 trials of `both` in 5.6 s, one
-progress line every CHECK_STEP) and about 1 kB of file; a trial then flies about 1 s of CPU. A larger campaign is several: trial k runs
+scenario) written as a scenario file before any trial runs: 0.3 ms of CPU to draw and
+check a trial (benchmarks/bench_campaign_draws.py: 20,000 trials of `both` in 6.1 s, a
+100 x 100 sweep's 10,000 in 3.8 s; one progress line every CHECK_STEP) and about 1 kB of
+file; a trial then flies about 1 s of CPU. A larger campaign is several: trial k runs
 with seed S + k, so campaigns with seeds 0, 10000, 20000, ... never share a trial."""
 CHECK_STEP = 2_000  # trials validated between two progress lines
 PAPER_HYDRO = 0.1  # Sec. 5.2: "a 10% variation (uncertainty) applied to hydrodynamic coefficients"
@@ -92,6 +93,7 @@ class DrawSet:
     drawn: str = ""  # what the trial's scenario file says was drawn, e.g. "[start] x, y, z, psi_deg"
     hydro: float = PAPER_HYDRO  # the default half-width of the coefficient factors
     columns: tuple[str, ...] = ()  # dotted keys of the trial's tables copied into its row
+    refused: Callable[[dict], str] | None = None  # why a draw of these tables may be refused ("": nothing to add), said with the refusal
 
 
 SETS: dict[str, DrawSet] = {}
@@ -343,9 +345,9 @@ def draw_trial(c: Campaign, set_name: str, index: int, trial: int) -> Trial:
     columns = {}
     if set_name == SWEEP:
         tables = point_tables(copy.deepcopy(c.tables), c.sweep, point)
-        columns = {"point": point, **{a.column: v for a, v in zip(c.sweep, points(c.sweep)[point], strict=True)}}
-        drawn = ", ".join(f"{a.key} = {v!r}" for a, v in zip(c.sweep, points(c.sweep)[point], strict=True))
-        header = f"# trial {trial} of `auvdock montecarlo {c.scenario} {' '.join('--sweep ' + a.as_text() for a in c.sweep)} --seed {c.seed}`: {drawn}"
+        columns = {"point": point, **{a.column: v for a, v in zip(c.sweep, point_values(c.sweep, point), strict=True)}}
+        flags = " ".join("--sweep " + a.as_text() for a in c.sweep)
+        header = f"# trial {trial} of `auvdock montecarlo {c.scenario} {flags} --seed {c.seed}`: {point_text(c.sweep, point)}"
     elif spec.draw is not None:
         tables = spec.draw(rng, copy.deepcopy(c.tables), c)
         header = f"# trial {trial} of `auvdock montecarlo {c.scenario} --set {c.set} --seed {c.seed}`: {spec.drawn} drawn"
@@ -374,5 +376,11 @@ def trial_list(c: Campaign, progress: Callable[[int, int], None] | None = None) 
         try:
             load_scenario(t.tables, t.scenario_name)
         except ScenarioError as err:
-            raise ScenarioError(c.scenario, "montecarlo", f"trial {t.trial}'s draw is not a valid scenario ({err.key}: {err.why})") from None
+            if t.set == SWEEP:  # the values are the sweep's, not the file's
+                at = point_text(c.sweep, t.index // c.trials)
+                raise FieldError("campaign", "sweep", f"at {at} the scenario is not valid ({err.key}: {err.why})") from None
+            spec = SETS[t.set]
+            hint = spec.refused(c.tables) if spec.refused is not None else ""
+            hint = f"; {hint}" if hint else ""
+            raise ScenarioError(c.scenario, "montecarlo", f"trial {t.trial}'s draw is not a valid scenario ({err.key}: {err.why}){hint}") from None
     return trials

@@ -112,10 +112,25 @@ def points(axes: tuple[Axis, ...]) -> list[tuple[float, ...]]:
     return list(itertools.product(*(a.values for a in axes)))
 
 
+def point_values(axes: tuple[Axis, ...], point: int) -> tuple[float, ...]:
+    """`points(axes)[point]` without building the grid (a campaign draws each of its up to
+    10,000 trials' points: building the grid for each was quadratic, 29 s for 10,000)."""
+    out = []
+    for a in reversed(axes):  # the last key the faster
+        point, i = divmod(point, a.count)
+        out.append(a.values[i])
+    return tuple(reversed(out))
+
+
+def point_text(axes: tuple[Axis, ...], point: int) -> str:
+    """`dock.y = 0.5, dock.x = 12.0` (floats as repr: exact)."""
+    return ", ".join(f"{a.key} = {v!r}" for a, v in zip(axes, point_values(axes, point), strict=True))
+
+
 def point_tables(tables: dict, axes: tuple[Axis, ...], point: int) -> dict:
     """A copy of `tables` with the keys at grid point `point`."""
     out = dict(tables)
-    for a, v in zip(axes, points(axes)[point], strict=True):
+    for a, v in zip(axes, point_values(axes, point), strict=True):
         table, name = _split(a.key)
         if table is None:
             out[name] = v

@@ -11,7 +11,7 @@ import pytest
 
 from auvdock.campaign import Campaign
 from auvdock.campaign.draws import trial_list
-from auvdock.campaign.sweep import nominal, parse_axis
+from auvdock.campaign.sweep import nominal, parse_axis, point_values, points
 from auvdock.cli import main
 from auvdock.scenarios import load_scenario
 from auvdock.stats import wilson
@@ -49,7 +49,7 @@ def test_a_two_key_grid_flies_the_same_seeds_at_every_point():
         (["dock.y"], "needs KEY=START:STOP:COUNT"),
         (["dock.y=0:1:3", "dock.x=0:1:3", "dock.z=5:6:3"], "at most 2 keys"),
         (["dock.y=0:1:3", "dock.y=1:2:3"], "sweeps dock.y twice"),
-        (["T=0:30:3"], "trial 0's draw is not a valid scenario"),
+        (["T=0:30:3"], "--sweep: at T = 0.0 the scenario is not valid (T: "),
     ],
 )
 def test_bad_sweeps_are_refused_before_any_trial(tmp_path, capsys, sweeps, says):
@@ -59,6 +59,26 @@ def test_bad_sweeps_are_refused_before_any_trial(tmp_path, capsys, sweeps, says)
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and says in err, err
     assert not out.exists()
+
+
+def test_a_grid_point_is_found_by_its_index():
+    axes = (parse_axis("current.x=-0.1:0.1:3"), parse_axis("dock.y=0:3:4"))
+    assert [point_values(axes, i) for i in range(12)] == points(axes)
+    assert [point_values(axes[1:], i) for i in range(4)] == points(axes[1:])
+
+
+def test_a_sweep_whose_point_leaves_a_key_unread_is_refused_naming_the_point(tmp_path, capsys):
+    """usbl.outlier swept from 0 with the file's outlier_range: at 0 nothing reads it, so
+    that trial's scenario file would be refused by `auvdock run`; the sweep names the point."""
+    scenario = tmp_path / "u.toml"
+    scenario.write_text(SHORT.read_text() + "\n[usbl]\noutlier = 0.05\noutlier_range = 40.0\n")
+    out = tmp_path / "sw"
+    assert main(["montecarlo", str(scenario), "--sweep", "usbl.outlier=0:0.1:3", "--trials", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("auvdock: --sweep: at usbl.outlier = 0.0 the scenario is not valid (usbl.outlier_range: is read only with outlier > 0"), err
+    assert len(err.splitlines()) == 1 and not out.exists()
+    axes = (parse_axis("usbl.outlier=0.01:0.1:3"),)
+    assert len(trial_list(Campaign.create(str(scenario), None, trials=1, out="/nonexistent/sw", sweep=axes))) == 3
 
 
 @pytest.mark.slow
