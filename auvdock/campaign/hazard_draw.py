@@ -25,7 +25,14 @@ missed Eq. (67) by a depth lag at T (0.6-1.4 m) and one met the net 3 m above it
 depth; at 10 N those four docked or held clear.
 
 A draw that the scenario loader refuses (a hazard over the start or the funnel) is bad
-input: the campaign says so before any trial runs. The depth is clipped to the water
+input: the campaign says so before any trial runs, and names the route's length when it
+is under `ROUTE_M` = 30 m. The draw is made for an approach of about 100 m (the built-in
+scenarios' are 65 to 132 m): a hazard reaches up to 6.5 m from its centre, placed 15% of
+the way from the start and 20% from the DS at the nearest. Measured (`trial_list` of
+seeds 0, 1000 and 4000, 200 trials each, tests/data/short.toml with the DS moved to x = L):
+on a 12 m route 98 of 600 draws are refused, 25 m 6, 30 m and more none. Decision: the
+draw is not scaled to a short route (a wreck or a net does not shrink with the approach,
+and the offline draws stay as they are); the refusal says why. The depth is clipped to the water
 column, so that the loader's depth rule (a centre between the surface and the seabed)
 always holds: every hazard's centre stays `CLEARANCE` = 1 m below the surface and 1 m
 above the seabed (`[seabed] depth`; mid-water in a column shallower than 2 m). Decision: a
@@ -45,6 +52,7 @@ from .draws import Campaign, DrawSet, register
 SHAPES = ("sphere", "box", "capsule", "sheet")
 TW_MAX = 10.0  # N, the heave thrust a hazards trial plans with (module docstring)
 CLEARANCE = 1.0  # m, a hazard centre's least distance from the surface and the seabed
+ROUTE_M = 30.0  # m, the shortest route no measured draw was refused on (module docstring)
 
 
 def _in_water(z: float, seabed: float) -> float:
@@ -84,6 +92,22 @@ def draw_hazards(rng: np.random.Generator, tables: dict, c: Campaign) -> dict:
     return {**tables, "limits": limits, "sonar": dict(tables.get("sonar", {})), "hazards": [*tables.get("hazards", []), *hazards]}
 
 
+def _refused(tables: dict) -> str:
+    """What the refusal of a draw adds: the route's length when it is short."""
+    length = math.dist(*([float(tables[end][k]) for k in ("x", "y", "z")] for end in ("start", "dock")))
+    if length >= ROUTE_M:
+        return ""
+    made = "the hazards draw is made for a route of about 100 m (hazards up to 13 m long, 15-80% of the way along)"
+    return f"{made}: this one is {length:.3g} m, under the {ROUTE_M:g} m from which no measured draw was refused"
+
+
 register(
-    DrawSet("hazards", 5, "1-4 uncharted hazards of random shape and size on or beside the route, found by the sonar", draw_hazards, "[[hazards]], [sonar]")
+    DrawSet(
+        "hazards",
+        5,
+        "1-4 uncharted hazards of random shape and size on or beside the route, found by the sonar",
+        draw_hazards,
+        "[[hazards]], [sonar]",
+        refused=_refused,
+    )
 )

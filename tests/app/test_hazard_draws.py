@@ -5,9 +5,11 @@ the seabed), and the clip changes nothing but the depth of a hazard drawn deeper
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from auvdock.campaign import Campaign, hazard_draw
 from auvdock.campaign.draws import trial_list
+from auvdock.errors import ScenarioError
 from auvdock.scenarios import read_tables
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -50,3 +52,18 @@ def test_a_column_too_shallow_for_the_clearance_puts_hazards_mid_water():
     clip = hazard_draw._in_water
     assert clip(0.2, 1.5) == 0.75 and clip(5.0, 1.5) == 0.75
     assert clip(0.2, 30.0) == 1.0 and clip(31.0, 30.0) == 29.0 and clip(7.25, 30.0) == 7.25
+
+
+def test_a_short_route_is_refused_naming_its_length(tmp_path):
+    """The draw is made for a route of about 100 m: on short.toml's 12 m some hazards land
+    on the funnel or the start, and the refusal says the route is short (was: the loader's
+    'overlaps the docking station' alone, as if the file were wrong). From 30 m the 200
+    draws of seed 0 are all valid and nothing is added (ROUTE_M, the module's measurement)."""
+    with pytest.raises(ScenarioError) as err:
+        trial_list(Campaign.create(str(SHORT), "hazards", trials=20, seed=0, out=tmp_path / "never"))
+    assert "trial 0's draw is not a valid scenario (hazards[1]: overlaps the docking station" in str(err.value)
+    assert str(err.value).endswith("this one is 12.2 m, under the 30 m from which no measured draw was refused")
+    path = tmp_path / "thirty.toml"
+    path.write_text(SHORT.read_text().replace("x = 12.0", "x = 30.0").replace("T = 30.0", "T = 120.0"))
+    assert len(trial_list(Campaign.create(str(path), "hazards", trials=200, seed=0, out=tmp_path / "never"))) == 200
+    assert hazard_draw._refused(read_tables(str(path))[2]) == ""
