@@ -47,20 +47,43 @@ Thrust in `speed` mode (T = kT n|n| - kTa |n| u_a): a propeller's thrust falls w
 advance speed u_a through the water along its axis (a K_T(J) falling linearly with the
 advance ratio J; the vehicle table's `J0`, `diameter`, `wake_fraction`, sim/vehicle.py).
 
-Callbacks are process-wide and break later model compiles: install them only inside
-`Hydrodynamics.installed()` (after compiling), which dispatches on the MjData in hand.
-
 The two force routines are compiled (sim/jit.py: numba, scalar code on the MjData's own
 arrays): the physics step costs about a third of what it did with them interpreted.
+
+MuJoCo calls compiled code. Callbacks are process-wide and break later model compiles:
+install them only inside `Hydrodynamics.installed()` (after compiling). The callback is a
+numba cfunc (`_passive`, mjcb_passive's void(const mjModel*, mjData*)) that calls
+`passive_force` with no Python between (a physics step of the offline scenario 19k machine
+instructions fewer than through pybind11 and numba's dispatcher, README). It gets the two
+pointers only, so it finds the MjData in a registry: SLOTS rows of int64 words in this
+process's memory (`jit.SharedTable`) whose address LLVM resolves by a symbol when the code
+is linked, so numba's on-disk cache holds nothing of one process. A slot holds the MjData's
+address (its key; 0 a free slot), the address of its `time`, then per array argument the
+data's address and sizes (the MjData's own arrays, which stay in its buffer for its life,
+the vehicle's vectors and the current's arrays, all kept referenced by the context). An
+MjData in no slot gets no force. Entering writes a slot (its key last) and refuses an
+MjData already installed; leaving clears it (its key first) and, with the last, removes
+the callback. `time` is the one field read from the struct itself: its offset is found
+once a process by setting d.time to two sentinels in turn (`_time_offset`) and checked on
+each MjData (a mismatch raises). Where the probe finds nothing or numba cannot build the
+cfunc, MuJoCo calls the Python `_dispatch` instead, with a RuntimeWarning once
+(`passive_callback()` says which). Both give the same forces bit for bit
+(tests/sim/test_passive_callback.py). Over 400 lines, one module: numba's cache tracks only
+the file of the function it compiles, and the cfunc carries passive_force's code, so it
+sits in passive_force's file, where an edit of the force recompiles it too.
 """
 
 from __future__ import annotations
 
+import ctypes
+import warnings
+
 import mujoco
 import numpy as np
+from numba import types
 
 from .current import OUT, CurrentField, constant_field, current_at
-from .jit import compiled
+from .jit import ARRAY_WORDS, SharedTable, array_words, callback, compiled, grid, matrix, number, vector
 from .vehicle import G, VehicleParams
 
 # the order of the coefficient vector `HydroModel.coef` (diagonal added mass, the two
@@ -238,16 +261,6 @@ def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-# MjData address -> the arguments of `passive_force` for it (its arrays, its vehicle's vectors)
-_HANDLERS: dict[int, tuple] = {}
-
-
-def _dispatch(m, d):
-    args = _HANDLERS.get(d._address)
-    if args is not None:
-        passive_force(*args[0], d.time, args[1])
-
-
 class Hydrodynamics:
     """The passive force of one MjData: hydrodynamics, buoyancy and the added-mass inertia.
 
@@ -286,24 +299,136 @@ class Hydrodynamics:
         return _Installed(self, data)
 
 
+# MuJoCo's passive callback. Compiled: a slot of the registry per installed MjData holds its
+# address (0: a free slot), its time's address, then passive_force's arrays (jit.array_words).
+ARRAY_NDIM = (1, 1, 1, 1, 1, 1, 1, 2, 2, 2, 1, 2, 2, 4, 1)  # qpos ... grid (`arguments`), water
+SLOTS = 32  # MjData with hydrodynamics installed at once
+_AT = tuple(2 + ARRAY_WORDS * j for j in range(len(ARRAY_NDIM)))  # each array's first word
+_REGISTRY = SharedTable("auvdock_passive_registry", SLOTS, _AT[-1] + ARRAY_WORDS)
+_registry = _REGISTRY.table
+_SLOT_OF: dict[int, int] = {}  # MjData address -> its slot
+_FREE = list(range(SLOTS))
+_HANDLERS: dict[int, tuple] = {}  # the Python callback's: MjData address -> passive_force's arguments
+_COMPILED: list = []  # once a process: [(the callback's ctypes pointer, mjData.time's offset) or None]
+_SENTINELS = (-1.2345678901234567e-300, 9.876543210987654e301)
+
+
+def _passive(m, d):
+    """mjcb_passive(const mjModel* m, mjData* d), the pointers as integers: the force of the
+    slot that holds d; none if no slot does."""
+    slots = _registry()
+    for i in range(SLOTS):
+        s = slots[i]
+        if s[0] == d:
+            a = _AT
+            passive_force(
+                vector(s, a[0]), vector(s, a[1]), vector(s, a[2]), vector(s, a[3]), vector(s, a[4]), vector(s, a[5]), vector(s, a[6]),
+                matrix(s, a[7]), matrix(s, a[8]), matrix(s, a[9]), vector(s, a[10]), matrix(s, a[11]), matrix(s, a[12]), grid(s, a[13]),
+                number(s[1]), vector(s, a[14]),
+            )  # fmt: skip
+            return
+
+
+def _dispatch(m, d):
+    """The Python callback (where the compiled one cannot be built)."""
+    args = _HANDLERS.get(d._address)
+    if args is not None:
+        passive_force(*args[0], d.time, args[1])
+
+
+def _time_offset(d) -> int | None:
+    """mjData.time's byte offset in the struct, or None: the one word that follows d.time
+    set to each of two sentinels in turn. The struct is read in 512-byte blocks up to it:
+    the header ends with time, and the struct goes on past it (energy, the buffers' and the
+    arrays' pointers)."""
+    saved = d.time
+    try:
+        for start in range(0, 1 << 20, 512):
+            d.time = _SENTINELS[0]
+            block = np.ctypeslib.as_array((ctypes.c_double * 64).from_address(d._address + start))
+            for i in np.flatnonzero(block == _SENTINELS[0]):
+                d.time = _SENTINELS[1]
+                if block[i] == _SENTINELS[1]:
+                    return start + 8 * int(i)
+                d.time = _SENTINELS[0]
+        return None
+    finally:
+        d.time = saved
+
+
+def _build(d):
+    """(the compiled callback, its ctypes pointer, mjData.time's offset), or None with a warning."""
+    try:
+        offset = _time_offset(d)
+        if offset is None:
+            raise RuntimeError("mjData.time not found in the MjData's memory")
+        compiled_callback = callback(types.void(types.intp, types.intp))(_passive)  # kept: it owns the code
+        return compiled_callback, compiled_callback.ctypes, offset
+    except Exception as e:  # numba's, the probe's: the Python callback still works
+        warnings.warn(f"MuJoCo calls the passive force through Python (the same force, a slower step): {e}", RuntimeWarning, stacklevel=4)
+        return None
+
+
+def _slot_words(d, args) -> np.ndarray | None:
+    """A slot's words for MjData d but its address (its time's address, then the arrays of
+    `args`), or None where this process calls the Python callback."""
+    if not _COMPILED:
+        _COMPILED.append(_build(d))
+    if _COMPILED[0] is None:
+        return None
+    offset = _COMPILED[0][2]
+    saved, d.time = d.time, _SENTINELS[1]
+    found, d.time = ctypes.c_double.from_address(d._address + offset).value, saved
+    if found != _SENTINELS[1]:
+        raise RuntimeError(f"this MjData's time is not at byte {offset} of its struct, as the process's first MjData's was")
+    arrays = (w for a, n in zip((*args[0], args[1]), ARRAY_NDIM, strict=True) for w in array_words(a, n))
+    return np.array([d._address + offset, *arrays], dtype=np.int64)
+
+
+def passive_callback() -> str:
+    """How MuJoCo calls the passive force in this process: 'compiled', 'python' (the
+    compiled callback could not be built: a warning said why), or 'undecided' (no MjData
+    has had hydrodynamics installed yet)."""
+    return "undecided" if not _COMPILED else "python" if _COMPILED[0] is None else "compiled"
+
+
 class _Installed:
     """The context of `Hydrodynamics.installed`: a plain class, cheap enough to enter every
-    control tick."""
+    control tick. The MjData's arrays stay referenced here while a slot may point at them."""
 
-    __slots__ = ("args", "hydro", "key")
+    __slots__ = ("args", "data", "hydro", "key", "words")
 
     def __init__(self, hydro: Hydrodynamics, data):
-        self.hydro, self.key = hydro, data._address
+        self.hydro, self.data, self.key = hydro, data, data._address
         self.args = (hydro.arguments(data), hydro.water)
+        self.words: np.ndarray | bool | None = False  # False: not known until the first entry
 
     def __enter__(self) -> Hydrodynamics:
-        if self.key in _HANDLERS:
+        if self.key in _SLOT_OF or self.key in _HANDLERS:
             raise RuntimeError("this MjData already has hydrodynamics installed")
-        _HANDLERS[self.key] = self.args
-        mujoco.set_mjcb_passive(_dispatch)
+        if self.words is False:
+            self.words = _slot_words(self.data, self.args)
+        if self.words is None:
+            _HANDLERS[self.key] = self.args
+            mujoco.set_mjcb_passive(_dispatch)
+            return self.hydro
+        if not _FREE:
+            raise RuntimeError(f"at most {SLOTS} MjData can have hydrodynamics installed at once")
+        slot = _FREE.pop()
+        row = _REGISTRY.words[slot]
+        row[1:] = self.words
+        row[0] = self.key  # last: the slot is whole before the callback can match it
+        _SLOT_OF[self.key] = slot
+        mujoco.set_mjcb_passive(_COMPILED[0][1])
         return self.hydro
 
     def __exit__(self, *exc) -> None:
-        del _HANDLERS[self.key]
-        if not _HANDLERS:
+        slot = _SLOT_OF.pop(self.key, None)
+        if slot is None:
+            del _HANDLERS[self.key]
+        else:
+            _REGISTRY.words[slot, 0] = 0  # first: the callback matches the slot no more
+            _REGISTRY.words[slot, 1:] = 0
+            _FREE.append(slot)
+        if not _HANDLERS and not _SLOT_OF:
             mujoco.set_mjcb_passive(None)

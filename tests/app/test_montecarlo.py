@@ -146,9 +146,9 @@ from auvdock.campaign.executor import dask_client, fork_server_kept
 def facts():
     import os
 
-    from auvdock.sim.hydrodynamics import passive_force
+    from auvdock.sim.hydrodynamics import passive_callback
 
-    return os.getppid(), len(passive_force.signatures) > 0
+    return os.getppid(), passive_callback() != "undecided"  # the warm-up flew: the physics callback built
 
 
 server = forkserver._forkserver
