@@ -1,1 +1,1 @@
-"""Traveling waypoint, sliding-mode controller and thrust allocation (numpy only)."""
+"""Traveling waypoint, sliding-mode controller and thrust allocation (numpy, and numba for the per-tick kernels: jit.py)."""

@@ -20,8 +20,13 @@ deflection of all four for roll, the stern planes together for pitch) with an am
 limited to half the servo travel at the current speed, the rest of the moment going to
 the thrusters (their lift grows with u^2: little at 0.3-0.5 m/s).
 
-Pure Python per call (a few multiply-adds): the matrices are precomputed once, and entries
-below 1e-12 of the largest are structural zeros and dropped.
+Compiled per call (control/jit.py: a few multiply-adds, the same numbers bit for bit as
+the Python they replaced): the matrices are precomputed once into a flat table per
+allocator (`table`, read by the kernels `thrusts_within`, `room_within` and `fin_angles`,
+which control/smc.py's control law and sim/tick.py's compiled tick call), and entries
+below 1e-12 of the largest are structural zeros and dropped (a mask beside each
+coefficient: a dropped entry adds nothing, not 0 * tau). Only a saturated allocation's
+redistribution (`_redistribute`, pseudo-inverses in numpy) stays in Python.
 """
 
 from __future__ import annotations
@@ -30,6 +35,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+
+from .jit import compiled
 
 ROWS = ("X", "Y", "Z", "K", "M", "N")
 THRUSTER_ROWS = (0, 1, 2, 4, 5)  # X, Y, Z, M, N
@@ -50,10 +57,16 @@ def wrench_columns(positions: Sequence, axes: Sequence) -> np.ndarray:
     return np.vstack([a.T, np.cross(r, a).T])
 
 
-def _sparse_rows(P: np.ndarray) -> tuple[tuple[tuple[int, float], ...], ...]:
-    """Each row of P as its (column, value) pairs, structural zeros dropped."""
+def _sparse(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """P with its structural zeros set to 0, and the mask (1.0) of the entries kept."""
     tol = 1e-12 * float(np.max(np.abs(P))) if P.size else 0.0
-    return tuple(tuple((j, float(v)) for j, v in enumerate(row) if abs(v) > tol) for row in P)
+    mask = (np.abs(P) > tol).astype(float)
+    return np.where(mask > 0.0, P, 0.0), mask
+
+
+# ThrustAllocator.table, flat: n, rows, held (1.0/0.0), then offset (rows), start (n),
+# limits (n), the pseudo-inverse (n x rows, row-major) and its mask (n x rows)
+_T_HEAD = 3
 
 
 class ThrustAllocator:
@@ -88,9 +101,9 @@ class ThrustAllocator:
         P = np.zeros((n, len(self.rows)))
         if len(self.free):
             P[self.free] = self._pinv(self.free)
-        self._P = _sparse_rows(P)
-        self._start = self._held_f.tolist()
-        self._lim = self.limits.tolist()
+        coef, mask = _sparse(P)
+        head = [n, len(self.rows), 1.0 if self.held else 0.0]
+        self.table = np.concatenate([head, self.offset, self._held_f, self.limits, coef.ravel(), mask.ravel()])
 
     def degraded(self, held: dict[int, float]) -> ThrustAllocator:
         """The same thrusters with these held as well (a fault declared)."""
@@ -107,36 +120,15 @@ class ThrustAllocator:
         return f if f is not None else self._redistribute(np.asarray(tau, dtype=float))
 
     def unsaturated(self, tau: Sequence[float]) -> list[float] | None:
-        """The thrusts for `tau` when none is past its limit, else None."""
-        if self.held:
-            tau = [a - b for a, b in zip(tau, self.offset, strict=True)]
-        f = []
-        for row, hi, s in zip(self._P, self._lim, self._start, strict=True):
-            for j, c in row:
-                s += c * tau[j]
-            f.append(s)
-            if s > hi or s < -hi:
-                return None
-        return f
+        """The thrusts for `tau` when none is past its limit, else None (`thrusts_within`)."""
+        f = np.empty(len(self.limits))
+        return f.tolist() if thrusts_within(self.table, np.asarray(tau, dtype=float), f) else None
 
     def room(self, tau: Sequence[float], row: int) -> tuple[float, float]:
         """(lo, hi): what may be added to tau[row] (row: an index into `rows`) with no free
-        thruster of the unsaturated solution past its limit, the other rows as asked; the
-        interval always holds 0, so a thruster the rest already drives past its limit only
-        forbids driving it further."""
-        if self.held:
-            tau = [a - b for a, b in zip(tau, self.offset, strict=True)]
-        lo, hi = -math.inf, math.inf
-        for P_row, lim, s in zip(self._P, self._lim, self._start, strict=True):
-            p = 0.0
-            for j, c in P_row:
-                s += c * tau[j]
-                if j == row:
-                    p = c
-            if p:
-                a, b = (-lim - s) / p, (lim - s) / p
-                lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
-        return min(lo, 0.0), max(hi, 0.0)
+        thruster of the unsaturated solution past its limit, the other rows as asked
+        (`room_within`)."""
+        return room_within(self.table, np.asarray(tau, dtype=float), row)
 
     def _redistribute(self, tau: np.ndarray) -> list[float]:
         """Hold every free thruster past its limit at the limit, solve the rest again; repeat."""
@@ -203,29 +195,99 @@ class FinAllocator:
         peak = np.max(np.abs(P), axis=0)
         able = peak > 1e-12 * max(float(np.max(peak)), 1e-300)  # rows the fins cannot move get no pattern
         # pattern j: unit largest deflection; gain: moment per u^2 of one unit of it (0: none)
-        self.patterns = _sparse_rows((P / np.where(able, peak, 1.0)).T * able[:, None])
+        coef, mask = _sparse((P / np.where(able, peak, 1.0)).T * able[:, None])
         self.gains = np.where(able, 1.0 / np.where(able, peak, 1.0), 0.0).tolist()
         self.half = 0.5 * travel
-        self._start = angles.tolist()
+        head = [self.n, len(self.rows), 1.0 if self.held else 0.0, self.half]
+        self.table = np.concatenate([head, self.gains, self._held_moments, self.held_wrench, angles, coef.ravel(), mask.ravel()])
 
     def degraded(self, held: dict[int, float]) -> FinAllocator:
         """The same fins with these stuck as well (a fault declared)."""
         return FinAllocator(*self._args, self.rows, {**self.held, **held})
 
     def allocate(self, moments: Sequence[float], u2: float) -> tuple[list[float], list[float]]:
-        """(fin angles, moments the fins do not give) for `moments` on `rows` at u^2 = u2."""
-        delta = list(self._start)
-        if self.held:
-            moments = [m - u2 * h for m, h in zip(moments, self._held_moments, strict=True)]
-        rest = []
-        half = self.half
-        for pattern, gain, m in zip(self.patterns, self.gains, moments, strict=True):
-            if not gain:
-                rest.append(m)
-                continue
-            d = m / (gain * u2)
-            d = half if d > half else (-half if d < -half else d)
-            for i, c in pattern:
-                delta[i] += c * d
-            rest.append(m - gain * u2 * d)
-        return delta, rest
+        """(fin angles, moments the fins do not give) for `moments` on `rows` at u^2 = u2 (`fin_angles`)."""
+        delta, rest = np.empty(self.n), np.empty(len(self.rows))
+        fin_angles(self.table, np.asarray(moments, dtype=float), u2, delta, rest)
+        return delta.tolist(), rest.tolist()
+
+
+@compiled
+def thrusts_within(table, tau, f) -> bool:
+    """ThrustAllocator's unsaturated solution for the wrench `tau` into f: f_i = start_i +
+    sum_j P_ij (tau_j - offset_j) over the kept entries in column order (the held
+    thrusters' wrench taken off first); False as soon as one is past its limit."""
+    n, nr = int(table[0]), int(table[1])
+    held = table[2] != 0.0
+    offset, start, lim = _T_HEAD, _T_HEAD + nr, _T_HEAD + nr + n
+    coef = lim + n
+    mask = coef + n * nr
+    for i in range(n):
+        s = table[start + i]
+        for j in range(nr):
+            if table[mask + i * nr + j] != 0.0:
+                s += table[coef + i * nr + j] * (tau[j] - table[offset + j] if held else tau[j])
+        f[i] = s
+        hi = table[lim + i]
+        if s > hi or s < -hi:
+            return False
+    return True
+
+
+@compiled
+def room_within(table, tau, row) -> tuple[float, float]:
+    """(lo, hi): what may be added to tau[row] with no free thruster of the unsaturated
+    solution past its limit, the other rows as asked; the interval always holds 0, so a
+    thruster the rest already drives past its limit only forbids driving it further."""
+    n, nr = int(table[0]), int(table[1])
+    held = table[2] != 0.0
+    offset, start, lim = _T_HEAD, _T_HEAD + nr, _T_HEAD + nr + n
+    coef = lim + n
+    mask = coef + n * nr
+    lo, hi = -math.inf, math.inf
+    for i in range(n):
+        s, p = table[start + i], 0.0
+        for j in range(nr):
+            if table[mask + i * nr + j] != 0.0:
+                c = table[coef + i * nr + j]
+                s += c * (tau[j] - table[offset + j] if held else tau[j])
+                if j == row:
+                    p = c
+        if p != 0.0:
+            top = table[lim + i]
+            a, b = (-top - s) / p, (top - s) / p
+            low, high = (b if b < a else a), (b if b > a else a)  # min(a, b), max(a, b)
+            lo, hi = (low if low > lo else lo), (high if high < hi else hi)  # max(lo, .), min(hi, .)
+    return (0.0 if lo > 0.0 else lo), (0.0 if hi < 0.0 else hi)  # min(lo, 0), max(hi, 0)
+
+
+# FinAllocator.table, flat: n, rows, held (1.0/0.0), half travel, then gains (rows), the held
+# fins' moments (rows), their wrench X, Y, Z, N (4), start angles (n), the patterns
+# (rows x n, row-major) and their mask (rows x n)
+_F_HEAD = 4
+
+
+@compiled
+def fin_angles(table, moments, u2, delta, rest) -> None:
+    """FinAllocator's angles into `delta` and the moments the fins do not give into `rest`:
+    per row the pattern's amplitude m / (gain u^2) within half the travel, in row order."""
+    n, nr = int(table[0]), int(table[1])
+    held, half = table[2] != 0.0, table[3]
+    gains, held_m = _F_HEAD, _F_HEAD + nr
+    start = held_m + nr + 4
+    coef = start + n
+    mask = coef + nr * n
+    for i in range(n):
+        delta[i] = table[start + i]
+    for j in range(nr):
+        m = moments[j] - u2 * table[held_m + j] if held else moments[j]
+        gain = table[gains + j]
+        if gain == 0.0:
+            rest[j] = m
+            continue
+        d = m / (gain * u2)
+        d = half if d > half else (-half if d < -half else d)
+        for i in range(n):
+            if table[mask + j * n + i] != 0.0:
+                delta[i] += table[coef + j * n + i] * d
+        rest[j] = m - gain * u2 * d

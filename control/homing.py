@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from .smc import Estimate, Setpoint
+from .signals import Estimate, Setpoint
 
 
 def homing_setpoint(est: Estimate, light: tuple[float, float, float], heading: float, speed: float, lookahead: float) -> Setpoint:

@@ -56,7 +56,28 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from .allocation import FinAllocator, ThrustAllocator
+import numpy as np
+
+from .allocation import FinAllocator, ThrustAllocator, fin_angles, room_within, thrusts_within
+from .jit import compiled, hypot, square
+from .signals import (
+    SETPOINT_SIZE,
+    SP_CHORD,
+    SP_CROSS,
+    SP_DR_REF,
+    SP_DU_REF,
+    SP_EE,
+    SP_EN,
+    SP_PSI_REF,
+    SP_R_REF,
+    SP_S_ERROR,
+    SP_U_REF,
+    SP_WP,
+    Estimate,
+    Setpoint,
+)
+
+__all__ = ["SETPOINT_SIZE", "ControlModel", "Estimate", "SMCGains", "Setpoint", "SlidingModeController", "control_law"]
 
 # With a lateral thruster lost the pair has no common mode left to hold the cross-track
 # (sway), so the line of sight to the traveling WP takes it over, through the heading, as
@@ -153,46 +174,14 @@ class SMCGains:
     v_max: float = 0.25  # m/s, largest sway fed forward (the lateral pair's 30 N hold about this at 0.8 m/s)
 
 
-@dataclass(slots=True)
-class Estimate:
-    """What the controller sees: CG position (3, NED), Euler angles (3), body velocity
-    relative to the water (6: u v w p q r) and ground velocity (3, NED), as Python floats
-    (scalar math on them is several times faster than on numpy's)."""
-
-    position: tuple[float, ...]
-    euler: tuple[float, ...]
-    nu: tuple[float, ...]
-    v_ground: tuple[float, ...]
-
-
-@dataclass(slots=True)
-class Setpoint:
-    """The reference for one control step (from the plan and the traveling WP)."""
-
-    wp: tuple[float, float, float]  # traveling WP
-    chord: float  # course of the path from the vehicle's place on it to the WP (rad)
-    u_ref: float  # reference surge speed at time t
-    du_ref: float
-    s_error: float  # s_ref(t) - s_vehicle along the path (m)
-    cross: float  # cross-track error along the body y axis (m)
-    psi_ref: float  # the plan's heading, rate and rate derivative at the vehicle's place
-    r_ref: float
-    dr_ref: float
-    extra_velocity: tuple[float, float] = (0.0, 0.0)  # m/s (north, east): ground velocity the plan's speeds do not give
-
-
 class SlidingModeController:
     """One call per control step: estimate + setpoint -> thruster forces (N) and fin angles (rad).
 
-    `command` reads the model's and the gains' numbers from tuples made when either is set
-    (`m`, `g`, and `declare`, which replaces the model): the same numbers, without some
-    forty attribute reads a control step. Its clamps and saturations are written out as
-    the comparisons that builtins.min/max and the unit saturation sat(s) make (min(a, b)
-    is `b if b < a else a`, max(a, b) `b if b > a else a`, sat(s) `1.0 if s > 1.0 else
-    (-1.0 if s < -1.0 else s)`), so every value is the same bit for bit, signed
-    zeros and NaN alike. Kept as they were, for the same reason: squares are `x**2` (libm's
-    pow, which differs from `x*x` in about 0.08% of arguments) and `math.hypot` is CPython's
-    (libm's and numba's differ from it in about 0.6%)."""
+    The law is the compiled kernel `control_law` (control/jit.py: the same numbers bit for bit
+    as the Python it replaced), on the model's and gains' numbers packed into `numbers` when
+    either is set (`m`, `g`, and `declare`, which replaces the model) and the allocators'
+    tables; sim/tick.py's compiled tick calls the same kernel. A saturated allocation's
+    redistribution (pseudo-inverses) is the one part left in Python."""
 
     def __init__(self, model: ControlModel, gains: SMCGains = SMCGains()):
         self._m, self._g = model, gains
@@ -219,88 +208,31 @@ class SlidingModeController:
         self._numbers()
 
     def _numbers(self) -> None:
+        """`numbers` (the layout of control_law's `g`), and the output's size."""
         m, g = self._m, self._g
-        self._k = (
-            (m.m_u, m.Xu, m.Xuu, m.I_r, m.Nr, m.Nrr, m.B_minus_W, m.Zw, m.Zww, m.Yv, m.Yvv, m.Yuv, -m.Muw),
-            (g.v_max, -g.v_max, g.du_max, -g.du_max, g.k_s, g.K_u, g.phi_u, g.los_max, -g.los_max, g.lam_psi, g.K_psi, g.phi_psi),
-            (g.w_max, -g.w_max, g.K_w, g.phi_w, -g.K_y, g.lam_y, g.phi_y, g.k_theta, g.k_q, -g.k_phi, g.k_p),
-        )
+        model = (m.m_u, m.Xu, m.Xuu, m.I_r, m.Nr, m.Nrr, m.B_minus_W, m.Zw, m.Zww, m.Yv, m.Yvv, m.Yuv, -m.Muw)
+        speed = (g.v_max, -g.v_max, g.du_max, -g.du_max, g.k_s, g.K_u, g.phi_u, g.los_max, -g.los_max, g.lam_psi, g.K_psi, g.phi_psi)
+        depth = (g.w_max, -g.w_max, g.K_w, g.phi_w, -g.K_y, g.lam_y, g.phi_y, g.k_theta, g.k_q, -g.k_phi, g.k_p)
+        self.numbers = np.array([*model, *speed, *depth, self.k_los, self.pitch_max, 2.0], dtype=float)
+        self.n_thrusters, self.n_fins = len(m.thrusters.limits), m.fins.n
+        self.out = np.empty(self.n_thrusters + self.n_fins + len(INFO) + 5)
 
     def command(self, est: Estimate, sp: Setpoint) -> tuple[list[float], list[float], dict]:
-        (
-            (m_u, Xu, Xuu, I_r, Nr, Nrr, B_minus_W, Zw, Zww, Yv, Yvv, Yuv, neg_Muw),
-            (v_max, neg_v_max, du_max, neg_du_max, k_s, K_u, phi_u, los_max, neg_los_max, lam_psi, K_psi, phi_psi),
-            (w_max, neg_w_max, K_w, phi_w, neg_K_y, lam_y, phi_y, k_theta, k_q, neg_k_phi, k_p),
-        ) = self._k
-        x, y, z = est.position
-        phi, theta, psi = est.euler
-        u, v, w, p, q, r = est.nu
-        wx, wy, wz = sp.wp
-        # the velocity through the water a changed current asks for (module docstring)
-        en, ee = sp.extra_velocity
-        cpsi, spsi = math.cos(psi), math.sin(psi)
-        u_c = en * cpsi + ee * spsi
-        v_d = ee * cpsi - en * spsi  # max(-v_max, min(v_max, .))
-        v_d = v_d if v_d < v_max else v_max
-        v_d = v_d if v_d > neg_v_max else neg_v_max
-        # surge: reference speed plus along-track timing correction
-        timing = k_s * sp.s_error
-        timing = timing if timing < du_max else du_max
-        timing = timing if timing > neg_du_max else neg_du_max
-        u_d = sp.u_ref + u_c + timing
-        s = (u - u_d) / phi_u
-        Tu = m_u * sp.du_ref - (Xu + Xuu * abs(u)) * u - K_u * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
-        # heading: the plan's heading plus the line-of-sight correction towards the WP
-        dx, dy = wx - x, wy - y
-        los = (math.atan2(dy, dx) - sp.chord + math.pi) % TWO_PI - math.pi  # wrapped to [-pi, pi)
-        c = self.k_los * los
-        c = c if c < los_max else los_max
-        psi_d = sp.psi_ref + (c if c > neg_los_max else neg_los_max)
-        e_psi = (psi - psi_d + math.pi) % TWO_PI - math.pi
-        s_r = (r - sp.r_ref) + lam_psi * e_psi
-        s = s_r / phi_psi
-        Tr = I_r * (sp.dr_ref - lam_psi * (r - sp.r_ref)) - (Nr + Nrr * abs(r)) * r - K_psi * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
-        # depth: vertical line of sight to the WP
-        d_h = math.hypot(dx, dy)
-        d_h = 0.3 if d_h < 0.3 else d_h
-        vgx, vgy, _ = est.v_ground
-        w_d = math.hypot(vgx, vgy) * (wz - z) / d_h
-        w_d = w_d if w_d < w_max else w_max
-        w_d = w_d if w_d > neg_w_max else neg_w_max
-        s = (w - w_d) / phi_w
-        Tw = B_minus_W - (Zw + Zww * abs(w)) * w - K_w * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
-        # sway: cross-track error with the lateral pair's common mode
-        s = (v - v_d + lam_y * sp.cross) / phi_y
-        Ty = neg_K_y * (1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
-        Ty_ff = -(Yv + Yvv * abs(v_d) + Yuv * u) * v_d  # the sway a changed current asks for: the lowest priority
-        # pitch and roll hold; the pitch moment of w (Munk and lift) is fed forward
-        theta_d = self._depth_pitch(w_d, u) if self.pitch_max else 0.0
-        M_cmd = neg_Muw * u * w - k_theta * (theta - theta_d) - k_q * q
-        K_cmd = neg_k_phi * phi - k_p * p
-        thrust, fins = self._allocate(Tu, Ty, Tw, Tr, Ty_ff, K_cmd, M_cmd, (0.1 if u < 0.1 else u) ** 2)
-        info = {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "v_d": v_d, "tau": (Tu, Tw, Tr, M_cmd)}
-        return thrust, fins, info
+        """(thrusts, fin angles, the law's figures: u_d, psi_d, w_d, v_d, tau = (Tu, Tw, Tr, M))."""
+        state = np.array((*est.position, *est.euler, *est.nu, *est.v_ground), dtype=float)
+        point = np.array((*sp.wp, sp.chord, sp.u_ref, sp.du_ref, sp.s_error, sp.cross, sp.psi_ref, sp.r_ref, sp.dr_ref, *sp.extra_velocity), dtype=float)
+        m, out = self._m, self.out
+        within = control_law(self.numbers, m.thrusters.table, m.fins.table, state, point, out)
+        nt, nf = self.n_thrusters, self.n_fins
+        values = out.tolist()
+        thrust = values[:nt] if within else self.redistributed()
+        u_d, psi_d, w_d, v_d, Tu, Tw, Tr, M_cmd = values[nt + nf : nt + nf + len(INFO)]
+        return thrust, values[nt : nt + nf], {"u_d": u_d, "psi_d": psi_d, "w_d": w_d, "v_d": v_d, "tau": (Tu, Tw, Tr, M_cmd)}
 
-    def _allocate(self, Tu, Ty, Tw, Tr, Ty_ff, K_cmd, M_cmd, u2) -> tuple[list[float], list[float]]:
-        """(thrusts, fin angles): the fins take what half their travel gives at u^2 = u2,
-        the thrusters the rest."""
-        m = self._m
-        fins, (_, M_rest) = m.fins.allocate((K_cmd, M_cmd), u2)
-        if m.fins.held:  # stuck fins: their force and yaw moment fed forward to the thrusters
-            hx, hy, hz, hn = m.fins.held_wrench
-            wrench = [Tu - u2 * hx, Ty - u2 * hy, Tw - u2 * hz, M_rest, Tr - u2 * hn]
-        else:
-            wrench = [Tu, Ty, Tw, M_rest, Tr]
-        thrust = m.thrusters.unsaturated([wrench[0], wrench[1] + Ty_ff, *wrench[2:]]) if Ty_ff else None
-        if thrust is None:  # the feed-forward only within what the thrusters have left once every other row is served
-            lo, hi = m.thrusters.room(wrench, 1) if Ty_ff else (0.0, 0.0)
-            wrench[1] += max(lo, min(hi, Ty_ff))
-            thrust = m.thrusters.allocate(wrench)
-        return thrust, fins
-
-    def _depth_pitch(self, w_d: float, u: float) -> float:
-        """The pitch reference that changes depth by pitching (a vertical thruster lost)."""
-        return -math.asin(max(-self.pitch_max, min(self.pitch_max, w_d / max(u, 0.2))))
+    def redistributed(self) -> list[float]:
+        """The thrusts of the wrench control_law left in `out` when a thruster saturated
+        (ThrustAllocator's redistribution, in Python)."""
+        return self._m.thrusters.allocate(self.out[len(self.out) - 5 :].tolist())
 
     def declare(self, thrusters: dict[int, float], fins: dict[int, float]) -> None:
         """Actuators that no longer follow commands (a fault declared): thrusters held at a
@@ -316,8 +248,104 @@ class SlidingModeController:
             self.pitch_max = math.sin(DEPTH_PITCH_MAX)
         if self.m.thrusters.capability(1) < 0.75 * m.thrusters.capability(1):  # sway lost: the cross-track by heading
             self.k_los = LOS_GAIN_WITHOUT_SWAY
+        self._numbers()
 
     def trim(self, Tu: float) -> list[float]:
         """Thrusts holding steady level flight: surge thrust Tu, heave against the net
         buoyancy, no moment."""
         return self.m.thrusters.allocate((Tu, 0.0, self.m.B_minus_W, 0.0, 0.0))
+
+
+# control_law's numbers `g` (SlidingModeController.numbers), by index
+M_U, XU, XUU, I_R, NR, NRR, B_MINUS_W, ZW, ZWW, YV, YVV, YUV, NEG_MUW = range(13)
+V_MAX, NEG_V_MAX, DU_MAX, NEG_DU_MAX, K_S, K_U, PHI_U, LOS_MAX, NEG_LOS_MAX, LAM_PSI, K_PSI, PHI_PSI = range(13, 25)
+W_MAX, NEG_W_MAX, K_W, PHI_W, NEG_K_Y, LAM_Y, PHI_Y, K_THETA, K_Q, NEG_K_PHI, K_P = range(25, 36)
+K_LOS, PITCH_MAX, TWO = 36, 37, 38  # TWO: 2.0, the exponent of the squares (control/jit.py's `square`)
+INFO = ("u_d", "psi_d", "w_d", "v_d", "Tu", "Tw", "Tr", "M")  # after the thrusts and fin angles in control_law's `out`
+N_INFO = len(INFO)
+
+
+@compiled
+def _sat(s: float) -> float:
+    """The unit saturation: 1 above 1, -1 below -1."""
+    return 1.0 if s > 1.0 else (-1.0 if s < -1.0 else s)
+
+
+@compiled
+def _within(x: float, lo: float, hi: float) -> float:
+    """max(lo, min(hi, x)) as builtins make them."""
+    x = x if x < hi else hi
+    return x if x > lo else lo
+
+
+@compiled
+def control_law(g, thrust_table, fin_table, est, sp, out) -> bool:
+    """The module docstring's law for the estimate `est` (15: position, Euler angles, nu,
+    ground velocity) and the setpoint `sp` (SP_*): into `out` the thrusts, the fin angles,
+    INFO's figures and the wrench (X, Y, Z, M, N) asked of the thrusters; False when a
+    thruster of the unsaturated allocation is past its limit (the thrusts then still to
+    be redistributed from that wrench: SlidingModeController.redistributed)."""
+    x, y, z, phi, theta, psi = est[0], est[1], est[2], est[3], est[4], est[5]
+    u, v, w, p, q, r = est[6], est[7], est[8], est[9], est[10], est[11]
+    # the velocity through the water a changed current asks for (module docstring)
+    en, ee = sp[SP_EN], sp[SP_EE]
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    u_c = en * cpsi + ee * spsi
+    v_d = _within(ee * cpsi - en * spsi, g[NEG_V_MAX], g[V_MAX])
+    # surge: reference speed plus along-track timing correction
+    u_d = sp[SP_U_REF] + u_c + _within(g[K_S] * sp[SP_S_ERROR], g[NEG_DU_MAX], g[DU_MAX])
+    Tu = g[M_U] * sp[SP_DU_REF] - (g[XU] + g[XUU] * abs(u)) * u - g[K_U] * _sat((u - u_d) / g[PHI_U])
+    # heading: the plan's heading plus the line-of-sight correction towards the WP
+    dx, dy = sp[SP_WP] - x, sp[SP_WP + 1] - y
+    los = (math.atan2(dy, dx) - sp[SP_CHORD] + math.pi) % TWO_PI - math.pi  # wrapped to [-pi, pi)
+    psi_d = sp[SP_PSI_REF] + _within(g[K_LOS] * los, g[NEG_LOS_MAX], g[LOS_MAX])
+    e_psi = (psi - psi_d + math.pi) % TWO_PI - math.pi
+    r_ref = sp[SP_R_REF]
+    s_r = (r - r_ref) + g[LAM_PSI] * e_psi
+    Tr = g[I_R] * (sp[SP_DR_REF] - g[LAM_PSI] * (r - r_ref)) - (g[NR] + g[NRR] * abs(r)) * r - g[K_PSI] * _sat(s_r / g[PHI_PSI])
+    # depth: vertical line of sight to the WP
+    d_h = hypot(dx, dy)
+    d_h = 0.3 if d_h < 0.3 else d_h
+    w_d = _within(hypot(est[12], est[13]) * (sp[SP_WP + 2] - z) / d_h, g[NEG_W_MAX], g[W_MAX])
+    Tw = g[B_MINUS_W] - (g[ZW] + g[ZWW] * abs(w)) * w - g[K_W] * _sat((w - w_d) / g[PHI_W])
+    # sway: cross-track error with the lateral pair's common mode
+    Ty = g[NEG_K_Y] * _sat((v - v_d + g[LAM_Y] * sp[SP_CROSS]) / g[PHI_Y])
+    Ty_ff = -(g[YV] + g[YVV] * abs(v_d) + g[YUV] * u) * v_d  # the sway a changed current asks for: the lowest priority
+    # pitch and roll hold; the pitch moment of w (Munk and lift) is fed forward
+    pitch_max = g[PITCH_MAX]
+    theta_d = -math.asin(_within(w_d / (0.2 if u < 0.2 else u), -pitch_max, pitch_max)) if pitch_max != 0.0 else 0.0
+    M_cmd = g[NEG_MUW] * u * w - g[K_THETA] * (theta - theta_d) - g[K_Q] * q
+    K_cmd = g[NEG_K_PHI] * phi - g[K_P] * p
+    info = len(out) - 5 - N_INFO
+    out[info], out[info + 1], out[info + 2], out[info + 3] = u_d, psi_d, w_d, v_d
+    out[info + 4], out[info + 5], out[info + 6], out[info + 7] = Tu, Tw, Tr, M_cmd
+    u2 = square(0.1 if u < 0.1 else u, g[TWO])
+    return _allocate(thrust_table, fin_table, Tu, Ty, Tw, Tr, Ty_ff, K_cmd, M_cmd, u2, out)
+
+
+@compiled
+def _allocate(thrust_table, fin_table, Tu, Ty, Tw, Tr, Ty_ff, K_cmd, M_cmd, u2, out) -> bool:
+    """The fins take what half their travel gives at u^2 = u2, the thrusters the rest
+    (control_law's `out`); the sway feed-forward only within what the thrusters have left
+    once every other row is served."""
+    nt, nf = int(thrust_table[0]), int(fin_table[0])
+    fins, rest = out[nt : nt + nf], np.empty(2)
+    fin_angles(fin_table, np.array((K_cmd, M_cmd)), u2, fins, rest)
+    wrench = out[len(out) - 5 :]
+    if fin_table[2] != 0.0:  # stuck fins: their force and yaw moment fed forward to the thrusters
+        hw = 4 + 2 * int(fin_table[1])
+        wrench[0], wrench[1], wrench[2] = Tu - u2 * fin_table[hw], Ty - u2 * fin_table[hw + 1], Tw - u2 * fin_table[hw + 2]
+        wrench[3], wrench[4] = rest[1], Tr - u2 * fin_table[hw + 3]
+    else:
+        wrench[0], wrench[1], wrench[2], wrench[3], wrench[4] = Tu, Ty, Tw, rest[1], Tr
+    thrust = out[:nt]
+    if Ty_ff != 0.0:
+        fed = wrench.copy()
+        fed[1] = wrench[1] + Ty_ff
+        if thrusts_within(thrust_table, fed, thrust):
+            return True
+        lo, hi = room_within(thrust_table, wrench, 1)
+    else:
+        lo, hi = 0.0, 0.0
+    wrench[1] += _within(Ty_ff, lo, hi)
+    return thrusts_within(thrust_table, wrench, thrust)

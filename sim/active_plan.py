@@ -31,13 +31,27 @@ that its thrust can stem; it is a stop, documented in the result, not a way to d
 
 from __future__ import annotations
 
-import bisect
 import math
 
 import numpy as np
 
-from ..control.smc import Estimate, Setpoint
-from ..control.traveling_wp import TravelingWaypoint, extend_path, float_rows
+from ..control.jit import compiled, square
+from ..control.signals import (
+    SETPOINT_SIZE,
+    SP_CHORD,
+    SP_CROSS,
+    SP_DR_REF,
+    SP_DU_REF,
+    SP_EE,
+    SP_EN,
+    SP_PSI_REF,
+    SP_R_REF,
+    SP_S_ERROR,
+    SP_U_REF,
+    Estimate,
+    Setpoint,
+)
+from ..control.traveling_wp import TravelingWaypoint, extend_path, float_rows, nearest_point
 from ..guidance.interpolate import resample
 from ..guidance.problem import Problem
 from ..guidance.trajectory import Trajectory
@@ -65,19 +79,32 @@ class ActivePlan:
         self.path = extend_path(self.positions, problem.xf[3], extension)
         self.twp = TravelingWaypoint(self.path, lookahead)
         self.last = n - 1
-        # per-node lists for the per-step lookups (Python floats are faster than numpy scalars)
         st = self.ref.states
-        self._s = self.twp.arclength[:n].tolist()
-        self._u, self._psi, self._r = st[:, 4].tolist(), st[:, 3].tolist(), st[:, 6].tolist()
-        self._du, self._dr = self.du.tolist(), self.dr.tolist()
-        self._position = float_rows(self.positions)
         # the ground velocity the correction adds to the plan's (north, east; zero uncorrected)
         moved = self.positions[:, :2] - st[:, :2]
-        self._shift_rate = float_rows(np.gradient(moved, self.ref.t, axis=0)) if positions is not None else None
-        self._last_node = self.last - 1
-        self._posed_current = problem.current
-        self.offset = 0.0  # m, the estimated position's distance from the path at the last setpoint
-        self._off, self._kv = (0.0, 0.0, 0.0), 0  # that offset as a vector, and the node at the vehicle's place
+        shift = np.gradient(moved, self.ref.t, axis=0) if positions is not None else np.zeros((n, 2))
+        # per node (NODE_*): arclength, u, psi, r, du, dr, position (3), the correction's ground velocity (2)
+        self.nodes = np.column_stack([self.twp.arclength[:n], st[:, 4], st[:, 3], st[:, 6], self.du, self.dr, self.positions, shift])
+        self._position = float_rows(self.positions)
+        # the plan's state (PLAN_*): k0, last node, the posed current, the estimated position's
+        # offset from the path at the last setpoint (distance, vector) and the node at the vehicle's place
+        c = problem.current
+        self.state = np.array([k0, self.last, float(c[0]), float(c[1]), 0.0, 0.0, 0.0, 0.0, 0.0, 2.0])
+        self._seen = np.zeros(3)  # the current the guidance sees (north, east, and 1.0: seen), for `setpoint_at`
+        self._sp = np.empty(SETPOINT_SIZE)
+
+    @property
+    def offset(self) -> float:
+        """m, the estimated position's distance from the path at the last setpoint."""
+        return float(self.state[PLAN_OFFSET])
+
+    @property
+    def _off(self) -> tuple[float, float, float]:
+        return tuple(self.state[PLAN_OFF : PLAN_OFF + 3].tolist())
+
+    @property
+    def _kv(self) -> int:
+        return int(self.state[PLAN_KV])
 
     @property
     def aim(self) -> np.ndarray:
@@ -100,7 +127,7 @@ class ActivePlan:
         """The same plan flown along `positions` (from `corrected`), its traveling WP where it was."""
         plan = ActivePlan(self.traj, self.k0, self.K, *self._args, positions=positions, ref=self.ref)
         plan.twp.continue_from(self.twp)
-        plan.offset, plan._off, plan._kv = self.offset, self._off, self._kv
+        plan.state[PLAN_OFFSET : PLAN_KV + 1] = self.state[PLAN_OFFSET : PLAN_KV + 1]
         return plan
 
     def clearance(self, zones, margin: float, k: int, positions=None) -> float:
@@ -131,42 +158,16 @@ class ActivePlan:
         the current the guidance sees now (north, east). The setpoint's `extra_velocity` is the
         ground velocity the reference asks for beyond what the plan's speeds give: the
         terminal correction's delta b'(t), less the change of the current since the plan was
-        posed (control/smc.py turns it into speeds through the water)."""
-        j = k - self.k0
-        j = self.last if self.last < j else j  # min(k - k0, last)
-        pos = x, y, z = est.position
-        twp = self.twp
-        wp = wx, wy, _ = twp.update(pos)
-        s_v, (hx, hy, hz) = twp.nearest(pos)
-        ox, oy, oz = x - hx, y - hy, z - hz
-        self.offset = math.sqrt(ox**2 + oy**2 + oz**2)
-        s = self._s
-        # the clamps below are the comparisons builtins.min/max make (the same value bit for bit, signed zeros and NaN alike)
-        kv = bisect.bisect_right(s, s_v) - 1  # plan node at the vehicle's place: min(max(., 0), last - 1)
-        kv = 0 if kv < 0 else kv
-        kv = self._last_node if self._last_node < kv else kv
-        self._off, self._kv = (ox, oy, oz), kv
-        s0, s1 = s[kv], s[kv + 1]
-        gap = s1 - s0
-        fv = (s_v - s0) / (1e-12 if gap < 1e-12 else gap)  # min(max(., 0), 1)
-        fv = 0.0 if fv < 0.0 else fv
-        fv = 1.0 if fv > 1.0 else fv
-        gv = 1 - fv
-        psi = est.euler[2]
-        if s_v < s[-1]:  # on the plan: its rate and rate derivative there
-            r_n, dr_n = self._r, self._dr
-            r_ref, dr_ref = gv * r_n[kv] + fv * r_n[kv + 1], gv * dr_n[kv] + fv * dr_n[kv + 1]
-        else:
-            r_ref = dr_ref = 0.0
-        psi_n = self._psi
-        psi_ref = gv * psi_n[kv] + fv * psi_n[kv + 1]
-        cross = oy * math.cos(psi) - ox * math.sin(psi)
-        en, ee = self._shift_rate[j] if self._shift_rate is not None else (0.0, 0.0)
-        if seen is not None:
-            cx, cy = self._posed_current
-            en, ee = en - (seen[0] - cx), ee - (seen[1] - cy)
-        sp = Setpoint(wp, math.atan2(wy - hy, wx - hx), self._u[j], self._du[j], s[j] - s_v, cross, psi_ref, r_ref, dr_ref, (en, ee))
-        return sp, self._position[j]
+        posed (control/smc.py turns it into speeds through the water). The WP is the traveling
+        WP's (`TravelingWaypoint.update`), the rest `setpoint_at`."""
+        sp = self._sp
+        sp[0], sp[1], sp[2] = self.twp.update(est.position)
+        self._seen[:] = (0.0, 0.0, 0.0) if seen is None else (seen[0], seen[1], 1.0)
+        setpoint_at(self.nodes, self.twp.table, self.twp.state, self.state, np.array((*est.position, *est.euler)), self._seen, k, sp)
+        v = sp.tolist()
+        reference = (v[SP_CHORD], v[SP_U_REF], v[SP_DU_REF], v[SP_S_ERROR], v[SP_CROSS], v[SP_PSI_REF], v[SP_R_REF], v[SP_DR_REF])
+        point = Setpoint((v[0], v[1], v[2]), *reference, (v[SP_EN], v[SP_EE]))
+        return point, self._position[min(k - self.k0, self.last)]
 
     def controls_at(self, k: int) -> np.ndarray:
         return self.ref.controls[min(k - self.k0, self.last)]
@@ -223,3 +224,67 @@ class HoldPlan:
 
     def controls_at(self, k: int) -> np.ndarray:
         return np.zeros(3)
+
+
+# ActivePlan.nodes' columns
+NODE_S, NODE_U, NODE_PSI, NODE_R, NODE_DU, NODE_DR, NODE_POSITION, NODE_SHIFT = 0, 1, 2, 3, 4, 5, 6, 9
+# ActivePlan.state: k0, the last node, the posed current (north, east), the offset from the
+# path (distance, vector), the node at the vehicle's place, and 2.0 (the squares' exponent)
+PLAN_K0, PLAN_LAST, PLAN_CURRENT, PLAN_OFFSET, PLAN_OFF, PLAN_KV, PLAN_TWO = 0, 1, 2, 4, 5, 8, 9
+
+
+@compiled
+def _bisect_right(nodes, s: float) -> int:
+    """bisect.bisect_right over the nodes' arclengths."""
+    lo, hi = 0, nodes.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if s < nodes[mid, NODE_S]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@compiled
+def setpoint_at(nodes, path, twp, state, est, seen, k, sp) -> None:
+    """ActivePlan.setpoint's reference at step k for the estimate `est` (position, Euler
+    angles), the traveling WP already in sp[:3]: the vehicle's place on the path
+    (`nearest_point`), the plan's heading, rate and rate derivative interpolated there, the
+    speed, along-track and cross-track errors, and the extra ground velocity (`seen`: the
+    current the guidance sees now, north and east, and 1.0 when it is given) into `sp` (control/smc.py's SP_*);
+    the offset and the node at the vehicle's place into `state`. The clamps are the
+    comparisons builtins.min/max make."""
+    j = k - int(state[PLAN_K0])
+    last = int(state[PLAN_LAST])
+    j = last if last < j else j  # min(k - k0, last)
+    x, y, z, psi = est[0], est[1], est[2], est[5]
+    hp = np.empty(3)
+    s_v = nearest_point(path, twp, x, y, z, hp)
+    hx, hy, hz = hp[0], hp[1], hp[2]
+    ox, oy, oz = x - hx, y - hy, z - hz
+    two = state[PLAN_TWO]
+    kv = _bisect_right(nodes, s_v) - 1  # plan node at the vehicle's place: min(max(., 0), last - 1)
+    kv = 0 if kv < 0 else kv
+    kv = last - 1 if last - 1 < kv else kv
+    state[PLAN_OFFSET] = math.sqrt(square(ox, two) + square(oy, two) + square(oz, two))
+    state[PLAN_OFF], state[PLAN_OFF + 1], state[PLAN_OFF + 2], state[PLAN_KV] = ox, oy, oz, kv
+    s0 = nodes[kv, NODE_S]
+    gap = nodes[kv + 1, NODE_S] - s0
+    fv = (s_v - s0) / (1e-12 if gap < 1e-12 else gap)  # min(max(., 0), 1)
+    fv = 0.0 if fv < 0.0 else fv
+    fv = 1.0 if fv > 1.0 else fv
+    gv = 1.0 - fv
+    if s_v < nodes[last, NODE_S]:  # on the plan: its rate and rate derivative there
+        sp[SP_R_REF] = gv * nodes[kv, NODE_R] + fv * nodes[kv + 1, NODE_R]
+        sp[SP_DR_REF] = gv * nodes[kv, NODE_DR] + fv * nodes[kv + 1, NODE_DR]
+    else:
+        sp[SP_R_REF] = sp[SP_DR_REF] = 0.0
+    sp[SP_PSI_REF] = gv * nodes[kv, NODE_PSI] + fv * nodes[kv + 1, NODE_PSI]
+    sp[SP_CROSS] = oy * math.cos(psi) - ox * math.sin(psi)
+    en, ee = nodes[j, NODE_SHIFT], nodes[j, NODE_SHIFT + 1]
+    if seen[2] != 0.0:
+        en, ee = en - (seen[0] - state[PLAN_CURRENT]), ee - (seen[1] - state[PLAN_CURRENT + 1])
+    sp[SP_EN], sp[SP_EE] = en, ee
+    sp[SP_CHORD] = math.atan2(sp[1] - hy, sp[0] - hx)
+    sp[SP_U_REF], sp[SP_DU_REF], sp[SP_S_ERROR] = nodes[j, NODE_U], nodes[j, NODE_DU], nodes[j, NODE_S] - s_v

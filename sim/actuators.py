@@ -26,6 +26,11 @@ import numpy as np
 
 from .jit import compiled
 
+# ActuatorCommander.table's columns, per actuator: slew per control step, limit, the edge
+# counted as saturated, held (1.0: a fault holds it) and the value held, the command in force,
+# shaft speed (1.0: the command is written as the shaft speed of `speed` mode), kT, b = kTa u_a
+SLEW, LIMIT, EDGE, HELD, HELD_VALUE, LAST, SPEED, KT, B = range(9)
+
 
 class ActuatorCommander:
     """Turns desired thrusts (N) and fin angles (rad) into MuJoCo controls each control step."""
@@ -42,74 +47,82 @@ class ActuatorCommander:
         # per thruster kTa times its axis (body frame): b = kTa u_a = this . (u, v, w)
         axes = np.asarray(P.geometry.thruster_axis, dtype=float).reshape(-1, 3) if P.geometry is not None else np.zeros((n, 3))
         self._advance = np.array([t.kTa for t in P.thrusters])[:, None] * axes
-        self._b = np.zeros(n)
         self.speed_mode = world.thrust_mode == "speed"
-        self.last = [0.0] * (n + n_fins)  # the command in force (thrusts N, fins rad)
         self.saturated = np.zeros(n + n_fins, dtype=np.int64)  # control steps at a limit
-        # per actuator: slew per control step, limit, the edge counted as saturated
-        self._limits = np.column_stack([self.rate * dt, self.max, self.max * (1.0 - 1e-9)])
-        self._k_speed = self.k if self.speed_mode else np.zeros(0)
-        self._last = np.zeros(n + n_fins)
+        self.table = np.zeros((n + n_fins, 9))
+        self.table[:, SLEW], self.table[:, LIMIT], self.table[:, EDGE] = self.rate * dt, self.max, self.max * (1.0 - 1e-9)
+        self.table[:n, KT], self.table[:n, SPEED] = self.k, 1.0 if self.speed_mode else 0.0
         self._ctrl = world.data.ctrl
         self.held: dict[int, float] = {}  # faulted actuators: index -> the value they are held at
         self._act = world.data.act
+        self.thrusts = np.empty(n)  # the delivered thrusts, as `actual_thrusts` last read them
+
+    @property
+    def last(self) -> list[float]:
+        """The command in force (thrusts N, fins rad)."""
+        return self.table[:, LAST].tolist()
 
     def start_from(self, thrust, nu=None) -> None:
         """Start with these thrusts already delivered (steady motion at t = 0, `nu` the
         velocity through the water then, as in `apply`): commands and lags."""
         n = self.n_thrusters
-        self.last[:n] = [float(f) for f in thrust]
-        self._last[:] = self.last
+        self.table[:n, LAST] = [float(f) for f in thrust]
         act = np.asarray(thrust, dtype=float)
         if self.speed_mode:
-            self._advance_of(nu)
-            act = np.array([shaft_speed(float(T), float(k), float(b)) for T, k, b in zip(act, self.k, self._b, strict=True)])
+            self.advance_of(nu)
+            act = np.array([shaft_speed(float(T), float(k), float(b)) for T, k, b in zip(act, self.k, self.table[:n, B], strict=True)])
         self._act[:n] = act
         self._ctrl[:n] = act
 
-    def _advance_of(self, nu) -> None:
+    def advance_of(self, nu) -> None:
         """b = kTa u_a per thruster for the velocity through the water `nu` (None: 0, the static map)."""
-        self._b[:] = self._advance @ np.asarray(nu[:3], dtype=float) if nu is not None else 0.0
+        self.table[: self.n_thrusters, B] = self._advance @ np.asarray(nu[:3], dtype=float) if nu is not None else 0.0
 
     def hold(self, index: int, value: float) -> None:
         """Actuator `index` no longer follows commands: it is driven to `value` (N or rad) at
         its own slew limit and stays there (a fault: sim/faults.py)."""
         self.held[index] = float(value)
+        self.table[index, HELD], self.table[index, HELD_VALUE] = 1.0, float(value)
 
     def apply(self, thrust, fins, nu=None) -> list[float]:
         """Rate-limit and saturate, write data.ctrl; returns the limited command (thrusts N, fins
         rad). `nu`: the estimated velocity through the water (u, v, w, ...), for the shaft
         speeds of `speed` mode (module docstring; None: the static map)."""
-        desired = (*thrust, *fins)
-        if self.held:
-            desired = tuple(self.held.get(i, v) for i, v in enumerate(desired))
         if self.speed_mode:
-            self._advance_of(nu)
-        limit_commands(desired, self._last, self._limits, self.saturated, self._ctrl, self._k_speed, self._b)
-        self.last = self._last.tolist()
+            self.advance_of(nu)
+        limit_commands(np.array((*thrust, *fins), dtype=float), self.table, self.saturated, self._ctrl)
         return self.last
 
     def actual_thrusts(self) -> list[float]:
-        """Thrust each thruster delivers now (after its lag)."""
-        return self.world.hydro.model.thrusts(self._act.tolist())
+        """Thrust each thruster delivers now (after its lag): `delivered_thrusts`."""
+        delivered_thrusts(self.table, self._act, self.thrusts)
+        return self.thrusts.tolist()
 
 
 @compiled
-def limit_commands(desired, last, limits, saturated, ctrl, k_speed, b) -> None:
-    """Each actuator's command moved from `last` towards `desired` by at most its slew per
-    step and held within its limit (`limits` rows: slew, limit, saturation edge), in place;
-    counts the steps at a limit and writes the MuJoCo controls: the command, or for a
-    thruster with kT in `k_speed` the shaft speed that gives it at b = kTa u_a (the module
-    docstring)."""
-    for i in range(len(last)):
-        w, c = desired[i], last[i]
-        step, hi, edge = limits[i, 0], limits[i, 1], limits[i, 2]
+def limit_commands(desired, table, saturated, ctrl) -> None:
+    """Each actuator's command (`table`'s LAST) moved towards `desired` (or the value a fault
+    holds it at) by at most its slew per step and held within its limit, in place; counts
+    the steps at a limit and writes the MuJoCo controls: the command, or in `speed` mode the
+    thrusters' shaft speed that gives it at b = kTa u_a (the module docstring)."""
+    for i in range(table.shape[0]):
+        w, c = table[i, HELD_VALUE] if table[i, HELD] != 0.0 else desired[i], table[i, LAST]
+        step, hi, edge = table[i, SLEW], table[i, LIMIT], table[i, EDGE]
         c = c + step if w > c + step else (c - step if w < c - step else w)
         c = hi if c > hi else (-hi if c < -hi else c)
         if c >= edge or c <= -edge:
             saturated[i] += 1
-        last[i] = c
-        ctrl[i] = shaft_speed(c, k_speed[i], b[i]) if i < len(k_speed) else c
+        table[i, LAST] = c
+        ctrl[i] = shaft_speed(c, table[i, KT], table[i, B]) if table[i, SPEED] != 0.0 else c
+
+
+@compiled
+def delivered_thrusts(table, act, thrusts) -> None:
+    """Each thruster's thrust from its lagged command `act` into `thrusts`: the force itself,
+    or in `speed` mode the static thrust kT n|n| of its shaft speed n."""
+    for i in range(len(thrusts)):
+        a = act[i]
+        thrusts[i] = table[i, KT] * a * abs(a) if table[i, SPEED] != 0.0 else a
 
 
 @compiled

@@ -27,6 +27,7 @@ import math
 import mujoco
 import numpy as np
 
+from ..control.jit import compiled, square
 from .hull import bounding_radius
 
 REACH_SLACK = 0.2  # m beyond the bounding sphere: 10 control ticks at 1 m/s
@@ -40,9 +41,10 @@ class DockContacts:
         self.vehicle_geoms = world.vehicle_geoms
         self.body = m.body("auv").id
         self.reach = bounding_radius(world.params.mjcf) + REACH_SLACK + dock.funnel.mouth_radius
-        self._p0 = [float(v) for v in dock.position]
-        self._axis = [math.cos(dock.heading), math.sin(dock.heading)]
-        self._length = dock.funnel.length
+        # within_reach's numbers: the funnel's mouth point, its axis (north, east), its length,
+        # the reach, and 2.0 (the squares' exponent, control/jit.py)
+        p0, heading = dock.position, dock.heading
+        self.bounds = np.array([p0[0], p0[1], p0[2], math.cos(heading), math.sin(heading), dock.funnel.length, self.reach, 2.0], dtype=float)
         self._xpos = world.data.xpos[self.body]  # a view
         self.count, self.steps, self.peak_force, self.max_penetration = 0, 0, 0.0, 0.0
         self.first: tuple[float, float, float] | None = None  # (t, speed, angle_deg)
@@ -54,12 +56,8 @@ class DockContacts:
 
     def near(self) -> bool:
         """The vehicle's bounding sphere within REACH_SLACK of the funnel's bounding capsule
-        (scalar math: called every control tick)."""
-        x, y, z = self._xpos.tolist()
-        (x0, y0, z0), (ax, ay) = self._p0, self._axis
-        dx, dy, dz = x - x0, y - y0, z - z0
-        s = min(max(dx * ax + dy * ay, 0.0), self._length)
-        return math.sqrt((dx - s * ax) ** 2 + (dy - s * ay) ** 2 + dz * dz) < self.reach
+        (`within_reach`: called every control tick)."""
+        return within_reach(self._xpos, self.bounds)
 
     def after_step(self, t: float) -> None:
         """Account for the physics step that ended at time t."""
@@ -109,3 +107,15 @@ class DockContacts:
     @property
     def time_s(self) -> float:
         return self.steps * self.dt
+
+
+@compiled
+def within_reach(xpos, bounds) -> bool:
+    """The body origin `xpos` nearer the funnel's axis segment than the reach (`bounds`:
+    DockContacts.bounds); the clamps as builtins.min/max make them."""
+    dx, dy, dz = xpos[0] - bounds[0], xpos[1] - bounds[1], xpos[2] - bounds[2]
+    ax, ay, two = bounds[3], bounds[4], bounds[7]
+    s = dx * ax + dy * ay
+    s = 0.0 if s < 0.0 else s
+    s = bounds[5] if bounds[5] < s else s
+    return math.sqrt(square(dx - s * ax, two) + square(dy - s * ay, two) + dz * dz) < bounds[6]

@@ -19,7 +19,6 @@ from operator import add
 import numpy as np
 
 from ..control.smc import Estimate
-from ..control.traveling_wp import float_rows
 from .current import current_at
 from .hydrodynamics import quat_to_matrix_jit
 from .jit import compiled
@@ -64,8 +63,9 @@ class Estimator:
         # one-sigma per channel: position (3), euler (3), nu (6), ground velocity (3)
         self.sigma = np.array([n.position, n.position, n.depth, n.attitude, n.attitude, n.heading] + [n.velocity] * 3 + [n.rate] * 3 + [n.velocity] * 3)
         self.offset = np.concatenate([self.bias_p, [0.0, 0.0, self.bias_psi], np.zeros(9)])
-        self._block: list[tuple[float, ...]] = []  # noise drawn a block of steps at a time
+        self._block = np.zeros((0, 15))  # noise drawn a block of steps at a time
         self._next = 0  # the block's next row
+        self.rows = np.zeros((2, 15))  # the last (truth, estimate), as sim/tick.py's compiled tick reads them
         self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
         self._b = math.sqrt(1.0 - self._a**2)  # the white draw's weight (Python's a**2: libm's pow, as before)
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
@@ -87,24 +87,39 @@ class Estimator:
         return _estimate(self._truth())
 
     def estimate(self) -> tuple[Estimate, Estimate]:
-        """(truth, estimate) for this instant."""
-        row = self._truth()
-        truth = _estimate(row)
-        if self.dead_reckoning is not None:
-            ex, ey = self.dead_reckoning.step(self.k * self.dt, row)
-            row = (row[0] + ex, row[1] + ey, *row[2:])
+        """(truth, estimate) for this instant (also into `rows`)."""
         self.k += 1
-        if self.exact:
-            return truth, _estimate(row) if self.dead_reckoning is not None else truth
-        if self._next == len(self._block):
-            w = self.rng.normal(0.0, 1.0, (1000, 15))
-            if self._a:
-                self._state = gauss_markov(w, self._a, self._b, self._state)
-            self._block = float_rows(w * self.sigma + self.offset)
-            self._next = 0
-        e = self._block[self._next]
-        self._next += 1
-        return truth, _estimate(tuple(map(add, row, e)))
+        if not self.exact:
+            if self._next == len(self._block):
+                self._draw()
+            self._next += 1
+        if self._field is None and self.dead_reckoning is None:
+            truth, est = sense(self._qpos, self._qvel, self._xipos, self._frame, self._block, self._next - 1 if not self.exact else -1, self.rows)
+        else:
+            truth, est = self._composed()
+        if self.exact and self.dead_reckoning is None:
+            seen = _estimate(truth)
+            return seen, seen
+        return _estimate(truth), _estimate(est)
+
+    def _composed(self) -> tuple[tuple, tuple]:
+        """`sense`'s rows where the current varies or the position dead-reckons, in its order:
+        the truth, the dead reckoning's error, the noise."""
+        row = truth = self._truth()
+        if self.dead_reckoning is not None:
+            ex, ey = self.dead_reckoning.step((self.k - 1) * self.dt, row)
+            row = (row[0] + ex, row[1] + ey, *row[2:])
+        est = row if self.exact else tuple(map(add, row, self._block[self._next - 1].tolist()))
+        self.rows[0], self.rows[1] = truth[:15], est[:15]
+        return truth, est
+
+    def _draw(self) -> None:
+        """The next block of 1000 steps' noise (Gauss-Markov, scaled, the biases added)."""
+        w = self.rng.normal(0.0, 1.0, (1000, 15))
+        if self._a:
+            self._state = gauss_markov(w, self._a, self._b, self._state)
+        self._block = w * self.sigma + self.offset
+        self._next = 0
 
 
 @compiled
@@ -153,3 +168,20 @@ def true_state_row(qpos, qvel, xipos, frame) -> tuple:
     u, v, w = r00 * wx + r10 * wy + r20 * wz, r01 * wx + r11 * wy + r21 * wz, r02 * wx + r12 * wy + r22 * wz
     gvx, gvy, gvz = vx + r00 * ox + r01 * oy + r02 * oz, vy + r10 * ox + r11 * oy + r12 * oz, vz + r20 * ox + r21 * oy + r22 * oz
     return xipos[0], xipos[1], xipos[2], phi, theta, psi, u, v, w, p, q, r, gvx, gvy, gvz
+
+
+@compiled
+def sense(qpos, qvel, xipos, frame, noise, row, rows) -> tuple:
+    """(truth, estimate) as two 15-float tuples (`true_state_row`; the estimate the truth plus
+    noise[row], or the truth itself when row < 0), both also into `rows`."""
+    t = true_state_row(qpos, qvel, xipos, frame)
+    if row < 0:
+        e = t
+    else:
+        n = noise[row]
+        head = (t[0] + n[0], t[1] + n[1], t[2] + n[2], t[3] + n[3], t[4] + n[4], t[5] + n[5], t[6] + n[6], t[7] + n[7])
+        tail = (t[8] + n[8], t[9] + n[9], t[10] + n[10], t[11] + n[11], t[12] + n[12], t[13] + n[13], t[14] + n[14])
+        e = head + tail
+    for i in range(15):
+        rows[0, i], rows[1, i] = t[i], e[i]
+    return t, e

@@ -5,12 +5,12 @@ recording, built by `LogBuilder` into preallocated arrays."""
 from __future__ import annotations
 
 import math
-import struct
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
+from ..control.jit import compiled
 from .vehicle import VehicleParams
 
 
@@ -143,9 +143,8 @@ _WIDTHS = {"t": 1, "position": 3, "quat": 4, "euler": 3, "nu": 6, "wp": 3, "refe
 
 class LogBuilder:
     """Rows appended into one array sized for the whole run (no per-step list growth), each
-    row packed into the array's memory as C doubles by one `struct` call (the same bits a
-    numpy row assignment writes, without numpy's inspection of every value: 10 000 machine
-    instructions a control tick); `build` hands out each field's columns."""
+    written by the compiled `write_row` (sim/tick.py's compiled tick calls it with the
+    arrays it holds); `build` hands out each field's columns."""
 
     def __init__(self, rows: int, vehicle: VehicleParams):
         self.vehicle = vehicle
@@ -153,20 +152,44 @@ class LogBuilder:
         widths = {**_WIDTHS, "command": n_thrusters + n_fins, "thrust": n_thrusters, "fins": n_fins, "water": 4}
         edges = np.cumsum([0, *widths.values()]).tolist()
         self._columns = {k: slice(a, b) for k, a, b in zip(widths, edges[:-1], edges[1:], strict=True)}
-        self._rows = np.zeros((rows, edges[-1]))
-        self._pack, self._stride, self._buffer = struct.Struct(f"={edges[-1]}d").pack_into, 8 * edges[-1], self._rows.data
+        self.rows = np.zeros((rows, edges[-1]))
         self.n = 0
 
     def append(self, t: float, position, quat, euler, nu, wp, reference, command, thrust, fins, water) -> None:
-        """One row; every argument but t a sequence of floats (lists or tuples are the fastest)."""
-        if self.n >= len(self._rows):
-            raise IndexError(f"the log holds {len(self._rows)} rows")
-        self._pack(self._buffer, self.n * self._stride, t, *position, *quat, *euler, *nu, *wp, *reference, *command, *thrust, *fins, *water)
+        """One row; every argument but t a sequence of floats."""
+        if self.n >= len(self.rows):
+            raise IndexError(f"the log holds {len(self.rows)} rows")
+        truth, rest = np.array((*position, *euler, *nu), dtype=float), [np.asarray(v, dtype=float) for v in (quat, wp, reference, command, thrust, fins, water)]
+        write_row(self.rows, self.n, t, truth, *rest)
         self.n += 1
 
     def build(self, path: np.ndarray, plans: list, fixes: list, start: int = 0, lookout: Any = None, contacts: list | None = None) -> RunLog:
         """The rows from `start` to the last appended (views, not copies)."""
-        rows = self._rows[start : self.n]
+        rows = self.rows[start : self.n]
         fields = {k: rows[:, c] for k, c in self._columns.items()}
         fields["t"] = fields["t"][:, 0]
         return RunLog(path=path, plans=plans, fixes=fixes, vehicle=self.vehicle, lookout=lookout, contacts=contacts or [], **fields)
+
+
+@compiled
+def _put(row, c, part, lo, hi) -> int:
+    """part[lo:hi] into row from column c; the next column."""
+    for j in range(lo, hi):
+        row[c] = part[j]
+        c += 1
+    return c
+
+
+@compiled
+def write_row(rows, i, t, truth, quat, wp, reference, command, thrust, fins, water) -> None:
+    """Row i of the log (RunLog's fields in order): t, the true position, quat, Euler angles
+    and nu (from `truth`: position, Euler angles, nu, ...), the traveling WP, the plan's
+    position, the commands, the delivered thrusts, the fin angles and the water (4)."""
+    if i >= rows.shape[0]:
+        raise IndexError("the log is full")
+    row = rows[i]
+    row[0] = t
+    c = _put(row, _put(row, _put(row, 1, truth, 0, 3), quat, 0, 4), truth, 3, 12)
+    c = _put(row, _put(row, c, wp, 0, 3), reference, 0, 3)
+    c = _put(row, _put(row, c, command, 0, len(command)), thrust, 0, len(thrust))
+    _put(row, _put(row, c, fins, 0, len(fins)), water, 0, 4)

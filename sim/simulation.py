@@ -35,6 +35,7 @@ import numpy as np
 from ..control.smc import ControlModel, Estimate, SlidingModeController, SMCGains
 from ..guidance.planners import make_planner
 from ..guidance.propagate import arrival_error
+from .active_plan import ActivePlan
 from .actuators import ActuatorCommander
 from .contact import DockContacts
 from .current_estimator import CurrentEstimatorSettings, CurrentKnowledge
@@ -46,6 +47,7 @@ from .plan_manager import PlanManager
 from .results import LogBuilder, RunLog, RunResult
 from .scenario import Scenario
 from .terminal import TerminalPhase
+from .tick import MISSED, SATURATED, actuate, setpoint_buffer, tick
 from .vehicle import load_vehicle
 from .world import World
 
@@ -129,7 +131,7 @@ class Simulation:
         self.monitor = Monitor(self.world)
         self.lookout = Lookout(self.world, scenario, config.seed, self.dt_c) if scenario.sonar is not None else None
         self.contacts = DockContacts(self.world, scenario.dock)
-        self.terminal: TerminalPhase | None = None  # from T on (the handover: _guidance)
+        self.terminal: TerminalPhase | None = None  # from T on (the handover: _control)
         self._truth_T: Estimate | None = None  # the true state at T: Eq. (67) is judged on it
         self.observers = list(observers)
         self._n_thrusters = len(self.world.params.thrusters)
@@ -137,8 +139,28 @@ class Simulation:
         self._log = LogBuilder(self.K + self.K_terminal + 1, self.world.params)
         self.k, self.steps_done = 0, 0
         self.ended: tuple[str, str] | None = None
-        self._wp = tuple(float(v) for v in problem.x0[:3])
+        self._wp: Sequence[float] | np.ndarray = tuple(float(v) for v in problem.x0[:3])  # the last tick's traveling WP
         self._start_motion()
+        self._compiled_parts()
+
+    def _compiled_parts(self) -> None:
+        """What the compiled tick (sim/tick.py) reads besides the objects' own arrays: the
+        setpoint's array, the water (true current north, east, the current seen, 1.0 when the
+        guidance is given it) and the MjData's views. Only this module's own controller,
+        commander and estimator classes fly it (a subclass handed in may change a method)."""
+        d = self.world.data
+        self._sp = setpoint_buffer()
+        self._sp_wp = self._sp[:3]
+        self._water = np.zeros(5)
+        self._water_moves = self._varying or not self.world.field.uniform
+        self._fill_water()
+        self._ctrl, self._act, self._qpos, self._xpos = d.ctrl, d.act, d.qpos, self.contacts._xpos
+        parts = (type(self.controller), type(self.commander), type(self.estimator))
+        self._compiled = parts == (SlidingModeController, ActuatorCommander, Estimator)
+
+    def _fill_water(self) -> None:
+        c, seen = self.estimator.true_current, self.water.seen
+        self._water[:] = (c[0], c[1], seen[0], seen[1], 1.0 if self._varying else 0.0)
 
     def _place(self) -> None:
         """The start: CG at x0, level, u0 through the water."""
@@ -179,16 +201,11 @@ class Simulation:
             self.lookout.watch(k, est, self.plans)
         if self._varying:
             self._watch_current(k, est)
-        sp, ref_pos = self._guidance(k, truth, est)
-        self._wp = sp.wp
-        commander = self.commander
-        thrust, fins, _ = self.controller.command(est, sp)
-        cmd = commander.apply(thrust, fins, est.nu)
-        self._record(k * self.dt_c, truth, ref_pos, cmd)
+        near = self._control(k, truth, est)
         n = self.n_sub if self.terminal is not None else min(self.n_sub, self.n_phys - self.steps_done)
-        self._physics(n)
+        self._physics(n, near)
         self.k = k + 1
-        ended = self.monitor.after_step(self.steps_done * self.dt, commander.actual_thrusts(), n * self.dt)
+        ended = self.monitor.after_step(self.steps_done * self.dt, self.commander.actual_thrusts(), n * self.dt)
         if ended is None and self.terminal is not None:
             ended = self.terminal.judge(self.steps_done * self.dt, self.contacts.count > 0)
             self.ended = ended
@@ -253,28 +270,63 @@ class Simulation:
                 return f"t = {r.t:.1f} s: after the fault no plan within the limits left reaches the dock by T ({r.status})"
         return None
 
-    def _guidance(self, k: int, truth, est):
+    def _control(self, k: int, truth, est) -> bool:
         """The handover, in one place: the plan in force (and its re-plans) up to T, the
-        terminal homing law (sim/terminal.py) after. (setpoint, the plan's position then)."""
+        terminal homing law (sim/terminal.py) after; then the control law, the actuators and
+        the log row. On a plan in force the compiled tick does it (sim/tick.py), else (a hold,
+        the terminal phase, the tick's rare paths) the objects' methods. Whether the vehicle
+        is within reach of the dock (DockContacts.near)."""
         if self.terminal is None:
             self.plans.on_tick(k, truth, est, self.estimator.position_variance)
             if self.lookout is not None:
                 self.lookout.after(k, est, self.plans)
-            return self.plans.current.setpoint(k, est, self.water.seen if self._varying else None)
-        return self.terminal.setpoint(k, est), self._ref_T
+            plan = self.plans.current
+            if self._compiled and type(plan) is ActivePlan:
+                near = self._tick(plan, k, est)
+                if near is not None:
+                    return near
+            sp, ref_pos = plan.setpoint(k, est, self.water.seen if self._varying else None)
+        else:
+            sp, ref_pos = self.terminal.setpoint(k, est), self._ref_T
+        self._wp = sp.wp
+        thrust, fins, _ = self.controller.command(est, sp)
+        cmd = self.commander.apply(thrust, fins, est.nu)
+        self._record(k * self.dt_c, truth, ref_pos, cmd)
+        return self.contacts.near()
 
-    def _physics(self, n: int) -> None:
+    def _tick(self, plan: ActivePlan, k: int, est) -> bool | None:
+        """The compiled tick on the plan in force (sim/tick.py); None when the path ahead
+        misses the traveling WP's sphere (nothing done: the objects' methods fly the tick)."""
+        c, m, cm, log, twp = self.controller, self.controller.m, self.commander, self._log, plan.twp
+        if self._water_moves:
+            self._fill_water()
+        if cm.speed_mode:
+            cm.advance_of(est.nu)
+        rows, t = self.estimator.rows, k * self.dt_c
+        tail = (cm.table, cm.saturated, cm.thrusts, self._ctrl, self._act, self._qpos, log.rows, log.n, t, k, self._xpos, self.contacts.bounds)
+        flag = tick(rows, plan.nodes, twp.table, twp.state, plan.state, self._water, c.numbers, m.thrusters.table, m.fins.table, c.out, self._sp, *tail)
+        if flag == MISSED:
+            return None
+        if flag == SATURATED:
+            c.out[: c.n_thrusters] = c.redistributed()
+            flag = actuate(rows, plan.nodes, plan.state, self._water, c.out, self._sp, *tail)
+        log.n += 1
+        self._wp = self._sp_wp
+        return flag == 1
+
+    def _physics(self, n: int, near: bool) -> None:
         """n physics steps in the physics context (the hydrodynamics callback only while this
-        world is stepped), entered here unless `run` holds it for the whole flight."""
+        world is stepped), entered here unless `run` holds it for the whole flight; `near`:
+        the vehicle within reach of the dock."""
         if self._in_physics:
-            self._advance(n)
+            self._advance(n, near)
             return
         with self.world.physics():
-            self._advance(n)
+            self._advance(n, near)
 
-    def _advance(self, n: int) -> None:
+    def _advance(self, n: int, near: bool) -> None:
         """n physics steps; within reach of the dock one at a time, each one's contacts accounted."""
-        if self.contacts.near():
+        if near:
             for _ in range(n):
                 self.world.step(1)
                 self.steps_done += 1

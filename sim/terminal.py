@@ -5,7 +5,7 @@ The trajectory generator's job ends at T, as in the paper (its Eq. 67 is judged 
 still reported); the run goes on from T under the terminal homing law
 (control/homing.py) on the nose camera's measurements of the DS light (sim/homing.py),
 at `approach_speed` over ground along the DS axis. The handover is one place,
-`Simulation._guidance` (sim/simulation.py): the plan in force up to T, this phase after.
+`Simulation._control` (sim/simulation.py): the plan in force up to T, this phase after.
 Until its first frame the law aims at the DS estimate the plans aimed at.
 
 Outcomes, judged after every control tick from the true state (the nose tip's place in
@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.homing import homing_setpoint
-from ..control.smc import Estimate, Setpoint
+from ..control.signals import Estimate, Setpoint
 from ..models import table
 from .dock import Capture, Dock
 from .homing import HomingModel, HomingSensor

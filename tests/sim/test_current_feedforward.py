@@ -10,24 +10,23 @@ from __future__ import annotations
 
 import pytest
 
+from auvdock.control.smc import ControlModel, SlidingModeController
 from auvdock.scenarios import load_scenario
-from auvdock.sim import active_plan
-from auvdock.sim.simulation import RunConfig, run
+from auvdock.sim.simulation import RunConfig, build_world, run
 
 pytestmark = pytest.mark.slow
 
 
-def test_the_feed_forward_takes_a_late_gust_that_the_loops_alone_do_not(monkeypatch):
+def test_the_feed_forward_takes_a_late_gust_that_the_loops_alone_do_not():
     scenario, config = load_scenario("online-gusty"), RunConfig(seed=145, terminal=False)
     fed, _ = run(scenario, config)
     assert fed.docked and fed.drho_m < 0.4 and fed.dpsi_deg < 9.0
-    setpoint = active_plan.ActivePlan.setpoint
 
-    def without(self, k, est, seen=None):
-        sp, where = setpoint(self, k, est, seen)
-        sp.extra_velocity = (0.0, 0.0)
-        return sp, where
+    class WithoutFeedForward(SlidingModeController):  # a controller of its own class flies by its own command
+        def command(self, est, sp):
+            sp.extra_velocity = (0.0, 0.0)
+            return super().command(est, sp)
 
-    monkeypatch.setattr(active_plan.ActivePlan, "setpoint", without)
-    bare, _ = run(scenario, config)
+    world = build_world(scenario, config)
+    bare, _ = run(scenario, config, world=world, controller=WithoutFeedForward(ControlModel.from_vehicle(world.params.nominal()), config.gains))
     assert not bare.docked and bare.drho_m > 0.6
