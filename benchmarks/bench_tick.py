@@ -20,7 +20,8 @@ Whether both fly the same runs bit for bit is tests/sim/test_seeded_runs.py's to
 
 --callgrind (with or without --before-tree): instead of CPU time, the machine
 instructions of one flight per run (`Simulation.run`: the loop and the result, the set-up
-and the first plan excluded) counted by
+and the first plan excluded; after an uncounted first flight that loads numba's routines,
+a process's once-only cost) counted by
 valgrind's callgrind, which is switched on around the flight only (callgrind_control):
 a count that the host's load does not move, so a small change is seen where CPU time on a
 shared host cannot resolve it. A flight under callgrind takes about 50 times its CPU.
@@ -68,6 +69,7 @@ def counted(name: str) -> int:
     from auvdock.sim.simulation import RunConfig, Simulation
 
     scenario = load_scenario(name)
+    Simulation(scenario, RunConfig(seed=0, noise=scenario.estimator)).run()  # numba's routines loaded (once a process), uncounted
     sim = Simulation(scenario, RunConfig(seed=0, noise=scenario.estimator))
     toggle = ["callgrind_control", "--instr=on", str(os.getpid())]
     subprocess.run(toggle, check=True, capture_output=True)
