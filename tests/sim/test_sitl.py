@@ -77,10 +77,19 @@ def test_result_is_the_true_final_state_and_eq67_the_state_at_T(exact_run, offli
     assert result.drho_m == pytest.approx(float(np.linalg.norm(at_T - dock)))
 
 
+@pytest.fixture(scope="module")
+def noisy_run(offline_scenario):
+    """The offline run with the estimator's noise (seed 3), shared by the tests below: the
+    nominal vehicle's case, the determinism test's first run, the chattering bound's."""
+    return run(offline_scenario, RunConfig(seed=3))
+
+
 @pytest.mark.parametrize("factor", [None, 0.9, 1.1])
-def test_docks_with_estimator_noise_and_10_percent_model_error(offline_scenario, factor):
-    uncertainty = {} if factor is None else {g: factor for g in GROUPS}
-    result, _ = run(offline_scenario, RunConfig(seed=3, uncertainty=uncertainty))
+def test_docks_with_estimator_noise_and_10_percent_model_error(offline_scenario, noisy_run, factor):
+    if factor is None:
+        result, _ = noisy_run
+    else:
+        result, _ = run(offline_scenario, RunConfig(seed=3, uncertainty={g: factor for g in GROUPS}))
     assert result.docked, result
     assert result.saturation_fraction <= 0.01
 
@@ -218,9 +227,9 @@ def test_a_failed_replan_keeps_the_previous_plan():
     assert result.ended == "terminal"  # it reached T
 
 
-def test_runs_are_deterministic_per_seed_and_recordings_unique(tmp_path, offline_scenario):
-    a, log_a = run(offline_scenario, RunConfig(seed=5))
-    b, _ = run(offline_scenario, RunConfig(seed=5))
+def test_runs_are_deterministic_per_seed_and_recordings_unique(tmp_path, offline_scenario, noisy_run):
+    a, log_a = noisy_run  # seed 3
+    b, _ = run(offline_scenario, RunConfig(seed=3))
     c, _ = run(offline_scenario, RunConfig(seed=6))
     assert a.final_position == b.final_position and a.final_position != c.final_position
     ids = {rerun.chunk.RrdReader(write_recording(tmp_path / f"{i}.rrd", offline_scenario, a, log_a)).recordings()[0].recording_id for i in range(2)}
@@ -236,10 +245,10 @@ def _high_frequency_rms(log):
     return np.sqrt(np.mean((d - smooth)[k:-k] ** 2, axis=0))
 
 
-def test_no_chattering_at_the_thrusters(exact_run, offline_scenario):
+def test_no_chattering_at_the_thrusters(exact_run, noisy_run):
     """The boundary layer keeps the thrusters smooth: no switching without noise, and with the
     estimator's noise the delivered thrust jitters by well under a tenth of its limit."""
     _, log = exact_run
     assert np.all(_high_frequency_rms(log) < 0.05)
-    _, noisy = run(offline_scenario, RunConfig(seed=0))
+    _, noisy = noisy_run
     assert np.all(_high_frequency_rms(noisy) < 1.0)  # N, against 15-25 N limits
