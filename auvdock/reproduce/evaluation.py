@@ -42,7 +42,7 @@ class Sizes:
 SIZES = {
     "full": Sizes("full", 5, (15, 25, 50, 75), 200, 100),
     "quick": Sizes("quick", 1, (15, 25, 50, 75), 10, 6),
-    "tiny": Sizes("tiny", 1, (15, 25), 1, 1, nodes=25),  # the test's; not a reproduction (25-node LGLPS: a sixth of the 50-node solves' CPU)
+    "tiny": Sizes("tiny", 1, (15,), 1, 1, nodes=25),  # the test's; not a reproduction (25-node LGLPS: a sixth of the 50-node solves' CPU; Table 1 at one N)
 }
 
 
