@@ -65,8 +65,11 @@ MjData in no slot gets no force. Entering writes a slot (its key last) and refus
 MjData already installed; leaving clears it (its key first) and, with the last, removes
 the callback. `time` is the one field read from the struct itself: its offset is found
 once a process by setting d.time to two sentinels in turn (`_time_offset`) and checked on
-each MjData (a mismatch raises). Where the probe finds nothing or numba cannot build the
-cfunc, MuJoCo calls the Python `_dispatch` instead, with a RuntimeWarning once
+each MjData (a mismatch raises). Once a process the cfunc's force is checked against
+`passive_force` run by Python on a state with every term at work (`_check`: numba's cache
+follows this file only, so a cfunc loaded with code older than current.py's or jit.py's
+would differ). Where the probe finds nothing, numba cannot build the cfunc or the check
+fails, MuJoCo calls the Python `_dispatch` instead, with a RuntimeWarning once saying why
 (`passive_callback()` says which). Both give the same forces bit for bit
 (tests/sim/test_passive_callback.py). Over 400 lines, one module: numba's cache tracks only
 the file of the function it compiles, and the cfunc carries passive_force's code, so it
@@ -76,6 +79,7 @@ sits in passive_force's file, where an edit of the force recompiles it too.
 from __future__ import annotations
 
 import ctypes
+import math
 import warnings
 
 import mujoco
@@ -356,24 +360,56 @@ def _time_offset(d) -> int | None:
         d.time = saved
 
 
-def _build(d):
+def _build(d, args):
     """(the compiled callback, its ctypes pointer, mjData.time's offset), or None with a warning."""
     try:
         offset = _time_offset(d)
         if offset is None:
             raise RuntimeError("mjData.time not found in the MjData's memory")
         compiled_callback = callback(types.void(types.intp, types.intp))(_passive)  # kept: it owns the code
+        _check(compiled_callback, args)
         return compiled_callback, compiled_callback.ctypes, offset
-    except Exception as e:  # numba's, the probe's: the Python callback still works
+    except Exception as e:  # numba's, the probe's, the check's: the Python callback still works
         warnings.warn(f"MuJoCo calls the passive force through Python (the same force, a slower step): {e}", RuntimeWarning, stacklevel=4)
         return None
 
 
+def _check(compiled_callback, args) -> None:
+    """Raise unless the compiled callback gives the force `passive_force` gives run by Python
+    (its calls compiled), into arrays of its own, on a state of its own with every velocity,
+    acceleration and actuator at work: numba's cache follows this file only, so a cfunc
+    loaded with code older than current.py's or jit.py's (or a slot read wrongly) differs."""
+    qpos, qvel, qacc, act = args[0][:4]
+    quat = np.array([0.9, 0.1, -0.2, 0.3]) / math.sqrt(0.95)
+    state = (np.r_[2.0, -3.0, 6.0, quat, qpos[7:] * 0], np.arange(1.0, qvel.size + 1) / 20, np.full(qacc.size, 0.01), np.linspace(-0.3, 0.3, act.size))
+    time = np.array([12.5])
+    forces = []
+    for by_cfunc in (True, False):
+        qfrc, water = np.zeros_like(args[0][4]), np.zeros(OUT)
+        arrays = (*state, qfrc, *args[0][5:], water)
+        if by_cfunc:
+            row = _REGISTRY.words[_FREE[-1]]  # a free slot, keyed by an address no MjData has
+            row[1:], row[0] = _words(time.ctypes.data, arrays), water.ctypes.data
+            compiled_callback.ctypes(0, water.ctypes.data)
+            row[:] = 0
+        else:
+            passive_force.py_func(*arrays[:-1], time[0], water)
+        forces.append(np.concatenate([qfrc, water]))
+    if not np.allclose(forces[0], forces[1], rtol=1e-12, atol=1e-12, equal_nan=True):
+        raise RuntimeError("the compiled callback's force is not passive_force's (numba's cache older than sim/current.py or sim/jit.py?)")
+
+
+def _words(time: int, arrays) -> np.ndarray:
+    """A slot's words but its key: the time's address, then every array's (jit.array_words)."""
+    words = (w for a, n in zip(arrays, ARRAY_NDIM, strict=True) for w in array_words(a, n))
+    return np.array([time, *words], dtype=np.int64)
+
+
 def _slot_words(d, args) -> np.ndarray | None:
-    """A slot's words for MjData d but its address (its time's address, then the arrays of
-    `args`), or None where this process calls the Python callback."""
+    """A slot's words for MjData d but its address, or None where this process calls the
+    Python callback."""
     if not _COMPILED:
-        _COMPILED.append(_build(d))
+        _COMPILED.append(_build(d, args))
     if _COMPILED[0] is None:
         return None
     offset = _COMPILED[0][2]
@@ -381,8 +417,7 @@ def _slot_words(d, args) -> np.ndarray | None:
     found, d.time = ctypes.c_double.from_address(d._address + offset).value, saved
     if found != _SENTINELS[1]:
         raise RuntimeError(f"this MjData's time is not at byte {offset} of its struct, as the process's first MjData's was")
-    arrays = (w for a, n in zip((*args[0], args[1]), ARRAY_NDIM, strict=True) for w in array_words(a, n))
-    return np.array([d._address + offset, *arrays], dtype=np.int64)
+    return _words(d._address + offset, (*args[0], args[1]))
 
 
 def passive_callback() -> str:

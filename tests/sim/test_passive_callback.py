@@ -117,19 +117,28 @@ def test_the_registry_runs_out_loudly_and_frees_its_slots():
     assert registry_is_empty()
 
 
-@pytest.mark.parametrize("failure", ["probe", "compile"])
-def test_where_the_compiled_callback_cannot_be_built_python_flies_and_says_so(failure, monkeypatch):
+def adds_nothing(m, d):  # a callback flying another force than passive_force's, as a stale cache would
+    pass
+
+
+def refuse(signature):
+    raise RuntimeError("no LLVM here")
+
+
+@pytest.mark.parametrize(
+    ("failure", "why"),
+    [("probe", "mjData.time not found"), ("compile", "no LLVM here"), ("stale", "is not passive_force's")],
+)
+def test_where_the_compiled_callback_cannot_be_built_python_flies_and_says_so(failure, why, monkeypatch):
     want = flight(FIELDS["tidal"], "force", 300)
     monkeypatch.setattr(H, "_COMPILED", [])
     if failure == "probe":
         monkeypatch.setattr(H, "_time_offset", lambda d: None)
-    else:
-
-        def refuse(signature):
-            raise RuntimeError("no LLVM here")
-
+    elif failure == "compile":
         monkeypatch.setattr(H, "callback", refuse)
-    with pytest.warns(RuntimeWarning, match="through Python"):
+    else:
+        monkeypatch.setattr(H, "_passive", adds_nothing)
+    with pytest.warns(RuntimeWarning, match=f"through Python.*{why}"):
         got = flight(FIELDS["tidal"], "force", 300)
     assert H.passive_callback() == "python" and got == want
     with warnings.catch_warnings():
@@ -148,3 +157,16 @@ def test_an_mjdata_whose_time_is_elsewhere_is_refused(monkeypatch):
     with pytest.raises(RuntimeError, match="time is not at byte"):
         World().physics().__enter__()
     assert registry_is_empty()
+
+
+def test_the_check_flies_a_state_of_its_own(monkeypatch):
+    """A process whose first MjData has diverged (NaN) still gets the compiled callback: the
+    check does not read the MjData's state."""
+    monkeypatch.setattr(H, "_COMPILED", [])
+    world = World(current=FIELDS["grid"])
+    world.data.qvel[:] = math.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with world.physics():
+            pass
+    assert H.passive_callback() == "compiled"
