@@ -50,6 +50,14 @@ def rows_of(out: Path) -> list[dict]:
     return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
 
 
+def without_figures(monkeypatch) -> None:
+    """The campaign's report without its figures and campaign.rrd (about 0.7 s of CPU a
+    report), where a test's claim is the rows: the figures are test_the_report's."""
+    import auvdock.campaign.report as report
+
+    monkeypatch.setattr(report, "write_figures", lambda *args: [])
+
+
 def comparable(rows: list[dict], out: Path) -> list[dict]:
     """Rows by trial without the timing columns, the command's directory made neutral."""
     keep = [{k: v for k, v in r.items() if k not in TIMING} for r in sorted(rows, key=lambda r: r["trial"])]
@@ -258,7 +266,7 @@ def _wait_for_rows(out: Path, n: int, proc, seconds: float = 60.0) -> None:
 
 
 @pytest.mark.slow
-def test_interrupted_then_resumed_keeps_every_trial_once(short, two_workers, tmp_path):
+def test_interrupted_then_resumed_keeps_every_trial_once(short, two_workers, tmp_path, monkeypatch):
     out = tmp_path / "interrupted"
     argv = flags(short, out, "--workers", "1")
     # SIGINT at its default action in the child, as a shell starts it: a runner in the background
@@ -289,6 +297,7 @@ def test_interrupted_then_resumed_keeps_every_trial_once(short, two_workers, tmp
     assert summary["done"] == kept and (out / "trials.parquet").exists() and not (out / "fig21_boxplots.png").exists()
     assert main([*argv, "--report"]) == 1  # the report of the trials there, figures included; the campaign not finished
     assert (out / "fig21_boxplots.png").exists() and (out / "trials.jsonl").read_bytes() == before
+    without_figures(monkeypatch)
     assert main([*argv, "--resume"]) == 0
     after = (out / "trials.jsonl").read_bytes()
     assert after.startswith(before)  # the earlier rows unchanged
@@ -373,8 +382,9 @@ def dask_cluster(two_workers):
 
 
 @pytest.mark.slow
-def test_scheduler_runs_the_same_campaign(dask_cluster, short, two_workers, tmp_path):
+def test_scheduler_runs_the_same_campaign(dask_cluster, short, two_workers, tmp_path, monkeypatch):
     out = tmp_path / "remote"
+    without_figures(monkeypatch)
     assert main(flags(short, out, "--scheduler", dask_cluster)) == 0
     rows = rows_of(out)
     assert comparable(rows, out) == comparable(rows_of(two_workers), two_workers)

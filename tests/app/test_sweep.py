@@ -82,7 +82,7 @@ def test_a_sweep_whose_point_leaves_a_key_unread_is_refused_naming_the_point(tmp
 
 
 @pytest.mark.slow
-def test_a_one_key_sweep_gives_its_curve(tmp_path, capsys):
+def test_a_one_key_sweep_gives_its_curve(tmp_path, capsys, monkeypatch):
     out = tmp_path / "sw"
     args = ["montecarlo", str(SHORT), "--sweep", "dock.y=0:4:3", "--trials", "2", "--workers", "1", "--out", str(out)]
     main(args)
@@ -95,5 +95,8 @@ def test_a_one_key_sweep_gives_its_curve(tmp_path, capsys):
         assert {r["seed"] for r in mine} == {0, 1} and {r["sweep_dock_y"] for r in mine} == {p["dock.y"]}
     assert (out / "envelope.png").read_bytes()[:4] == b"\x89PNG"
     capsys.readouterr()
+    import auvdock.campaign.report as report
+
+    monkeypatch.setattr(report, "write_figures", lambda *a: [])  # the rows are the claim here: the figures were drawn above
     assert main([*args, "--resume"]) in (0, 1)  # nothing left to fly: the same rows
     assert len((out / "trials.jsonl").read_text().splitlines()) == 6
