@@ -285,7 +285,8 @@ def check_not_in_a_campaign(out: Path, owner: str = "campaign") -> None:
     path = Path(os.path.realpath(out))  # a link into such a folder too
     for inner in (path, *path.parents):
         if inner.name in OWN_FOLDERS and holds_campaign(inner.parent):
-            why = f"{out} is inside {inner}, where the campaign in {inner.parent} keeps its trials' files: choose a folder outside it"
+            where = "" if inner == path else f"inside {inner}, "
+            why = f"{out} is {where}where the campaign in {inner.parent} keeps its trials' files: choose a folder outside it"
             raise FieldError(owner, "out", why)
 
 

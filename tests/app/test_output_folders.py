@@ -299,8 +299,8 @@ def test_no_output_folder_inside_a_campaigns_own_folders(tmp_path, capsys, comma
         "benchmark": benchmark(out),
         "reproduce": ["reproduce", "--tiny", "--workers", "1", "--out", str(out)],
     }[command]
-    where = mc / ("rrd" if inside in ("rrd", "rrd/x", "link") else "scenarios")
-    refused(argv, tmp_path, capsys, f"{out} is inside {where}, where the campaign in {mc} keeps its trials' files")
+    where = "" if inside in ("rrd", "link") else f"inside {mc / inside.split('/')[0]}, "
+    refused(argv, tmp_path, capsys, f"{out} is {where}where the campaign in {mc} keeps its trials' files")
     assert main(montecarlo(mc, "--report")) == 1  # the outer campaign still reports (its trial not run)
 
 
