@@ -251,12 +251,23 @@ def test_benchmark_refuses_a_link_inside_its_campaigns(tmp_path, capsys, level):
     refused(benchmark(out, "--resume"), tmp_path, capsys, f"{link} is a symbolic link")
 
 
-def test_benchmark_refuses_a_folder_another_benchmark_holds(tmp_path, capsys):
+def test_benchmark_refuses_a_folder_another_benchmark_holds(tmp_path, capsys, monkeypatch):
     """Two benchmarks started together on one new folder both exited 0, the second resuming
     the first's campaigns and replacing its report (hostile review 4, D7). The folder's lock
-    is held here by this process (an flock refuses a second open as another process's)."""
-    from auvdock.campaign.store import LOCK, FolderLock
+    is held here by this process (an flock refuses a second open as another process's); a
+    benchmark that got past it would stop at its cluster (a stand-in that refuses), not fly."""
+    import contextlib
 
+    import auvdock.benchmark.runner as runner
+    from auvdock.campaign.store import LOCK, FolderLock
+    from auvdock.errors import FieldError
+
+    @contextlib.contextmanager
+    def no_cluster(workers, scheduler):
+        raise FieldError("campaign", "workers", "the stand-in cluster: the benchmark got past the lock")
+        yield
+
+    monkeypatch.setattr(runner, "dask_client", no_cluster)
     out = tmp_path / "b"
     lock = FolderLock(out, "benchmark")
     try:
