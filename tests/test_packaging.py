@@ -79,13 +79,17 @@ def test_a_built_wheel_imports_and_carries_the_data(tmp_path):
 
 @pytest.mark.slow
 def test_dependency_arrows_point_one_way():
-    """guidance imports nothing of ours and never MuJoCo; control imports numpy and guidance's types at most."""
+    """guidance imports nothing of ours and never MuJoCo; control imports numpy and numba at
+    most (numba itself loads a few of scipy's modules, its C-callback support: those alone are
+    allowed, read from a process that imports numba and nothing else)."""
+    numba_own = "import sys, numba\nprint(' '.join(m for m in sys.modules if m.startswith('scipy')))"
+    allowed = subprocess.run([sys.executable, "-c", numba_own], check=True, cwd="/", capture_output=True, text=True).stdout.split()
     checks = (
         ("auvdock.guidance.idvd, auvdock.guidance.lglps, auvdock.guidance.propagate", ("mujoco", "rerun", "auvdock.sim", "auvdock.control")),
         ("auvdock.control.smc, auvdock.control.traveling_wp", ("mujoco", "rerun", "scipy", "auvdock.sim", "auvdock.guidance")),
     )
     for modules, forbidden in checks:
-        code = f"import sys\nimport {modules}\nbad = [m for m in sys.modules if m.startswith({forbidden!r})]\nassert not bad, bad\n"
+        code = f"import sys\nimport {modules}\nbad = [m for m in sys.modules if m.startswith({forbidden!r}) and m not in {allowed!r}]\nassert not bad, bad\n"
         subprocess.run([sys.executable, "-c", code], check=True, cwd="/")
 
 
