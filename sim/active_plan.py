@@ -84,7 +84,7 @@ class ActivePlan:
         moved = self.positions[:, :2] - st[:, :2]
         shift = np.gradient(moved, self.ref.t, axis=0) if positions is not None else np.zeros((n, 2))
         # per node (NODE_*): arclength, u, psi, r, du, dr, position (3), the correction's ground velocity (2)
-        self.nodes = np.column_stack([self.twp.arclength[:n], st[:, 4], st[:, 3], st[:, 6], self.du, self.dr, self.positions, shift])
+        self.nodes = np.ascontiguousarray(np.column_stack([self.twp.arclength[:n], st[:, 4], st[:, 3], st[:, 6], self.du, self.dr, self.positions, shift]))
         self._position = float_rows(self.positions)
         # the plan's state (PLAN_*): k0, last node, the posed current, the estimated position's
         # offset from the path at the last setpoint (distance, vector) and the node at the vehicle's place

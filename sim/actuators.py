@@ -28,8 +28,9 @@ from .jit import compiled
 
 # ActuatorCommander.table's columns, per actuator: slew per control step, limit, the edge
 # counted as saturated, held (1.0: a fault holds it) and the value held, the command in force,
-# shaft speed (1.0: the command is written as the shaft speed of `speed` mode), kT, b = kTa u_a
-SLEW, LIMIT, EDGE, HELD, HELD_VALUE, LAST, SPEED, KT, B = range(9)
+# shaft speed (1.0: the command is written as the shaft speed of `speed` mode), kT, b = kTa u_a,
+# and the control steps it spent at a limit
+SLEW, LIMIT, EDGE, HELD, HELD_VALUE, LAST, SPEED, KT, B, SATURATED = range(10)
 
 
 class ActuatorCommander:
@@ -48,14 +49,18 @@ class ActuatorCommander:
         axes = np.asarray(P.geometry.thruster_axis, dtype=float).reshape(-1, 3) if P.geometry is not None else np.zeros((n, 3))
         self._advance = np.array([t.kTa for t in P.thrusters])[:, None] * axes
         self.speed_mode = world.thrust_mode == "speed"
-        self.saturated = np.zeros(n + n_fins, dtype=np.int64)  # control steps at a limit
-        self.table = np.zeros((n + n_fins, 9))
+        self.table = np.zeros((n + n_fins, 10))
         self.table[:, SLEW], self.table[:, LIMIT], self.table[:, EDGE] = self.rate * dt, self.max, self.max * (1.0 - 1e-9)
         self.table[:n, KT], self.table[:n, SPEED] = self.k, 1.0 if self.speed_mode else 0.0
         self._ctrl = world.data.ctrl
         self.held: dict[int, float] = {}  # faulted actuators: index -> the value they are held at
         self._act = world.data.act
         self.thrusts = np.empty(n)  # the delivered thrusts, as `actual_thrusts` last read them
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """Control steps each actuator spent at a limit (a view)."""
+        return self.table[:, SATURATED]
 
     @property
     def last(self) -> list[float]:
@@ -90,7 +95,7 @@ class ActuatorCommander:
         speeds of `speed` mode (module docstring; None: the static map)."""
         if self.speed_mode:
             self.advance_of(nu)
-        limit_commands(np.array((*thrust, *fins), dtype=float), self.table, self.saturated, self._ctrl)
+        limit_commands(np.array((*thrust, *fins), dtype=float), self.table, self._ctrl)
         return self.last
 
     def actual_thrusts(self) -> list[float]:
@@ -100,7 +105,7 @@ class ActuatorCommander:
 
 
 @compiled
-def limit_commands(desired, table, saturated, ctrl) -> None:
+def limit_commands(desired, table, ctrl) -> None:
     """Each actuator's command (`table`'s LAST) moved towards `desired` (or the value a fault
     holds it at) by at most its slew per step and held within its limit, in place; counts
     the steps at a limit and writes the MuJoCo controls: the command, or in `speed` mode the
@@ -111,7 +116,7 @@ def limit_commands(desired, table, saturated, ctrl) -> None:
         c = c + step if w > c + step else (c - step if w < c - step else w)
         c = hi if c > hi else (-hi if c < -hi else c)
         if c >= edge or c <= -edge:
-            saturated[i] += 1
+            table[i, SATURATED] += 1.0
         table[i, LAST] = c
         ctrl[i] = shaft_speed(c, table[i, KT], table[i, B]) if table[i, SPEED] != 0.0 else c
 

@@ -69,12 +69,12 @@ class Estimator:
         self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
         self._b = math.sqrt(1.0 - self._a**2)  # the white draw's weight (Python's a**2: libm's pow, as before)
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
+        self._aided = n.position**2 + n.position_bias**2  # m^2, the aided INS's share of `position_variance`
 
     @property
     def position_variance(self) -> float:
         """m^2 per horizontal axis: the noise and bias of the aided INS plus the dead reckoning's so far."""
-        n = self.noise
-        return n.position**2 + n.position_bias**2 + (self.dead_reckoning.variance if self.dead_reckoning is not None else 0.0)
+        return self._aided + (self.dead_reckoning.variance if self.dead_reckoning is not None else 0.0)
 
     def _truth(self) -> tuple[float, ...]:
         if self._field is not None:

@@ -17,7 +17,10 @@ from __future__ import annotations
 import math
 
 import mujoco
+import numpy as np
 
+from ..control.jit import compiled
+from .actuators import delivered_thrusts
 from .hull import bounding_radius
 
 _COLLIDERS = {"nfz": "a no-fly zone", "hazard": "an uncharted hazard", "seabed": "the seabed"}
@@ -38,16 +41,22 @@ class Monitor:
         self.hazards = [(i, m.geom_pos[i].tolist(), float(m.geom_rbound[i])) for i in range(m.ngeom) if self.kind[i] == "hazard"]
         self.min_clearance = math.inf
         self.hazard_clearance = [math.inf] * len(self.hazards)
-        self.energy = 0.0
+        self._energy = np.zeros(1)  # N^2 s, `energy`
         self._bad_qacc = world.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]  # a live view
         self._qpos = world.data.qpos  # a view
         self._origin = world.data.xpos[self.body]  # a view: the body's origin, for the zones' and hazards' bounds
 
-    def after_step(self, t: float, thrusts, dt: float) -> tuple[str, str] | None:
-        """Account for `dt` seconds just stepped; (ended, message) when the run must stop."""
+    @property
+    def energy(self) -> float:
+        """The control energy so far: the integral of the squared delivered thrusts (N^2 s)."""
+        return float(self._energy[0])
+
+    def after_step(self, t: float, commander, dt: float) -> tuple[str, str] | None:
+        """Account for `dt` seconds just stepped, the thrusts `commander` (an ActuatorCommander)
+        delivers now; (ended, message) when the run must stop."""
         d = self.world.data
-        self.energy += sum([f * f for f in thrusts]) * dt
-        if not math.isfinite(sum(self._qpos.tolist())) or self._bad_qacc.number > 0:  # a NaN or inf anywhere
+        finite = accounted(commander.table, commander.thrusts, self.world.data.act, self._qpos, self._energy, dt)
+        if not finite or self._bad_qacc.number > 0:  # a NaN or inf anywhere
             return "diverged", f"physics diverged (non-finite state) at t = {t:.2f} s"
         hit = None
         if d.ncon:
@@ -83,3 +92,19 @@ class Monitor:
                 cap = min(self.min_clearance, bound + 2.0 * self.reach) if math.isfinite(self.min_clearance) else bound + 2.0 * self.reach
                 for g in self.hull:
                     self.min_clearance = min(self.min_clearance, mujoco.mj_geomDistance(m, d, g, zone, cap, None))
+
+
+@compiled
+def accounted(commander, thrusts, act, qpos, energy, dt) -> bool:
+    """The delivered thrusts (`delivered_thrusts`, into `thrusts`), their squares' sum times
+    dt added to energy[0], and whether the sum of qpos is finite (a NaN or inf anywhere
+    makes it not): the sums in index order, as Python's sum of the lists made them."""
+    delivered_thrusts(commander, act, thrusts)
+    s = 0.0
+    for f in thrusts:
+        s += f * f
+    energy[0] += s * dt
+    q = 0.0
+    for v in qpos:
+        q += v
+    return math.isfinite(q)

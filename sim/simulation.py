@@ -47,7 +47,7 @@ from .plan_manager import PlanManager
 from .results import LogBuilder, RunLog, RunResult
 from .scenario import Scenario
 from .terminal import TerminalPhase
-from .tick import MISSED, SATURATED, actuate, setpoint_buffer, tick
+from .tick import MISSED, SATURATED, actuate, bind, setpoint_buffer, tick
 from .vehicle import load_vehicle
 from .world import World
 
@@ -154,7 +154,7 @@ class Simulation:
         self._water = np.zeros(5)
         self._water_moves = self._varying or not self.world.field.uniform
         self._fill_water()
-        self._ctrl, self._act, self._qpos, self._xpos = d.ctrl, d.act, d.qpos, self.contacts._xpos
+        self._ctrl, self._act, self._qpos, self._xpos = d.ctrl, d.act, d.qpos, d.xpos[self.contacts.body]
         parts = (type(self.controller), type(self.commander), type(self.estimator))
         self._compiled = parts == (SlidingModeController, ActuatorCommander, Estimator)
 
@@ -205,7 +205,7 @@ class Simulation:
         n = self.n_sub if self.terminal is not None else min(self.n_sub, self.n_phys - self.steps_done)
         self._physics(n, near)
         self.k = k + 1
-        ended = self.monitor.after_step(self.steps_done * self.dt, self.commander.actual_thrusts(), n * self.dt)
+        ended = self.monitor.after_step(self.steps_done * self.dt, self.commander, n * self.dt)
         if ended is None and self.terminal is not None:
             ended = self.terminal.judge(self.steps_done * self.dt, self.contacts.count > 0)
             self.ended = ended
@@ -297,22 +297,37 @@ class Simulation:
     def _tick(self, plan: ActivePlan, k: int, est) -> bool | None:
         """The compiled tick on the plan in force (sim/tick.py); None when the path ahead
         misses the traveling WP's sphere (nothing done: the objects' methods fly the tick)."""
-        c, m, cm, log, twp = self.controller, self.controller.m, self.commander, self._log, plan.twp
+        c, cm, log = self.controller, self.commander, self._log
+        if plan is not self._bound[0] or c.numbers is not self._bound[1]:
+            self._bind(plan)
         if self._water_moves:
             self._fill_water()
         if cm.speed_mode:
             cm.advance_of(est.nu)
-        rows, t = self.estimator.rows, k * self.dt_c
-        tail = (cm.table, cm.saturated, cm.thrusts, self._ctrl, self._act, self._qpos, log.rows, log.n, t, k, self._xpos, self.contacts.bounds)
-        flag = tick(rows, plan.nodes, twp.table, twp.state, plan.state, self._water, c.numbers, m.thrusters.table, m.fins.table, c.out, self._sp, *tail)
+        i, t = log.n, k * self.dt_c
+        flag = tick(self._words, i, t, k)
         if flag == MISSED:
             return None
         if flag == SATURATED:
             c.out[: c.n_thrusters] = c.redistributed()
-            flag = actuate(rows, plan.nodes, plan.state, self._water, c.out, self._sp, *tail)
-        log.n += 1
+            flag = actuate(self._words, i, t, k)
+        log.n = i + 1
         self._wp = self._sp_wp
         return flag == 1
+
+    _bound: tuple = (None, None)  # the plan and the controller's numbers `_words` holds
+
+    def _bind(self, plan: ActivePlan) -> None:
+        """The compiled tick's words (sim/tick.py's `bind`) for the plan in force and the
+        controller's numbers now; the objects keep the arrays alive, `_bound` the two that change."""
+        c, m, cm, twp = self.controller, self.controller.m, self.commander, plan.twp
+        self._words = bind(
+            rows=self.estimator.rows, nodes=plan.nodes, path=twp.table, twp=twp.state, plan=plan.state, water=self._water,
+            numbers=c.numbers, thrust_table=m.thrusters.table, fin_table=m.fins.table, out=c.out, sp=self._sp,
+            commander=cm.table, thrusts=cm.thrusts, ctrl=self._ctrl, act=self._act, qpos=self._qpos, log=self._log.rows,
+            xpos=self._xpos, bounds=self.contacts.bounds,
+        )  # fmt: skip
+        self._bound = (plan, c.numbers)
 
     def _physics(self, n: int, near: bool) -> None:
         """n physics steps in the physics context (the hydrodynamics callback only while this
