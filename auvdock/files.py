@@ -27,6 +27,13 @@ run's file. Every file a command writes goes through this module.
   output to resume (`held`), nothing in it: a new output goes into a new or empty folder
   (a lock file or a temporary file this module left when a process was killed aside), so
   a command never writes among files it did not make.
+- A single-file output (`plan --out`, `run --json`, `--rrd`, `compare --out`) that names an
+  existing regular file replaces it, as `-o` does in any tool: the user named it. It is
+  refused only inside a folder a command keeps as its own output (`check_writable` through
+  `_owned_folder`): a campaign's, a benchmark's or a reproduction's folder, or any folder
+  below one (a campaign's rrd/, a benchmark's campaigns/), recognised by its record
+  (campaign.json, trials.jsonl, paths.jsonl, benchmark.json, report.json), so no command
+  replaces a file of another command's output.
 A write that fails (a full disk, `ulimit -f`) raises an OSError naming the file it was
 writing (not its temporary name), which the command line prints on one line.
 """
@@ -71,8 +78,20 @@ def _not_utf8(path: Path) -> bool:
     return False
 
 
-def check_writable(option: str, path: str | Path | None) -> None:
-    """Refuse an output that cannot be written (OptionError naming the option), before any work."""
+# a folder holding one of these is a command's own output (a campaign's, a benchmark's, a reproduction's)
+OUTPUT_RECORDS = ("campaign.json", "trials.jsonl", "paths.jsonl", "benchmark.json", "report.json")
+
+
+def _owned_folder(path: Path) -> Path | None:
+    """The nearest folder above `path` that holds a command's output record (OUTPUT_RECORDS), if any."""
+    real = Path(os.path.realpath(path))
+    return next((folder for folder in real.parents if any(os.path.lexists(folder / name) for name in OUTPUT_RECORDS)), None)
+
+
+def check_writable(option: str, path: str | Path | None, in_output_folder: bool = False) -> None:
+    """Refuse an output that cannot be written (OptionError naming the option), before any
+    work. A single file (`in_output_folder` False) is also refused inside another command's
+    output folder (`_owned_folder`); a command's own folder files pass True."""
     if path is None:
         return
     if str(path) == "":
@@ -88,6 +107,10 @@ def check_writable(option: str, path: str | Path | None) -> None:
         raise OptionError(option, f"cannot write {path}: it is a folder")
     if os.path.lexists(path) and not path.is_file():
         raise OptionError(option, f"cannot write {path}: it exists and is not a regular file")
+    owner = None if in_output_folder else _owned_folder(path)
+    if owner is not None:
+        record = next(name for name in OUTPUT_RECORDS if os.path.lexists(owner / name))
+        raise OptionError(option, f"cannot write {path}: {owner} is a command's output folder ({record}); its files are that command's own: write elsewhere")
     parent = _existing_ancestor(path)
     if not parent.is_dir():
         raise OptionError(option, f"cannot write {path}: {parent} is not a folder")
@@ -121,7 +144,7 @@ def check_folder(option: str, folder: Path, files: Collection[str], folders: Col
     to be resumed (its other files are left alone); `lock`: the name of the command's lock
     file, which a killed run leaves in a folder that holds nothing else."""
     for name in files:
-        check_writable(option, folder / name)
+        check_writable(option, folder / name, in_output_folder=True)
     for name in folders:
         path = folder / name
         if path.is_symlink():

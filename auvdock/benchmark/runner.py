@@ -104,7 +104,7 @@ def _check_folder(bench: Benchmark, resume: bool) -> None:
         check_folder("out", bench.out, ("benchmark.json", *FILES), ("conditions", "campaigns"), held, LOCK)
         for c in bench.conditions:
             if c.changes_scenario:
-                check_writable("out", Path(bench.scenario_arg(c)))
+                check_writable("out", Path(bench.scenario_arg(c)), in_output_folder=True)
     except OptionError as err:
         raise FieldError("benchmark", "out", err.why) from None
     for c in bench.conditions:

@@ -174,6 +174,38 @@ def test_more_bad_input_is_refused_before_any_work(tmp_path, monkeypatch, capsys
     _refused(code, out, err, before, files(folder), case[2])
 
 
+OUTPUT_FOLDERS = [
+    ("campaign.json", "trials.jsonl"),
+    ("trials.jsonl", "rrd/trial_0000.rrd"),
+    ("benchmark.json", "campaigns/idvd/nominal/summary.json"),
+    ("report.json", "report.md"),
+]
+
+
+@pytest.mark.parametrize("record, victim", OUTPUT_FOLDERS, ids=[r for r, _ in OUTPUT_FOLDERS])
+def test_a_single_file_output_never_replaces_another_commands_file(tmp_path, monkeypatch, capsys, record, victim):
+    """plan --out, run --json, run --rrd inside a campaign's, benchmark's or reproduction's
+    folder (or below it) are refused before any work; the file there is left as it was."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out" / victim).parent.mkdir(parents=True, exist_ok=True)
+    (tmp_path / "out" / record).write_text("{}\n")
+    (tmp_path / "out" / victim).write_text("the other command's file\n")
+    before = files(tmp_path)
+    for option, args in (("--out", ["plan", "offline"]), ("--json", ["run", "offline", "--no-record"]), ("--rrd", ["run", "offline"])):
+        code = main([*args, option, f"out/{victim}"])
+        out, err = capsys.readouterr()
+        assert code == 2 and out == "" and f"{option}: cannot write out/{victim}: " in one_line(err) and f"({record})" in err, err
+        assert files(tmp_path) == before
+
+
+def test_a_single_file_output_elsewhere_replaces_the_users_older_file(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    Path("plan.json").write_text("an older plan\n")
+    assert main(["plan", "offline", "--nodes", "15", "--out", "plan.json"]) == 0
+    assert json.loads(Path("plan.json").read_text())["nodes"] == 15
+    capsys.readouterr()
+
+
 @pytest.mark.skipif(ROOT, reason="root writes through permission bits; the 'runs is a file' case covers root")
 def test_read_only_folder_is_refused_before_any_work(tmp_path):
     (tmp_path / "old.rrd").write_bytes(b"RRF2 an old recording")
