@@ -12,6 +12,12 @@ sonar's ray mask, sim/sonar.py); a no-fly zone is a keep-out volume, not a thing
 water, and is group `ZONE_GROUP`, which no sensor sees. Every geom added here names its
 group: the vehicle MJCF's default class (group 1) would otherwise apply.
 
+The vehicle's actuators are MuJoCo filters of zero gain (their activation is the lagged
+command, turned into forces by sim/hydrodynamics.py at the sites of the vehicle's geometry);
+once the geometry is read their transmissions point at the free joint with zero gear
+(`forceless_transmissions`: the same zero forces without a site Jacobian each step), so
+read a vehicle's geometry from a model compiled from its MJCF, not from `World.model`.
+
 Compile every model before installing the hydrodynamics callback (see
 sim/hydrodynamics.py): `World.physics()` is the context to step in. Inside it MuJoCo's
 warnings (a diverging state, say) go to `World.warnings`, not to MuJoCo's default
@@ -126,6 +132,26 @@ def _vehicle_spec(params: VehicleParams, thrust_mode: str, timestep: float | Non
     return spec
 
 
+def forceless_transmissions(model) -> bool:
+    """Point the actuators' transmissions at the free joint with zero gear, if none of them
+    exerts a force (zero fixed gain, no bias: the MJCF's filters whose activation
+    sim/hydrodynamics.py turns into forces); True if it did. Such an actuator's force is a
+    zero whatever its transmission, but a site transmission costs MuJoCo the site's Jacobian
+    every step (about 15% of a physics step); the sites stay the vehicle's geometry, read
+    from the model before (`VehicleParams.with_geometry`). An actuator with a force leaves
+    every transmission as the MJCF has it."""
+    fixed, none = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_NONE
+    gainless = all(model.actuator_gaintype[i] == fixed and not model.actuator_gainprm[i].any() and model.actuator_biastype[i] == none for i in range(model.nu))
+    free = model.body("auv").jntadr[0]
+    # a free joint's transmission has the 6 nonzeros a row that the model's sparse moment holds
+    if not gainless or model.jnt_type[free] != mujoco.mjtJoint.mjJNT_FREE or model.nJmom < 6 * model.nu:
+        return False
+    model.actuator_trntype[:] = mujoco.mjtTrn.mjTRN_JOINT
+    model.actuator_trnid[:] = (free, -1)
+    model.actuator_gear[:] = 0.0
+    return True
+
+
 def _add_hazard(spec, i: int, hazard: Hazard) -> None:
     """Hazard i as geom `hazard_<i>`: solid (contact with the vehicle is a collision), seen by the sonar."""
     kw = hazard.geom()
@@ -227,6 +253,7 @@ class World:
             )
         self.model = spec.compile()
         self.params = params.with_geometry(self.model)
+        forceless_transmissions(self.model)  # after the geometry: its sites are the actuators'
         self.field = current if isinstance(current, CurrentField) else constant_field(current)
         self.hydro = Hydrodynamics(self.params, self.field, thrust_mode, naive=naive_added_mass)
         self.model.dof_armature[:6] = self.hydro.armature()

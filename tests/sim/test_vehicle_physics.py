@@ -331,3 +331,39 @@ def test_speed_mode_asks_for_the_shaft_speed_that_gives_the_thrust_at_the_advanc
             assert math.copysign(1.0, n) == math.copysign(1.0, thrust[i])
         cmd.start_from(thrust)  # no velocity: the static map
         assert world.data.ctrl[0] == pytest.approx(math.copysign(math.sqrt(abs(T) / P.thrusters[0].kT), T), abs=1e-12)
+
+
+def test_forceless_transmissions_fly_the_sites_flight_bit_for_bit():
+    """The world's actuators act on the free joint with zero gear (sim/world.py): their
+    forces are zero as at their sites, and the flight is the one the MJCF's site
+    transmissions fly, bit for bit."""
+    import copy
+
+    from auvdock.sim.world import _vehicle_spec
+
+    world = World(current=(0.2, 0.1))
+    assert set(world.model.actuator_trntype.tolist()) == {int(mujoco.mjtTrn.mjTRN_JOINT)} and not world.model.actuator_gear.any()
+    sites = copy.copy(world.model)
+    mjcf = _vehicle_spec(world.params, "force", None).compile()
+    assert set(mjcf.actuator_trntype.tolist()) == {int(mujoco.mjtTrn.mjTRN_SITE)}
+    sites.actuator_trntype[:], sites.actuator_trnid[:], sites.actuator_gear[:] = mjcf.actuator_trntype, mjcf.actuator_trnid, mjcf.actuator_gear
+    other = mujoco.MjData(sites)
+    world.set_state((0, 0, 5), euler=(0.1, 0.05, 0.3), nu=(0.8, 0.1, 0, 0, 0, 0.02))
+    mujoco.mj_copyData(other, sites, world.data)
+    world.data.ctrl[:] = other.ctrl[:] = HISTORIES["fin step"]
+    with world.physics(), world.hydro.installed(other):
+        for _ in range(300):
+            world.step()
+            mujoco.mj_step(sites, other)
+            assert not other.qfrc_actuator.any() and not world.data.qfrc_actuator.any()
+    for name in ("qpos", "qvel", "qacc", "act", "qfrc_passive"):
+        assert getattr(world.data, name).tobytes() == getattr(other, name).tobytes(), name
+
+
+def test_an_actuator_with_a_force_keeps_every_site_transmission():
+    from auvdock.sim.world import _vehicle_spec, forceless_transmissions
+
+    model = _vehicle_spec(load_vehicle(), "force", None).compile()
+    model.actuator_gainprm[2, 0] = 1.0  # lat_aft pushes through MuJoCo
+    assert not forceless_transmissions(model)
+    assert set(model.actuator_trntype.tolist()) == {int(mujoco.mjtTrn.mjTRN_SITE)} and model.actuator_gear.any(axis=1).all()
