@@ -102,14 +102,35 @@ def _start_fork_server() -> None:
 
     with dask.config.set(FORK_CONFIG):
         get_mp_context().set_forkserver_preload(list(PRELOAD))  # after Dask's own, which it sets once
-    if threading.current_thread() is not threading.main_thread():  # signal handlers are the main thread's
-        forkserver.ensure_running()
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with _worker_environ():
+        if threading.current_thread() is not threading.main_thread():  # signal handlers are the main thread's
+            forkserver.ensure_running()
+            return
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            forkserver.ensure_running()  # the server's process started (its imports run in it, not here)
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def _worker_environ() -> Iterator[None]:
+    """The environment Dask's nanny gives a worker it spawns (`distributed.nanny.pre-spawn-
+    environ`: one OpenBLAS/OpenMP/MKL thread, malloc's trim threshold), set while the fork
+    server starts, so that the server, which loads numpy and with it OpenBLAS before any
+    worker is forked, and so every worker it forks, have it too; a variable already set is
+    left as it is. Without it each forked worker's OpenBLAS kept a thread per core, which
+    spun on the other core after the planner's linear algebra: 0.05 s of CPU a trial in
+    `montecarlo offline --set both` (0.194 -> 0.142 s, the runs' own) with the same rows."""
+    import dask
+
+    wanted = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items() if k not in os.environ}
+    os.environ.update(wanted)
     try:
-        forkserver.ensure_running()  # the server's process started (its imports run in it, not here)
+        yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for k in wanted:
+            os.environ.pop(k, None)
 
 
 def _quiet_dask() -> None:

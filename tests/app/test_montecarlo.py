@@ -156,16 +156,34 @@ def facts():
 
     from auvdock.sim.hydrodynamics import passive_callback
 
-    return os.getppid(), passive_callback() != "undecided"  # the warm-up flew: the physics callback built
+    return os.getppid(), passive_callback() != "undecided", blas_threads()  # the warm-up flew: the physics callback built
+
+
+def blas_threads():  # the threads of each OpenBLAS loaded in this process (numpy's, scipy's)
+    import ctypes
+
+    import numpy  # noqa: F401  (its OpenBLAS loaded)
+
+    counts = set()
+    for path in {line.split()[-1] for line in open("/proc/self/maps") if "openblas" in line}:
+        for name in ("scipy_openblas_get_num_threads64_", "scipy_openblas_get_num_threads"):
+            get = getattr(ctypes.CDLL(path), name, None)
+            if get is not None:
+                counts.add(get())
+    return counts
+
+
+ONE = ({1},) if blas_threads() else (set(),)  # a worker's BLAS: one thread, as Dask gives a worker it spawns (none found: no OpenBLAS)
 
 
 server = forkserver._forkserver
+os.environ.pop("OPENBLAS_NUM_THREADS", None)
 with dask_client(1, None) as outer:
     pid = server._forkserver_pid
     assert pid is not None and pid != os.getpid()
-    assert list(outer.run(facts).values()) == [(pid, True)]
+    assert list(outer.run(facts).values()) == [(pid, True, *ONE)]
     with dask_client(1, None) as inner:  # a second cluster of this process shares the server
-        assert list(inner.run(facts).values()) == [(pid, True)]
+        assert list(inner.run(facts).values()) == [(pid, True, *ONE)]
     assert server._forkserver_pid == pid  # still serving the first cluster
 assert server._forkserver_pid is None  # stopped and waited for: its workers' CPU counts in this process's children
 with fork_server_kept():  # kept from one cluster to the next (as this test session keeps it)
@@ -173,7 +191,7 @@ with fork_server_kept():  # kept from one cluster to the next (as this test sess
         pid = server._forkserver_pid
     assert server._forkserver_pid == pid
     with dask_client(1, None) as second:
-        assert list(second.run(facts).values()) == [(pid, True)]
+        assert list(second.run(facts).values()) == [(pid, True, *ONE)]
 assert server._forkserver_pid is None
 print("ok")
 """
