@@ -3,10 +3,14 @@ them), and CPython's own float arithmetic where numba's differs from it.
 
 `compiled(f)` is `numba.njit` with numba's on-disk cache (NUMBA_CACHE_DIR if set, else the
 module's __pycache__, else the user's cache directory; where no place is writable, compiled
-in each process). numba's cache tracks only the source file of the function it compiled, not
-the kernels it calls in other files: a kernel edited in place (a development checkout) leaves
-its callers' cached code stale until their own files change or the cache is cleared; an
-installed release rewrites every file, so it is not affected.
+in each process). numba's cache checks only the source of the function it compiled, not the
+kernels it calls in other files (sim/tick.py's tick calls kernels of eight), so a kernel
+edited in place would leave its callers' cached code stale. So each cached kernel's stamp
+also holds `KERNELS`, a digest of every module of control/ and sim/ that defines one (a file
+holding "@compiled"): an edit to any kernel recompiles them all on the next run (about
+11 s), an edit elsewhere none. The stamp is set on numba's cache object
+(`_cache._cache_file._source_stamp`, numba 0.68); where numba names it otherwise the
+default stamp stays and only the edited file's kernels are recompiled.
 
 A control tick compiled must give the same numbers, bit for bit, as the Python it replaced
 (tests/sim/test_seeded_runs.py). Three operations differ between CPython 3.11 and numba:
@@ -27,17 +31,42 @@ multiply-add or reorder sums unless fastmath is asked for, which no kernel does.
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 from numba import njit
 
+PACKAGE = Path(__file__).resolve().parents[1]  # holds control/ and sim/ (a checkout, or auvdock/ installed)
+
+
+def kernels_digest(root: Path) -> bytes:
+    """SHA-256 of every module of root/control and root/sim that defines a kernel (holds
+    "@compiled"), by name and content, in name order."""
+    h = hashlib.sha256()
+    for folder in ("control", "sim"):
+        for path in sorted((root / folder).glob("*.py")):
+            text = path.read_bytes()
+            if b"@compiled" in text:
+                h.update(f"{folder}/{path.name}".encode())
+                h.update(text)
+    return h.digest()
+
+
+KERNELS = kernels_digest(PACKAGE)
+
 
 def compiled(f):
-    """`f` compiled by numba, cached on disk where numba finds a writable place."""
+    """`f` compiled by numba, cached on disk where numba finds a writable place, its cache
+    stale when any kernel's module changes (the module docstring)."""
     try:
-        return njit(cache=True)(f)
+        kernel = njit(cache=True)(f)
     except RuntimeError:  # numba: no cache location is writable
         return njit(f)
+    cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
+    if cache_file is not None and hasattr(cache_file, "_source_stamp"):
+        cache_file._source_stamp = (cache_file._source_stamp, KERNELS)
+    return kernel
 
 
 _SPLIT = 134217729.0  # 2**27 + 1: Veltkamp's split of a double into two halves

@@ -10,6 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
+from auvdock.control import jit
 from auvdock.control.jit import hypot, square
 
 
@@ -39,3 +40,20 @@ def test_square_is_cpythons_pow():
     x = [*np.random.default_rng(5).normal(0.0, 1.0, 200_000).tolist(), 0.0, -0.0, 1e-160, -3.0, 1e154]
     assert all(square(v, 2.0) == v**2 for v in x)
     assert sum(v * v != v**2 for v in x) > 0  # x * x is not the same: the check can fail
+
+
+def test_a_kernels_cache_goes_stale_with_any_kernel_module(tmp_path):
+    """numba checks only a kernel's own file: its stamp also holds the digest of every kernel
+    module, which an edit to any kernel changes and an edit elsewhere does not."""
+    for folder in ("control", "sim"):
+        (tmp_path / folder).mkdir()
+        for path in (jit.PACKAGE / folder).glob("*.py"):
+            (tmp_path / folder / path.name).write_bytes(path.read_bytes())
+    assert jit.kernels_digest(tmp_path) == jit.KERNELS
+    with open(tmp_path / "sim" / "plan_manager.py", "a") as f:  # no kernel in it
+        f.write("# an edit\n")
+    assert jit.kernels_digest(tmp_path) == jit.KERNELS
+    with open(tmp_path / "control" / "smc.py", "a") as f:  # the control law's module
+        f.write("# an edit\n")
+    assert jit.kernels_digest(tmp_path) != jit.KERNELS
+    assert hypot._cache._cache_file._source_stamp[1] == jit.KERNELS  # the stamp numba compares
