@@ -3,12 +3,13 @@ state, the actuator limits): scalar code on the MjData's own arrays, several tim
 than the Python it replaced; and the pieces of a C callback that compiled code reaches
 without Python (sim/hydrodynamics.py's passive callback).
 
-`compiled(f)` is `numba.njit` with numba's on-disk cache, which numba writes to
-NUMBA_CACHE_DIR if set, else beside the module (its __pycache__), else, where that is
-read-only, under the user's cache directory. Where no place is writable the routines are
-compiled in each process instead (about 1.5 s). A process pays numba's import and, on the
-first call, the cache load (together 0.3-0.45 s CPU, see the README). `callback(sig)` is
-the same for a `numba.cfunc` (a C function pointer).
+`compiled(f)` is control/jit.py's (one for the whole core): `numba.njit` with numba's on-disk
+cache, which numba writes to NUMBA_CACHE_DIR if set, else beside the module (its
+__pycache__), else, where that is read-only, under the user's cache directory, its stamp
+holding a digest of every kernel module (an edited kernel recompiles its callers). Where no
+place is writable the routines are compiled in each process instead. A process pays numba's
+import and, on the first call, the cache load (together 0.3-0.45 s CPU, see the README).
+`callback(sig)` is the same for a `numba.cfunc` (a C function pointer).
 
 A table of addresses (`SharedTable`): int64 words in memory this process owns, given to
 LLVM as an external symbol (llvmlite's `add_symbol`) before any code that names it is
@@ -29,16 +30,10 @@ from llvmlite import binding, ir
 from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
 
+from ..control.jit import compiled  # noqa: F401  (sim's kernels take it from here)
+
 DIMS = 4  # the dimensions kept per array in a table: an array's words are its address and 4 sizes
 ARRAY_WORDS = 1 + DIMS
-
-
-def compiled(f):
-    """`f` compiled by numba, cached on disk where numba finds a writable place."""
-    try:
-        return njit(cache=True)(f)
-    except RuntimeError:  # numba: no cache location is writable
-        return njit(f)
 
 
 def callback(signature):
