@@ -2,6 +2,7 @@
 what a worker process costs before its first trial.
 
     python benchmarks/bench_trial.py [--scenario offline] [--set both] [--trials 6]
+    python benchmarks/bench_trial.py --before-tree DIR [--trials 5] [--rounds 4]
 
 - A worker's start, in fresh interpreters (the CPU of each child, getrusage, its exit
   included): Python with `distributed` imported (what a spawned Dask worker is before it
@@ -19,6 +20,15 @@ what a worker process costs before its first trial.
   timing columns aside, to `run_trial`'s for the same trial (the split measures the run a
   campaign flies), and the sum of the parts against `run_trial`'s own CPU.
 
+--before-tree DIR: a trial's CPU before and after a change, in one run: children alternating
+between the package at DIR (first on PYTHONPATH; a tree as .ci/typecheck lays it out) and
+this checkout, --rounds a side, each running `run_trial` on every trial of the campaign
+after `trial.import_sim` (as a warm worker does); the median of the rows' cpu_time_s a side
+and their ratio, and whether both sides' rows are the same (timing columns aside). BLAS
+threads spin on a free core after the planner's linear algebra and count as the trial's
+CPU: set OPENBLAS_NUM_THREADS=1, as a campaign's workers have it, to measure what a
+campaign pays.
+
 CPU time on a shared host is inflated by the other jobs (caches, cores): read the shares,
 not the milliseconds.
 """
@@ -26,6 +36,8 @@ not the milliseconds.
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
 import statistics
 import subprocess
@@ -85,12 +97,49 @@ def phases(trial) -> tuple[dict[str, float], dict]:
     return parts, columns
 
 
+def rows(scenario: str, set_name: str, trials: int) -> list[dict]:
+    """--rows: every trial of the campaign by run_trial, after the worker's preparation."""
+    import_sim()
+    return [run_trial(t)[0] for t in trial_list(Campaign.create(scenario, set_name, trials, seed=0, out="/nonexistent/bench_trial"))]
+
+
+def compare(args) -> None:
+    """--before-tree: children alternating between the tree and this checkout (module docstring)."""
+    sides: dict[str, list[list[dict]]] = {"before": [], "after": []}
+    for _ in range(args.rounds):
+        for side, runs in sides.items():
+            env = dict(os.environ)
+            if side == "before":
+                env["PYTHONPATH"] = os.pathsep.join([args.before_tree, *filter(None, [env.get("PYTHONPATH")])])
+            cmd = [sys.executable, __file__, "--scenario", args.scenario, "--set", args.set, "--trials", str(args.trials), "--rows"]
+            runs.append(json.loads(subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout))
+    median = {side: statistics.median(r["cpu_time_s"] for run in runs for r in run) for side, runs in sides.items()}
+
+    def untimed(run: list[dict]) -> list[dict]:
+        return [{k: v for k, v in r.items() if k not in TIMING} for r in run]
+
+    same = all(untimed(run) == untimed(sides["after"][0]) for runs in sides.values() for run in runs)
+    n, (b, a) = len(sides["after"][0]), (median["before"], median["after"])
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(f"load average (1, 5, 15 min) at the end: {load}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
+    print(f"a trial ({args.rounds} children x {n} trials a side): median {b:.3f} -> {a:.3f} s CPU ({b / a:.2f}x); rows the same: {same}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenario", default="offline")
     ap.add_argument("--set", default="both")
     ap.add_argument("--trials", type=int, default=6, help="trials of the campaign (per set)")
+    ap.add_argument("--before-tree", metavar="DIR", help="a trial's CPU here against the package at DIR, children alternating")
+    ap.add_argument("--rounds", type=int, default=4, help="--before-tree: children a side")
+    ap.add_argument("--rows", action="store_true", help=argparse.SUPPRESS)  # a child's answer
     args = ap.parse_args()
+    if args.rows:
+        print(json.dumps(rows(args.scenario, args.set, args.trials)))
+        return
+    if args.before_tree:
+        compare(args)
+        return
     bare = child_cpu("import distributed")
     prepared = child_cpu("import distributed\nfrom auvdock.campaign.trial import import_sim\nimport_sim()")
     print(f"a worker's start (fresh interpreters, exit included): Python with distributed {bare:.2f} s CPU; with the preparation {prepared:.2f} s")
