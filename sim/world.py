@@ -18,6 +18,10 @@ once the geometry is read their transmissions point at the free joint with zero 
 (`forceless_transmissions`: the same zero forces without a site Jacobian each step), so
 read a vehicle's geometry from a model compiled from its MJCF, not from `World.model`.
 
+Collision detection runs only where a contact can arise: `World.step` switches it off for
+steps in which the vehicle's bounding sphere stays clear of everything it can touch
+(`ContactGate`), which are steps MuJoCo would have taken finding no contact.
+
 Compile every model before installing the hydrodynamics callback (see
 sim/hydrodynamics.py): `World.physics()` is the context to step in. Inside it MuJoCo's
 warnings (a diverging state, say) go to `World.warnings`, not to MuJoCo's default
@@ -152,6 +156,22 @@ def forceless_transmissions(model) -> bool:
     return True
 
 
+def _add_seabed(spec, depth: float) -> None:
+    """The seabed: a plane at `depth` (m, world z), seen by the sensors."""
+    # a plane's normal is its local +z: flip it to point up (-z, world NED)
+    spec.worldbody.add_geom(
+        name="seabed",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        pos=[0, 0, depth],
+        quat=[0, 1, 0, 0],
+        size=[0, 0, 1],
+        rgba=[0.55, 0.5, 0.4, 1],
+        contype=0,
+        conaffinity=1,
+        group=SENSED_GROUP,
+    )
+
+
 def _add_hazard(spec, i: int, hazard: Hazard) -> None:
     """Hazard i as geom `hazard_<i>`: solid (contact with the vehicle is a collision), seen by the sonar."""
     kw = hazard.geom()
@@ -185,20 +205,25 @@ class MujocoWarnings:
 
 
 class _Physics:
-    """World.physics(): the hydrodynamics installed and MuJoCo's warnings routed."""
+    """World.physics(): the hydrodynamics installed and MuJoCo's warnings routed; `held`
+    while entered (World.step leaves its collision switch between steps then)."""
 
-    __slots__ = ("hydro", "warnings")
+    __slots__ = ("held", "hydro", "warnings", "world")
 
     def __init__(self, world: World):
         self.hydro, self.warnings = world.hydro.installed(world.data), MujocoWarnings(world.warnings)
+        self.world, self.held = world, False
 
     def __enter__(self):
         hydro = self.hydro.__enter__()
         self.warnings.__enter__()
+        self.held = True
         return hydro
 
     def __exit__(self, *exc) -> None:
+        self.held = False
         try:
+            self.world._detect(True)
             self.hydro.__exit__(*exc)
         finally:
             self.warnings.__exit__(*exc)
@@ -239,18 +264,7 @@ class World:
         for i, hazard in enumerate(hazards):
             _add_hazard(spec, i, hazard)
         if seabed_depth is not None:
-            # a plane's normal is its local +z: flip it to point up (-z, world NED)
-            spec.worldbody.add_geom(
-                name="seabed",
-                type=mujoco.mjtGeom.mjGEOM_PLANE,
-                pos=[0, 0, seabed_depth],
-                quat=[0, 1, 0, 0],
-                size=[0, 0, 1],
-                rgba=[0.55, 0.5, 0.4, 1],
-                contype=0,
-                conaffinity=1,
-                group=SENSED_GROUP,
-            )
+            _add_seabed(spec, seabed_depth)
         self.model = spec.compile()
         self.params = params.with_geometry(self.model)
         forceless_transmissions(self.model)  # after the geometry: its sites are the actuators'
@@ -266,6 +280,8 @@ class World:
         if dock is not None:
             dock.funnel.check_fits(self.cross_radius)  # FunnelError: the caller names the file
         self._physics = _Physics(self)  # one context, entered every control tick
+        self._gate = ContactGate(self.model, self.vehicle_geoms, self.data.qpos, self.data.qvel)
+        self._opt, self._undetected, self._flags = self.model.opt, False, 0  # `step`'s: detection switched off; the flags before
 
     def set_state(self, position, euler=(0.0, 0.0, 0.0), nu=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)):
         """Place the vehicle at t = 0: world position (of the CB, the body's origin), ZYX Euler
@@ -302,4 +318,92 @@ class World:
         return self._physics
 
     def step(self, n: int = 1):
-        mujoco.mj_step(self.model, self.data, nstep=n)
+        """n physics steps; collision detection off for them where no contact can arise in
+        them (`ContactGate`), which leaves every step as MuJoCo takes it finding none. The
+        switch is left as it is between steps inside `physics()` (MuJoCo's option, changed
+        only when the gate's answer changes) and put back when the context ends, or after
+        the steps outside it."""
+        clear = self._gate.clear(n)
+        if clear is not self._undetected:
+            self._detect(not clear)
+        if self._physics.held:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+            return
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+        finally:
+            self._detect(True)
+
+    def _detect(self, on: bool) -> None:
+        """Collision detection on (MuJoCo's disable flags as they were) or off."""
+        if on is not self._undetected:
+            return
+        if on:
+            self._opt.disableflags = self._flags
+        else:
+            self._flags = self._opt.disableflags
+            self._opt.disableflags = self._flags | NO_CONTACT
+        self._undetected = not on
+
+
+NO_CONTACT = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+
+
+class ContactGate:
+    """Whether the next n physics steps can hold a contact: collision detection (MuJoCo's
+    broad and narrow phase, about a quarter of a step of this scene) finds none in them when
+    the vehicle's bounding sphere (about its body origin, every geom's MuJoCo bounding
+    radius and margin in, so its rotation does not matter) stays farther than the sum of the
+    margins from every fixed geom it can touch: each fixed body's geoms within one sphere
+    (the dock's panels; the world's own geoms, zones and hazards, one by one) and each plane
+    (the seabed) by its distance. The steps move the vehicle at most n dt twice its speed now
+    plus SLACK (an acceleration of 250 m/s^2 over two 10 ms steps from rest stays inside it;
+    no force in the water comes near it, and a contact, the only one that could, is not
+    possible there). A geom on another moving body keeps detection on always. With no
+    contact detected MuJoCo's step is the same computation with detection on or off (no
+    contact, no contact constraint), so the runs are the same bit for bit
+    (tests/sim/test_seeded_runs.py and tests/sim/test_vehicle_physics.py)."""
+
+    SLACK = 0.05  # m
+
+    def __init__(self, model, vehicle_geoms: set[int], qpos, qvel):
+        data = mujoco.MjData(model)  # the fixed geoms' poses, without touching the world's data
+        mujoco.mj_kinematics(model, data)
+        vehicle = sorted(vehicle_geoms)
+        self.reach = max(float(np.linalg.norm(model.geom_pos[g]) + model.geom_rbound[g] + model.geom_margin[g]) for g in vehicle) + self.SLACK
+        kinds = {(int(model.geom_contype[g]), int(model.geom_conaffinity[g])) for g in vehicle}
+        bodies: dict[int, list[tuple[np.ndarray, float]]] = {}
+        planes, self.never = [], False
+        for g in range(model.ngeom):
+            if g in vehicle_geoms or not any(c & int(model.geom_conaffinity[g]) or int(model.geom_contype[g]) & a for c, a in kinds):
+                continue
+            body = int(model.geom_bodyid[g])
+            if int(model.body_weldid[body]) != 0:
+                self.never = True  # a geom that moves: no bound here
+            elif int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_PLANE):
+                planes.append((*data.geom_xpos[g], *data.geom_xmat[g].reshape(3, 3)[:, 2], float(model.geom_margin[g])))
+            else:
+                bodies.setdefault(g if body == 0 else -1 - body, []).append((data.geom_xpos[g].copy(), float(model.geom_rbound[g] + model.geom_margin[g])))
+        spheres = []
+        for parts in bodies.values():
+            centre = np.mean([c for c, _ in parts], axis=0)
+            spheres.append((*centre.tolist(), max(float(np.linalg.norm(c - centre)) + r for c, r in parts)))
+        self.spheres, self.planes = tuple(spheres), tuple(tuple(float(v) for v in p) for p in planes)
+        self._position, self._velocity = qpos[:3], qvel[:3]  # views: the free joint's origin and its world velocity
+        self._dt2 = 2.0 * float(model.opt.timestep)
+
+    def clear(self, n: int) -> bool:
+        """No contact can arise in the next n steps."""
+        if self.never:
+            return False
+        x, y, z = self._position.tolist()
+        u, v, w = self._velocity.tolist()
+        reach = self.reach + n * self._dt2 * math.sqrt(u * u + v * v + w * w)
+        for cx, cy, cz, radius in self.spheres:
+            dx, dy, dz = x - cx, y - cy, z - cz
+            if dx * dx + dy * dy + dz * dz <= (radius + reach) * (radius + reach):
+                return False
+        for px, py, pz, nx, ny, nz, margin in self.planes:  # noqa: SIM110  (a loop: no generator every tick)
+            if (x - px) * nx + (y - py) * ny + (z - pz) * nz <= reach + margin:
+                return False
+        return True

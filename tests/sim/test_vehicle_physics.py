@@ -367,3 +367,73 @@ def test_an_actuator_with_a_force_keeps_every_site_transmission():
     model.actuator_gainprm[2, 0] = 1.0  # lat_aft pushes through MuJoCo
     assert not forceless_transmissions(model)
     assert set(model.actuator_trntype.tolist()) == {int(mujoco.mjtTrn.mjTRN_SITE)} and model.actuator_gear.any(axis=1).all()
+
+
+class _Counted:
+    """A contact gate's `clear` counting the calls it said yes to; `on` False: always no."""
+
+    def __init__(self, clear, on: bool):
+        self.clear, self.on, self.off = clear, on, 0
+
+    def __call__(self, n: int) -> bool:
+        yes = self.on and self.clear(n)
+        self.off += yes
+        return yes
+
+
+def _gated_and_ungated(scene: str, steps: int, n: int):
+    """The same flight twice, with World.step's contact gate and with detection always on:
+    (states of the first, of the second, steps gated off, steps with a contact)."""
+    from auvdock.scenarios import load_scenario
+
+    dock = load_scenario("offline").dock
+    kw = {"seabed": {"seabed_depth": 6.0}, "zone": {"obstacles": [((3.0, 0.0, 5.0), 0.8)]}, "dock": {"dock": dock}}[scene]
+    h = dock.heading  # the dock's cone met 0.4 m off its axis, 3 m after the start
+    mouth = np.array(dock.position) - 3.0 * np.array([math.cos(h), math.sin(h), 0.0]) + 0.4 * np.array([-math.sin(h), math.cos(h), 0.0])
+    out = []
+    for gated in (True, False):
+        world = World(**kw)
+        start = {"seabed": ((0.0, 0.0, 4.8), (0.0, -0.4, 0.0)), "zone": ((0.0, 0.0, 5.0), (0.0, 0.0, 0.0))}
+        p, euler = start.get(scene, (mouth - world.nose_x * np.array([math.cos(h), math.sin(h), 0.0]), (0.0, 0.0, h)))
+        world.set_state(p, euler, (1.0, 0.0, 0.3 if scene == "seabed" else 0.0, 0.0, 0.0, 0.0))
+        world.data.ctrl[:] = [20.0, 0, 0, 8.0 if scene == "seabed" else 0.0, 8.0 if scene == "seabed" else 0.0, 0, 0, 0, 0]
+        counted = world._gate.clear = _Counted(world._gate.clear, gated)  # type: ignore[method-assign]
+        states, touching = [], 0
+        with world.physics():
+            for _ in range(steps // n):
+                world.step(n)
+                touching += world.data.ncon > 0
+                states.append(b"".join(getattr(world.data, k).tobytes() for k in ("qpos", "qvel", "qacc", "act", "qfrc_constraint")))
+        out.append((states, counted.off, touching))
+    return out[0][0], out[1][0], out[0][1], out[0][2]
+
+
+@pytest.mark.parametrize("n", [1, 2])
+@pytest.mark.parametrize("scene", ["seabed", "zone", "dock"])
+def test_the_contact_gate_leaves_every_step_as_detection_takes_it(scene, n):
+    """Flown into the seabed, a no-fly zone's sphere and the dock's cone: the gate turns
+    detection off while far (most steps) and on before the first contact, and every state
+    equals the one with detection always on, bit for bit."""
+    gated, ungated, off, touching = _gated_and_ungated(scene, 600, n)
+    assert touching > 0 and 0.1 * 600 / n < off < 600 / n - touching
+    assert gated == ungated
+
+
+def test_the_contact_switch_is_put_back():
+    """Off between steps inside the physics context, as before once it ends or after steps
+    outside it; a user's own switch is kept."""
+    from auvdock.sim.world import NO_CONTACT
+
+    world = World()  # nothing to touch: the gate is always clear
+    world.set_state((0, 0, 5), nu=(1.0, 0, 0, 0, 0, 0))
+    opt = world.model.opt
+    with world.physics():
+        world.step(2)
+        assert opt.disableflags == NO_CONTACT
+    assert opt.disableflags == 0
+    world.step(2)
+    assert opt.disableflags == 0
+    opt.disableflags = int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    with world.physics():
+        world.step(2)
+    assert opt.disableflags == int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
