@@ -21,7 +21,7 @@ import numpy as np
 from ..control.smc import Estimate
 from .current import current_at
 from .hydrodynamics import quat_to_matrix_jit
-from .jit import compiled
+from .jit import ARRAY_WORDS, compiled, matrix, vector, words_of
 from .navigation import DeadReckoning, NavigationDrift
 from .noise import EstimatorNoise
 
@@ -66,6 +66,7 @@ class Estimator:
         self._block = np.zeros((0, 15))  # noise drawn a block of steps at a time
         self._next = 0  # the block's next row
         self.rows = np.zeros((2, 15))  # the last (truth, estimate), as sim/tick.py's compiled tick reads them
+        self._bind()
         self._a = math.exp(-dt / n.correlation_time) if n.correlation_time > 0 else 0.0
         self._b = math.sqrt(1.0 - self._a**2)  # the white draw's weight (Python's a**2: libm's pow, as before)
         self._state = self.rng.normal(0.0, 1.0, 15)  # stationary start
@@ -94,9 +95,12 @@ class Estimator:
                 self._draw()
             self._next += 1
         if self._field is None and self.dead_reckoning is None:
-            truth, est = sense(self._qpos, self._qvel, self._xipos, self._frame, self._block, self._next - 1 if not self.exact else -1, self.rows)
-        else:
-            truth, est = self._composed()
+            truth, est = sense(self._words, self._next - 1 if not self.exact else -1)
+            if self.exact:
+                seen = Estimate(*truth)
+                return seen, seen
+            return Estimate(*truth), Estimate(*est)
+        truth, est = self._composed()
         if self.exact and self.dead_reckoning is None:
             seen = _estimate(truth)
             return seen, seen
@@ -120,6 +124,12 @@ class Estimator:
             self._state = gauss_markov(w, self._a, self._b, self._state)
         self._block = w * self.sigma + self.offset
         self._next = 0
+        self._bind()
+
+    def _bind(self) -> None:
+        """`sense`'s words (sim/jit.py): qpos, qvel, the CB's xipos, the frame, the noise block
+        and the rows; made anew with each noise block (the arrays stay alive in self)."""
+        self._words = words_of((self._qpos, 1), (self._qvel, 1), (self._xipos, 1), (self._frame, 1), (self._block, 2), (self.rows, 2))
 
 
 @compiled
@@ -171,10 +181,14 @@ def true_state_row(qpos, qvel, xipos, frame) -> tuple:
 
 
 @compiled
-def sense(qpos, qvel, xipos, frame, noise, row, rows) -> tuple:
-    """(truth, estimate) as two 15-float tuples (`true_state_row`; the estimate the truth plus
-    noise[row], or the truth itself when row < 0), both also into `rows`."""
-    t = true_state_row(qpos, qvel, xipos, frame)
+def sense(words, row) -> tuple:
+    """(truth, estimate), each as Estimate's four tuples (`true_state_row`; the estimate the
+    truth plus noise[row], or the truth itself when row < 0), both also into `rows`; the
+    arrays read from `words` (Estimator._bind: one argument for six, numba's dispatch
+    costs about 110 ns an array)."""
+    w = ARRAY_WORDS
+    t = true_state_row(vector(words, 0), vector(words, w), vector(words, 2 * w), vector(words, 3 * w))
+    noise, rows = matrix(words, 4 * w), matrix(words, 5 * w)
     if row < 0:
         e = t
     else:
@@ -184,4 +198,10 @@ def sense(qpos, qvel, xipos, frame, noise, row, rows) -> tuple:
         e = head + tail
     for i in range(15):
         rows[0, i], rows[1, i] = t[i], e[i]
-    return t, e
+    return _parts(t), _parts(e)
+
+
+@compiled
+def _parts(r) -> tuple:
+    """A 15-float row as Estimate's fields: position, Euler angles, nu, ground velocity."""
+    return (r[0], r[1], r[2]), (r[3], r[4], r[5]), (r[6], r[7], r[8], r[9], r[10], r[11]), (r[12], r[13], r[14])

@@ -115,6 +115,12 @@ def array_words(a: np.ndarray, ndim: int) -> list[int]:
     return [a.ctypes.data, *a.shape, *[1] * (DIMS - ndim)]
 
 
+def words_of(*arrays: tuple[np.ndarray, int]) -> np.ndarray:
+    """(array, ndim) pairs as one int64 array of their words (`array_words`), in order: what
+    a kernel reads them from with `vector`/`matrix` at offsets ARRAY_WORDS apart."""
+    return np.array([w for a, ndim in arrays for w in array_words(a, ndim)], dtype=np.int64)
+
+
 @njit
 def number(address):
     """The float64 at an address."""

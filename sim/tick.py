@@ -36,7 +36,7 @@ from ..control.traveling_wp import advance_wp
 from .active_plan import NODE_POSITION, PLAN_K0, PLAN_LAST, setpoint_at
 from .actuators import LAST, delivered_thrusts, limit_commands
 from .contact import within_reach
-from .jit import ARRAY_WORDS, array_words, matrix, vector
+from .jit import ARRAY_WORDS, matrix, vector, words_of
 from .results import write_row
 
 MISSED = -1  # the path ahead misses the waypoint's sphere: nothing done, the tick is the objects'
@@ -56,7 +56,7 @@ def bind(**arrays: np.ndarray) -> np.ndarray:
     """The words of the arrays SLOTS names (each a C-contiguous float64 array), for `tick`."""
     if set(arrays) != set(SLOTS):
         raise ValueError(f"bind takes exactly {sorted(SLOTS)}")
-    return np.array([w for name, ndim in SLOTS.items() for w in array_words(arrays[name], ndim)], dtype=np.int64)
+    return words_of(*((arrays[name], ndim) for name, ndim in SLOTS.items()))
 
 
 def setpoint_buffer() -> np.ndarray:
