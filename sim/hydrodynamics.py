@@ -66,9 +66,10 @@ MjData already installed; leaving clears it (its key first) and, with the last, 
 the callback. `time` is the one field read from the struct itself: its offset is found
 once a process by setting d.time to two sentinels in turn (`_time_offset`) and checked on
 each MjData (a mismatch raises). Once a process the cfunc's force is checked against
-`passive_force` run by Python on a state with every term at work (`_check`: numba's cache
-follows this file only, so a cfunc loaded with code older than current.py's or jit.py's
-would differ). Where the probe finds nothing, numba cannot build the cfunc or the check
+`passive_force` run by Python on a state with every term at work (`_check`: a cfunc loaded
+with code older than current.py's or jit.py's would differ; its cache's stamp holds every
+kernel module's digest, as `compiled`'s does, and the check guards where numba names its
+stamp otherwise). Where the probe finds nothing, numba cannot build the cfunc or the check
 fails, MuJoCo calls the Python `_dispatch` instead, with a RuntimeWarning once saying why
 (`passive_callback()` says which). Both give the same forces bit for bit
 (tests/sim/test_passive_callback.py). Over 400 lines, one module: numba's cache tracks only

@@ -17,8 +17,8 @@ compiled or loaded. Compiled code reaches the table through `table()` (an intrin
 emits a reference to the symbol, resolved when the code is linked in a process, so the
 address is never baked into numba's cache) and reads arrays from it as views
 (`vector`, `matrix`, `grid`: an address and the dimensions, packed by `array_words`).
-numba's cache tracks only the source file of the function it compiled, not what it calls:
-these helpers' layout is fixed here and read nowhere else.
+These helpers' layout is fixed here and read nowhere else; a cfunc calling them is
+recompiled when this file changes (`callback`'s stamp, as `compiled`'s).
 """
 
 from __future__ import annotations
@@ -27,23 +27,37 @@ import ctypes
 
 import numpy as np
 from llvmlite import binding, ir
-from numba import carray, cfunc, njit, types
+from numba import carray, njit, types
+from numba.core import sigutils
+from numba.core.ccallback import CFunc
 from numba.extending import intrinsic
 
-from ..control.jit import compiled  # noqa: F401  (sim's kernels take it from here)
+from ..control.jit import (
+    KERNELS,
+    compiled,  # noqa: F401  (sim's kernels take it from here)
+)
 
 DIMS = 4  # the dimensions kept per array in a table: an array's words are its address and 4 sizes
 ARRAY_WORDS = 1 + DIMS
 
 
 def callback(signature):
-    """A decorator: `f` compiled as a C callback of `signature` (numba.cfunc), cached as `compiled`."""
+    """A decorator: `f` compiled as a C callback of `signature` (what numba.cfunc makes),
+    cached as `compiled` is: on disk where writable, its stamp holding the kernels' digest
+    (control/jit.py's KERNELS) where numba names the stamp as 0.68 does."""
 
     def decorate(f):
+        made = CFunc(f, sigutils.normalize_signature(signature), locals={}, options={})
         try:
-            return cfunc(signature, cache=True)(f)
+            made.enable_caching()
         except RuntimeError:  # numba: no cache location is writable
-            return cfunc(signature)(f)
+            pass
+        else:
+            cache_file = getattr(getattr(made, "_cache", None), "_cache_file", None)
+            if cache_file is not None and hasattr(cache_file, "_source_stamp"):
+                cache_file._source_stamp = (cache_file._source_stamp, KERNELS)
+        made.compile()
+        return made
 
     return decorate
 

@@ -170,3 +170,13 @@ def test_the_check_flies_a_state_of_its_own(monkeypatch):
         with world.physics():
             pass
     assert H.passive_callback() == "compiled"
+
+
+def test_the_callbacks_cache_goes_stale_with_any_kernel_module():
+    """Its numba cache's stamp holds the kernels' digest, as every kernel's does."""
+    from auvdock.control.jit import KERNELS
+
+    with World().physics():
+        pass
+    cache_file = H._COMPILED[0][0]._cache._cache_file
+    assert cache_file._source_stamp[1] == KERNELS
