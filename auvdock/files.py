@@ -32,8 +32,9 @@ run's file. Every file a command writes goes through this module.
   refused only inside a folder a command keeps as its own output (`check_writable` through
   `_owned_folder`): a campaign's, a benchmark's or a reproduction's folder, or any folder
   below one (a campaign's rrd/, a benchmark's campaigns/), recognised by its record
-  (campaign.json, trials.jsonl, paths.jsonl, benchmark.json, report.json), so no command
-  replaces a file of another command's output.
+  (`command_record`: a campaign.json, benchmark.json or report.json that is the JSON object
+  that command writes, not merely a file of that name: report.json and the like are
+  everyone's names), so no command replaces a file of another command's output.
 A write that fails (a full disk, `ulimit -f`) raises an OSError naming the file it was
 writing (not its temporary name), which the command line prints on one line.
 """
@@ -47,7 +48,7 @@ import os
 import re
 import stat
 import uuid
-from collections.abc import Collection, Iterator
+from collections.abc import Callable, Collection, Iterator
 from pathlib import Path
 
 from .errors import OptionError
@@ -78,14 +79,40 @@ def _not_utf8(path: Path) -> bool:
     return False
 
 
-# a folder holding one of these is a command's own output (a campaign's, a benchmark's, a reproduction's)
-OUTPUT_RECORDS = ("campaign.json", "trials.jsonl", "paths.jsonl", "benchmark.json", "report.json")
+# the record each command keeps in its output folder, and what makes a JSON object that record
+OUTPUT_RECORDS: dict[str, Callable[[dict], bool]] = {
+    "campaign.json": lambda r: {"scenario_sha256", "set", "trials", "seed"} <= r.keys(),  # Campaign.identity
+    "benchmark.json": lambda r: {"suite_version", "suite", "seeds"} <= r.keys(),  # Benchmark.identity
+    "report.json": lambda r: str(r.get("command", "")).startswith("auvdock reproduce ") and isinstance(r.get("sizes"), dict) and "seed" in r,
+}
+_RECORD_BYTES = 1 << 22  # a record is a few kB (a whole report's tables some 100 kB): a larger file is someone else's
 
 
-def _owned_folder(path: Path) -> Path | None:
-    """The nearest folder above `path` that holds a command's output record (OUTPUT_RECORDS), if any."""
+def command_record(folder: str | Path, name: str) -> dict | None:
+    """`folder/name` (one of OUTPUT_RECORDS) when it is the record that command writes: a
+    regular file holding a JSON object with that command's keys; else None (missing, a
+    folder or a FIFO, not JSON, another program's file of the same name)."""
+    path = Path(folder) / name
+    try:
+        if not path.is_file():
+            return None
+        with open(path, "rb") as f:
+            data = f.read(_RECORD_BYTES + 1)
+        record = json.loads(data) if len(data) <= _RECORD_BYTES else None
+    except (OSError, ValueError, RecursionError):
+        return None
+    return record if isinstance(record, dict) and OUTPUT_RECORDS[name](record) else None
+
+
+def output_record(folder: str | Path) -> str | None:
+    """The name of the command record `folder` holds (`command_record`), if any."""
+    return next((name for name in OUTPUT_RECORDS if command_record(folder, name) is not None), None)
+
+
+def _owned_folder(path: Path) -> tuple[Path, str] | None:
+    """The nearest folder above `path` that holds a command's output record, and the record's name."""
     real = Path(os.path.realpath(path))
-    return next((folder for folder in real.parents if any(os.path.lexists(folder / name) for name in OUTPUT_RECORDS)), None)
+    return next(((folder, name) for folder in real.parents if (name := output_record(folder)) is not None), None)
 
 
 def check_writable(option: str, path: str | Path | None, in_output_folder: bool = False) -> None:
@@ -107,9 +134,9 @@ def check_writable(option: str, path: str | Path | None, in_output_folder: bool 
         raise OptionError(option, f"cannot write {path}: it is a folder")
     if os.path.lexists(path) and not path.is_file():
         raise OptionError(option, f"cannot write {path}: it exists and is not a regular file")
-    owner = None if in_output_folder else _owned_folder(path)
-    if owner is not None:
-        record = next(name for name in OUTPUT_RECORDS if os.path.lexists(owner / name))
+    owned = None if in_output_folder else _owned_folder(path)
+    if owned is not None:
+        owner, record = owned
         raise OptionError(option, f"cannot write {path}: {owner} is a command's output folder ({record}); its files are that command's own: write elsewhere")
     parent = _existing_ancestor(path)
     if not parent.is_dir():

@@ -20,7 +20,7 @@ from ..campaign import Campaign
 from ..campaign.executor import check_workers, scheduler_address
 from ..campaign.store import check_not_in_a_campaign
 from ..errors import OptionError, fields_as_options
-from ..files import check_folder
+from ..files import check_folder, command_record
 from .evaluation import SIZES, Context, Sizes, campaigns, check_campaign_folders
 from .sections import FIGURES, SECTIONS
 from .writer import Writer, errata
@@ -89,13 +89,8 @@ def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
 
 def _record(out: Path) -> dict | None:
     """`out`'s report.json when it is the record a reproduction writes (the command, the
-    sizes, the seed), not merely a file of that name; else None."""
-    try:
-        meta = json.loads((out / "report.json").read_text())
-    except (OSError, ValueError, RecursionError):
-        return None
-    ours = isinstance(meta, dict) and str(meta.get("command", "")).startswith("auvdock reproduce ") and isinstance(meta.get("sizes"), dict) and "seed" in meta
-    return meta if ours else None
+    sizes, the seed: files.py's `command_record`), not merely a file of that name; else None."""
+    return command_record(out, "report.json")
 
 
 def _earlier_reproduction(out: Path) -> bool:

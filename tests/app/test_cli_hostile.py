@@ -174,21 +174,27 @@ def test_more_bad_input_is_refused_before_any_work(tmp_path, monkeypatch, capsys
     _refused(code, out, err, before, files(folder), case[2])
 
 
+# each command's record as it writes it (Campaign.identity, Benchmark.identity, reproduce's report.json)
+RECORDS = {
+    "campaign.json": {"scenario": "s.toml", "scenario_sha256": "0" * 64, "set": "dock", "trials": 1, "seed": 0, "hydro": 0.1, "ranges": {}},
+    "benchmark.json": {"suite_version": 3, "suite": "quick", "seeds": 1, "planners": ["idvd"], "conditions": ["nominal"]},
+    "report.json": {"command": "auvdock reproduce --out r --seed 0 --tiny", "sizes": {"name": "tiny"}, "seed": 0, "figures": []},
+}
 OUTPUT_FOLDERS = [
     ("campaign.json", "trials.jsonl"),
-    ("trials.jsonl", "rrd/trial_0000.rrd"),
+    ("campaign.json", "rrd/trial_0000.rrd"),
     ("benchmark.json", "campaigns/idvd/nominal/summary.json"),
     ("report.json", "report.md"),
 ]
 
 
-@pytest.mark.parametrize("record, victim", OUTPUT_FOLDERS, ids=[r for r, _ in OUTPUT_FOLDERS])
+@pytest.mark.parametrize("record, victim", OUTPUT_FOLDERS, ids=[f"{r}-{v}" for r, v in OUTPUT_FOLDERS])
 def test_a_single_file_output_never_replaces_another_commands_file(tmp_path, monkeypatch, capsys, record, victim):
     """plan --out, run --json, run --rrd inside a campaign's, benchmark's or reproduction's
     folder (or below it) are refused before any work; the file there is left as it was."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "out" / victim).parent.mkdir(parents=True, exist_ok=True)
-    (tmp_path / "out" / record).write_text("{}\n")
+    (tmp_path / "out" / record).write_text(json.dumps(RECORDS[record]))
     (tmp_path / "out" / victim).write_text("the other command's file\n")
     before = files(tmp_path)
     for option, args in (("--out", ["plan", "offline"]), ("--json", ["run", "offline", "--no-record"]), ("--rrd", ["run", "offline"])):
@@ -196,6 +202,24 @@ def test_a_single_file_output_never_replaces_another_commands_file(tmp_path, mon
         out, err = capsys.readouterr()
         assert code == 2 and out == "" and f"{option}: cannot write out/{victim}: " in one_line(err) and f"({record})" in err, err
         assert files(tmp_path) == before
+
+
+@pytest.mark.parametrize("name", ["report.json", "trials.jsonl", "paths.jsonl", "campaign.json", "benchmark.json"])
+def test_a_file_named_like_a_record_is_no_commands_folder(tmp_path, monkeypatch, capsys, name):
+    """A folder was 'a command's output folder' by a file's name alone, up to /: after
+    `plan --out report.json` nothing more could be written there, and one report.json of the
+    user's refused every `run` below it (hostile5 E1). Only a command's record counts."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / name).write_text('{"my": "own tool"}\n')
+    deep = tmp_path / "project" / "deep"
+    deep.mkdir(parents=True)
+    assert main(["plan", "offline", "--nodes", "15", "--out", "project/deep/plan.json"]) == 0
+    assert main(["plan", "offline", "--nodes", "15", "--out", "project/deep/plan.json"]) == 0  # its own file, again
+    assert main(["plan", "offline", "--nodes", "15", "--out", "report.json" if name != "report.json" else "other.json"]) == 0
+    assert main(["plan", "offline", "--nodes", "15", "--out", "plan.json"]) == 0  # beside a plan named report.json too
+    assert json.loads((deep / "plan.json").read_text())["nodes"] == 15
+    assert (tmp_path / name).read_text() == '{"my": "own tool"}\n'
+    capsys.readouterr()
 
 
 def test_a_single_file_output_elsewhere_replaces_the_users_older_file(tmp_path, monkeypatch, capsys):

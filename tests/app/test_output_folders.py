@@ -315,6 +315,21 @@ def test_no_output_folder_inside_a_campaigns_own_folders(tmp_path, capsys, comma
     assert main(montecarlo(mc, "--report")) == 1  # the outer campaign still reports (its trial not run)
 
 
+def test_a_users_scenarios_folder_beside_a_file_named_like_a_record_is_no_campaigns(tmp_path):
+    """proj/scenarios beside a trials.jsonl of the user's was taken for a campaign's own
+    folder: `--out proj/scenarios/c1` refused (hostile5 E1). A real campaign's still is."""
+    from auvdock.campaign.store import check_not_in_a_campaign
+    from auvdock.errors import FieldError
+
+    for name in ("trials.jsonl", "paths.jsonl", "campaign.json"):
+        (tmp_path / "proj" / "scenarios").mkdir(parents=True, exist_ok=True)
+        (tmp_path / "proj" / name).write_text('{"epoch": 1}\n')
+        check_not_in_a_campaign(tmp_path / "proj" / "scenarios" / "c1")
+    mc = a_campaign(tmp_path / "mc")
+    with pytest.raises(FieldError, match="where the campaign in"):
+        check_not_in_a_campaign(mc / "scenarios" / "c1")
+
+
 def test_a_one_figure_reproduction_runs_again_in_its_own_folder(tmp_path, capsys, monkeypatch):
     """`reproduce --figure N --out DIR` twice: the second was refused 'holds files this
     command did not make (fig04.png)' (D10). Its record now says the folder is a
