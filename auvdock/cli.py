@@ -45,13 +45,32 @@ import traceback
 import warnings
 
 from .cli_options import build_parser
-from .errors import AuvdockError, InputError
+from .errors import AuvdockError, InputError, OptionError
 from .terminal import Guarded, Signals, one_line, say, standard_streams
 
 __all__ = ["build_parser", "main"]
 
 
 # ---------------------------------------------------------------- the rule
+FLYING = frozenset({"run", "montecarlo", "benchmark", "reproduce"})  # the subcommands that fly the compiled simulator
+
+
+def _check_environment(command: str) -> None:
+    """Refuse (exit 2, one line) an environment the command cannot run in, before any work:
+    NUMBA_DISABLE_JIT set to a non-zero integer, as numba reads it (anything else numba
+    ignores with a warning), for a command that flies. The control tick and the passive force
+    read their arrays through numba intrinsics (sim/jit.py), which have no pure-Python form:
+    every run ended in an internal NotImplementedError. plan and compare run without it."""
+    value = os.environ.get("NUMBA_DISABLE_JIT", "0")
+    try:
+        disabled = int(value) != 0
+    except ValueError:
+        disabled = False
+    if command in FLYING and disabled:
+        why = "the simulator's control tick and passive force are compiled code with no pure-Python form: unset it (plan and compare run without the JIT)"
+        raise OptionError(f"NUMBA_DISABLE_JIT={value}", why)
+
+
 def _failed(code: int, message: str, debug: bool) -> int:
     if debug:
         traceback.print_exc()
@@ -105,6 +124,7 @@ def _run(argv: list[str], debug: bool) -> int:
             if not debug:
                 warnings.simplefilter("ignore")
             args = build_parser().parse_args(argv)
+            _check_environment(args.command)
             status = args.func(args)
         return _failed(*Signals.stopped(None), debug) if Signals.seen and status != 128 + Signals.seen else status
     except KeyboardInterrupt as err:

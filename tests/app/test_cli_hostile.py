@@ -222,6 +222,34 @@ def test_a_file_named_like_a_record_is_no_commands_folder(tmp_path, monkeypatch,
     capsys.readouterr()
 
 
+@pytest.mark.parametrize("command", ["run", "montecarlo", "benchmark", "reproduce"])
+def test_numba_disable_jit_is_refused_by_the_commands_that_fly(tmp_path, monkeypatch, capsys, command):
+    """NUMBA_DISABLE_JIT=1 ended every run in 'internal error: NotImplementedError: <intrinsic
+    _floats> is not usable in pure-python' (hostile5 E3): refused before any work. (This
+    process's numba has its JIT on: the run would fly without the check.) plan runs."""
+    monkeypatch.chdir(tmp_path)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(SHORT)
+    argv = {
+        "run": ["run", str(scenario), "--no-record", "--json", "r.json"],
+        "montecarlo": ["montecarlo", str(scenario), "--set", "seeds", "--trials", "1", "--workers", "1", "--out", "mc"],
+        "benchmark": ["benchmark", "--planners", "idvd", "--conditions", "nominal", "--seeds", "1", "--workers", "1", "--out", "b"],
+        "reproduce": ["reproduce", "--tiny", "--workers", "1", "--figure", "4", "--out", "r"],
+    }[command]
+    for value in ("1", " 2"):
+        monkeypatch.setenv("NUMBA_DISABLE_JIT", value)
+        assert main(argv) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and one_line(err) == err.strip() and err.startswith(f"auvdock: NUMBA_DISABLE_JIT={value}: ") and "unset it" in err, err
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+    if command == "run":
+        monkeypatch.setenv("NUMBA_DISABLE_JIT", "0")
+        assert main(argv) == 0  # 0 (or anything numba does not read as an integer) is the JIT on
+        monkeypatch.setenv("NUMBA_DISABLE_JIT", "1")
+        assert main(["plan", str(scenario), "--out", "p.json"]) == 0
+    capsys.readouterr()
+
+
 def test_a_single_file_output_elsewhere_replaces_the_users_older_file(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     Path("plan.json").write_text("an older plan\n")
