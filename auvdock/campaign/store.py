@@ -303,7 +303,7 @@ class FolderLock:
 
     def __init__(self, out: Path, owner: str):
         self.out, self.path = out, out / LOCK
-        self.made = not os.path.lexists(out)
+        self.made = _missing(out)
         out.mkdir(parents=True, exist_ok=True)
         self.created = not os.path.lexists(self.path)
         try:
@@ -321,10 +321,20 @@ class FolderLock:
 
     def release(self, begun: bool) -> None:
         """Unlock. The lock file stays (removing it could race another process), unless it
-        was created here and nothing was `begun`: then it goes, and the folder if made here."""
+        was created here and nothing was `begun`: then it goes, and the folders made here
+        (`out` and the parents made for it, the innermost first, each only while empty)."""
         if self.created and not begun:
             with contextlib.suppress(OSError):
                 os.unlink(self.path)
-                if self.made:
-                    os.rmdir(self.out)
+                for folder in self.made:
+                    os.rmdir(folder)
         os.close(self.fd)
+
+
+def _missing(folder: Path) -> list[Path]:
+    """`folder` and each of its parents that does not exist yet, the innermost first."""
+    missing = []
+    while not os.path.lexists(folder) and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    return missing

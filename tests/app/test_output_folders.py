@@ -197,15 +197,18 @@ def test_reproduce_makes_an_earlier_report_again_beside_the_users_files(tmp_path
     _check(argparse.Namespace(tiny=True, quick=False, figure=None, out=str(out), workers=1, seed=0))
 
 
-@pytest.mark.parametrize("existed", [False, True])
-def test_benchmark_with_an_unreachable_scheduler_leaves_nothing_behind(tmp_path, capsys, monkeypatch, existed):
+@pytest.mark.parametrize("command", ["benchmark", "montecarlo"])
+@pytest.mark.parametrize("existed", ["no", "yes", "nor its parents"])
+def test_an_unreachable_scheduler_leaves_nothing_behind(tmp_path, capsys, monkeypatch, existed, command):
     """Was: exit 2, but benchmark.json and conditions/harsh-usbl.toml were left in the
-    folder, and the retry was refused "already holds a benchmark". A stand-in for Dask's
-    10 s connection timeout raises what `dask_client` raises then; a folder that existed
-    (empty) stays, one this invocation made is removed."""
+    folder, and the retry was refused "already holds a benchmark"; then (hostile5 E4) the
+    parents the folder's lock made for `--out n1/n2/b` were left, for both commands. A
+    stand-in for Dask's 10 s connection timeout raises what `dask_client` raises then; a
+    folder that existed (empty) stays, the ones this invocation made are removed."""
     import contextlib
 
     import auvdock.benchmark.runner as runner
+    import auvdock.campaign.runner as campaign_runner
     from auvdock.errors import FieldError
 
     @contextlib.contextmanager
@@ -214,15 +217,20 @@ def test_benchmark_with_an_unreachable_scheduler_leaves_nothing_behind(tmp_path,
         yield
 
     monkeypatch.setattr(runner, "dask_client", unreachable)
-    out = tmp_path / "b"
-    if existed:
+    monkeypatch.setattr(campaign_runner, "dask_client", unreachable)
+    out = tmp_path / "n1" / "n2" / "b" if existed == "nor its parents" else tmp_path / "b"
+    if existed == "yes":
         out.mkdir()
-    argv = ["benchmark", "--planners", "idvd", "--conditions", "nominal,harsh-usbl", "--seeds", "1", "--scheduler", "tcp://127.0.0.1:1", "--out", str(out)]
+    where = ["--scheduler", "tcp://127.0.0.1:1", "--out", str(out)]
+    argv = {
+        "benchmark": ["benchmark", "--planners", "idvd", "--conditions", "nominal,harsh-usbl", "--seeds", "1", *where],
+        "montecarlo": ["montecarlo", str(SHORT), "--set", "dock", "--trials", "1", *where],
+    }[command]
     for _ in range(2):  # the retry gets the same refusal
         assert main(argv) == 2
         lines = capsys.readouterr().err.strip().splitlines()
-        assert lines == ["auvdock: --scheduler: cannot reach tcp://127.0.0.1:1: OSError: Timed out"]
-        assert snapshot(tmp_path) == ({"b": None} if existed else {})
+        assert lines[-1] == "auvdock: --scheduler: cannot reach tcp://127.0.0.1:1: OSError: Timed out"
+        assert snapshot(tmp_path) == ({"b": None} if existed == "yes" else {})
 
 
 def test_reproduce_refuses_an_empty_out_as_montecarlo_and_benchmark_do(tmp_path, capsys, monkeypatch):
