@@ -189,7 +189,7 @@ def _grid(file: str, path: Path | None, c: dict, data: dict) -> tuple:
     except (OSError, UnicodeDecodeError) as err:
         raise ScenarioError(file, "current.file", f"{grid_path}: cannot read it: {getattr(err, 'strerror', None) or err}") from None
     except ValueError as err:
-        raise ScenarioError(file, "current.file", f"{grid_path}: {err}") from None
+        raise ScenarioError(file, "current.file", f"{grid_path}: {_byte_order_mark(grid_path) or err}") from None
     s, k = data["start"], data["dock"]
     start, dock = (s["x"], s["y"], s["z"]), (k["x"], k["y"], k["z"])
     for what, point in (("the start", start), ("the DS", dock)):
@@ -199,6 +199,18 @@ def _grid(file: str, path: Path | None, c: dict, data: dict) -> tuple:
     if not grid_covers(grid, lo, hi):
         raise ScenarioError(file, "current.file", f"{grid_path}: does not cover the box between the start and the DS, {_point(lo)} to {_point(hi)}")
     return grid
+
+
+def _byte_order_mark(path: Path) -> str:
+    """What to say of a grid refused because it starts with a UTF-8 byte-order mark (Excel's
+    "CSV UTF-8" writes one: its header then reads "\\ufeffx, y, ..."), else "". Refused, as
+    a scenario file's is (auvdock/scenarios.py), not skipped: the simulator reads the file too."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(3)
+    except OSError:
+        return ""
+    return "the file starts with a byte-order mark (BOM): save it as CSV (UTF-8) without BOM" if head == b"\xef\xbb\xbf" else ""
 
 
 def _point(p) -> str:

@@ -589,6 +589,7 @@ SAYS = {  # what a line says, where a key alone would not show it true (hostile 
     "range_sonar_beams_h_huge.toml": "sonar.beams_h: must lie in [1, 1024], got 1e+22",
     "contra_start_u_negative.toml": "start.u: surge speed u = -0.3 m/s must be > 0",
     "syntax_byte_order_mark.toml": "toml: the file starts with a byte-order mark (BOM): save it as UTF-8 without BOM",
+    "current_grid_byte_order_mark.toml": "byte_order_mark.csv: the file starts with a byte-order mark (BOM): save it as CSV (UTF-8) without BOM",
 }
 
 
