@@ -185,7 +185,7 @@ def check_folder(option: str, folder: Path, files: Collection[str], folders: Col
     except FileNotFoundError:
         return
     own = {*files, *folders, *([lock] if lock else [])}
-    foreign = [n for n in names if n != lock and not _leftover(n, own)]
+    foreign = sorted((n for n in names if n != lock and not _leftover(n, own)), key=lambda n: (n.startswith("."), n))  # a hidden file named last
     if foreign:
         more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
         why = f"holds files this command did not make ({foreign[0]}{more}): give a new or empty folder; nothing there is overwritten"

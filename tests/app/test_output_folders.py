@@ -323,6 +323,18 @@ def test_no_output_folder_inside_a_campaigns_own_folders(tmp_path, capsys, comma
     assert main(montecarlo(mc, "--report")) == 1  # the outer campaign still reports (its trial not run)
 
 
+def test_the_foreign_file_named_is_a_visible_one(tmp_path):
+    """`cd mc && reproduce --out .` said 'holds files this command did not make
+    (.auvdock.lock and 12 more)': the campaign's lock, sorted first (hostile5 E8)."""
+    from auvdock.errors import OptionError
+    from auvdock.files import check_folder
+
+    for name in (".auvdock.lock", ".hidden", "campaign.json", "trials.jsonl"):
+        (tmp_path / name).write_text("x")
+    with pytest.raises(OptionError, match=r"did not make \(campaign.json and 3 more\)"):
+        check_folder("--out", tmp_path, ("report.md",), (), held=False)
+
+
 def test_a_users_scenarios_folder_beside_a_file_named_like_a_record_is_no_campaigns(tmp_path):
     """proj/scenarios beside a trials.jsonl of the user's was taken for a campaign's own
     folder: `--out proj/scenarios/c1` refused (hostile5 E1). A real campaign's still is."""
