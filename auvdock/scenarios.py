@@ -22,7 +22,7 @@ import functools
 import math
 import re
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -636,28 +636,41 @@ def _hazards(file: str, data: dict, problem: Problem, dock: Dock) -> tuple[Hazar
     return tuple(out)
 
 
-USBL_ONLY_WITH = {  # key: (whether the [usbl] table reads it, what it needs)
-    "range_sigma": (lambda u: u["error"] == "range_bearing", 'error = "range_bearing"'),
-    "bearing_sigma_deg": (lambda u: u["error"] == "range_bearing", 'error = "range_bearing"'),
-    "sigma_coeff": (lambda u: u["error"] != "range_bearing", 'error = "scalar" or "per_axis" (range_bearing draws range_sigma and bearing_sigma_deg)'),
-    "zones_opaque": (lambda u: u["line_of_sight"], "line_of_sight = true"),
-    "outlier_range": (lambda u: u["outlier"] > 0, "outlier > 0 (the share of fixes that are outliers)"),
-    "outlier_bearing_deg": (lambda u: u["outlier"] > 0, "outlier > 0 (the share of fixes that are outliers)"),
+def _listens(u: dict) -> bool:
+    return u["latency"] or u["retries"] > 0 or u["seek"]
+
+
+_LISTEN = "latency = true, or retries > 0 or seek = true (the listen window)"
+
+
+USBL_ONLY_WITH = {  # key: (whether the [usbl] table reads it, what it needs, the [usbl] keys that decides on)
+    "range_sigma": (lambda u: u["error"] == "range_bearing", 'error = "range_bearing"', ("error",)),
+    "bearing_sigma_deg": (lambda u: u["error"] == "range_bearing", 'error = "range_bearing"', ("error",)),
+    "sigma_coeff": (
+        lambda u: u["error"] != "range_bearing",
+        'error = "scalar" or "per_axis" (range_bearing draws range_sigma and bearing_sigma_deg)',
+        ("error",),
+    ),
+    "zones_opaque": (lambda u: u["line_of_sight"], "line_of_sight = true", ("line_of_sight",)),
+    "outlier_range": (lambda u: u["outlier"] > 0, "outlier > 0 (the share of fixes that are outliers)", ("outlier",)),
+    "outlier_bearing_deg": (lambda u: u["outlier"] > 0, "outlier > 0 (the share of fixes that are outliers)", ("outlier",)),
     # without latency they only size the listen window (sim/usbl.py), which only retries and seek use
-    "sound_speed": (lambda u: u["latency"] or u["retries"] > 0 or u["seek"], "latency = true, or retries > 0 or seek = true (the listen window)"),
-    "processing_delay_s": (lambda u: u["latency"] or u["retries"] > 0 or u["seek"], "latency = true, or retries > 0 or seek = true (the listen window)"),
+    "sound_speed": (_listens, _LISTEN, ("latency", "retries", "seek")),
+    "processing_delay_s": (_listens, _LISTEN, ("latency", "retries", "seek")),
 }
+DRIFT_READ_WITH = ("navigation.dvl_max_altitude", "seabed.depth")  # and [[dvl_outages]]
 
 
-def _check_keys_read(file: str, raw: dict, data: dict) -> None:
+def _check_keys_read(file: str, raw: dict, data: dict, varied: Collection[str] = ()) -> None:
     """A key given where nothing reads it is refused, not ignored: one that only means
     something with another key set (USBL_ONLY_WITH; a dead thruster's thrust; a sphere's
     heading; the dead-reckoning drift of a DVL that never loses bottom lock). An upright
     capsule's yaw_deg is read (it turns the capsule about its own vertical axis, which
-    moves no point of its surface; `--set hazards` draws one for every capsule)."""
+    moves no point of its surface; `--set hazards` draws one for every capsule). Not
+    refused here: a key whose condition reads a key of `varied` (`load_scenario`'s)."""
     given: dict = raw.get("usbl") or {}  # the tables are validated: a table or absent
-    for key, (read, needs) in USBL_ONLY_WITH.items():
-        if key in given and not read(data["usbl"]):
+    for key, (read, needs, on) in USBL_ONLY_WITH.items():
+        if key in given and not read(data["usbl"]) and not any(f"usbl.{k}" in varied for k in on):
             raise ScenarioError(file, f"usbl.{key}", f"is read only with {needs}; this file's USBL would ignore it: remove it")
     for i, (f, h) in enumerate(zip(raw.get("faults", []), data["faults"], strict=False)):
         if "thrust" in f and h["kind"] == "dead":
@@ -667,7 +680,8 @@ def _check_keys_read(file: str, raw: dict, data: dict) -> None:
             raise ScenarioError(file, f"hazards[{i}].yaw_deg", "a sphere has no heading: yaw_deg is read only for a box, a capsule or a sheet")
     nav: dict = raw.get("navigation") or {}
     # the altitude is seabed.depth - z, at most seabed.depth in the water (z >= 0)
-    if "drift" in nav and not (data["navigation"]["dvl_max_altitude"] < data["seabed"]["depth"] or data["dvl_outages"]):
+    loses_lock = data["navigation"]["dvl_max_altitude"] < data["seabed"]["depth"] or data["dvl_outages"] or any(k in varied for k in DRIFT_READ_WITH)
+    if "drift" in nav and not loses_lock:
         why = "is read only when the DVL loses bottom lock (navigation.dvl_max_altitude below seabed.depth, or [[dvl_outages]]); here it never does: remove it"
         raise ScenarioError(file, "navigation.drift", why)
 
@@ -761,16 +775,19 @@ def read_tables(name_or_path: str | Path) -> tuple[Path, str, dict]:
     return path, text, _parse(str(path), text)
 
 
-def load_scenario(source: str | Path | Mapping[str, Any], name: str | None = None) -> Scenario:
+def load_scenario(source: str | Path | Mapping[str, Any], name: str | None = None, varied: Collection[str] = ()) -> Scenario:
     """Read and validate a scenario: a built-in name (`offline`), a path to a TOML file, or
     the tables themselves (a dict as `tomllib` gives it; `name` names it in errors and
-    results, default "scenario"). Tables are validated exactly as a file's are."""
+    results, default "scenario"). Tables are validated exactly as a file's are. `varied`:
+    dotted keys a campaign sets anew in every trial (its draws, its sweep): a key read only
+    with one of them set otherwise (`usbl.outlier_range` with `usbl.outlier` drawn) is not
+    refused in this file; each trial's scenario is validated with its own values."""
     if isinstance(source, Mapping):
         path, file, raw = None, name or "scenario", dict(source)
     else:
         path, _, raw = read_tables(source)
         file = str(path)
-    return _scenario(file, path, name or (path.stem if path else file), raw)
+    return _scenario(file, path, name or (path.stem if path else file), raw, varied)
 
 
 def _refuse_moved(file: str, raw: dict) -> None:
@@ -781,7 +798,7 @@ def _refuse_moved(file: str, raw: dict) -> None:
             raise ScenarioError(file, old, f"moved to [{new.partition('.')[0]}] {new.partition('.')[2]}")
 
 
-def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
+def _scenario(file: str, path: Path | None, name: str, raw: dict, varied: Collection[str] = ()) -> Scenario:
     _refuse_moved(file, raw)
     data = _validate(file, raw)
     for end in ("start", "dock"):
@@ -808,7 +825,7 @@ def _scenario(file: str, path: Path | None, name: str, raw: dict) -> Scenario:
         if value is not None and value < 0:
             raise ScenarioError(file, f"estimator.{key}", f"must be >= 0, got {value}")
     _check_montecarlo(file, data, "montecarlo" in raw)
-    _check_keys_read(file, raw, data)
+    _check_keys_read(file, raw, data, varied)
     usbl = _usbl_model(file, data["usbl"], problem.T) if "usbl" in raw else None
     replan = _replan(file, data["replan"], problem.T, "min_remaining_s" in (raw.get("replan") or {}))
     hazards = _hazards(file, data, problem, dock)

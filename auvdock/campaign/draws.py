@@ -205,7 +205,11 @@ class Campaign:
         if set is not None and set not in set_names():
             raise FieldError("campaign", "set", f"must be one of {', '.join(set_names())}, got {set!r}")
         _check_name(scenario)
-        sc = load_scenario(scenario)
+        # the keys every trial sets anew (the set's drawn columns, the sweep's keys): a key the
+        # file gives that only they make read is checked on each trial's scenario (trial_list)
+        drawn = COMBINED.get(set, (set,)) if set is not None else ()
+        varied = {a.key for a in sweep} | {k for name in drawn if name in SETS for k in SETS[name].columns}
+        sc = load_scenario(scenario, varied=varied)
         set_name = set or ("sweep" if sweep else "seeds" if sc.usbl is not None else "both")
         if (set_name == SWEEP) != bool(sweep):
             raise FieldError("campaign", "sweep" if sweep else "set", "a sweep is its own set of trials: give --sweep without --set, or a set without --sweep")

@@ -13,6 +13,7 @@ from auvdock.campaign import Campaign
 from auvdock.campaign.draws import trial_list
 from auvdock.campaign.sweep import nominal, parse_axis, point_values, points
 from auvdock.cli import main
+from auvdock.errors import FieldError, ScenarioError
 from auvdock.scenarios import load_scenario
 from auvdock.stats import wilson
 
@@ -79,6 +80,30 @@ def test_a_sweep_whose_point_leaves_a_key_unread_is_refused_naming_the_point(tmp
     assert len(err.splitlines()) == 1 and not out.exists()
     axes = (parse_axis("usbl.outlier=0.01:0.1:3"),)
     assert len(trial_list(Campaign.create(str(scenario), None, trials=1, out="/nonexistent/sw", sweep=axes))) == 3
+
+
+@pytest.mark.parametrize(
+    "usbl, sweep",
+    [
+        ("outlier_range = 40.0", "usbl.outlier=0.01:0.1:3"),  # the file's outlier is 0
+        ("latency = false\nsound_speed = 1480.0", "usbl.retries=1:3:3"),  # no latency, no retries in the file
+        ("latency = false\nprocessing_delay_s = 0.3", "usbl.retries=1:3:3"),
+    ],
+)
+def test_a_key_that_every_point_makes_read_is_taken_from_the_file(tmp_path, usbl, sweep):
+    """The file alone was refused ('usbl.outlier_range: is read only with outlier > 0 ...;
+    remove it') though every point of the sweep reads the key (hostile5 E2); each point's
+    scenario is checked, with the key read there. At a point that leaves it unread: refused."""
+    scenario = tmp_path / "u.toml"
+    scenario.write_text(SHORT.read_text() + f"\n[usbl]\n{usbl}\n")
+    with pytest.raises(ScenarioError, match="is read only with"):
+        load_scenario(scenario)
+    trials = trial_list(Campaign.create(str(scenario), None, trials=1, out="/nonexistent/sw", sweep=(parse_axis(sweep),)))
+    key, value = usbl.splitlines()[-1].split(" = ")
+    assert len(trials) == 3 and all(t.tables["usbl"][key] == float(value) for t in trials)
+    at_zero = sweep.replace("0.01:", "0:").replace("1:3:3", "0:2:3")
+    with pytest.raises(FieldError, match=r"at usbl\.\w+ = 0\.0 the scenario is not valid"):
+        trial_list(Campaign.create(str(scenario), None, trials=1, out="/nonexistent/sw", sweep=(parse_axis(at_zero),)))
 
 
 @pytest.mark.slow
