@@ -40,6 +40,7 @@ from .dock import Dock
 from .hazards import Hazard
 from .hull import cross_radius
 from .hydrodynamics import Hydrodynamics
+from .jit import ARRAY_WORDS, compiled, matrix, vector, words_of
 from .vehicle import VehicleError, VehicleParams, geom_points, load_vehicle
 
 SENSED_GROUP = 0  # the geom group of what is in the water: dock, seabed, hazards
@@ -388,22 +389,30 @@ class ContactGate:
         for parts in bodies.values():
             centre = np.mean([c for c, _ in parts], axis=0)
             spheres.append((*centre.tolist(), max(float(np.linalg.norm(c - centre)) + r for c, r in parts)))
-        self.spheres, self.planes = tuple(spheres), tuple(tuple(float(v) for v in p) for p in planes)
-        self._position, self._velocity = qpos[:3], qvel[:3]  # views: the free joint's origin and its world velocity
-        self._dt2 = 2.0 * float(model.opt.timestep)
+        self.spheres = np.array(spheres, dtype=float).reshape(-1, 4)  # centre, radius
+        self.planes = np.array(planes, dtype=float).reshape(-1, 7)  # a point, the normal, the margin
+        self._reach = np.array([self.reach, 2.0 * float(model.opt.timestep)])
+        # `contact_clear`'s arrays: the free joint's origin and its world velocity (the MjData's), the bounds
+        self._words = words_of((qpos, 1), (qvel, 1), (self._reach, 1), (self.spheres, 2), (self.planes, 2))
 
     def clear(self, n: int) -> bool:
         """No contact can arise in the next n steps."""
-        if self.never:
+        return not self.never and contact_clear(self._words, n)
+
+
+@compiled
+def contact_clear(words, n) -> bool:
+    """ContactGate's test, compiled (a numba call costs less than the test in Python): the
+    vehicle's bounding sphere, grown by n steps' travel, clear of every sphere and plane."""
+    p, v, bound = vector(words, 0), vector(words, ARRAY_WORDS), vector(words, 2 * ARRAY_WORDS)
+    spheres, planes = matrix(words, 3 * ARRAY_WORDS), matrix(words, 4 * ARRAY_WORDS)
+    reach = bound[0] + n * bound[1] * math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    for i in range(spheres.shape[0]):
+        dx, dy, dz, r = p[0] - spheres[i, 0], p[1] - spheres[i, 1], p[2] - spheres[i, 2], spheres[i, 3] + reach
+        if dx * dx + dy * dy + dz * dz <= r * r:
             return False
-        x, y, z = self._position.tolist()
-        u, v, w = self._velocity.tolist()
-        reach = self.reach + n * self._dt2 * math.sqrt(u * u + v * v + w * w)
-        for cx, cy, cz, radius in self.spheres:
-            dx, dy, dz = x - cx, y - cy, z - cz
-            if dx * dx + dy * dy + dz * dz <= (radius + reach) * (radius + reach):
-                return False
-        for px, py, pz, nx, ny, nz, margin in self.planes:  # noqa: SIM110  (a loop: no generator every tick)
-            if (x - px) * nx + (y - py) * ny + (z - pz) * nz <= reach + margin:
-                return False
-        return True
+    for i in range(planes.shape[0]):
+        q = planes[i]
+        if (p[0] - q[0]) * q[3] + (p[1] - q[1]) * q[4] + (p[2] - q[2]) * q[5] <= reach + q[6]:
+            return False
+    return True
