@@ -83,8 +83,23 @@ def _check(args) -> tuple[Sizes, dict[str, Campaign]]:
         # an earlier report here is made again, the other files left alone; without one, a
         # report.md or figure there is the user's, refused as any file this command did not make
         check_folder("--out", out, names, folders, _earlier_reproduction(out))
+        _check_same_reproduction(args, sizes, out)
         check_campaign_folders(found)
     return sizes, found
+
+
+def _check_same_reproduction(args, sizes: Sizes, out: Path) -> None:
+    """`--figure N` into a folder whose record is another seed's or size's: refused (the
+    figure would sit beside files its report.json does not describe; a whole report's
+    campaigns refuse it too, a folder of figures alone has none). A whole run replaces all."""
+    record = _record(out)
+    if args.figure is None or record is None:
+        return
+    was, now = (record.get("seed"), record.get("sizes")), (args.seed, json.loads(json.dumps(sizes.__dict__)))
+    if was != now:
+        said = f"seed {was[0]}, {(was[1] or {}).get('name')} sizes"
+        why = f"{out} holds a reproduction of {said}: a figure of seed {args.seed}, {sizes.name} sizes, would sit beside it undescribed; choose another folder"
+        raise OptionError("--out", why)
 
 
 def _record(out: Path) -> dict | None:
@@ -176,8 +191,9 @@ def cmd_reproduce(args) -> int:
         if args.figure is None:
             (staging / "report.md").write_text("\n".join(_header(args, ctx, wall, time.process_time() - cpu0) + writer.lines))
             (staging / "report.json").write_text(json.dumps(meta | {"tables": writer.tables}, indent=1))
-        elif "tables" not in (_record(out) or {}):  # a whole report's record stays; else this run's is the folder's
-            (staging / "report.json").write_text(json.dumps(meta | {"command": f"{command_line(args)} --figure {args.figure}"}, indent=1))
+        elif "tables" not in (_record(out) or {}):  # a whole report's record stays; else this run's is the folder's, with the figures before it
+            figures = sorted({*(_record(out) or {}).get("figures", []), *writer.figures})
+            (staging / "report.json").write_text(json.dumps(meta | {"command": f"{command_line(args)} --figure {args.figure}", "figures": figures}, indent=1))
         moved = _publish(staging, out)
     finally:
         shutil.rmtree(staging, ignore_errors=True)

@@ -375,6 +375,32 @@ def test_a_one_figure_reproduction_runs_again_in_its_own_folder(tmp_path, capsys
     assert main(argv) == 0 and json.loads((out / "report.json").read_text())["tables"] == {}  # kept, not replaced
 
 
+def test_one_figure_records_keep_every_figure_and_refuse_another_seed(tmp_path, capsys, monkeypatch):
+    """`--figure 4` then `--seed 7 --figure 5` into one folder: both exit 0, and the record
+    said seed 7, figures [fig05.png], fig04.png of seed 0 beside it undescribed (hostile5
+    E7). Now the same reproduction's figures are all in its record, another seed's refused."""
+    import auvdock.reproduce.command as command
+    from auvdock.reproduce.command import _record
+
+    png = tmp_path / "drawn.png"
+    png.write_bytes(b"\x89PNG stand-in")
+    sections = tuple((f"stand-in {n}", lambda ctx, w, n=n: w.figure(n, lambda: png), (n,)) for n in (4, 5))
+    monkeypatch.setattr(command, "SECTIONS", sections)
+    out = tmp_path / "rf"
+
+    def argv(figure: int, *more: str) -> list[str]:
+        return ["reproduce", "--tiny", "--workers", "1", "--figure", str(figure), "--out", str(out), *more]
+
+    assert main(argv(4)) == 0 and main(argv(5)) == 0
+    assert _record(out)["figures"] == ["fig04.png", "fig05.png"]
+    capsys.readouterr()
+    quick = [a if a != "--tiny" else "--quick" for a in argv(5)]
+    for other in (argv(5, "--seed", "7"), quick):
+        refused(other, tmp_path, capsys, f"{out} holds a reproduction of seed 0, tiny sizes: a figure of seed")
+    assert main(argv(4)) == 0 and _record(out)["figures"] == ["fig04.png", "fig05.png"]
+    capsys.readouterr()
+
+
 def argparse_namespace(out: Path, figure: int | None):
     import argparse
 
