@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import fnmatch
 import json
 import os
 import re
@@ -107,6 +108,28 @@ def command_record(folder: str | Path, name: str) -> dict | None:
 def output_record(folder: str | Path) -> str | None:
     """The name of the command record `folder` holds (`command_record`), if any."""
     return next((name for name in OUTPUT_RECORDS if command_record(folder, name) is not None), None)
+
+
+# where a command puts its own output folders inside another's: a benchmark's campaigns, a reproduction's
+NESTED = {"benchmark.json": ("campaigns", "*", "*"), "report.json": ("montecarlo-*",)}
+
+
+def enclosing_output(out: str | Path) -> tuple[Path, str] | None:
+    """The command's output folder (`output_record`) that the output folder `out` lies
+    inside, and its record's name; None where there is none, where `out` is a place that
+    command puts its own (NESTED: a benchmark's campaigns/PLANNER/CONDITION), or where `out`
+    holds a record of its own already (it is resumed where it is)."""
+    real = Path(os.path.realpath(out))
+    if output_record(real) is not None:
+        return None
+    for folder in real.parents:
+        record = output_record(folder)
+        if record is None:
+            continue
+        parts, pattern = real.relative_to(folder).parts, NESTED.get(record, ())
+        if len(parts) != len(pattern) or not all(fnmatch.fnmatchcase(a, b) for a, b in zip(parts, pattern, strict=True)):
+            return folder, record
+    return None
 
 
 def _owned_folder(path: Path) -> tuple[Path, str] | None:

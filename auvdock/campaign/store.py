@@ -33,7 +33,7 @@ import os
 from pathlib import Path
 
 from ..errors import FieldError, InputError, OptionError
-from ..files import append_line, check_folder, command_record, subfolder, write_text_atomic
+from ..files import append_line, check_folder, command_record, enclosing_output, subfolder, write_text_atomic
 from .draws import Campaign, Trial, draw_trials
 from .envelope import FILES as ENVELOPE_FILES
 from .report import FIGURES
@@ -283,13 +283,20 @@ def check_not_in_a_campaign(out: Path, owner: str = "campaign") -> None:
     """FieldError `out` when `out` lies in a campaign's own scenarios/ or rrd/ (they hold its
     trials' files only: a folder made there breaks that campaign's --resume and --report).
     The campaign is known by its record (files.py's `command_record`): a folder named
-    scenarios beside a trials.jsonl of the user's is no campaign's."""
+    scenarios beside a trials.jsonl of the user's is no campaign's. Nor anywhere else inside
+    another command's output folder but where that command puts its own (files.py's
+    `enclosing_output`: not mc/sub, not a benchmark's conditions/; a benchmark's
+    campaigns/PLANNER/CONDITION and a reproduction's montecarlo-* are theirs)."""
     path = Path(os.path.realpath(out))  # a link into such a folder too
     for inner in (path, *path.parents):
         if inner.name in OWN_FOLDERS and command_record(inner.parent, "campaign.json") is not None:
             where = "" if inner == path else f"inside {inner}, "
             why = f"{out} is {where}where the campaign in {inner.parent} keeps its trials' files: choose a folder outside it"
             raise FieldError(owner, "out", why)
+    inside = enclosing_output(out)  # any other place inside a command's folder but its own layout
+    if inside is not None:
+        why = f"{out} is inside {inside[0]}, another command's output folder ({inside[1]}): choose a folder outside it"
+        raise FieldError(owner, "out", why)
 
 
 def _points(xyz) -> bool:

@@ -323,6 +323,35 @@ def test_no_output_folder_inside_a_campaigns_own_folders(tmp_path, capsys, comma
     assert main(montecarlo(mc, "--report")) == 1  # the outer campaign still reports (its trial not run)
 
 
+@pytest.mark.parametrize("command", ["montecarlo", "benchmark", "reproduce"])
+@pytest.mark.parametrize("inside", ["mc/sub", "b/conditions", "b/x/y", "r/sub"])
+def test_no_new_output_folder_inside_another_commands_but_its_own_layout(tmp_path, capsys, command, inside):
+    """A whole campaign could be made in mc/sub, a benchmark's conditions/ or below a
+    reproduction, where a single file is refused (hostile5 E6; so could `cd mc &&
+    montecarlo ...`, its default folder in mc). A benchmark's campaigns/P/C and a
+    reproduction's montecarlo-* are those commands' own; a folder already holding a campaign
+    is resumed where it is."""
+    from auvdock.campaign.store import check_not_in_a_campaign
+
+    a_campaign(tmp_path / "mc")
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "benchmark.json").write_text(json.dumps({"suite_version": 3, "suite": "quick", "seeds": 1}))
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "report.json").write_text(json.dumps({"command": "auvdock reproduce --out r --seed 0 --tiny", "sizes": {"name": "tiny"}, "seed": 0}))
+    out = tmp_path / inside
+    argv = {
+        "montecarlo": montecarlo(out),
+        "benchmark": benchmark(out),
+        "reproduce": ["reproduce", "--tiny", "--workers", "1", "--out", str(out)],
+    }[command]
+    refused(argv, tmp_path, capsys, f"{out} is inside {tmp_path / inside.split('/')[0]}, another command's output folder (")
+    for own in ("b/campaigns/idvd/nominal", "r/montecarlo-offline"):
+        check_not_in_a_campaign(tmp_path / own)
+    (tmp_path / "mc" / "old").mkdir()  # a campaign made there before the rule: its --resume and --report still work
+    (tmp_path / "mc" / "old" / "campaign.json").write_bytes((tmp_path / "mc" / "campaign.json").read_bytes())
+    check_not_in_a_campaign(tmp_path / "mc" / "old")
+
+
 def test_the_foreign_file_named_is_a_visible_one(tmp_path):
     """`cd mc && reproduce --out .` said 'holds files this command did not make
     (.auvdock.lock and 12 more)': the campaign's lock, sorted first (hostile5 E8)."""
