@@ -35,6 +35,10 @@ run's file. Every file a command writes goes through this module.
   (`command_record`: a campaign.json, benchmark.json or report.json that is the JSON object
   that command writes, not merely a file of that name: report.json and the like are
   everyone's names), so no command replaces a file of another command's output.
+- `enclosing_output(out)`: the command's output folder a new output folder would lie
+  inside, but where that command puts its own (NESTED: a benchmark's
+  campaigns/PLANNER/CONDITION, a reproduction's montecarlo-*): refused by the commands
+  that make folders (campaign/store.py `check_not_in_a_campaign`).
 A write that fails (a full disk, `ulimit -f`) raises an OSError naming the file it was
 writing (not its temporary name), which the command line prints on one line.
 """
