@@ -4,11 +4,12 @@ them), and CPython's own float arithmetic where numba's differs from it.
 `compiled(f)` is `numba.njit` with numba's on-disk cache (NUMBA_CACHE_DIR if set, else the
 module's __pycache__, else the user's cache directory; where no place is writable, compiled
 in each process). numba's cache checks only the source of the function it compiled, not the
-kernels it calls in other files (sim/tick.py's tick calls kernels of eight), so a kernel
-edited in place would leave its callers' cached code stale. So each cached kernel's stamp
-also holds `KERNELS`, a digest of every module of control/ and sim/ that defines one or a
-helper they call (a file holding "@compiled" or "@njit"): an edit to any kernel recompiles them all on the next run (about
-11 s), an edit elsewhere none. The stamp is set on numba's cache object
+kernels it calls in other files (sim/tick.py's tick calls kernels of eight) nor the constants
+it reads from other modules (control/signals.py's SP_* indices, frozen into the compiled
+code), so a kernel or a constant edited in place would leave cached code stale. So each
+cached kernel's stamp also holds `KERNELS`, a digest of every module of control/ and sim/
+(a constant may come from any of them, through any chain of imports): an edit there
+recompiles the kernels on the next run (about 11 s, once), an edit elsewhere none. The stamp is set on numba's cache object
 (`_cache._cache_file._source_stamp`, numba 0.68); where numba names it otherwise the
 default stamp stays and only the edited file's kernels are recompiled.
 
@@ -41,15 +42,12 @@ PACKAGE = Path(__file__).resolve().parents[1]  # holds control/ and sim/ (a chec
 
 
 def kernels_digest(root: Path) -> bytes:
-    """SHA-256 of every module of root/control and root/sim that defines a kernel or a helper
-    kernels call (holds "@compiled" or "@njit"), by name and content, in name order."""
+    """SHA-256 of every module of root/control and root/sim, by name and content, in name order."""
     h = hashlib.sha256()
     for folder in ("control", "sim"):
         for path in sorted((root / folder).glob("*.py")):
-            text = path.read_bytes()
-            if b"@compiled" in text or b"@njit" in text:
-                h.update(f"{folder}/{path.name}".encode())
-                h.update(text)
+            h.update(f"{folder}/{path.name}".encode())
+            h.update(path.read_bytes())
     return h.digest()
 
 

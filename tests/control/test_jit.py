@@ -42,18 +42,21 @@ def test_square_is_cpythons_pow():
     assert sum(v * v != v**2 for v in x) > 0  # x * x is not the same: the check can fail
 
 
-def test_a_kernels_cache_goes_stale_with_any_kernel_module(tmp_path):
-    """numba checks only a kernel's own file: its stamp also holds the digest of every kernel
-    module, which an edit to any kernel changes and an edit elsewhere does not."""
-    for folder in ("control", "sim"):
+def test_a_kernels_cache_goes_stale_with_any_module_of_control_or_sim(tmp_path):
+    """numba checks only a kernel's own file: its stamp also holds the digest of every module
+    of control/ and sim/, which an edit to a kernel or to a module whose constants kernels
+    read (control/signals.py's SP_* indices) changes, and an edit outside them does not."""
+    for folder in ("control", "sim", "guidance"):
         (tmp_path / folder).mkdir()
         for path in (jit.PACKAGE / folder).glob("*.py"):
             (tmp_path / folder / path.name).write_bytes(path.read_bytes())
     assert jit.kernels_digest(tmp_path) == jit.KERNELS
-    with open(tmp_path / "sim" / "plan_manager.py", "a") as f:  # no kernel in it
+    with open(tmp_path / "guidance" / "idvd.py", "a") as f:  # no kernel reads it
         f.write("# an edit\n")
     assert jit.kernels_digest(tmp_path) == jit.KERNELS
-    with open(tmp_path / "control" / "smc.py", "a") as f:  # the control law's module
-        f.write("# an edit\n")
-    assert jit.kernels_digest(tmp_path) != jit.KERNELS
+    for edited in ("control/signals.py", "control/smc.py"):  # constants only; the control law
+        before = jit.kernels_digest(tmp_path)
+        with open(tmp_path / edited, "a") as f:
+            f.write("# an edit\n")
+        assert jit.kernels_digest(tmp_path) != before, edited
     assert hypot._cache._cache_file._source_stamp[1] == jit.KERNELS  # the stamp numba compares
