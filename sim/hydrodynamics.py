@@ -246,15 +246,6 @@ class HydroModel:
         self.columns = np.array(columns, dtype=float).reshape(-1, 6).T.copy()
         self.n_thrusters = len(params.thrusters)
         self.k_thrust = np.array([(th.kT, th.kTa) for th in params.thrusters] if thrust_mode == "speed" else [], dtype=float).reshape(-1, 2)
-        self._k = [th.kT for th in params.thrusters]
-
-    def thrusts(self, act: list[float]) -> list[float]:
-        """Thrust (N) of each thruster from its lagged command (force, or speed in rad/s, at no
-        advance speed: the static thrust)."""
-        n = self.n_thrusters
-        if self.thrust_mode == "force":
-            return act[:n]
-        return [k * a * abs(a) for k, a in zip(self._k, act[:n], strict=True)]
 
     def wrench(self, u, v, w, p, q, r, act) -> tuple[float, ...]:
         """Body-frame (X, Y, Z, K, M, N) at the CB for relative velocities nu_r and actuator states."""
